@@ -1,0 +1,13 @@
+//! Marta's simulated world (rapier3d) and its headless RGB-D renderer (wgpu).
+//!
+//! The world is a plain library: [`World::reset`] and [`World::step`] advance it, and
+//! [`Renderer::render`] draws Marta's camera view of it into colour, linear depth and
+//! object-id buffers.
+
+pub mod config;
+pub mod scene;
+pub mod world;
+
+pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
+pub use scene::{SceneBox, object_id};
+pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World};
