@@ -5,9 +5,11 @@
 //! object-id buffers.
 
 pub mod config;
+pub mod render;
 pub mod scene;
 pub mod world;
 
 pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
+pub use render::{Frame, Intrinsics, RenderError, Renderer};
 pub use scene::{SceneBox, object_id};
 pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World};

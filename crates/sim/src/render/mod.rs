@@ -1,0 +1,543 @@
+//! Headless RGB-D rendering with wgpu: colour `rgb8`, linear depth `f32` (metres along
+//! the optical axis, `+inf` where nothing is hit) and an object-id mask `u16`.
+//!
+//! Everything the renderer needs per frame (textures, the readback buffer, the
+//! instance buffer and the output [`Frame`]) is allocated once, in [`Renderer::new`].
+
+mod camera;
+
+pub use camera::{Intrinsics, view_matrix};
+
+use crate::config::{Backend, CameraConfig, RenderConfig};
+use crate::scene::SceneBox;
+use bytemuck::{Pod, Zeroable};
+use rapier3d::glamx::Mat4;
+use rapier3d::math::{Pose, Vec3};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// The most boxes one frame may hold.
+pub const MAX_BOXES: usize = 256;
+/// Environment variable that overrides `render.backend`.
+pub const BACKEND_ENV: &str = "MARTA_BACKEND";
+
+/// Why the renderer could not be built or could not render.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter on any backend that was tried.
+    #[error("no graphics adapter found; backends tried: {tried}")]
+    NoAdapter {
+        /// The backends that were asked, e.g. `vulkan, gl`.
+        tried: String,
+    },
+    /// `MARTA_BACKEND` holds something that is not a backend.
+    #[error("environment variable {BACKEND_ENV}: {0}")]
+    BadBackendEnv(String),
+    /// The adapter refused to give a device.
+    #[error("the {backend} adapter refused a device: {source}")]
+    Device {
+        /// The adapter's backend.
+        backend: String,
+        /// What wgpu said.
+        source: wgpu::RequestDeviceError,
+    },
+    /// Reading the frame back failed.
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+    /// The scene holds more boxes than the renderer was sized for.
+    #[error("the scene has {0} boxes; the renderer holds at most {MAX_BOXES}")]
+    TooManyBoxes(usize),
+}
+
+/// One rendered frame, row-major with row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Colour, 3 bytes per pixel.
+    pub rgb: Vec<u8>,
+    /// Linear depth along the optical axis, metres; `+inf` where nothing was hit.
+    pub depth: Vec<f32>,
+    /// Object ids (see [`crate::object_id`]).
+    pub ids: Vec<u16>,
+}
+
+impl Frame {
+    /// A black frame of the given size with infinite depth.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        Self {
+            width,
+            height,
+            rgb: vec![0; 3 * n],
+            depth: vec![f32::INFINITY; n],
+            ids: vec![0; n],
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Instance {
+    model: [[f32; 4]; 4],
+    color: [f32; 4],
+    id: u32,
+    _pad: [u32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct CameraUniform {
+    view_proj: [[f32; 4]; 4],
+    view: [[f32; 4]; 4],
+    light: [f32; 4],
+}
+
+/// Rows of a buffer copy are padded to this many bytes.
+const ROW_ALIGN: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+
+fn padded(bytes: u32) -> u32 {
+    bytes.div_ceil(ROW_ALIGN) * ROW_ALIGN
+}
+
+/// The headless renderer of Marta's camera.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    intrinsics: Intrinsics,
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    camera_buf: wgpu::Buffer,
+    instance_buf: wgpu::Buffer,
+    color_view: wgpu::TextureView,
+    color_tex: wgpu::Texture,
+    aux_view: wgpu::TextureView,
+    aux_tex: wgpu::Texture,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    color_row: u32,
+    aux_row: u32,
+    aux_offset: u64,
+    instances: Vec<Instance>,
+    map_state: Arc<AtomicU8>,
+    frame: Frame,
+}
+
+/// The backends to try for a setting, in order of preference.
+fn backends_for(backend: Backend) -> Vec<wgpu::Backends> {
+    match backend {
+        Backend::Auto => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        Backend::Vulkan => vec![wgpu::Backends::VULKAN],
+        Backend::Gl => vec![wgpu::Backends::GL],
+    }
+}
+
+/// The backend setting after the `MARTA_BACKEND` override.
+pub fn resolve_backend(config: &RenderConfig) -> Result<Backend, RenderError> {
+    match std::env::var(BACKEND_ENV) {
+        Ok(v) if !v.is_empty() => v
+            .parse::<Backend>()
+            .map_err(|e| RenderError::BadBackendEnv(e.reason)),
+        _ => Ok(config.backend),
+    }
+}
+
+fn device_rank(t: wgpu::DeviceType) -> u8 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+/// Picks the best adapter: a real GPU over a software one, and among equals the
+/// first backend in preference order.
+fn pick_adapter(backend: Backend) -> Result<wgpu::Adapter, RenderError> {
+    let order = backends_for(backend);
+    let all = order.iter().fold(wgpu::Backends::empty(), |a, b| a | *b);
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: all,
+        flags: wgpu::InstanceFlags::empty(),
+        memory_budget_thresholds: Default::default(),
+        backend_options: Default::default(),
+        display: None,
+    });
+    let mut candidates = Vec::new();
+    for (pref, b) in order.iter().enumerate() {
+        for a in pollster::block_on(instance.enumerate_adapters(*b)) {
+            let rank = device_rank(a.get_info().device_type);
+            candidates.push((rank, pref, a));
+        }
+    }
+    candidates.sort_by_key(|(rank, pref, _)| (*rank, *pref));
+    candidates
+        .into_iter()
+        .next()
+        .map(|(_, _, a)| a)
+        .ok_or_else(|| RenderError::NoAdapter {
+            tried: order
+                .iter()
+                .map(|b| format!("{b:?}").to_lowercase())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+}
+
+impl Renderer {
+    /// Creates the device, the pipeline and every buffer for `camera`'s resolution.
+    pub fn new(camera: &CameraConfig, render: &RenderConfig) -> Result<Self, RenderError> {
+        let backend = resolve_backend(render)?;
+        let adapter = pick_adapter(backend)?;
+        let info = adapter.get_info();
+        tracing::info!(
+            backend = ?info.backend,
+            adapter = %info.name,
+            driver = %info.driver,
+            "renderer adapter"
+        );
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("marta"),
+            required_features: wgpu::Features::empty(),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|source| RenderError::Device {
+            backend: format!("{:?}", info.backend),
+            source,
+        })?;
+
+        let (w, h) = (camera.width, camera.height);
+        let intrinsics = Intrinsics::new(camera);
+        let target = |format, label| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let color_tex = target(wgpu::TextureFormat::Rgba8Unorm, "color");
+        let aux_tex = target(wgpu::TextureFormat::Rg32Uint, "depth+id");
+        let depth_tex = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("z-buffer"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let color_view = color_tex.create_view(&Default::default());
+        let aux_view = aux_tex.create_view(&Default::default());
+        let depth_view = depth_tex.create_view(&Default::default());
+
+        let color_row = padded(4 * w);
+        let aux_row = padded(8 * w);
+        let aux_offset = u64::from(color_row) * u64::from(h);
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: aux_offset + u64::from(aux_row) * u64::from(h),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let camera_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("camera"),
+            size: std::mem::size_of::<CameraUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let instance_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instances"),
+            size: (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("boxes"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("camera"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("camera"),
+            layout: &bgl,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera_buf.as_entire_binding(),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("boxes"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![
+            0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x4,
+            4 => Float32x4, 5 => Uint32
+        ];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("boxes"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Instance>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[
+                    Some(wgpu::TextureFormat::Rgba8Unorm.into()),
+                    Some(wgpu::TextureFormat::Rg32Uint.into()),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        Ok(Self {
+            device,
+            queue,
+            info,
+            intrinsics,
+            pipeline,
+            bind_group,
+            camera_buf,
+            instance_buf,
+            color_view,
+            color_tex,
+            aux_view,
+            aux_tex,
+            depth_view,
+            readback,
+            color_row,
+            aux_row,
+            aux_offset,
+            instances: Vec::with_capacity(MAX_BOXES),
+            map_state: Arc::new(AtomicU8::new(0)),
+            frame: Frame::new(w, h),
+        })
+    }
+
+    /// The adapter in use (name, backend, driver).
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// The backend in use, lower-case (`vulkan`, `gl`, ...).
+    pub fn backend_name(&self) -> String {
+        format!("{:?}", self.info.backend).to_lowercase()
+    }
+
+    /// The camera's intrinsics (resolution and focal length).
+    pub fn intrinsics(&self) -> &Intrinsics {
+        &self.intrinsics
+    }
+
+    /// Renders `scene` from `camera` (looking along its local +x, up +z) and reads the
+    /// result back into the frame this renderer owns.
+    pub fn render(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<&Frame, RenderError> {
+        if scene.len() > MAX_BOXES {
+            return Err(RenderError::TooManyBoxes(scene.len()));
+        }
+        self.instances.clear();
+        self.instances.extend(scene.iter().map(|b| {
+            let m = b.pose.to_mat4() * Mat4::from_scale(b.half_extents);
+            Instance {
+                model: m.to_cols_array_2d(),
+                color: [b.color[0], b.color[1], b.color[2], 1.0],
+                id: u32::from(b.id),
+                _pad: [0; 3],
+            }
+        }));
+        let view = view_matrix(camera);
+        let light = Vec3::new(0.3, 0.5, 0.8).normalize();
+        let uniform = CameraUniform {
+            view_proj: (self.intrinsics.projection() * view).to_cols_array_2d(),
+            view: view.to_cols_array_2d(),
+            light: [light.x, light.y, light.z, 0.0],
+        };
+        self.queue
+            .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
+        self.queue
+            .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
+
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("camera"),
+                color_attachments: &[
+                    Some(wgpu::RenderPassColorAttachment {
+                        view: &self.color_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(SKY),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    }),
+                    Some(wgpu::RenderPassColorAttachment {
+                        view: &self.aux_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            // +inf depth bits and id 0 where nothing is hit.
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: f64::from(f32::INFINITY.to_bits()),
+                                g: 0.0,
+                                b: 0.0,
+                                a: 0.0,
+                            }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    }),
+                ],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_vertex_buffer(0, self.instance_buf.slice(..));
+            pass.draw(0..36, 0..self.instances.len() as u32);
+        }
+        let (w, h) = (self.frame.width, self.frame.height);
+        let size = wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        };
+        for (tex, offset, row) in [
+            (&self.color_tex, 0, self.color_row),
+            (&self.aux_tex, self.aux_offset, self.aux_row),
+        ] {
+            enc.copy_texture_to_buffer(
+                tex.as_image_copy(),
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &self.readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(h),
+                    },
+                },
+                size,
+            );
+        }
+        self.queue.submit(Some(enc.finish()));
+
+        self.map_state.store(0, Ordering::SeqCst);
+        let state = Arc::clone(&self.map_state);
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                state.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
+            });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        if self.map_state.load(Ordering::SeqCst) != 1 {
+            return Err(RenderError::Readback(
+                "the buffer could not be mapped".into(),
+            ));
+        }
+        {
+            let data = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let f = &mut self.frame;
+            let (cr, ar) = (self.color_row as usize, self.aux_row as usize);
+            let aux0 = self.aux_offset as usize;
+            let w = w as usize;
+            for y in 0..h as usize {
+                let crow = &data[y * cr..y * cr + 4 * w];
+                for (dst, src) in f.rgb[3 * w * y..3 * w * (y + 1)]
+                    .chunks_exact_mut(3)
+                    .zip(crow.chunks_exact(4))
+                {
+                    dst.copy_from_slice(&src[..3]);
+                }
+                let arow = &data[aux0 + y * ar..aux0 + y * ar + 8 * w];
+                for (x, px) in arow.chunks_exact(8).enumerate() {
+                    let d = u32::from_le_bytes([px[0], px[1], px[2], px[3]]);
+                    let id = u32::from_le_bytes([px[4], px[5], px[6], px[7]]);
+                    f.depth[y * w + x] = f32::from_bits(d);
+                    f.ids[y * w + x] = id as u16;
+                }
+            }
+        }
+        self.readback.unmap();
+        Ok(&self.frame)
+    }
+
+    /// The last rendered frame.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// Sky colour, seen above the walls.
+const SKY: wgpu::Color = wgpu::Color {
+    r: 0.62,
+    g: 0.76,
+    b: 0.92,
+    a: 1.0,
+};

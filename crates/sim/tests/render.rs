@@ -1,0 +1,215 @@
+//! Rendering: depth accuracy, the id mask, determinism, on every backend present.
+
+use marta_sim::config::{Backend, RenderConfig};
+use marta_sim::{JointTargets, Renderer, SceneBox, SimConfig, World, object_id};
+use rapier3d::math::Vec3;
+
+fn config(res: u32) -> SimConfig {
+    let mut c = SimConfig::default();
+    c.camera.width = res;
+    c.camera.height = res;
+    c.world.marta.joint_noise = 0.0;
+    c
+}
+
+/// Backends that can render here. GL (llvmpipe) must always be one of them; Vulkan is
+/// required too when `MARTA_REQUIRE_VULKAN=1` (`make test` installs lavapipe).
+fn backends() -> Vec<Backend> {
+    let cam = config(64).camera;
+    let mut found = Vec::new();
+    for b in [Backend::Gl, Backend::Vulkan] {
+        match Renderer::new(&cam, &RenderConfig { backend: b }) {
+            Ok(r) => {
+                eprintln!("{b:?}: {:?}", r.adapter_info());
+                found.push(b)
+            }
+            Err(e) => eprintln!("{b:?} unavailable: {e}"),
+        }
+    }
+    assert!(
+        found.contains(&Backend::Gl),
+        "the GL backend must work everywhere"
+    );
+    if std::env::var("MARTA_REQUIRE_VULKAN").as_deref() == Ok("1") {
+        assert!(
+            found.contains(&Backend::Vulkan),
+            "Vulkan (lavapipe) was required"
+        );
+    }
+    found
+}
+
+fn renderer(cfg: &SimConfig, b: Backend) -> Renderer {
+    Renderer::new(&cfg.camera, &RenderConfig { backend: b }).expect("renderer")
+}
+
+#[test]
+fn floor_depth_matches_the_analytic_ray_plane_distance() {
+    for b in backends() {
+        for res in [64, 256] {
+            let cfg = config(res);
+            let mut world = World::new(&cfg, 2);
+            // Look down at the floor in front.
+            for _ in 0..5 {
+                world.step(JointTargets {
+                    yaw: 0.3,
+                    pitch: 0.6,
+                });
+            }
+            let mut scene = Vec::new();
+            world.scene(&mut scene);
+            let cam = world.info().camera;
+            let mut r = renderer(&cfg, b);
+            let intr = *r.intrinsics();
+            let f = r.render(&scene, &cam).unwrap();
+            let mut checked = 0;
+            let mut worst = 0.0f32;
+            for row in 0..res {
+                for col in 0..res {
+                    let i = (row * res + col) as usize;
+                    if f.ids[i] != object_id::FLOOR {
+                        continue;
+                    }
+                    let dir = cam.rotation * intr.pixel_ray(col, row);
+                    // Along the optical axis the ray has unit length, so t is the depth.
+                    let t = -cam.translation.z / dir.z;
+                    let err = (f.depth[i] - t).abs();
+                    worst = worst.max(err);
+                    checked += 1;
+                }
+            }
+            assert!(
+                checked as u32 > res * res / 4,
+                "{b:?} {res}: only {checked} floor pixels"
+            );
+            assert!(
+                worst < 0.005,
+                "{b:?} {res}: worst floor depth error {worst} m"
+            );
+        }
+    }
+}
+
+#[test]
+fn sky_has_infinite_depth_and_no_id() {
+    for b in backends() {
+        let cfg = config(64);
+        let mut world = World::new(&cfg, 2);
+        for _ in 0..5 {
+            world.step(JointTargets {
+                yaw: 0.0,
+                pitch: -0.4,
+            });
+        }
+        let mut scene = Vec::new();
+        world.scene(&mut scene);
+        let mut r = renderer(&cfg, b);
+        let f = r.render(&scene, &world.info().camera).unwrap();
+        // The top row looks 0.4 + 22.5 degrees up: above the 0.5 m walls.
+        assert_eq!(f.ids[0], object_id::NONE);
+        assert_eq!(f.depth[0], f32::INFINITY);
+    }
+}
+
+#[test]
+fn pioneer_at_a_known_pose_shows_at_its_projected_pixel() {
+    for b in backends() {
+        let cfg = config(128);
+        let mut world = World::new(&cfg, 3);
+        world.step(JointTargets {
+            yaw: 0.0,
+            pitch: 0.2,
+        });
+        for (x, y) in [(1.5, 0.0), (1.6, 0.35), (2.0, -0.4)] {
+            world.place_pioneer(x, y, 0.7);
+            let mut scene = Vec::new();
+            world.scene(&mut scene);
+            let cam = world.info().camera;
+            let mut r = renderer(&cfg, b);
+            let intr = *r.intrinsics();
+            let f = r.render(&scene, &cam).unwrap();
+            // The middle of its top plate.
+            let (c, rw, _) = intr.project(&cam, Vec3::new(x, y, 0.2)).expect("in front");
+            let i = (rw as usize) * 128 + c as usize;
+            assert_eq!(
+                f.ids[i],
+                object_id::PIONEER,
+                "{b:?}: pixel ({c}, {rw}) is {}",
+                object_id::name(f.ids[i])
+            );
+            // And it is red.
+            let px = &f.rgb[3 * i..3 * i + 3];
+            assert!(px[0] > 2 * px[1].max(px[2]), "{b:?}: colour {px:?}");
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_renders_identical_bytes_twice() {
+    for b in backends() {
+        let cfg = config(64);
+        let run = || {
+            let mut world = World::new(&cfg, 9);
+            let mut r = renderer(&cfg, b);
+            let mut scene = Vec::new();
+            let mut frames = Vec::new();
+            for k in 0..20 {
+                world.step(JointTargets {
+                    yaw: 0.05 * k as f32,
+                    pitch: 0.3,
+                });
+                world.scene(&mut scene);
+                frames.push(r.render(&scene, &world.info().camera).unwrap().clone());
+            }
+            frames
+        };
+        let (a, b2) = (run(), run());
+        for (fa, fb) in a.iter().zip(&b2) {
+            assert_eq!(fa.rgb, fb.rgb);
+            assert_eq!(fa.ids, fb.ids);
+            assert!(
+                fa.depth
+                    .iter()
+                    .zip(&fb.depth)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
+        }
+        assert_ne!(a[0].rgb, a[19].rgb, "the view changed as the head turned");
+    }
+}
+
+#[test]
+fn marta_sees_her_own_body_when_looking_down() {
+    let cfg = config(64);
+    let mut world = World::new(&cfg, 1);
+    for _ in 0..5 {
+        world.step(JointTargets {
+            yaw: 0.0,
+            pitch: 0.6,
+        });
+    }
+    let mut scene = Vec::new();
+    world.scene(&mut scene);
+    let mut r = renderer(&cfg, Backend::Gl);
+    let f = r.render(&scene, &world.info().camera).unwrap();
+    let body = f
+        .ids
+        .iter()
+        .filter(|&&i| i == object_id::MARTA_BODY)
+        .count();
+    assert!(body > 20, "only {body} body pixels");
+}
+
+#[test]
+fn too_many_boxes_is_an_error_not_a_panic() {
+    let cfg = config(64);
+    let mut r = renderer(&cfg, Backend::Gl);
+    let b = SceneBox {
+        pose: rapier3d::math::Pose::IDENTITY,
+        half_extents: Vec3::ONE,
+        color: [1.0; 3],
+        id: 1,
+    };
+    let scene = vec![b; marta_sim::render::MAX_BOXES + 1];
+    assert!(r.render(&scene, &rapier3d::math::Pose::IDENTITY).is_err());
+}
