@@ -1,1 +1,118 @@
-fn main() {}
+//! `marta`: run Marta's developmental-robotics experiments.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use marta_cli::config::StageConfig;
+use marta_cli::{bench, exit_code, render};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "marta",
+    version,
+    about = "Marta: incremental sensorimotor learning through Piaget's first substages"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the world for some steps and write PNGs of what Marta sees.
+    Render {
+        /// Stage configuration file, e.g. configs/stage1.toml.
+        config: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/render")]
+        out: PathBuf,
+        /// Episode seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Agent steps to run before the picture (the overview shows the Pioneer's path).
+        #[arg(long, default_value_t = 150)]
+        steps: u32,
+    },
+    /// Print benchmark figures.
+    Bench {
+        /// What to measure.
+        #[arg(value_enum, default_value = "all")]
+        what: BenchWhat,
+        /// Number of timed batches (the median is reported).
+        #[arg(long, default_value_t = 7)]
+        batches: usize,
+    },
+    /// Configuration files.
+    Config {
+        #[command(subcommand)]
+        command: ConfigCommand,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchWhat {
+    All,
+    Render,
+    Physics,
+}
+
+#[derive(Subcommand)]
+enum ConfigCommand {
+    /// Check a configuration file and print it with every value resolved.
+    Check {
+        /// The file.
+        config: PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render {
+            config,
+            out,
+            seed,
+            steps,
+        } => {
+            let cfg = StageConfig::load(&config)?;
+            let r = render::run(&cfg, &out, seed, steps)?;
+            println!("rendered with {} backend:", r.backend);
+            for f in r.files {
+                println!("  {}", f.display());
+            }
+        }
+        Command::Bench { what, batches } => {
+            if matches!(what, BenchWhat::All | BenchWhat::Render) {
+                bench::render(batches)?;
+            }
+            if matches!(what, BenchWhat::All | BenchWhat::Physics) {
+                bench::physics(batches)?;
+            }
+        }
+        Command::Config {
+            command: ConfigCommand::Check { config },
+        } => {
+            let cfg = StageConfig::load(&config)?;
+            println!("# {}: valid", config.display());
+            print!("{}", toml::to_string_pretty(&cfg)?);
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,wgpu=warn,naga=warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}

@@ -340,7 +340,7 @@ pub const MAX_RESOLUTION: u32 = 256;
 impl CameraConfig {
     fn validate(&self) -> Result<(), InvalidValue> {
         for (key, v) in [("camera.width", self.width), ("camera.height", self.height)] {
-            if v == 0 || v % 16 != 0 || v > MAX_RESOLUTION {
+            if v == 0 || !v.is_multiple_of(16) || v > MAX_RESOLUTION {
                 return Err(InvalidValue::new(
                     key,
                     format!("{v} must be a positive multiple of 16, at most {MAX_RESOLUTION}"),

@@ -13,3 +13,8 @@ pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
 pub use render::{Frame, Intrinsics, RenderError, Renderer};
 pub use scene::{SceneBox, object_id};
 pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World};
+
+/// glam itself (matrices for cameras), as re-exported by rapier.
+pub use rapier3d::glamx;
+/// The math vocabulary of the whole project: rapier's own glam-based types.
+pub use rapier3d::math;

@@ -1,5 +1,7 @@
 //! Rendering: depth accuracy, the id mask, determinism, on every backend present.
 
+#![allow(clippy::unwrap_used)]
+
 use marta_sim::config::{Backend, RenderConfig};
 use marta_sim::{JointTargets, Renderer, SceneBox, SimConfig, World, object_id};
 use rapier3d::math::Vec3;

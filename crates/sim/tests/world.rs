@@ -1,5 +1,7 @@
 //! World behaviour: motors, falls, limits, the Pioneer and determinism.
 
+#![allow(clippy::unwrap_used)]
+
 use marta_sim::world::pioneer_half_extents;
 use marta_sim::{JointTargets, SimConfig, World, object_id};
 

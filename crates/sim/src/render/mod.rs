@@ -182,7 +182,13 @@ fn pick_adapter(backend: Backend) -> Result<wgpu::Adapter, RenderError> {
         .ok_or_else(|| RenderError::NoAdapter {
             tried: order
                 .iter()
-                .map(|b| format!("{b:?}").to_lowercase())
+                .map(|b| {
+                    if *b == wgpu::Backends::VULKAN {
+                        "vulkan"
+                    } else {
+                        "gl"
+                    }
+                })
                 .collect::<Vec<_>>()
                 .join(", "),
         })
@@ -230,7 +236,7 @@ impl Renderer {
             })
         };
         let color_tex = target(wgpu::TextureFormat::Rgba8Unorm, "color");
-        let aux_tex = target(wgpu::TextureFormat::Rg32Uint, "depth+id");
+        let aux_tex = target(wgpu::TextureFormat::R32Uint, "linear depth");
         let depth_tex = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("z-buffer"),
             size: wgpu::Extent3d {
@@ -250,7 +256,7 @@ impl Renderer {
         let depth_view = depth_tex.create_view(&Default::default());
 
         let color_row = padded(4 * w);
-        let aux_row = padded(8 * w);
+        let aux_row = padded(4 * w);
         let aux_offset = u64::from(color_row) * u64::from(h);
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -337,7 +343,7 @@ impl Renderer {
                 compilation_options: Default::default(),
                 targets: &[
                     Some(wgpu::TextureFormat::Rgba8Unorm.into()),
-                    Some(wgpu::TextureFormat::Rg32Uint.into()),
+                    Some(wgpu::TextureFormat::R32Uint.into()),
                 ],
             }),
             multiview_mask: None,
@@ -430,7 +436,7 @@ impl Renderer {
                         depth_slice: None,
                         resolve_target: None,
                         ops: wgpu::Operations {
-                            // +inf depth bits and id 0 where nothing is hit.
+                            // +inf depth where nothing is hit.
                             load: wgpu::LoadOp::Clear(wgpu::Color {
                                 r: f64::from(f32::INFINITY.to_bits()),
                                 g: 0.0,
@@ -509,18 +515,29 @@ impl Renderer {
             let w = w as usize;
             for y in 0..h as usize {
                 let crow = &data[y * cr..y * cr + 4 * w];
-                for (dst, src) in f.rgb[3 * w * y..3 * w * (y + 1)]
+                let rgb = &mut f.rgb[3 * w * y..3 * w * (y + 1)];
+                let ids = &mut f.ids[y * w..(y + 1) * w];
+                for ((dst, id), src) in rgb
                     .chunks_exact_mut(3)
+                    .zip(ids.iter_mut())
                     .zip(crow.chunks_exact(4))
                 {
                     dst.copy_from_slice(&src[..3]);
+                    *id = u16::from(src[3]);
                 }
-                let arow = &data[aux0 + y * ar..aux0 + y * ar + 8 * w];
-                for (x, px) in arow.chunks_exact(8).enumerate() {
-                    let d = u32::from_le_bytes([px[0], px[1], px[2], px[3]]);
-                    let id = u32::from_le_bytes([px[4], px[5], px[6], px[7]]);
-                    f.depth[y * w + x] = f32::from_bits(d);
-                    f.ids[y * w + x] = id as u16;
+                let arow = &data[aux0 + y * ar..aux0 + y * ar + 4 * w];
+                let depth = &mut f.depth[y * w..(y + 1) * w];
+                match bytemuck::try_cast_slice::<u8, u32>(arow) {
+                    Ok(px) => {
+                        for (d, p) in depth.iter_mut().zip(px) {
+                            *d = f32::from_bits(*p);
+                        }
+                    }
+                    Err(_) => {
+                        for (d, p) in depth.iter_mut().zip(arow.chunks_exact(4)) {
+                            *d = f32::from_bits(u32::from_le_bytes([p[0], p[1], p[2], p[3]]));
+                        }
+                    }
                 }
             }
         }
@@ -534,10 +551,16 @@ impl Renderer {
     }
 }
 
-/// Sky colour, seen above the walls.
+/// Sky colour, seen above the walls; its alpha 0 is the id of nothing.
 const SKY: wgpu::Color = wgpu::Color {
     r: 0.62,
     g: 0.76,
     b: 0.92,
-    a: 1.0,
+    a: 0.0,
 };
+
+// Ids travel in the colour target's 8-bit alpha channel.
+const _: () = assert!(
+    (crate::scene::object_id::BLOCK_BASE as u32 + crate::config::MAX_BLOCKS) < 256,
+    "object ids must fit in 8 bits"
+);

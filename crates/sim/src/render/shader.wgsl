@@ -1,6 +1,7 @@
-// Instanced unit cubes. Colour goes to an Rgba8Unorm target; linear depth (metres
-// along the optical axis, as f32 bits) and the object id go to an Rg32Uint target,
-// because R32Float is not renderable on wgpu's GL backend on Mesa.
+// Instanced unit cubes. Colour goes to an Rgba8Unorm target with the object id in
+// its alpha channel (ids are < 256, and unorm8 stores id/255 exactly); linear depth
+// (metres along the optical axis, as f32 bits) goes to an R32Uint target, because
+// R32Float is not renderable on wgpu's GL backend on Mesa.
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -65,13 +66,13 @@ fn vs_main(@builtin(vertex_index) vi: u32, inst: Instance) -> VOut {
 
 struct FOut {
     @location(0) color: vec4<f32>,
-    @location(1) aux: vec2<u32>,
+    @location(1) depth: u32,
 };
 
 @fragment
 fn fs_main(in: VOut) -> FOut {
     var out: FOut;
-    out.color = vec4<f32>(in.color, 1.0);
-    out.aux = vec2<u32>(bitcast<u32>(in.view_depth), in.id);
+    out.color = vec4<f32>(in.color, f32(in.id) / 255.0);
+    out.depth = bitcast<u32>(in.view_depth);
     return out;
 }

@@ -67,7 +67,7 @@ pub(crate) fn place_blocks(cfg: &WorldConfig) -> Vec<BlockInfo> {
             index,
             pose: Pose::from_parts(Vec3::new(x, y, he.z), Rot3::from_rotation_z(yaw)),
             half_extents: he,
-            color: if index % 2 == 0 { BLUE } else { GREEN },
+            color: if index.is_multiple_of(2) { BLUE } else { GREEN },
         });
     }
     blocks

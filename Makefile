@@ -1,0 +1,40 @@
+# `make test` runs every test (Rust, and Python once crates/py has tests) and installs
+# what the tests need, idempotently, on a fresh machine.
+
+SHELL := /bin/bash
+CARGO ?= cargo
+# The Vulkan test path runs on lavapipe; GL (llvmpipe) needs nothing installed.
+APT_PACKAGES := libvulkan1 mesa-vulkan-drivers
+
+.PHONY: test deps rust-test lint bench release
+
+test: deps rust-test
+
+deps:
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	    echo "installing$$missing"; \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing) >/dev/null \
+	      || echo "warning: could not install$$missing; Vulkan tests will be skipped"; \
+	  else echo "warning:$$missing missing and cannot install; Vulkan tests will be skipped"; fi; \
+	fi
+
+# Vulkan is required by the tests whenever lavapipe is installed.
+rust-test:
+	@if dpkg -s mesa-vulkan-drivers >/dev/null 2>&1; then export MARTA_REQUIRE_VULKAN=1; fi; \
+	if cargo nextest --version >/dev/null 2>&1; then \
+	  $(CARGO) nextest run --workspace --exclude marta-py --release --no-fail-fast; \
+	else \
+	  $(CARGO) test --workspace --exclude marta-py --release --no-fail-fast; \
+	fi
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
+
+bench:
+	$(CARGO) run --release -- bench
+
+release:
+	$(CARGO) build --release

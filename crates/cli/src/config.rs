@@ -1,0 +1,111 @@
+//! Stage configuration files: one TOML file per stage, read through serde with unknown
+//! keys rejected and every value range-checked. Errors name the file and the key.
+
+use marta_sim::config::{
+    CameraConfig, InvalidValue, PhysicsConfig, RenderConfig, SimConfig, WorldConfig,
+};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A configuration file that could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{}: cannot read the file: {error}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The TOML error, with the key, line and column.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The key and what is wrong with it.
+        reason: InvalidValue,
+    },
+}
+
+/// One stage's configuration file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StageConfig {
+    /// Piaget substage, 1 to 3.
+    pub stage: u8,
+    /// Arena, blocks, Pioneer and Marta.
+    pub world: WorldConfig,
+    /// Time step and sub-steps.
+    pub physics: PhysicsConfig,
+    /// Marta's camera.
+    pub camera: CameraConfig,
+    /// Renderer backend.
+    pub render: RenderConfig,
+}
+
+impl Default for StageConfig {
+    fn default() -> Self {
+        let sim = SimConfig::default();
+        Self {
+            stage: 1,
+            world: sim.world,
+            physics: sim.physics,
+            camera: sim.camera,
+            render: sim.render,
+        }
+    }
+}
+
+impl StageConfig {
+    /// The simulator's part of the configuration.
+    pub fn sim(&self) -> SimConfig {
+        SimConfig {
+            world: self.world.clone(),
+            physics: self.physics.clone(),
+            camera: self.camera.clone(),
+            render: self.render.clone(),
+        }
+    }
+
+    /// Range-checks every value.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        if !(1..=3).contains(&self.stage) {
+            return Err(InvalidValue::new(
+                "stage",
+                format!("{} must be 1, 2 or 3", self.stage),
+            ));
+        }
+        self.sim().validate()
+    }
+
+    /// Parses and validates TOML text; `path` only labels the errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        cfg.validate().map_err(|reason| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            reason,
+        })?;
+        Ok(cfg)
+    }
+
+    /// Reads, parses and validates a stage file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        Self::from_toml(&text, path)
+    }
+}

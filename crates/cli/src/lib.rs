@@ -1,0 +1,25 @@
+//! The `marta` command line as a library: configuration files, pictures, and the
+//! commands themselves, so that tests and the Python module can call them.
+
+pub mod bench;
+pub mod config;
+pub mod render;
+pub mod viz;
+
+/// Bad input from the user (a path, a flag value): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+/// The process exit code for an error: 2 for bad input, 1 for anything else.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    let bad_input = err.chain().any(|e| {
+        e.is::<config::ConfigError>()
+            || e.is::<InputError>()
+            || matches!(
+                e.downcast_ref::<marta_sim::RenderError>(),
+                Some(marta_sim::RenderError::BadBackendEnv(_))
+            )
+    });
+    if bad_input { 2 } else { 1 }
+}

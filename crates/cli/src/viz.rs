@@ -1,0 +1,186 @@
+//! Pictures for people: PNG files of the camera colour, false-colour depth, the id
+//! mask, and a top-down overview of the arena.
+
+use anyhow::{Context, Result};
+use marta_sim::math::{Pose, Vec3};
+use marta_sim::{BlockInfo, Frame, Intrinsics, object_id};
+use plotters::prelude::*;
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a
+/// rename, so a reader never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .context("a file path has a name")?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Encodes an RGB image as PNG, scaled up by `scale` (nearest neighbour), and writes it
+/// atomically.
+pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8], scale: u32) -> Result<()> {
+    let (sw, sh) = (width * scale, height * scale);
+    let mut big = Vec::with_capacity((sw * sh * 3) as usize);
+    for y in 0..sh {
+        for x in 0..sw {
+            let i = (((y / scale) * width + x / scale) * 3) as usize;
+            big.extend_from_slice(&rgb[i..i + 3]);
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, sw, sh);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header()?;
+        w.write_image_data(&big)?;
+    }
+    write_atomic(path, &out)
+}
+
+/// A scale that makes small camera images at least 256 pixels wide.
+pub fn display_scale(width: u32) -> u32 {
+    (256 / width.max(1)).max(1)
+}
+
+/// Depth in false colour (viridis, near is dark), black where nothing was hit.
+pub fn depth_rgb(frame: &Frame, max_depth: f32) -> Vec<u8> {
+    let mut out = Vec::with_capacity(frame.depth.len() * 3);
+    for &d in &frame.depth {
+        if d.is_finite() {
+            let t = (d / max_depth).clamp(0.0, 1.0);
+            let c = ViridisRGB::get_color(t);
+            out.extend_from_slice(&[c.0, c.1, c.2]);
+        } else {
+            out.extend_from_slice(&[0, 0, 0]);
+        }
+    }
+    out
+}
+
+/// A fixed colour for each object id.
+pub fn id_color(id: u16) -> [u8; 3] {
+    match id {
+        object_id::NONE => [0, 0, 0],
+        object_id::FLOOR => [110, 110, 110],
+        object_id::WALL => [200, 190, 170],
+        object_id::PIONEER => [230, 30, 30],
+        object_id::MARTA_BODY => [250, 200, 60],
+        k => {
+            // Blocks: distinct hues by index.
+            let h = ((k - object_id::BLOCK_BASE) as f64 * 0.618_034).fract();
+            let c = HSLColor(h, 0.7, 0.5).to_rgba();
+            [c.0, c.1, c.2]
+        }
+    }
+}
+
+/// The id mask in fixed colours.
+pub fn ids_rgb(frame: &Frame) -> Vec<u8> {
+    frame.ids.iter().flat_map(|&i| id_color(i)).collect()
+}
+
+/// What the overview draws.
+pub struct Overview<'a> {
+    /// Arena side, metres.
+    pub arena_size: f32,
+    /// Arena centre.
+    pub arena_center: [f32; 2],
+    /// The blocks.
+    pub blocks: &'a [BlockInfo],
+    /// The Pioneer's path, (x, y) per step.
+    pub pioneer_path: &'a [(f32, f32)],
+    /// The Pioneer's last pose.
+    pub pioneer: Pose,
+    /// The Pioneer's half extents.
+    pub pioneer_half: Vec3,
+    /// Marta's camera.
+    pub camera: Pose,
+    /// The camera's intrinsics (for the view cone).
+    pub intrinsics: Intrinsics,
+}
+
+fn footprint(pose: &Pose, half: Vec3) -> Vec<(f32, f32)> {
+    [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)]
+        .iter()
+        .map(|(sx, sy)| {
+            let p = pose.transform_point(Vec3::new(sx * half.x, sy * half.y, 0.0));
+            (p.x, p.y)
+        })
+        .collect()
+}
+
+/// Draws the top-down overview, with Marta's forward (+x) pointing up and +y to the left.
+pub fn draw_overview(path: &Path, o: &Overview<'_>, size: u32) -> Result<()> {
+    let mut buf = vec![0u8; (size * size * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (size, size)).into_drawing_area();
+        root.fill(&RGBColor(245, 245, 245))?;
+        let half = o.arena_size / 2.0 + 0.2;
+        let [cx, cy] = o.arena_center;
+        // Screen x is world −y and screen y is world x, so Marta's forward points up.
+        let mut chart = ChartBuilder::on(&root)
+            .margin(4)
+            .build_cartesian_2d(-(cy + half)..-(cy - half), (cx - half)..(cx + half))?;
+        let map = |pts: &[(f32, f32)]| pts.iter().map(|&(x, y)| (-y, x)).collect::<Vec<_>>();
+        let a = o.arena_size / 2.0;
+        chart.draw_series(std::iter::once(Polygon::new(
+            map(&[
+                (cx - a, cy - a),
+                (cx + a, cy - a),
+                (cx + a, cy + a),
+                (cx - a, cy + a),
+            ]),
+            RGBColor(160, 160, 160).filled(),
+        )))?;
+        // The view cone, 4 m long.
+        let fwd = o.camera.rotation * Vec3::X;
+        let yaw = fwd.y.atan2(fwd.x);
+        let hfov = (o.intrinsics.width as f32 / 2.0 / o.intrinsics.focal).atan();
+        let c = o.camera.translation;
+        let tip = |ang: f32| (c.x + 4.0 * ang.cos(), c.y + 4.0 * ang.sin());
+        chart.draw_series(std::iter::once(Polygon::new(
+            map(&[(c.x, c.y), tip(yaw + hfov), tip(yaw - hfov)]),
+            RGBColor(255, 230, 120).mix(0.55).filled(),
+        )))?;
+        for b in o.blocks {
+            let col = RGBColor(
+                (b.color[0] * 255.0) as u8,
+                (b.color[1] * 255.0) as u8,
+                (b.color[2] * 255.0) as u8,
+            );
+            chart.draw_series(std::iter::once(Polygon::new(
+                map(&footprint(&b.pose, b.half_extents)),
+                col.filled(),
+            )))?;
+        }
+        chart.draw_series(std::iter::once(PathElement::new(
+            map(o.pioneer_path),
+            RGBColor(200, 40, 40).stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            map(&footprint(&o.pioneer, o.pioneer_half)),
+            RGBColor(220, 20, 20).filled(),
+        )))?;
+        // Marta: her seat at the origin.
+        chart.draw_series(std::iter::once(Polygon::new(
+            map(&[(-0.21, -0.16), (0.11, -0.16), (0.11, 0.16), (-0.21, 0.16)]),
+            RGBColor(250, 200, 60).filled(),
+        )))?;
+        root.present()?;
+    }
+    write_png(path, size, size, &buf, 1)
+}

@@ -1,0 +1,206 @@
+//! The `marta` binary end to end: bad input gets exit code 2 and a message naming the
+//! file and the key; `render` writes pictures that decode.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_marta"));
+    c.args(args)
+        .env_remove("MARTA_BACKEND")
+        .env("RUST_LOG", "warn");
+    for (k, v) in envs {
+        c.env(k, v);
+    }
+    c.output().expect("marta runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marta-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn repo_file(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Writes stage1.toml with `edit` applied and runs `config check` on it.
+fn check_edited(name: &str, edit: impl Fn(String) -> String) -> (i32, String, PathBuf) {
+    let base = std::fs::read_to_string(repo_file("configs/stage1.toml")).unwrap();
+    let dir = temp_dir(name);
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, edit(base)).unwrap();
+    let out = marta(&["config", "check", path.to_str().unwrap()], &[]);
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        path,
+    )
+}
+
+#[test]
+fn the_stage_configs_are_valid() {
+    for n in 1..=3 {
+        let out = marta(
+            &[
+                "config",
+                "check",
+                &repo_file(&format!("configs/stage{n}.toml")),
+            ],
+            &[],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("stage = {n}")));
+    }
+}
+
+#[test]
+fn unknown_key_is_exit_2_naming_file_and_key() {
+    let (code, err, path) = check_edited("unknown", |s| {
+        s.replace("[camera]\n", "[camera]\nwidht = 64\n")
+    });
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(path.to_str().unwrap()) && err.contains("widht"),
+        "{err}"
+    );
+}
+
+#[test]
+fn negative_size_is_exit_2_naming_the_key() {
+    let (code, err, path) = check_edited("negative", |s| {
+        s.replace("min_size = 0.1", "min_size = -0.1")
+    });
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(path.to_str().unwrap()) && err.contains("world.blocks.min_size"),
+        "{err}"
+    );
+    let (code, err, _) = check_edited("negative-arena", |s| {
+        s.replace("arena_size = 6.0", "arena_size = -6.0")
+    });
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("world.arena_size"), "{err}");
+}
+
+#[test]
+fn fov_out_of_range_is_exit_2_naming_the_key() {
+    for fov in ["0.0", "180.0", "-10.0", "200.0"] {
+        let (code, err, _) = check_edited(&format!("fov{fov}"), |s| {
+            s.replace("fov_deg = 45.0", &format!("fov_deg = {fov}"))
+        });
+        assert_eq!(code, 2, "{fov}: {err}");
+        assert!(err.contains("camera.fov_deg"), "{err}");
+    }
+}
+
+#[test]
+fn resolution_not_a_multiple_of_16_is_exit_2_naming_the_key() {
+    let (code, err, _) = check_edited("res", |s| s.replace("width = 64", "width = 100"));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("camera.width"), "{err}");
+}
+
+#[test]
+fn wrong_type_and_missing_file_are_exit_2() {
+    let (code, err, _) = check_edited("type", |s| s.replace("width = 64", "width = \"wide\""));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("width"), "{err}");
+    let out = marta(&["config", "check", "/nonexistent/stage9.toml"], &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/stage9.toml"));
+}
+
+#[test]
+fn bad_backend_variable_is_exit_2() {
+    let dir = temp_dir("badenv");
+    let out = marta(
+        &[
+            "render",
+            &repo_file("configs/stage1.toml"),
+            "--out",
+            dir.to_str().unwrap(),
+            "--steps",
+            "1",
+        ],
+        &[("MARTA_BACKEND", "metal2")],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("MARTA_BACKEND"));
+}
+
+#[test]
+fn no_adapter_is_a_clear_error_listing_the_backends_tried() {
+    let dir = temp_dir("noadapter");
+    let out = marta(
+        &[
+            "render",
+            &repo_file("configs/stage1.toml"),
+            "--out",
+            dir.to_str().unwrap(),
+            "--steps",
+            "1",
+        ],
+        &[
+            ("MARTA_BACKEND", "vulkan"),
+            ("VK_ICD_FILENAMES", "/nonexistent.json"),
+            ("VK_DRIVER_FILES", "/nonexistent.json"),
+        ],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no graphics adapter found; backends tried: vulkan"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn render_writes_four_pngs_that_decode() {
+    let dir = temp_dir("render");
+    let out = marta(
+        &[
+            "render",
+            &repo_file("configs/stage2.toml"),
+            "--out",
+            dir.to_str().unwrap(),
+            "--steps",
+            "20",
+        ],
+        &[],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (name, side) in [
+        ("camera", 256),
+        ("depth", 256),
+        ("ids", 256),
+        ("overview", 512),
+    ] {
+        let f = std::fs::File::open(dir.join(format!("{name}.png"))).unwrap();
+        let mut r = png::Decoder::new(std::io::BufReader::new(f))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; r.output_buffer_size().unwrap()];
+        let info = r.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (side, side), "{name}");
+        // Not a blank picture.
+        assert!(buf.chunks(3).any(|p| p != &buf[..3]), "{name} is uniform");
+    }
+}
