@@ -195,11 +195,15 @@ mod tests {
 
     #[test]
     fn band_out_of_order_is_rejected() {
-        let mut c = AttentionConfig::default();
-        c.bands = [0.2, 0.6, 0.4, 0.8];
+        let c = AttentionConfig {
+            bands: [0.2, 0.6, 0.4, 0.8],
+            ..Default::default()
+        };
         assert_eq!(key_of(&c), "attention.bands[2]");
-        let mut c = AttentionConfig::default();
-        c.band_values = [1.0, 0.5, 0.75, 0.25];
+        let c = AttentionConfig {
+            band_values: [1.0, 0.5, 0.75, 0.25],
+            ..Default::default()
+        };
         assert_eq!(key_of(&c), "attention.band_values[2]");
     }
 
