@@ -515,7 +515,8 @@ fn check_frame(f: &FrameView<'_>) -> Result<(), AttentionError> {
         height: f.height,
         reason,
     };
-    if f.width == 0 || f.height == 0 || !f.width.is_multiple_of(16) || !f.height.is_multiple_of(16) {
+    if f.width == 0 || f.height == 0 || !f.width.is_multiple_of(16) || !f.height.is_multiple_of(16)
+    {
         return Err(bad("both sides must be positive multiples of 16".into()));
     }
     let n = (f.width * f.height) as usize;

@@ -1,0 +1,63 @@
+//! One decide + learn step of the cognitive system.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::{Cognition, CognitionConfig, Mode, Observation, WinnerInfo};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    for stage in [1u8, 3] {
+        let cfg = CognitionConfig {
+            curiosity: stage > 1,
+            volition: stage == 3,
+            max_steps: 1_000_000,
+            ..Default::default()
+        };
+        let actions = marta_cognition::actions::count(stage);
+        let mut cog = Cognition::new(
+            &cfg,
+            stage,
+            ProceduralMemory::new(stage, actions),
+            Mode::Train,
+        )
+        .expect("valid");
+        cog.begin_episode(1, 200, 1);
+        let maps: Vec<[f32; 256]> = (0..64)
+            .map(|k| {
+                let mut l = [0.05f32; 256];
+                l[(k * 53) % 256] = 0.9;
+                l[(k * 91 + 7) % 256] = 0.6;
+                l
+            })
+            .collect();
+        let mut k = 0usize;
+        c.bench_function(&format!("cognition decide+learn stage {stage}"), |b| {
+            b.iter(|| {
+                k += 1;
+                let l = &maps[k % maps.len()];
+                let cell = (k * 53) % 256;
+                let obs = Observation {
+                    salience: l,
+                    winner: Some(WinnerInfo {
+                        cell,
+                        top_down: false,
+                        color: [200.0, 0.0, 0.0],
+                        depth: 1.0,
+                        moving: false,
+                    }),
+                    top_down_at_winner: Some(0.75),
+                    fell: false,
+                    limit_exceeded: false,
+                };
+                let cmd = cog.step(black_box(&obs)).command;
+                if cog.ended() {
+                    cog.begin_episode(1, 200, k as u64);
+                }
+                black_box(cmd)
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,108 @@
+//! The cognition parameters (the `[cognition]` section), with SPEC §4 defaults.
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter that is out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid value for `{key}`: {reason}")]
+pub struct ConfigError {
+    /// Dotted key, e.g. `cognition.alpha`.
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// Every parameter of the cognitive system.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CognitionConfig {
+    /// Learning rate α.
+    pub alpha: f32,
+    /// Discount γ.
+    pub gamma: f32,
+    /// ε in the first episode.
+    pub epsilon_start: f32,
+    /// ε in the last episode.
+    pub epsilon_end: f32,
+    /// A new Q-row starts uniform in [0, init_max).
+    pub init_max: f32,
+    /// Neck step of the motor actions, radians (0.10 in stage 1, 0.05 later).
+    pub neck_step: f32,
+    /// The curiosity drive (stages 2–3).
+    pub curiosity: bool,
+    /// Top-down attention and volition (stage 3).
+    pub volition: bool,
+    /// Steps without salience that end an episode.
+    pub no_salience_limit: u32,
+    /// Steps after which an episode ends.
+    pub max_steps: u32,
+    /// The failure reward.
+    pub penalty: f32,
+    /// A top-down hit needs the active map to be at least this at the winner.
+    pub top_down_threshold: f32,
+    /// The default colour goal (the Pioneer's red), RGB 0–255.
+    pub goal_color: [f32; 3],
+    /// The default distance goal, metres.
+    pub goal_distance: f32,
+}
+
+impl Default for CognitionConfig {
+    fn default() -> Self {
+        Self {
+            alpha: 0.9,
+            gamma: 0.99,
+            epsilon_start: 0.95,
+            epsilon_end: 0.0,
+            init_max: 0.01,
+            neck_step: 0.1,
+            curiosity: false,
+            volition: false,
+            no_salience_limit: 5,
+            max_steps: 500,
+            penalty: -10.0,
+            top_down_threshold: 0.5,
+            goal_color: [217.0, 20.0, 15.0],
+            goal_distance: 1.5,
+        }
+    }
+}
+
+fn range(key: &str, v: f32, lo: f32, hi: f32) -> Result<(), ConfigError> {
+    if !v.is_finite() || v < lo || v > hi {
+        return Err(ConfigError {
+            key: format!("cognition.{key}"),
+            reason: format!("{v} is outside [{lo}, {hi}]"),
+        });
+    }
+    Ok(())
+}
+
+impl CognitionConfig {
+    /// Range-checks every parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        range("alpha", self.alpha, 0.0, 1.0)?;
+        range("gamma", self.gamma, 0.0, 1.0)?;
+        range("epsilon_start", self.epsilon_start, 0.0, 1.0)?;
+        range("epsilon_end", self.epsilon_end, 0.0, 1.0)?;
+        range("init_max", self.init_max, 0.0, 1.0)?;
+        range("neck_step", self.neck_step, 0.001, 1.0)?;
+        range("penalty", self.penalty, -1000.0, 0.0)?;
+        range("top_down_threshold", self.top_down_threshold, 0.0, 1.0)?;
+        range("goal_distance", self.goal_distance, 0.01, 100.0)?;
+        for (i, c) in self.goal_color.iter().enumerate() {
+            range(&format!("goal_color[{i}]"), *c, 0.0, 255.0)?;
+        }
+        for (key, v) in [
+            ("no_salience_limit", self.no_salience_limit),
+            ("max_steps", self.max_steps),
+        ] {
+            if v == 0 || v > 1_000_000 {
+                return Err(ConfigError {
+                    key: format!("cognition.{key}"),
+                    reason: format!("{v} must lie in 1..=1000000"),
+                });
+            }
+        }
+        Ok(())
+    }
+}

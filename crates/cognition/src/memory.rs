@@ -1,0 +1,322 @@
+//! Procedural memory M_P: one Q-row per state seen, saved in a versioned binary file.
+//!
+//! File format, version 1 (all integers little-endian):
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `MARTAPM\0` |
+//! | 4 | format version (u32) = 1 |
+//! | 1 | stage the memory was trained in (1–3) |
+//! | 4 | actions per row (u32): 10 or 17 |
+//! | 4 | number of rows (u32) |
+//! | rows × (2 + 4·actions) | state (u16), then the Q-values (f32) in action order |
+//! | 4 | CRC-32 of every byte before it |
+//!
+//! Rows are stored in the order they were created, so a save → load round trip gives
+//! the same bits and the same iteration order.
+
+use rand::RngExt;
+use rand::rngs::StdRng;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The file's magic bytes.
+pub const MAGIC: &[u8; 8] = b"MARTAPM\0";
+/// The format version this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+const NO_ROW: u32 = u32::MAX;
+const HEADER: usize = 8 + 4 + 1 + 4 + 4;
+
+/// Why a memory file could not be saved or loaded. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum MemoryError {
+    /// Reading or writing failed.
+    #[error("{}: {error}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the OS said.
+        error: std::io::Error,
+    },
+    /// Not a procedural-memory file.
+    #[error("{}: not a marta procedural-memory file (bad magic bytes)", path.display())]
+    BadMagic {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Written by another format version.
+    #[error("{}: format version {found}, but this build reads version {FORMAT_VERSION}", path.display())]
+    WrongVersion {
+        /// The file.
+        path: PathBuf,
+        /// The version in the file.
+        found: u32,
+    },
+    /// The file ends early.
+    #[error("{}: truncated ({len} bytes, expected {expected})", path.display())]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Its length.
+        len: usize,
+        /// The length its header implies.
+        expected: usize,
+    },
+    /// The checksum does not match.
+    #[error("{}: corrupt (checksum mismatch)", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file's stage or action count cannot be used in the requested stage.
+    #[error("{}: {reason}", path.display())]
+    WrongStage {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Q-rows addressed by state. Lookup is a direct index over all 2^16 states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProceduralMemory {
+    stage: u8,
+    actions: usize,
+    /// Row index of each state, or `NO_ROW`.
+    index: Vec<u32>,
+    /// States in creation order.
+    states: Vec<u16>,
+    /// Q-values, `actions` per row.
+    values: Vec<f32>,
+}
+
+impl ProceduralMemory {
+    /// An empty memory for `stage` with `actions` values per row.
+    pub fn new(stage: u8, actions: usize) -> Self {
+        Self {
+            stage,
+            actions,
+            index: vec![NO_ROW; 1 << 16],
+            states: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// The stage it was last trained in.
+    pub fn stage(&self) -> u8 {
+        self.stage
+    }
+
+    /// Values per row.
+    pub fn actions(&self) -> usize {
+        self.actions
+    }
+
+    /// Number of rows (states seen).
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// No row yet.
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+
+    /// The states, in creation order.
+    pub fn states(&self) -> &[u16] {
+        &self.states
+    }
+
+    /// The row of a state, if seen.
+    pub fn row(&self, state: u16) -> Option<&[f32]> {
+        let i = self.index[state as usize];
+        (i != NO_ROW)
+            .then(|| &self.values[i as usize * self.actions..(i as usize + 1) * self.actions])
+    }
+
+    /// The row of a state, mutable, if seen.
+    pub fn row_mut(&mut self, state: u16) -> Option<&mut [f32]> {
+        let i = self.index[state as usize];
+        let n = self.actions;
+        (i != NO_ROW).then(move || &mut self.values[i as usize * n..(i as usize + 1) * n])
+    }
+
+    /// Recall: the row of `state`, creating it with values uniform in `[0, init_max)`
+    /// from `rng` if the state is new. Returns whether a row was created.
+    pub fn recall_or_create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
+        if self.index[state as usize] != NO_ROW {
+            return false;
+        }
+        self.index[state as usize] = self.states.len() as u32;
+        self.states.push(state);
+        for _ in 0..self.actions {
+            let v = if init_max > 0.0 {
+                rng.random_range(0.0..init_max)
+            } else {
+                0.0
+            };
+            self.values.push(v);
+        }
+        true
+    }
+
+    /// Moves the memory to a later stage, growing every row to `actions` values; the
+    /// new actions start at 0 and the old values are kept.
+    pub fn grow(&mut self, stage: u8, actions: usize) {
+        self.stage = stage;
+        if actions <= self.actions {
+            return;
+        }
+        let old = self.actions;
+        let mut values = Vec::with_capacity(self.states.len() * actions);
+        for row in self.values.chunks_exact(old) {
+            values.extend_from_slice(row);
+            values.extend(std::iter::repeat_n(0.0, actions - old));
+        }
+        self.values = values;
+        self.actions = actions;
+    }
+
+    /// The file bytes (see the module docs).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(HEADER + self.states.len() * (2 + 4 * self.actions) + 4);
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.push(self.stage);
+        b.extend_from_slice(&(self.actions as u32).to_le_bytes());
+        b.extend_from_slice(&(self.states.len() as u32).to_le_bytes());
+        for (k, s) in self.states.iter().enumerate() {
+            b.extend_from_slice(&s.to_le_bytes());
+            for v in &self.values[k * self.actions..(k + 1) * self.actions] {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        let crc = crc32fast::hash(&b);
+        b.extend_from_slice(&crc.to_le_bytes());
+        b
+    }
+
+    /// Parses file bytes; `path` only labels the errors.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, MemoryError> {
+        let p = || path.to_path_buf();
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return Err(MemoryError::BadMagic { path: p() });
+        }
+        if bytes.len() < HEADER + 4 {
+            return Err(MemoryError::Truncated {
+                path: p(),
+                len: bytes.len(),
+                expected: HEADER + 4,
+            });
+        }
+        let u32_at =
+            |i: usize| u32::from_le_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+        let version = u32_at(8);
+        if version != FORMAT_VERSION {
+            return Err(MemoryError::WrongVersion {
+                path: p(),
+                found: version,
+            });
+        }
+        let stage = bytes[12];
+        let actions = u32_at(13) as usize;
+        let rows = u32_at(17) as usize;
+        if !(1..=3).contains(&stage) || !(actions == 10 || actions == 17) {
+            return Err(MemoryError::WrongStage {
+                path: p(),
+                reason: format!(
+                    "stage {stage} with {actions} actions per row is not a marta stage"
+                ),
+            });
+        }
+        let expected = HEADER + rows * (2 + 4 * actions) + 4;
+        if bytes.len() != expected {
+            return Err(MemoryError::Truncated {
+                path: p(),
+                len: bytes.len(),
+                expected,
+            });
+        }
+        let body = &bytes[..expected - 4];
+        if crc32fast::hash(body) != u32_at(expected - 4) {
+            return Err(MemoryError::Corrupt { path: p() });
+        }
+        let mut m = Self::new(stage, actions);
+        let mut i = HEADER;
+        for k in 0..rows {
+            let s = u16::from_le_bytes([bytes[i], bytes[i + 1]]);
+            i += 2;
+            if m.index[s as usize] != NO_ROW {
+                return Err(MemoryError::Corrupt { path: p() });
+            }
+            m.index[s as usize] = k as u32;
+            m.states.push(s);
+            for _ in 0..actions {
+                m.values.push(f32::from_le_bytes([
+                    bytes[i],
+                    bytes[i + 1],
+                    bytes[i + 2],
+                    bytes[i + 3],
+                ]));
+                i += 4;
+            }
+        }
+        Ok(m)
+    }
+
+    /// Writes the memory atomically: a temporary file beside `path`, synced, then
+    /// renamed over it. A failed save leaves any existing file untouched.
+    pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
+        let io = |error| MemoryError::Io {
+            path: path.to_path_buf(),
+            error,
+        };
+        let tmp = temp_path(path);
+        let result = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(&self.to_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        result.map_err(io)
+    }
+
+    /// Reads a memory file as it is.
+    pub fn load(path: &Path) -> Result<Self, MemoryError> {
+        let bytes = std::fs::read(path).map_err(|error| MemoryError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        Self::from_bytes(&bytes, path)
+    }
+
+    /// Reads a memory file for use in `stage`: a file from the same or an earlier stage
+    /// is accepted, and grown from 10 to 17 actions when it enters stage 3.
+    pub fn load_for_stage(path: &Path, stage: u8) -> Result<Self, MemoryError> {
+        let mut m = Self::load(path)?;
+        if m.stage > stage {
+            return Err(MemoryError::WrongStage {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "trained in stage {}, cannot be used in the earlier stage {stage}",
+                    m.stage
+                ),
+            });
+        }
+        m.grow(stage, crate::actions::count(stage));
+        Ok(m)
+    }
+}
+
+/// The temporary file a save writes before renaming.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}

@@ -1,0 +1,87 @@
+//! The reward function and the episode's end, each term reported on its own.
+
+use crate::actions::{self, ActionGroup, ActionId};
+use crate::state::Region;
+
+/// The reward of one step, term by term.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RewardTerms {
+    /// +1: this step created a new procedural-memory row.
+    pub new_row: f32,
+    /// +1: the actuator was held on or directed to the attention winner.
+    pub actuator: f32,
+    /// +1 (stage 3): the winner lies where the active top-down map is ≥ 0.5.
+    pub top_down: f32,
+    /// −10: a fall, a joint limit or too long without salience ended the episode.
+    pub penalty: f32,
+}
+
+impl RewardTerms {
+    /// The sum of the terms.
+    pub fn total(&self) -> f32 {
+        self.new_row + self.actuator + self.top_down + self.penalty
+    }
+}
+
+/// Why an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EpisodeEnd {
+    /// Marta fell (camera below 0.35 m or torso tilt above 45°).
+    Fell,
+    /// An action would have driven a joint beyond its limit.
+    JointLimit,
+    /// No salience for too many steps in a row.
+    NoSalience,
+    /// The step limit (500) was reached; not a failure.
+    MaxSteps,
+}
+
+impl EpisodeEnd {
+    /// A failure: penalised, and terminal for learning.
+    pub fn is_failure(self) -> bool {
+        !matches!(self, EpisodeEnd::MaxSteps)
+    }
+
+    /// A short name for logs and metrics.
+    pub fn name(self) -> &'static str {
+        match self {
+            EpisodeEnd::Fell => "fell",
+            EpisodeEnd::JointLimit => "joint-limit",
+            EpisodeEnd::NoSalience => "no-salience",
+            EpisodeEnd::MaxSteps => "max-steps",
+        }
+    }
+}
+
+/// The motor rule: the winner is in the centre after the action, or the action moved
+/// the head toward the side where the winner was. `yaw` > 0 turns left (toward columns
+/// 0–7); `pitch` > 0 looks down (toward rows 8–15).
+pub fn motor_on_winner(before: Option<usize>, after: Option<usize>, yaw: f32, pitch: f32) -> bool {
+    if after.is_some_and(|w| Region::Centre.contains(w)) {
+        return true;
+    }
+    let Some(w) = before else { return false };
+    let (row, col) = (w / 16, w % 16);
+    let yaw_toward = (yaw > 0.0 && col < 8) || (yaw < 0.0 && col >= 8);
+    let pitch_toward = (pitch > 0.0 && row >= 8) || (pitch < 0.0 && row < 8);
+    yaw_toward || pitch_toward
+}
+
+/// The actuator term for `action`: the motor rule for motor and attentional actions,
+/// the fovea rule (its region holds the winner after the action) for virtual ones.
+pub fn actuator_on_winner(
+    action: ActionId,
+    before: Option<usize>,
+    after: Option<usize>,
+    yaw: f32,
+    pitch: f32,
+    fovea: Region,
+) -> bool {
+    match actions::group(action) {
+        Some(ActionGroup::Motor | ActionGroup::Attentional) => {
+            motor_on_winner(before, after, yaw, pitch)
+        }
+        Some(ActionGroup::Virtual) => after.is_some_and(|w| fovea.contains(w)),
+        Some(ActionGroup::TopDown) | None => false,
+    }
+}

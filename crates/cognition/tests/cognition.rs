@@ -1,0 +1,604 @@
+//! Hand-computed checks of SPEC §4: state encoding, Q updates, the ε schedule,
+//! curiosity, every reward term, the episode's end, the action sets and the memory file.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_cognition::actions::{self, ActionGroup};
+use marta_cognition::decision::{self, Choice};
+use marta_cognition::learning::q_update;
+use marta_cognition::memory::{self, MemoryError, ProceduralMemory};
+use marta_cognition::reward::{actuator_on_winner, motor_on_winner};
+use marta_cognition::state::{Region, encode};
+use marta_cognition::*;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+#[test]
+fn state_encoding_by_hand() {
+    let mut l = [0.0f32; 256];
+    // 4×4 block (0, 0) holds a max of 0.9, block (1, 2) 0.6, block (3, 3) 0.2; the rest 0.1.
+    for v in l.iter_mut() {
+        *v = 0.1;
+    }
+    l[3] = 0.9; // row 0, col 3: block 0
+    l[5 * 16 + 9] = 0.6; // row 5 → block row 1, col 9 → block col 2: block 6
+    l[15 * 16 + 15] = 0.2; // block 15
+    // Min-max: (v − 0.1) / 0.8 → block 0: 1.0, block 6: 0.625, block 15: 0.125, rest 0.
+    assert_eq!(encode(&l), (1 << 0) | (1 << 6));
+    // Exactly 0.5 after normalisation is not above the threshold.
+    let mut l = [0.0f32; 256];
+    l[0] = 1.0;
+    l[255] = 0.5;
+    assert_eq!(encode(&l), 1);
+    // A flat map is state 0.
+    assert_eq!(encode(&[0.3; 256]), 0);
+}
+
+#[test]
+fn q_update_by_hand() {
+    // Non-terminal: 0.5 + 0.9 (1 + 0.99·2 − 0.5) = 0.5 + 0.9·2.48 = 2.732.
+    let mut q = 0.5;
+    let v = q_update(&mut q, 1.0, Some(&[0.3, 2.0, -1.0]), 0.9, 0.99);
+    assert!((v - 2.732).abs() < 1e-6 && q == v);
+    // Terminal: no bootstrap: 0.5 + 0.9 (−10 − 0.5) = −8.95.
+    let mut q = 0.5;
+    q_update(&mut q, -10.0, None, 0.9, 0.99);
+    assert!((q + 8.95).abs() < 1e-6);
+}
+
+#[test]
+fn epsilon_schedule_first_middle_last() {
+    assert_eq!(decision::epsilon(1, 200, 0.95, 0.0), 0.95);
+    assert!((decision::epsilon(100, 200, 0.95, 0.0) - 0.95 * (1.0 - 99.0 / 199.0)).abs() < 1e-6);
+    assert!((decision::epsilon(101, 201, 0.95, 0.0) - 0.475).abs() < 1e-6);
+    assert_eq!(decision::epsilon(200, 200, 0.95, 0.0), 0.0);
+}
+
+#[test]
+fn curiosity_activation_is_rounded_up_to_steps_of_0_2() {
+    assert_eq!(decision::curiosity(10, 10), 1.0);
+    assert_eq!(decision::curiosity(9, 10), 1.0);
+    assert_eq!(decision::curiosity(8, 10), 0.8);
+    assert_eq!(decision::curiosity(7, 10), 0.8);
+    assert_eq!(decision::curiosity(1, 10), 0.2);
+    assert_eq!(decision::curiosity(0, 10), 0.0);
+    assert_eq!(decision::curiosity(4, 17), 0.4); // 0.235 → 0.4
+    assert_eq!(decision::curiosity(17, 17), 1.0);
+}
+
+#[test]
+fn curiosity_only_ever_picks_untried_actions() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let row = [0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let tried = 0b10_0110_0011u32; // actions 0, 1, 5, 6, 9
+    let mut curious = 0;
+    for _ in 0..2000 {
+        let (a, choice) = decision::decide(&row, 0.0, tried, true, &mut rng);
+        match choice {
+            Choice::Curious => {
+                curious += 1;
+                assert_eq!(tried & (1 << a), 0, "curiosity picked tried action {a}");
+            }
+            Choice::Exploit => assert_eq!(a, 1),
+            Choice::Explore => panic!("ε is 0"),
+        }
+    }
+    // 5 of 10 untried: activation 0.6.
+    assert!((1080..1320).contains(&curious), "{curious} of 2000");
+    // Nothing untried: curiosity never fires.
+    for _ in 0..100 {
+        assert_eq!(
+            decision::decide(&row, 0.0, (1 << 10) - 1, true, &mut rng).1,
+            Choice::Exploit
+        );
+    }
+}
+
+#[test]
+fn greedy_ties_go_to_the_lowest_index() {
+    assert_eq!(decision::greedy(&[1.0, 3.0, 3.0, 2.0]), 1);
+}
+
+#[test]
+fn action_ids_and_groups_per_stage() {
+    assert_eq!(
+        actions::ids(1).collect::<Vec<_>>(),
+        (1..=10).collect::<Vec<_>>()
+    );
+    assert_eq!(actions::ids(2).count(), 10);
+    assert_eq!(
+        actions::ids(3).collect::<Vec<_>>(),
+        (1..=17).collect::<Vec<_>>()
+    );
+    for id in 1..=5 {
+        assert_eq!(actions::group(id), Some(ActionGroup::Motor));
+    }
+    for id in 6..=10 {
+        assert_eq!(actions::group(id), Some(ActionGroup::Virtual));
+    }
+    for id in 11..=14 {
+        assert_eq!(actions::group(id), Some(ActionGroup::Attentional));
+    }
+    for id in 15..=17 {
+        assert_eq!(actions::group(id), Some(ActionGroup::TopDown));
+    }
+    assert_eq!(actions::group(0), None);
+    assert_eq!(actions::group(18), None);
+}
+
+#[test]
+fn fovea_regions_match_the_state_grid() {
+    assert_eq!(Region::TopLeft.state_cells(), [0, 1, 4, 5]);
+    assert_eq!(Region::Centre.state_cells(), [5, 6, 9, 10]);
+    // A 16×16 cell is in a region exactly when its 4×4 state cell is.
+    for r in Region::ALL {
+        for cell in 0..256 {
+            let k = (cell / 16 / 4) * 4 + (cell % 16) / 4;
+            assert_eq!(
+                r.contains(cell),
+                r.state_cells().contains(&k),
+                "{r:?} {cell}"
+            );
+        }
+    }
+}
+
+const LEFT_TOP: usize = 2 * 16 + 2; // quadrant 0, outside the centre
+const RIGHT_BOTTOM: usize = 14 * 16 + 13;
+const CENTRE: usize = 8 * 16 + 8;
+
+#[test]
+fn motor_reward_triggers_and_non_triggers() {
+    // The winner in the centre after the action.
+    assert!(motor_on_winner(None, Some(CENTRE), 0.0, 0.0));
+    // A yaw step toward the winner's half (left is positive yaw).
+    assert!(motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), 0.1, 0.0));
+    assert!(!motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), -0.1, 0.0));
+    assert!(motor_on_winner(Some(RIGHT_BOTTOM), None, -0.1, 0.0));
+    // A pitch step toward it (up is negative pitch).
+    assert!(motor_on_winner(Some(LEFT_TOP), None, 0.0, -0.1));
+    assert!(motor_on_winner(Some(RIGHT_BOTTOM), None, 0.0, 0.1));
+    assert!(!motor_on_winner(Some(RIGHT_BOTTOM), None, 0.0, -0.1));
+    // Staying still off-centre earns nothing; with no winner nothing either.
+    assert!(!motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), 0.0, 0.0));
+    assert!(!motor_on_winner(None, None, 0.1, 0.1));
+}
+
+#[test]
+fn virtual_reward_triggers_and_non_triggers() {
+    assert!(actuator_on_winner(
+        6,
+        None,
+        Some(LEFT_TOP),
+        0.0,
+        0.0,
+        Region::TopLeft
+    ));
+    assert!(!actuator_on_winner(
+        6,
+        None,
+        Some(RIGHT_BOTTOM),
+        0.0,
+        0.0,
+        Region::TopLeft
+    ));
+    assert!(actuator_on_winner(
+        10,
+        None,
+        Some(CENTRE),
+        0.0,
+        0.0,
+        Region::Centre
+    ));
+    assert!(!actuator_on_winner(
+        9,
+        None,
+        None,
+        0.0,
+        0.0,
+        Region::BottomRight
+    ));
+    // Top-down actions have no actuator rule.
+    assert!(!actuator_on_winner(
+        15,
+        Some(CENTRE),
+        Some(CENTRE),
+        0.0,
+        0.0,
+        Region::Centre
+    ));
+}
+
+/// A salience map with one hot cell (or none).
+fn salience(cell: Option<usize>) -> [f32; 256] {
+    let mut l = [0.0; 256];
+    if let Some(c) = cell {
+        l[c] = 0.8;
+    }
+    l
+}
+
+fn winner(cell: usize) -> WinnerInfo {
+    WinnerInfo {
+        cell,
+        top_down: false,
+        color: [200.0, 10.0, 10.0],
+        depth: 1.2,
+        moving: true,
+    }
+}
+
+fn obs(l: &[f32; 256], cell: Option<usize>) -> Observation<'_> {
+    Observation {
+        salience: l,
+        winner: cell.map(winner),
+        top_down_at_winner: None,
+        fell: false,
+        limit_exceeded: false,
+    }
+}
+
+fn cognition(stage: u8, cfg: CognitionConfig) -> Cognition {
+    let mut c = Cognition::new(
+        &cfg,
+        stage,
+        ProceduralMemory::new(stage, actions::count(stage)),
+        Mode::Train,
+    )
+    .unwrap();
+    c.begin_episode(1, 10, 42);
+    c
+}
+
+/// A memory whose greedy action in `state` is `action`.
+fn forcing(stage: u8, state: u16, action: u8) -> ProceduralMemory {
+    let mut m = ProceduralMemory::new(stage, actions::count(stage));
+    m.recall_or_create(state, 0.0, &mut StdRng::seed_from_u64(0));
+    m.row_mut(state).unwrap()[action as usize - 1] = 1.0;
+    m
+}
+
+fn forced(stage: u8, state: u16, action: u8, cfg: CognitionConfig) -> Cognition {
+    let cfg = CognitionConfig {
+        epsilon_start: 0.0,
+        epsilon_end: 0.0,
+        ..cfg
+    };
+    let mut c = Cognition::new(&cfg, stage, forcing(stage, state, action), Mode::Train).unwrap();
+    c.begin_episode(1, 10, 1);
+    c
+}
+
+#[test]
+fn new_row_reward_triggers_on_a_new_state_only() {
+    let mut c = cognition(1, CognitionConfig::default());
+    let a = salience(Some(LEFT_TOP));
+    let b = salience(Some(RIGHT_BOTTOM));
+    assert!(c.step(&obs(&a, Some(LEFT_TOP))).new_row);
+    let r = c.step(&obs(&b, Some(RIGHT_BOTTOM))).clone();
+    assert!(r.new_row);
+    assert_eq!(r.reward.new_row, 1.0);
+    let r = c.step(&obs(&a, Some(LEFT_TOP))).clone();
+    assert!(!r.new_row);
+    assert_eq!(r.reward.new_row, 0.0);
+    assert_eq!(c.memory().len(), 2);
+}
+
+#[test]
+fn actuator_reward_is_credited_to_the_previous_action() {
+    // State of a left-top winner; force action 3 (yaw +step, toward the left).
+    let l = salience(Some(LEFT_TOP));
+    let s = encode(&l);
+    let mut c = forced(1, s, 3, CognitionConfig::default());
+    let first = c.step(&obs(&l, Some(LEFT_TOP))).clone();
+    assert_eq!(first.command.unwrap().action, 3);
+    assert_eq!(first.command.unwrap().yaw_delta, 0.1);
+    let second = c.step(&obs(&l, Some(LEFT_TOP))).clone();
+    assert_eq!(second.reward.actuator, 1.0);
+    // Action 2 (yaw −step, away) earns nothing.
+    let mut c = forced(1, s, 2, CognitionConfig::default());
+    c.step(&obs(&l, Some(LEFT_TOP)));
+    assert_eq!(c.step(&obs(&l, Some(LEFT_TOP))).reward.actuator, 0.0);
+}
+
+#[test]
+fn top_down_reward_needs_an_emphasis_and_a_map_value_of_0_5() {
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        volition: true,
+        ..Default::default()
+    };
+    let mut c = forced(3, s, 15, cfg.clone());
+    let cmd = c.step(&obs(&l, Some(CENTRE))).command.unwrap();
+    assert_eq!(cmd.emphasis, Some(Emphasis::Color));
+    let hit = Observation {
+        top_down_at_winner: Some(0.5),
+        ..obs(&l, Some(CENTRE))
+    };
+    assert_eq!(c.step(&hit).reward.top_down, 1.0);
+    let miss = Observation {
+        top_down_at_winner: Some(0.25),
+        ..obs(&l, Some(CENTRE))
+    };
+    assert_eq!(c.step(&miss).reward.top_down, 0.0);
+    // Without an emphasis there is no top-down reward.
+    let mut c = forced(3, s, 1, cfg);
+    c.step(&obs(&l, Some(CENTRE)));
+    assert_eq!(c.step(&hit).reward.top_down, 0.0);
+}
+
+#[test]
+fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
+    let l = salience(Some(CENTRE));
+    let none = salience(None);
+    for (name, make) in [
+        (
+            "fell",
+            Box::new(|o: Observation<'static>| Observation { fell: true, ..o })
+                as Box<dyn Fn(Observation<'static>) -> Observation<'static>>,
+        ),
+        (
+            "limit",
+            Box::new(|o: Observation<'static>| Observation {
+                limit_exceeded: true,
+                ..o
+            }),
+        ),
+    ] {
+        let l: &'static [f32; 256] = Box::leak(Box::new(l));
+        let mut c = cognition(1, CognitionConfig::default());
+        c.step(&obs(l, Some(CENTRE)));
+        let r = c.step(&make(obs(l, Some(CENTRE)))).clone();
+        assert_eq!(r.reward.penalty, -10.0, "{name}");
+        assert!(r.end.is_some_and(EpisodeEnd::is_failure), "{name}");
+        assert!(r.command.is_none() && c.ended());
+    }
+    // Five steps in a row without salience; four do not end it.
+    let mut c = cognition(1, CognitionConfig::default());
+    c.step(&obs(&l, Some(CENTRE)));
+    for _ in 0..4 {
+        let r = c.step(&obs(&none, None)).clone();
+        assert!(r.end.is_none() && r.reward.penalty == 0.0);
+    }
+    let r = c.step(&obs(&none, None)).clone();
+    assert_eq!(r.end, Some(EpisodeEnd::NoSalience));
+    assert_eq!(r.reward.penalty, -10.0);
+    // Salience in between resets the count.
+    let mut c = cognition(1, CognitionConfig::default());
+    for k in 0..20 {
+        let r = if k % 4 == 3 {
+            c.step(&obs(&l, Some(CENTRE))).clone()
+        } else {
+            c.step(&obs(&none, None)).clone()
+        };
+        assert!(r.end.is_none(), "step {k}");
+    }
+}
+
+#[test]
+fn episode_ends_after_max_steps_without_penalty() {
+    let l = salience(Some(CENTRE));
+    let mut c = cognition(
+        1,
+        CognitionConfig {
+            max_steps: 500,
+            ..Default::default()
+        },
+    );
+    for t in 0..500 {
+        assert!(c.step(&obs(&l, Some(CENTRE))).command.is_some(), "step {t}");
+    }
+    let r = c.step(&obs(&l, Some(CENTRE))).clone();
+    assert_eq!(r.end, Some(EpisodeEnd::MaxSteps));
+    assert_eq!(r.reward.penalty, 0.0);
+}
+
+#[test]
+fn terminal_steps_do_not_bootstrap() {
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        alpha: 1.0,
+        ..Default::default()
+    };
+    let mut c = forced(1, s, 1, cfg);
+    c.step(&obs(&l, Some(CENTRE)));
+    c.step(&Observation {
+        fell: true,
+        ..obs(&l, Some(CENTRE))
+    });
+    // Q(s, stay) = penalty + actuator (winner in the centre) with no γ·max term.
+    assert_eq!(c.memory().row(s).unwrap()[0], -10.0 + 1.0);
+}
+
+#[test]
+fn attentional_actions_move_toward_the_winner_and_the_fovea() {
+    let l = salience(Some(RIGHT_BOTTOM));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        volition: true,
+        neck_step: 0.05,
+        ..Default::default()
+    };
+    for (action, yaw, pitch) in [
+        (11, -0.05, 0.0),
+        (12, 0.0, 0.05),
+        (13, 0.0, 0.0),
+        (14, 0.0, 0.0),
+    ] {
+        let mut c = forced(3, s, action, cfg.clone());
+        let cmd = c.step(&obs(&l, Some(RIGHT_BOTTOM))).command.unwrap();
+        assert_eq!(
+            (cmd.yaw_delta, cmd.pitch_delta),
+            (yaw, pitch),
+            "action {action}"
+        );
+        // Volition takes the winner's region and depth as goals.
+        assert_eq!(cmd.goals.region, Region::BottomRight);
+        assert_eq!(cmd.goals.distance, 1.2);
+        assert_eq!(cmd.goals.color, [200.0, 10.0, 10.0]);
+    }
+}
+
+#[test]
+fn growth_from_10_to_17_actions_keeps_the_old_values() {
+    let mut m = ProceduralMemory::new(2, 10);
+    let mut rng = StdRng::seed_from_u64(5);
+    for s in [3u16, 77, 4000] {
+        m.recall_or_create(s, 0.01, &mut rng);
+    }
+    m.row_mut(77).unwrap()[9] = 4.5;
+    let before = m.clone();
+    m.grow(3, 17);
+    assert_eq!(m.actions(), 17);
+    for s in [3u16, 77, 4000] {
+        assert_eq!(&m.row(s).unwrap()[..10], before.row(s).unwrap());
+        assert!(m.row(s).unwrap()[10..].iter().all(|&v| v == 0.0));
+    }
+    assert_eq!(m.states(), before.states());
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("marta-mem-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sample_memory() -> ProceduralMemory {
+    let mut m = ProceduralMemory::new(1, 10);
+    let mut rng = StdRng::seed_from_u64(9);
+    for s in [0u16, 65535, 12, 999] {
+        m.recall_or_create(s, 0.01, &mut rng);
+    }
+    m.row_mut(12).unwrap()[3] = -7.25;
+    m
+}
+
+#[test]
+fn save_then_load_gives_bit_identical_memory() {
+    let d = temp("roundtrip");
+    let p = d.join("stage1.qmem");
+    let m = sample_memory();
+    m.save(&p).unwrap();
+    let back = ProceduralMemory::load(&p).unwrap();
+    assert_eq!(back.to_bytes(), m.to_bytes());
+    assert_eq!(back, m);
+    // Into stage 3 it grows; into stage 2 it stays at 10.
+    assert_eq!(
+        ProceduralMemory::load_for_stage(&p, 3).unwrap().actions(),
+        17
+    );
+    assert_eq!(
+        ProceduralMemory::load_for_stage(&p, 2).unwrap().actions(),
+        10
+    );
+}
+
+#[test]
+fn bad_files_get_clear_errors_naming_the_file() {
+    let d = temp("bad");
+    let good = sample_memory().to_bytes();
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("truncated", good[..good.len() - 9].to_vec()),
+        ("empty", Vec::new()),
+        ("magic", b"NOTMARTA and more bytes here".to_vec()),
+        ("version", {
+            let mut b = good.clone();
+            b[8] = 2;
+            b
+        }),
+        ("corrupt", {
+            let mut b = good.clone();
+            b[30] ^= 0xFF;
+            b
+        }),
+    ];
+    for (name, bytes) in cases {
+        let p = d.join(format!("{name}.qmem"));
+        std::fs::write(&p, bytes).unwrap();
+        let err = ProceduralMemory::load(&p).unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains(p.to_str().unwrap()), "{name}: {msg}");
+        match (name, &err) {
+            ("truncated", MemoryError::Truncated { .. })
+            | ("empty" | "magic", MemoryError::BadMagic { .. })
+            | ("version", MemoryError::WrongVersion { found: 2, .. })
+            | ("corrupt", MemoryError::Corrupt { .. }) => {}
+            _ => panic!("{name}: unexpected {err:?}"),
+        }
+    }
+    // A stage-3 memory cannot go back to stage 2.
+    let mut m = sample_memory();
+    m.grow(3, 17);
+    let p = d.join("s3.qmem");
+    m.save(&p).unwrap();
+    let err = ProceduralMemory::load_for_stage(&p, 2).unwrap_err();
+    assert!(matches!(err, MemoryError::WrongStage { .. }) && err.to_string().contains("s3.qmem"));
+    let missing = ProceduralMemory::load(&d.join("missing.qmem")).unwrap_err();
+    assert!(missing.to_string().contains("missing.qmem"));
+}
+
+#[test]
+fn a_failed_save_never_overwrites_the_good_file() {
+    let d = temp("failsave");
+    let p = d.join("good.qmem");
+    let good = sample_memory();
+    good.save(&p).unwrap();
+    // Make the temporary file impossible to create: a folder stands in its place.
+    std::fs::create_dir_all(memory::temp_path(&p)).unwrap();
+    let mut newer = good.clone();
+    newer.row_mut(0).unwrap()[0] = 99.0;
+    assert!(newer.save(&p).is_err());
+    assert_eq!(ProceduralMemory::load(&p).unwrap(), good);
+}
+
+#[test]
+fn cognition_is_deterministic_for_a_seed() {
+    let run = |seed| {
+        let cfg = CognitionConfig {
+            curiosity: true,
+            ..Default::default()
+        };
+        let mut c = Cognition::new(&cfg, 2, ProceduralMemory::new(2, 10), Mode::Train).unwrap();
+        let mut trace = Vec::new();
+        for ep in 1..=3 {
+            c.begin_episode(ep, 3, episode_seed(seed, 2, ep));
+            for k in 0..60usize {
+                let cell = (k * 37) % 256;
+                let l = salience(Some(cell));
+                let r = c.step(&obs(&l, Some(cell)));
+                trace.push((
+                    r.state,
+                    r.command.map(|c| c.action),
+                    r.reward.total().to_bits(),
+                ));
+                if c.ended() {
+                    break;
+                }
+            }
+        }
+        (trace, c.into_memory().to_bytes())
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7).0, run(8).0);
+}
+
+#[test]
+fn test_mode_is_greedy_and_does_not_learn() {
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let m = forcing(1, s, 4);
+    let mut c = Cognition::new(&CognitionConfig::default(), 1, m.clone(), Mode::Test).unwrap();
+    c.begin_episode(1, 200, 3);
+    for _ in 0..20 {
+        let r = c.step(&obs(&l, Some(CENTRE))).clone();
+        assert_eq!(r.epsilon, 0.0);
+        assert_eq!(r.command.unwrap().action, 4);
+    }
+    // An unseen state is not added in test mode.
+    let other = salience(Some(LEFT_TOP));
+    assert!(c.step(&obs(&other, Some(LEFT_TOP))).new_row);
+    assert_eq!(c.into_memory(), m);
+}
