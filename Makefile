@@ -6,9 +6,9 @@ CARGO ?= cargo
 # The Vulkan test path runs on lavapipe; GL (llvmpipe) needs nothing installed.
 APT_PACKAGES := libvulkan1 mesa-vulkan-drivers
 
-.PHONY: test deps rust-test lint bench release
+.PHONY: test deps rust-test py-deps py-test lint bench release
 
-test: deps rust-test
+test: deps rust-test py-test
 
 deps:
 	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -28,6 +28,20 @@ rust-test:
 	else \
 	  $(CARGO) test --workspace --exclude marta-py --release --no-fail-fast; \
 	fi
+
+PYTHON ?= python3
+WHEELS := $(CURDIR)/target/wheels
+
+py-deps:
+	@$(PYTHON) -c "import numpy, pytest" 2>/dev/null || $(PYTHON) -m pip install -q numpy pytest
+	@command -v maturin >/dev/null || $(PYTHON) -m pip install -q maturin
+
+# Builds the wheel with maturin, installs it, and runs pytest from outside the tree.
+py-test: py-deps
+	rm -rf $(WHEELS)
+	cd crates/py && maturin build --release -o $(WHEELS)
+	$(PYTHON) -m pip install -q --force-reinstall --no-deps $(WHEELS)/marta-*.whl
+	cd /tmp && $(PYTHON) -m pytest -q $(CURDIR)/crates/py/tests
 
 lint:
 	$(CARGO) fmt --all -- --check

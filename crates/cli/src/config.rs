@@ -1,6 +1,8 @@
 //! Stage configuration files: one TOML file per stage, read through serde with unknown
 //! keys rejected and every value range-checked. Errors name the file and the key.
 
+use marta_attention::AttentionConfig;
+use marta_cognition::CognitionConfig;
 use marta_sim::config::{
     CameraConfig, InvalidValue, PhysicsConfig, RenderConfig, SimConfig, WorldConfig,
 };
@@ -50,6 +52,10 @@ pub struct StageConfig {
     pub camera: CameraConfig,
     /// Renderer backend.
     pub render: RenderConfig,
+    /// The attentional system (SPEC §3).
+    pub attention: AttentionConfig,
+    /// The cognitive system (SPEC §4).
+    pub cognition: CognitionConfig,
 }
 
 impl Default for StageConfig {
@@ -61,6 +67,8 @@ impl Default for StageConfig {
             physics: sim.physics,
             camera: sim.camera,
             render: sim.render,
+            attention: AttentionConfig::default(),
+            cognition: CognitionConfig::default(),
         }
     }
 }
@@ -84,7 +92,13 @@ impl StageConfig {
                 format!("{} must be 1, 2 or 3", self.stage),
             ));
         }
-        self.sim().validate()
+        self.sim().validate()?;
+        self.attention
+            .validate()
+            .map_err(|e| InvalidValue::new(e.key, e.reason))?;
+        self.cognition
+            .validate()
+            .map_err(|e| InvalidValue::new(e.key, e.reason))
     }
 
     /// Parses and validates TOML text; `path` only labels the errors.

@@ -1,6 +1,7 @@
 //! The `marta` command line as a library: configuration files, pictures, and the
 //! commands themselves, so that tests and the Python module can call them.
 
+pub mod attention_view;
 pub mod bench;
 pub mod config;
 pub mod render;
@@ -15,6 +16,7 @@ pub struct InputError(pub String);
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|e| {
         e.is::<config::ConfigError>()
+            || e.is::<marta_attention::ConfigError>()
             || e.is::<InputError>()
             || matches!(
                 e.downcast_ref::<marta_sim::RenderError>(),

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use marta_cli::config::StageConfig;
-use marta_cli::{bench, exit_code, render};
+use marta_cli::{attention_view, bench, exit_code, render};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,6 +32,20 @@ enum Command {
         seed: u64,
         /// Agent steps to run before the picture (the overview shows the Pioneer's path).
         #[arg(long, default_value_t = 150)]
+        steps: u32,
+    },
+    /// Run attention on rendered frames and write PNGs of every map of the last step.
+    Attention {
+        /// Stage configuration file, e.g. configs/stage3.toml.
+        config: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/attention")]
+        out: PathBuf,
+        /// Episode seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Steps of world and attention before the picture.
+        #[arg(long, default_value_t = 30)]
         steps: u32,
     },
     /// Print benchmark figures.
@@ -78,6 +92,12 @@ fn run(cli: Cli) -> Result<()> {
             let r = render::run(&cfg, &out, seed, steps)?;
             println!("rendered with {} backend:", r.backend);
             for f in r.files {
+                println!("  {}", f.display());
+            }
+        }
+        Command::Attention { config, out, seed, steps } => {
+            let cfg = StageConfig::load(&config)?;
+            for f in attention_view::run(&cfg, &out, seed, steps)? {
                 println!("  {}", f.display());
             }
         }

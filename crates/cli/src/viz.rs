@@ -184,3 +184,78 @@ pub fn draw_overview(path: &Path, o: &Overview<'_>, size: u32) -> Result<()> {
     }
     write_png(path, size, size, &buf, 1)
 }
+
+/// A 16×16 map in viridis, values scaled by 1/`max`, as 16×16 RGB bytes.
+pub fn map_rgb(map: &[f32; 256], max: f32) -> Vec<u8> {
+    map.iter()
+        .flat_map(|&v| {
+            let c = ViridisRGB::get_color((v / max).clamp(0.0, 1.0));
+            [c.0, c.1, c.2]
+        })
+        .collect()
+}
+
+/// Nearest-neighbour resize of an RGB image to `side`×`side`.
+pub fn resize(rgb: &[u8], width: u32, height: u32, side: u32) -> Vec<u8> {
+    let mut out = Vec::with_capacity((side * side * 3) as usize);
+    for y in 0..side {
+        for x in 0..side {
+            let (sx, sy) = (x * width / side, y * height / side);
+            let i = ((sy * width + sx) * 3) as usize;
+            out.extend_from_slice(&rgb[i..i + 3]);
+        }
+    }
+    out
+}
+
+/// Draws a `thickness`-pixel rectangle outline of 16×16 cell `cell` on a square image.
+pub fn outline_cell(rgb: &mut [u8], side: u32, cell: usize, color: [u8; 3], thickness: u32) {
+    let k = side / 16;
+    let (r0, c0) = ((cell / 16) as u32 * k, (cell % 16) as u32 * k);
+    for y in r0..r0 + k {
+        for x in c0..c0 + k {
+            let edge = y < r0 + thickness || y >= r0 + k - thickness || x < c0 + thickness || x >= c0 + k - thickness;
+            if edge {
+                let i = ((y * side + x) * 3) as usize;
+                rgb[i..i + 3].copy_from_slice(&color);
+            }
+        }
+    }
+}
+
+/// The camera image with the salience map blended over it (red, by salience).
+pub fn salience_overlay(frame_rgb: &[u8], side: u32, salience: &[f32; 256]) -> Vec<u8> {
+    let (_, hi) = salience.iter().fold((0.0f32, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let mut out = frame_rgb.to_vec();
+    let k = side / 16;
+    for y in 0..side {
+        for x in 0..side {
+            let cell = ((y / k) * 16 + x / k) as usize;
+            let a = if hi > 0.0 { 0.7 * salience[cell] / hi } else { 0.0 };
+            let i = ((y * side + x) * 3) as usize;
+            let heat = [255.0, 40.0, 0.0];
+            for c in 0..3 {
+                out[i + c] = (f32::from(out[i + c]) * (1.0 - a) + heat[c] * a) as u8;
+            }
+        }
+    }
+    out
+}
+
+/// Tiles square RGB images of side `side` into a grid `cols` wide, with a gap.
+pub fn tile(images: &[Vec<u8>], side: u32, cols: u32) -> (u32, u32, Vec<u8>) {
+    let gap = 6;
+    let rows = (images.len() as u32).div_ceil(cols);
+    let (w, h) = (cols * side + (cols + 1) * gap, rows * side + (rows + 1) * gap);
+    let mut out = vec![255u8; (w * h * 3) as usize];
+    for (k, img) in images.iter().enumerate() {
+        let (tx, ty) = (k as u32 % cols, k as u32 / cols);
+        let (x0, y0) = (gap + tx * (side + gap), gap + ty * (side + gap));
+        for y in 0..side {
+            let dst = (((y0 + y) * w + x0) * 3) as usize;
+            let src = (y * side * 3) as usize;
+            out[dst..dst + (side * 3) as usize].copy_from_slice(&img[src..src + (side * 3) as usize]);
+        }
+    }
+    (w, h, out)
+}

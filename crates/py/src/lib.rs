@@ -1,1 +1,133 @@
-//! placeholder
+//! Python bindings (`import marta`): render Marta's camera view and run the attention
+//! pipeline on numpy arrays.
+
+use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Region, TopDown};
+use marta_cli::config::StageConfig;
+use marta_sim::{JointTargets, Renderer, World};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::Path;
+
+/// The 16×16 map as a (16, 16) float32 array.
+fn map16<'py>(py: Python<'py>, m: &[f32; 256]) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_slice(py, m).reshape([16, 16])?.into_any())
+}
+
+/// Renders the camera view of a stage configuration after `steps` agent steps with the
+/// head held at its start pose. Returns a dict with `rgb` (H, W, 3) uint8, `depth`
+/// (H, W) float32 metres (inf where nothing is hit), `ids` (H, W) uint16 and `backend`.
+#[pyfunction]
+#[pyo3(signature = (config, seed = 1, steps = 0))]
+fn render<'py>(py: Python<'py>, config: &str, seed: u64, steps: u32) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = StageConfig::load(Path::new(config)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let sim = cfg.sim();
+    let mut world = World::new(&sim, seed);
+    let hold = JointTargets { yaw: world.info().yaw, pitch: world.info().pitch };
+    for _ in 0..steps {
+        world.step(hold);
+    }
+    let mut renderer = Renderer::new(&sim.camera, &sim.render).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let mut scene = Vec::new();
+    world.scene(&mut scene);
+    let f = renderer
+        .render(&scene, &world.info().camera)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let (h, w) = (f.height as usize, f.width as usize);
+    let d = PyDict::new(py);
+    d.set_item("rgb", PyArray1::from_slice(py, &f.rgb).reshape([h, w, 3])?)?;
+    d.set_item("depth", PyArray1::from_slice(py, &f.depth).reshape([h, w])?)?;
+    d.set_item("ids", PyArray1::from_slice(py, &f.ids).reshape([h, w])?)?;
+    d.set_item("backend", renderer.backend_name())?;
+    Ok(d)
+}
+
+fn parse_emphasis(s: Option<&str>) -> PyResult<Option<TopDown>> {
+    match s {
+        None => Ok(None),
+        Some("color" | "colour") => Ok(Some(TopDown::Color)),
+        Some("distance") => Ok(Some(TopDown::Distance)),
+        Some("region") => Ok(Some(TopDown::Region)),
+        Some(other) => Err(PyValueError::new_err(format!(
+            "emphasis `{other}` is not one of color, distance, region"
+        ))),
+    }
+}
+
+fn parse_region(s: &str) -> PyResult<Region> {
+    match s {
+        "top-left" => Ok(Region::TopLeft),
+        "top-right" => Ok(Region::TopRight),
+        "bottom-left" => Ok(Region::BottomLeft),
+        "bottom-right" => Ok(Region::BottomRight),
+        "centre" | "center" => Ok(Region::Centre),
+        other => Err(PyValueError::new_err(format!(
+            "region `{other}` is not one of top-left, top-right, bottom-left, bottom-right, centre"
+        ))),
+    }
+}
+
+/// One attention step (SPEC §3, default parameters, no earlier winners) on an
+/// (H, W, 3) uint8 image and an (H, W) float32 depth map, H and W multiples of 16.
+/// Returns a dict with `bottom_up` (4, 16, 16: F_R, F_G, F_B, F_D), `top_down`,
+/// `combined`, `attentional`, `salience` (16, 16 each), `winner` (cell index or
+/// None) and `winner_top_down`.
+#[pyfunction]
+#[pyo3(signature = (rgb, depth, emphasis = None, goal_color = (217.0, 20.0, 15.0), goal_distance = 1.5, goal_region = "centre"))]
+fn attention<'py>(
+    py: Python<'py>,
+    rgb: PyReadonlyArray3<'py, u8>,
+    depth: PyReadonlyArray2<'py, f32>,
+    emphasis: Option<&str>,
+    goal_color: (f32, f32, f32),
+    goal_distance: f32,
+    goal_region: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let shape = rgb.shape();
+    if shape[2] != 3 || depth.shape() != [shape[0], shape[1]] {
+        return Err(PyValueError::new_err(format!(
+            "rgb must be (H, W, 3) and depth (H, W); got {:?} and {:?}",
+            shape,
+            depth.shape()
+        )));
+    }
+    let (h, w) = (shape[0] as u32, shape[1] as u32);
+    let rgb_s = rgb.as_slice().map_err(|e| PyValueError::new_err(format!("rgb: {e}")))?;
+    let depth_s = depth.as_slice().map_err(|e| PyValueError::new_err(format!("depth: {e}")))?;
+    let control = AttentionControl {
+        emphasis: parse_emphasis(emphasis)?,
+        goal_color: [goal_color.0, goal_color.1, goal_color.2],
+        goal_distance,
+        goal_region: parse_region(goal_region)?,
+    };
+    let mut a = Attention::new(&AttentionConfig::default()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let out = a
+        .step(FrameView { width: w, height: h, rgb: rgb_s, depth: depth_s }, &control)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let d = PyDict::new(py);
+    let bu: Vec<f32> = out.bottom_up.iter().flat_map(|m| m.0).collect();
+    d.set_item("bottom_up", PyArray1::from_vec(py, bu).reshape([4, 16, 16])?)?;
+    d.set_item("top_down", map16(py, &out.top_down_map.0)?)?;
+    d.set_item("combined", map16(py, &out.combined.0)?)?;
+    d.set_item("attentional", map16(py, &out.attentional.0)?)?;
+    d.set_item("salience", map16(py, &out.salience.0)?)?;
+    d.set_item("winner", out.winner.map(|w| w.cell))?;
+    d.set_item("winner_top_down", out.winner.is_some_and(|w| w.top_down))?;
+    Ok(d)
+}
+
+/// The marta version.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+/// The `marta` Python module.
+#[pymodule]
+fn marta(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(attention, m)?)?;
+    Ok(())
+}
