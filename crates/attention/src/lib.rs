@@ -6,6 +6,7 @@
 //! A pure library: it needs only an `rgb8` buffer and an `f32` depth buffer of any
 //! resolution divisible by 16. [`Attention::step`] allocates nothing.
 
+pub mod codelet;
 pub mod config;
 pub mod map;
 
@@ -261,6 +262,16 @@ impl Attention {
     /// The last step's output.
     pub fn output(&self) -> &Output {
         &self.out
+    }
+
+    /// Mean colour (0–255) of every 16×16 block of the last frame.
+    pub fn block_rgb(&self) -> &[[f32; 3]; CELLS] {
+        &self.pooled.rgb
+    }
+
+    /// Mean proximity max(0, d_max − d) of every block of the last frame.
+    pub fn block_proximity(&self) -> &[f32; CELLS] {
+        &self.pooled.proximity
     }
 
     /// One attention step on `frame` under `control`.

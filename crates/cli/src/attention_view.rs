@@ -26,14 +26,27 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
     let m = &sim.world.marta;
     for k in 0..steps.max(1) {
         let phase = k as f32 / steps.max(1) as f32 * std::f32::consts::TAU;
-        world.step(JointTargets { yaw: 0.4 * m.yaw_limits[1] * phase.sin(), pitch: m.start_pitch });
+        world.step(JointTargets {
+            yaw: 0.4 * m.yaw_limits[1] * phase.sin(),
+            pitch: m.start_pitch,
+        });
         world.scene(&mut scene);
         let f = renderer.render(&scene, &world.info().camera)?;
-        let view = FrameView { width: f.width, height: f.height, rgb: &f.rgb, depth: &f.depth };
+        let view = FrameView {
+            width: f.width,
+            height: f.height,
+            rgb: &f.rgb,
+            depth: &f.depth,
+        };
         attention.step(view, &control)?;
     }
     let frame = renderer.frame().clone();
-    let view = FrameView { width: frame.width, height: frame.height, rgb: &frame.rgb, depth: &frame.depth };
+    let view = FrameView {
+        width: frame.width,
+        height: frame.height,
+        rgb: &frame.rgb,
+        depth: &frame.depth,
+    };
     let output = attention.output().clone();
     // The top-down maps of the same frame, each on its own (they do not depend on IOR).
     let goals = AttentionControl {
@@ -45,7 +58,13 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
     let mut top_down = Vec::new();
     for td in [TopDown::Color, TopDown::Distance, TopDown::Region] {
         let mut a = Attention::new(&cfg.attention)?;
-        let o = a.step(view, &AttentionControl { emphasis: Some(td), ..goals })?;
+        let o = a.step(
+            view,
+            &AttentionControl {
+                emphasis: Some(td),
+                ..goals
+            },
+        )?;
         top_down.push(o.top_down_map);
     }
 
@@ -66,7 +85,10 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
         ("f_color", big(&top_down[0].0, 1.0)),
         ("f_dist", big(&top_down[1].0, 1.0)),
         ("f_reg", big(&top_down[2].0, 1.0)),
-        ("combined", big(&output.combined.0, output.combined.min_max().1.max(1e-6))),
+        (
+            "combined",
+            big(&output.combined.0, output.combined.min_max().1.max(1e-6)),
+        ),
         ("attentional", big(&output.attentional.0, 2.0)),
         ("salience", salience),
         ("salience_overlay", overlay),
@@ -83,7 +105,13 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
     viz::write_png(&p, w, h, &panel, 1)?;
     files.push(p);
     match output.winner {
-        Some(w) => tracing::info!(cell = w.cell, row = w.row(), col = w.col(), salience = w.salience, "winner"),
+        Some(w) => tracing::info!(
+            cell = w.cell,
+            row = w.row(),
+            col = w.col(),
+            salience = w.salience,
+            "winner"
+        ),
         None => tracing::info!("no salience"),
     }
     Ok(files)

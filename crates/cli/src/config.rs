@@ -56,6 +56,27 @@ pub struct StageConfig {
     pub attention: AttentionConfig,
     /// The cognitive system (SPEC §4).
     pub cognition: CognitionConfig,
+    /// Episodes and seed of a training run.
+    pub training: TrainingConfig,
+}
+
+/// How a stage is trained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingConfig {
+    /// Episodes per stage (200 in the paper).
+    pub episodes: u32,
+    /// The run's seed; every random draw derives from it.
+    pub seed: u64,
+}
+
+impl Default for TrainingConfig {
+    fn default() -> Self {
+        Self {
+            episodes: 200,
+            seed: 1,
+        }
+    }
 }
 
 impl Default for StageConfig {
@@ -69,6 +90,7 @@ impl Default for StageConfig {
             render: sim.render,
             attention: AttentionConfig::default(),
             cognition: CognitionConfig::default(),
+            training: TrainingConfig::default(),
         }
     }
 }
@@ -90,6 +112,12 @@ impl StageConfig {
             return Err(InvalidValue::new(
                 "stage",
                 format!("{} must be 1, 2 or 3", self.stage),
+            ));
+        }
+        if self.training.episodes == 0 || self.training.episodes > 1_000_000 {
+            return Err(InvalidValue::new(
+                "training.episodes",
+                format!("{} must lie in 1..=1000000", self.training.episodes),
             ));
         }
         self.sim().validate()?;

@@ -5,6 +5,7 @@ pub mod attention_view;
 pub mod bench;
 pub mod config;
 pub mod render;
+pub mod train;
 pub mod viz;
 
 /// Bad input from the user (a path, a flag value): exit code 2.
@@ -18,6 +19,7 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         e.is::<config::ConfigError>()
             || e.is::<marta_attention::ConfigError>()
             || e.is::<InputError>()
+            || e.is::<marta_cognition::ConfigError>()
             || matches!(
                 e.downcast_ref::<marta_sim::RenderError>(),
                 Some(marta_sim::RenderError::BadBackendEnv(_))

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use marta_cli::config::StageConfig;
-use marta_cli::{attention_view, bench, exit_code, render};
+use marta_cli::{attention_view, bench, exit_code, render, train};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,6 +47,23 @@ enum Command {
         /// Steps of world and attention before the picture.
         #[arg(long, default_value_t = 30)]
         steps: u32,
+    },
+    /// Train one stage (lockstep, in one process).
+    Train {
+        /// Stage configuration file, e.g. configs/stage1.toml.
+        config: PathBuf,
+        /// Start from this procedural-memory file (a previous stage's) instead of scratch.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Override `training.seed`.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override `training.episodes`.
+        #[arg(long)]
+        episodes: Option<u32>,
+        /// Run folder.
+        #[arg(long, default_value = "runs/train")]
+        out: PathBuf,
     },
     /// Print benchmark figures.
     Bench {
@@ -95,11 +112,48 @@ fn run(cli: Cli) -> Result<()> {
                 println!("  {}", f.display());
             }
         }
-        Command::Attention { config, out, seed, steps } => {
+        Command::Attention {
+            config,
+            out,
+            seed,
+            steps,
+        } => {
             let cfg = StageConfig::load(&config)?;
             for f in attention_view::run(&cfg, &out, seed, steps)? {
                 println!("  {}", f.display());
             }
+        }
+        Command::Train {
+            config,
+            from,
+            seed,
+            episodes,
+            out,
+        } => {
+            let mut cfg = StageConfig::load(&config)?;
+            if let Some(s) = seed {
+                cfg.training.seed = s;
+            }
+            if let Some(e) = episodes {
+                cfg.training.episodes = e;
+            }
+            cfg.validate()
+                .map_err(|e| marta_cli::InputError(format!("{}: {e}", config.display())))?;
+            let o = train::run(&cfg, &out, from.as_deref())?;
+            let last: Vec<_> = o.episodes.iter().rev().take(20).collect();
+            let mean = |f: &dyn Fn(&&marta_runtime::EpisodeSummary) -> f64| {
+                last.iter().map(f).sum::<f64>() / last.len().max(1) as f64
+            };
+            println!(
+                "stage {}: {} episodes, last {} mean reward {:.1}, mean steps {:.1}; {:.0} steps/s; memory {}",
+                cfg.stage,
+                o.episodes.len(),
+                last.len(),
+                mean(&|s| f64::from(s.reward)),
+                mean(&|s| f64::from(s.steps)),
+                o.steps_per_second,
+                o.memory.display()
+            );
         }
         Command::Bench { what, batches } => {
             if matches!(what, BenchWhat::All | BenchWhat::Render) {

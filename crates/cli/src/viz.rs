@@ -214,7 +214,10 @@ pub fn outline_cell(rgb: &mut [u8], side: u32, cell: usize, color: [u8; 3], thic
     let (r0, c0) = ((cell / 16) as u32 * k, (cell % 16) as u32 * k);
     for y in r0..r0 + k {
         for x in c0..c0 + k {
-            let edge = y < r0 + thickness || y >= r0 + k - thickness || x < c0 + thickness || x >= c0 + k - thickness;
+            let edge = y < r0 + thickness
+                || y >= r0 + k - thickness
+                || x < c0 + thickness
+                || x >= c0 + k - thickness;
             if edge {
                 let i = ((y * side + x) * 3) as usize;
                 rgb[i..i + 3].copy_from_slice(&color);
@@ -225,13 +228,19 @@ pub fn outline_cell(rgb: &mut [u8], side: u32, cell: usize, color: [u8; 3], thic
 
 /// The camera image with the salience map blended over it (red, by salience).
 pub fn salience_overlay(frame_rgb: &[u8], side: u32, salience: &[f32; 256]) -> Vec<u8> {
-    let (_, hi) = salience.iter().fold((0.0f32, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (_, hi) = salience
+        .iter()
+        .fold((0.0f32, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let mut out = frame_rgb.to_vec();
     let k = side / 16;
     for y in 0..side {
         for x in 0..side {
             let cell = ((y / k) * 16 + x / k) as usize;
-            let a = if hi > 0.0 { 0.7 * salience[cell] / hi } else { 0.0 };
+            let a = if hi > 0.0 {
+                0.7 * salience[cell] / hi
+            } else {
+                0.0
+            };
             let i = ((y * side + x) * 3) as usize;
             let heat = [255.0, 40.0, 0.0];
             for c in 0..3 {
@@ -246,7 +255,10 @@ pub fn salience_overlay(frame_rgb: &[u8], side: u32, salience: &[f32; 256]) -> V
 pub fn tile(images: &[Vec<u8>], side: u32, cols: u32) -> (u32, u32, Vec<u8>) {
     let gap = 6;
     let rows = (images.len() as u32).div_ceil(cols);
-    let (w, h) = (cols * side + (cols + 1) * gap, rows * side + (rows + 1) * gap);
+    let (w, h) = (
+        cols * side + (cols + 1) * gap,
+        rows * side + (rows + 1) * gap,
+    );
     let mut out = vec![255u8; (w * h * 3) as usize];
     for (k, img) in images.iter().enumerate() {
         let (tx, ty) = (k as u32 % cols, k as u32 / cols);
@@ -254,7 +266,8 @@ pub fn tile(images: &[Vec<u8>], side: u32, cols: u32) -> (u32, u32, Vec<u8>) {
         for y in 0..side {
             let dst = (((y0 + y) * w + x0) * 3) as usize;
             let src = (y * side * 3) as usize;
-            out[dst..dst + (side * 3) as usize].copy_from_slice(&img[src..src + (side * 3) as usize]);
+            out[dst..dst + (side * 3) as usize]
+                .copy_from_slice(&img[src..src + (side * 3) as usize]);
         }
     }
     (w, h, out)

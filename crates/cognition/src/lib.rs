@@ -6,6 +6,7 @@
 //! flags ([`Observation`]) and emits an action with its effects ([`Command`]).
 
 pub mod actions;
+pub mod codelet;
 pub mod config;
 pub mod decision;
 pub mod learning;

@@ -20,15 +20,25 @@ fn map16<'py>(py: Python<'py>, m: &[f32; 256]) -> PyResult<Bound<'py, PyAny>> {
 /// (H, W) float32 metres (inf where nothing is hit), `ids` (H, W) uint16 and `backend`.
 #[pyfunction]
 #[pyo3(signature = (config, seed = 1, steps = 0))]
-fn render<'py>(py: Python<'py>, config: &str, seed: u64, steps: u32) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = StageConfig::load(Path::new(config)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+fn render<'py>(
+    py: Python<'py>,
+    config: &str,
+    seed: u64,
+    steps: u32,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg =
+        StageConfig::load(Path::new(config)).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let sim = cfg.sim();
     let mut world = World::new(&sim, seed);
-    let hold = JointTargets { yaw: world.info().yaw, pitch: world.info().pitch };
+    let hold = JointTargets {
+        yaw: world.info().yaw,
+        pitch: world.info().pitch,
+    };
     for _ in 0..steps {
         world.step(hold);
     }
-    let mut renderer = Renderer::new(&sim.camera, &sim.render).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let mut renderer = Renderer::new(&sim.camera, &sim.render)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let mut scene = Vec::new();
     world.scene(&mut scene);
     let f = renderer
@@ -93,21 +103,37 @@ fn attention<'py>(
         )));
     }
     let (h, w) = (shape[0] as u32, shape[1] as u32);
-    let rgb_s = rgb.as_slice().map_err(|e| PyValueError::new_err(format!("rgb: {e}")))?;
-    let depth_s = depth.as_slice().map_err(|e| PyValueError::new_err(format!("depth: {e}")))?;
+    let rgb_s = rgb
+        .as_slice()
+        .map_err(|e| PyValueError::new_err(format!("rgb: {e}")))?;
+    let depth_s = depth
+        .as_slice()
+        .map_err(|e| PyValueError::new_err(format!("depth: {e}")))?;
     let control = AttentionControl {
         emphasis: parse_emphasis(emphasis)?,
         goal_color: [goal_color.0, goal_color.1, goal_color.2],
         goal_distance,
         goal_region: parse_region(goal_region)?,
     };
-    let mut a = Attention::new(&AttentionConfig::default()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut a = Attention::new(&AttentionConfig::default())
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let out = a
-        .step(FrameView { width: w, height: h, rgb: rgb_s, depth: depth_s }, &control)
+        .step(
+            FrameView {
+                width: w,
+                height: h,
+                rgb: rgb_s,
+                depth: depth_s,
+            },
+            &control,
+        )
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let d = PyDict::new(py);
     let bu: Vec<f32> = out.bottom_up.iter().flat_map(|m| m.0).collect();
-    d.set_item("bottom_up", PyArray1::from_vec(py, bu).reshape([4, 16, 16])?)?;
+    d.set_item(
+        "bottom_up",
+        PyArray1::from_vec(py, bu).reshape([4, 16, 16])?,
+    )?;
     d.set_item("top_down", map16(py, &out.top_down_map.0)?)?;
     d.set_item("combined", map16(py, &out.combined.0)?)?;
     d.set_item("attentional", map16(py, &out.attentional.0)?)?;

@@ -4,6 +4,7 @@
 //! [`Renderer::render`] draws Marta's camera view of it into colour, linear depth and
 //! object-id buffers.
 
+pub mod codelet;
 pub mod config;
 pub mod render;
 pub mod scene;

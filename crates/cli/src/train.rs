@@ -1,0 +1,114 @@
+//! `marta train`: one stage, in lockstep with direct calls between the codelets.
+//! A run directory holds the resolved config, `metrics.csv` (one row per episode,
+//! appended and flushed as each episode ends) and the procedural memory.
+
+use crate::InputError;
+use crate::config::StageConfig;
+use crate::viz::write_atomic;
+use anyhow::{Context, Result};
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::{Cognition, Mode, actions};
+use marta_runtime::{EpisodeSummary, Lockstep};
+use marta_sim::codelet::SimCodelet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The header of `metrics.csv`.
+pub const METRICS_HEADER: &str =
+    "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,seconds";
+
+/// Names of the episode ends, by `StepLog::end` code.
+pub fn end_name(code: u32) -> &'static str {
+    match code {
+        1 => "fell",
+        2 => "joint-limit",
+        3 => "no-salience",
+        4 => "max-steps",
+        _ => "running",
+    }
+}
+
+/// What a training run produced.
+#[derive(Debug)]
+pub struct TrainOutcome {
+    /// Every episode.
+    pub episodes: Vec<EpisodeSummary>,
+    /// The memory file written.
+    pub memory: PathBuf,
+    /// Agent steps per second, wall clock.
+    pub steps_per_second: f64,
+}
+
+/// Trains `cfg`'s stage into `out`, starting from `from` (a memory file) or from
+/// scratch.
+pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOutcome> {
+    let stage = cfg.stage;
+    let memory = match from {
+        Some(p) => {
+            ProceduralMemory::load_for_stage(p, stage).map_err(|e| InputError(e.to_string()))?
+        }
+        None => ProceduralMemory::new(stage, actions::count(stage)),
+    };
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+    write_atomic(
+        &out.join("config.toml"),
+        toml::to_string_pretty(cfg)?.as_bytes(),
+    )?;
+    let sim = SimCodelet::new(&cfg.sim())?;
+    let attention = AttentionCodelet::new(&cfg.attention)?;
+    let cognition = Cognition::new(&cfg.cognition, stage, memory, Mode::Train)?;
+    let episodes = cfg.training.episodes;
+    let mut lockstep = Lockstep::new(
+        sim,
+        attention,
+        CognitionCodelet::new(cognition, episodes, cfg.training.seed),
+    );
+
+    let metrics_path = out.join("metrics.csv");
+    let mut metrics = std::fs::File::create(&metrics_path)
+        .with_context(|| format!("cannot create {}", metrics_path.display()))?;
+    writeln!(metrics, "{METRICS_HEADER}")?;
+    let started = Instant::now();
+    let mut summaries = Vec::with_capacity(episodes as usize);
+    let mut total_steps = 0u64;
+    for episode in 1..=episodes {
+        let t = Instant::now();
+        let seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
+        let s = lockstep.run_episode(episode, seed, |_, _, _| {})?;
+        total_steps += u64::from(s.steps);
+        let rows = lockstep.cognition.cognition().memory().len();
+        writeln!(
+            metrics,
+            "{stage},{},{},{},{},{:.4},{},{rows},{:.3}",
+            s.episode,
+            s.steps,
+            s.reward,
+            s.new_rows,
+            s.epsilon,
+            end_name(s.end),
+            t.elapsed().as_secs_f64()
+        )?;
+        metrics.flush()?;
+        tracing::info!(
+            stage,
+            episode,
+            steps = s.steps,
+            reward = s.reward,
+            end = end_name(s.end),
+            "episode"
+        );
+        summaries.push(s);
+    }
+    metrics.sync_all()?;
+    let memory_path = out.join(format!("stage{stage}.qmem"));
+    lockstep.cognition.cognition().memory().save(&memory_path)?;
+    Ok(TrainOutcome {
+        episodes: summaries,
+        memory: memory_path,
+        steps_per_second: total_steps as f64 / started.elapsed().as_secs_f64(),
+    })
+}

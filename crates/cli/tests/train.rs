@@ -1,0 +1,182 @@
+//! Training through the codelets in lockstep: determinism, the run folder, bad input.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_attention::codelet::AttentionCodelet;
+use marta_cli::config::StageConfig;
+use marta_cli::train;
+use marta_cognition::memory::ProceduralMemory;
+use marta_runtime::messages::{AttentionControl, Command, Frame, Message, Salience, command_kind};
+use marta_runtime::{Codelet, CodeletError, MessageError};
+use marta_sim::codelet::SimCodelet;
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marta-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn stage(n: u8, episodes: u32) -> StageConfig {
+    let mut c = StageConfig::load(&repo(&format!("configs/stage{n}.toml"))).unwrap();
+    c.training.episodes = episodes;
+    c
+}
+
+/// metrics.csv without the wall-clock column.
+fn metrics(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
+}
+
+#[test]
+fn a_repeated_run_gives_the_same_metrics_and_memory() {
+    let cfg = stage(1, 4);
+    let (a, b) = (temp("rep-a"), temp("rep-b"));
+    let oa = train::run(&cfg, &a, None).unwrap();
+    let ob = train::run(&cfg, &b, None).unwrap();
+    assert_eq!(oa.episodes, ob.episodes);
+    assert_eq!(metrics(&a), metrics(&b));
+    assert_eq!(metrics(&a).len(), 5);
+    assert_eq!(
+        std::fs::read(&oa.memory).unwrap(),
+        std::fs::read(&ob.memory).unwrap()
+    );
+    let m = ProceduralMemory::load(&oa.memory).unwrap();
+    assert!(m.len() > 5 && m.actions() == 10 && m.stage() == 1);
+    // Another seed gives another run.
+    let mut other = cfg.clone();
+    other.training.seed = 2;
+    let oc = train::run(&other, &temp("rep-c"), None).unwrap();
+    assert_ne!(oa.episodes, oc.episodes);
+}
+
+#[test]
+fn stage_3_starts_from_a_stage_2_memory_and_grows_it() {
+    let s2 = train::run(&stage(2, 2), &temp("s2"), None).unwrap();
+    let before = ProceduralMemory::load(&s2.memory).unwrap();
+    let mut cfg = stage(3, 1);
+    cfg.camera.width = 64; // keep the test quick
+    cfg.camera.height = 64;
+    let s3 = train::run(&cfg, &temp("s3"), Some(&s2.memory)).unwrap();
+    let after = ProceduralMemory::load(&s3.memory).unwrap();
+    assert_eq!(after.actions(), 17);
+    assert!(after.len() >= before.len());
+    assert!(before.states().iter().all(|s| after.row(*s).is_some()));
+}
+
+#[test]
+fn train_cli_writes_the_run_folder_and_rejects_bad_memory_files() {
+    let exe = env!("CARGO_BIN_EXE_marta");
+    let out = temp("cli");
+    let st = Process::new(exe)
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert!(out.join("config.toml").exists() && out.join("stage1.qmem").exists());
+    StageConfig::load(&out.join("config.toml")).unwrap();
+    // A missing --from file, and a stage-3 memory used in stage 1: exit 2, named.
+    let missing = Process::new(exe)
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--from",
+            "/nonexistent/m.qmem",
+            "--out",
+            temp("cli2").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/m.qmem"));
+    let mut m = ProceduralMemory::load(&out.join("stage1.qmem")).unwrap();
+    m.grow(3, 17);
+    let s3 = out.join("s3.qmem");
+    m.save(&s3).unwrap();
+    let wrong = Process::new(exe)
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--from",
+            s3.to_str().unwrap(),
+            "--out",
+            temp("cli3").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(wrong.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("s3.qmem"));
+}
+
+#[test]
+fn the_sim_codelet_resets_and_steps() {
+    let cfg = stage(1, 1).sim();
+    let mut sim = SimCodelet::new(&cfg).unwrap();
+    let mut cmd = Command::boxed();
+    cmd.stamp(1, 0);
+    cmd.kind = command_kind::RESET;
+    cmd.seed = 4;
+    let mut frame = Frame::boxed();
+    sim.process(&cmd, &mut frame).unwrap();
+    assert_eq!((frame.width, frame.height, frame.header.step), (64, 64, 0));
+    assert_eq!(frame.check(), Ok(()));
+    let yaw0 = frame.yaw;
+    cmd.kind = command_kind::STEP;
+    cmd.yaw_delta = 0.1;
+    sim.process(&cmd, &mut frame).unwrap();
+    assert_eq!(frame.header.step, 1);
+    assert!(
+        (frame.yaw - (yaw0 + 0.1)).abs() < 0.02,
+        "{} vs {}",
+        frame.yaw,
+        yaw0 + 0.1
+    );
+}
+
+#[test]
+fn a_message_with_the_wrong_version_is_rejected_by_the_codelet() {
+    let mut att = AttentionCodelet::new(&Default::default()).unwrap();
+    let mut frame = Frame::boxed();
+    frame.width = 64;
+    frame.height = 64;
+    frame.stamp(1, 0);
+    frame.header.version += 1;
+    let mut control = AttentionControl::boxed();
+    control.stamp(1, 0);
+    let mut out = Salience::boxed();
+    let err = att.process((&frame, &control), &mut out).unwrap_err();
+    assert!(
+        matches!(err, CodeletError::Message(MessageError::Version { .. })),
+        "{err}"
+    );
+    frame.stamp(1, 0);
+    control.header.size = 3;
+    let err = att.process((&frame, &control), &mut out).unwrap_err();
+    assert!(
+        matches!(err, CodeletError::Message(MessageError::Size { .. })),
+        "{err}"
+    );
+}

@@ -1,0 +1,47 @@
+//! The codelet interface: one `process(input, output)` per actor, as CST codelets read
+//! and write memory objects. Outputs are filled in place, so a transport can hand a
+//! codelet a loaned shared-memory sample.
+
+use crate::messages::MessageError;
+
+/// Why a codelet could not process its input.
+#[derive(Debug, thiserror::Error)]
+pub enum CodeletError {
+    /// A received message was not what this build expects.
+    #[error(transparent)]
+    Message(#[from] MessageError),
+    /// The codelet's own logic failed.
+    #[error("{codelet}: {reason}")]
+    Failed {
+        /// Which codelet.
+        codelet: &'static str,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+impl CodeletError {
+    /// A failure of `codelet` with a reason.
+    pub fn failed(codelet: &'static str, reason: impl ToString) -> Self {
+        Self::Failed {
+            codelet,
+            reason: reason.to_string(),
+        }
+    }
+}
+
+/// An actor: reads its inputs, writes its outputs.
+pub trait Codelet {
+    /// Name for logs and service names.
+    const NAME: &'static str;
+    /// What it reads (references to received messages).
+    type Input<'a>;
+    /// What it writes (mutable references to the messages it publishes).
+    type Output<'a>;
+    /// Handles one set of inputs.
+    fn process(
+        &mut self,
+        input: Self::Input<'_>,
+        output: Self::Output<'_>,
+    ) -> Result<(), CodeletError>;
+}
