@@ -91,11 +91,11 @@ impl Marta {
         });
 
         let torso_half = TORSO_HALF;
-        let torso = bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(Vec3::new(-0.05, 0.0, SEAT_TOP + torso_half.z))
-                .can_sleep(false),
-        );
+        let torso = bodies.insert(RigidBodyBuilder::dynamic().translation(Vec3::new(
+            -0.05,
+            0.0,
+            SEAT_TOP + torso_half.z,
+        )));
         // Torso, thighs, shins and arms, in the torso frame (its centre).
         let tz = -torso_half.z; // the seat top in the torso frame
         let shapes: [(Vec3, Vec3, [f32; 3]); 7] = [
