@@ -167,8 +167,9 @@ pub struct Attention {
     config: AttentionConfig,
     /// Excitation (+) or inhibition (−) by Δ; index Δ < forget.
     effect: Vec<f32>,
-    /// exp(−k²/2σ²) for k = 0..16, so the 2-D Gaussian is g[|dr|]·g[|dc|].
-    gauss: [f32; SIDE],
+    /// exp(−(i − 15)²/2σ²) for i = 0..31: the 2-D Gaussian is separable, and the 16
+    /// values around a cell are the contiguous slice starting at 15 − cell.
+    gauss: [f32; 2 * SIDE - 1],
     /// F_reg for each goal region.
     region_maps: [FeatureMap; 5],
     traces: VecDeque<Trace>,
@@ -200,9 +201,9 @@ impl Attention {
                 }
             })
             .collect();
-        let mut gauss = [0.0; SIDE];
-        for (k, g) in gauss.iter_mut().enumerate() {
-            let k = k as f32;
+        let mut gauss = [0.0; 2 * SIDE - 1];
+        for (i, g) in gauss.iter_mut().enumerate() {
+            let k = i as f32 - (SIDE - 1) as f32;
             *g = (-(k * k) / (2.0 * ior.sigma * ior.sigma)).exp();
         }
         let mut region_maps = [FeatureMap::default(); 5];
@@ -468,10 +469,12 @@ impl Attention {
                 continue;
             }
             let (tr_row, tr_col) = (tr.cell / SIDE, tr.cell % SIDE);
-            for row in 0..SIDE {
-                let g_row = e * self.gauss[row.abs_diff(tr_row)];
-                for col in 0..SIDE {
-                    m[row * SIDE + col] += g_row * self.gauss[col.abs_diff(tr_col)];
+            let rows = &self.gauss[SIDE - 1 - tr_row..2 * SIDE - 1 - tr_row];
+            let cols = &self.gauss[SIDE - 1 - tr_col..2 * SIDE - 1 - tr_col];
+            for (m_row, g) in m.chunks_exact_mut(SIDE).zip(rows) {
+                let g_row = e * g;
+                for (v, gc) in m_row.iter_mut().zip(cols) {
+                    *v += g_row * gc;
                 }
             }
         }
