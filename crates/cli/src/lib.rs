@@ -1,9 +1,11 @@
 //! The `marta` command line as a library: configuration files, pictures, and the
 //! commands themselves, so that tests and the Python module can call them.
 
+pub mod actors;
 pub mod attention_view;
 pub mod bench;
 pub mod config;
+pub mod launcher;
 pub mod render;
 pub mod train;
 pub mod viz;

@@ -2,8 +2,10 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use marta_cli::actors::{self, ActorArgs, ActorKind};
 use marta_cli::config::StageConfig;
-use marta_cli::{attention_view, bench, exit_code, render, train};
+use marta_cli::train::Transport;
+use marta_cli::{attention_view, bench, exit_code, launcher, render, train};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -64,6 +66,27 @@ enum Command {
         /// Run folder.
         #[arg(long, default_value = "runs/train")]
         out: PathBuf,
+        /// How the actors talk: direct calls, threads or processes over iceoryx2.
+        #[arg(long, value_enum, default_value = "inproc")]
+        transport: Transport,
+    },
+    /// Run one actor of a run (the launcher of `train --transport processes` starts these).
+    Actor {
+        /// Which actor.
+        #[arg(value_enum)]
+        kind: ActorKind,
+        /// The run id that names the services.
+        #[arg(long)]
+        run: String,
+        /// Stage configuration file.
+        #[arg(long)]
+        config: PathBuf,
+        /// Cognition: start from this procedural memory.
+        #[arg(long)]
+        memory: Option<PathBuf>,
+        /// Cognition: the checkpoint written at every episode end.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
     },
     /// Print benchmark figures.
     Bench {
@@ -123,12 +146,33 @@ fn run(cli: Cli) -> Result<()> {
                 println!("  {}", f.display());
             }
         }
+        Command::Actor {
+            kind,
+            run,
+            config,
+            memory,
+            checkpoint,
+        } => {
+            actors::check_run_id(&run)?;
+            let cfg = StageConfig::load(&config)?;
+            actors::run(
+                kind,
+                &ActorArgs {
+                    run,
+                    config: cfg,
+                    memory,
+                    checkpoint,
+                },
+                None,
+            )?;
+        }
         Command::Train {
             config,
             from,
             seed,
             episodes,
             out,
+            transport,
         } => {
             let mut cfg = StageConfig::load(&config)?;
             if let Some(s) = seed {
@@ -139,7 +183,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             cfg.validate()
                 .map_err(|e| marta_cli::InputError(format!("{}: {e}", config.display())))?;
-            let o = train::run(&cfg, &out, from.as_deref())?;
+            let o = match transport {
+                Transport::Inproc => train::run(&cfg, &out, from.as_deref())?,
+                t => launcher::run(&cfg, &out, from.as_deref(), t, None)?,
+            };
             let last: Vec<_> = o.episodes.iter().rev().take(20).collect();
             let mean = |f: &dyn Fn(&&marta_runtime::EpisodeSummary) -> f64| {
                 last.iter().map(f).sum::<f64>() / last.len().max(1) as f64

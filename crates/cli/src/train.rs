@@ -17,8 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The header of `metrics.csv`.
-pub const METRICS_HEADER: &str =
-    "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,seconds";
+pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total";
 
 /// Names of the episode ends, by `StepLog::end` code.
 pub fn end_name(code: u32) -> &'static str {
@@ -40,6 +39,8 @@ pub struct TrainOutcome {
     pub memory: PathBuf,
     /// Agent steps per second, wall clock.
     pub steps_per_second: f64,
+    /// Times the supervisor restarted the actors.
+    pub restarts: u32,
 }
 
 /// Trains `cfg`'s stage into `out`, starting from `from` (a memory file) or from
@@ -76,21 +77,19 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
     let mut summaries = Vec::with_capacity(episodes as usize);
     let mut total_steps = 0u64;
     for episode in 1..=episodes {
-        let t = Instant::now();
         let seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
         let s = lockstep.run_episode(episode, seed, |_, _, _| {})?;
         total_steps += u64::from(s.steps);
         let rows = lockstep.cognition.cognition().memory().len();
         writeln!(
             metrics,
-            "{stage},{},{},{},{},{:.4},{},{rows},{:.3}",
+            "{stage},{},{},{},{},{:.4},{},{rows}",
             s.episode,
             s.steps,
             s.reward,
             s.new_rows,
             s.epsilon,
-            end_name(s.end),
-            t.elapsed().as_secs_f64()
+            end_name(s.end)
         )?;
         metrics.flush()?;
         tracing::info!(
@@ -110,5 +109,17 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
         episodes: summaries,
         memory: memory_path,
         steps_per_second: total_steps as f64 / started.elapsed().as_secs_f64(),
+        restarts: 0,
     })
+}
+
+/// How the codelets talk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Transport {
+    /// Direct calls in one thread, no IPC.
+    Inproc,
+    /// One thread per actor, over iceoryx2.
+    Threads,
+    /// One OS process per actor, over iceoryx2, supervised.
+    Processes,
 }

@@ -30,12 +30,12 @@ fn stage(n: u8, episodes: u32) -> StageConfig {
     c
 }
 
-/// metrics.csv without the wall-clock column.
+/// The lines of metrics.csv.
 fn metrics(dir: &Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("metrics.csv"))
         .unwrap()
         .lines()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .map(String::from)
         .collect()
 }
 

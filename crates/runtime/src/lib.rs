@@ -11,3 +11,6 @@ pub use lockstep::{EpisodeSummary, Lockstep};
 pub use messages::{
     AttentionControl, Command, Frame, Header, Message, MessageError, Salience, StepLog,
 };
+
+#[cfg(feature = "ipc")]
+pub mod ipc;

@@ -58,6 +58,33 @@ pub struct EpisodeSummary {
     pub end: u32,
 }
 
+impl EpisodeSummary {
+    /// An empty summary of `episode`.
+    pub fn new(episode: u32) -> Self {
+        Self {
+            episode,
+            steps: 0,
+            reward: 0.0,
+            new_rows: 0,
+            epsilon: 0.0,
+            end: 0,
+        }
+    }
+
+    /// Accounts one step's log; returns whether the episode ended with it.
+    pub fn add(&mut self, log: &StepLog) -> bool {
+        self.reward += log.reward.iter().sum::<f32>();
+        self.new_rows += log.new_row;
+        self.epsilon = log.epsilon;
+        if log.end != 0 {
+            self.end = log.end;
+            return true;
+        }
+        self.steps += 1;
+        false
+    }
+}
+
 /// The three codelets and the messages between them, called directly.
 pub struct Lockstep<S, A, C> {
     /// The simulator codelet.

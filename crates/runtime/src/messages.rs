@@ -4,6 +4,8 @@
 //! receipt.
 
 use bytemuck::{Pod, Zeroable};
+#[cfg(feature = "ipc")]
+use iceoryx2::prelude::ZeroCopySend;
 
 /// The message layout version; bump it whenever a message changes.
 pub const MESSAGE_VERSION: u32 = 1;
@@ -42,6 +44,8 @@ pub enum MessageError {
 /// The first 16 bytes of every message.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Header"))]
 pub struct Header {
     /// [`MESSAGE_VERSION`] of the sender.
     pub version: u32,
@@ -123,6 +127,8 @@ pub mod frame_flags {
 /// `sim` → attention (and the recorder): what the camera saw and the world's state.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Frame"))]
 pub struct Frame {
     /// Header.
     pub header: Header,
@@ -175,6 +181,8 @@ pub mod salience_flags {
 /// attention → cognition (and the recorder): the maps and the winner.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Salience"))]
 pub struct Salience {
     /// Header.
     pub header: Header,
@@ -220,6 +228,8 @@ pub mod command_kind {
 /// cognition (or the launcher) → `sim`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Command"))]
 pub struct Command {
     /// Header.
     pub header: Header,
@@ -239,6 +249,8 @@ message!(Command, "marta::Command");
 /// cognition → attention: fovea, emphasis and goals.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::AttentionControl"))]
 pub struct AttentionControl {
     /// Header.
     pub header: Header,
@@ -260,6 +272,8 @@ message!(AttentionControl, "marta::AttentionControl");
 /// cognition → the recorder and the launcher: one step's learning record.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::StepLog"))]
 pub struct StepLog {
     /// Header.
     pub header: Header,
@@ -285,6 +299,21 @@ pub struct StepLog {
     pub q_values: [f32; MAX_ACTIONS],
 }
 message!(StepLog, "marta::StepLog");
+
+/// Actor → launcher: "my ports are up" (sent once, after every port is created).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Hello"))]
+pub struct Hello {
+    /// Header.
+    pub header: Header,
+    /// 0 sim, 1 attention, 2 cognition, 3 recorder.
+    pub actor: u32,
+    /// The actor's process id.
+    pub pid: u32,
+}
+message!(Hello, "marta::Hello");
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,296 @@
+//! The launcher of the iceoryx2 transports: starts the actors (processes or threads),
+//! waits until all are up, drives the episodes in lockstep and supervises. If an actor
+//! dies it kills the others, removes the dead nodes' files, restarts everything with
+//! cognition's checkpoint (written at every episode end), and reruns the interrupted
+//! episode. Every episode is seeded on its own, so the finished run is bit-identical to
+//! one that was never interrupted.
+
+use crate::actors::{self, ActorArgs, ActorKind};
+use crate::config::StageConfig;
+use crate::train::{METRICS_HEADER, TrainOutcome, Transport, end_name};
+use crate::viz::write_atomic;
+use anyhow::{Context, Result, bail};
+use marta_cognition::memory::ProceduralMemory;
+use marta_runtime::EpisodeSummary;
+use marta_runtime::ipc::{Buffering, Endpoint, IpcError, clean_dead_nodes};
+use marta_runtime::messages::{Command, Hello, Message, StepLog, command_kind};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Longest a step may take before the launcher checks on its actors.
+const POLL: Duration = Duration::from_millis(100);
+/// Longest the actors may take to start.
+const STARTUP: Duration = Duration::from_secs(60);
+
+enum Actors {
+    Processes(Vec<Child>),
+    Threads(Vec<std::thread::JoinHandle<Result<()>>>, Arc<AtomicBool>),
+}
+
+impl Actors {
+    /// Whether one of them has died.
+    fn any_dead(&mut self) -> bool {
+        match self {
+            Actors::Processes(children) => children
+                .iter_mut()
+                .any(|c| !matches!(c.try_wait(), Ok(None))),
+            Actors::Threads(handles, _) => handles.iter().any(|h| h.is_finished()),
+        }
+    }
+
+    /// Stops them all: SIGTERM and a grace period for processes, the stop flag for
+    /// threads; then SIGKILL for whatever is left.
+    fn stop(self) {
+        match self {
+            Actors::Processes(mut children) => {
+                for c in &children {
+                    terminate(c.id());
+                }
+                let deadline = Instant::now() + Duration::from_secs(5);
+                for c in &mut children {
+                    while matches!(c.try_wait(), Ok(None)) && Instant::now() < deadline {
+                        std::thread::sleep(Duration::from_millis(10));
+                    }
+                    let _ = c.kill();
+                    let _ = c.wait();
+                }
+            }
+            Actors::Threads(handles, flag) => {
+                flag.store(true, Ordering::SeqCst);
+                for h in handles {
+                    let _ = h.join();
+                }
+            }
+        }
+    }
+
+    /// Process ids, for tests that kill an actor.
+    fn pids(&self) -> Vec<u32> {
+        match self {
+            Actors::Processes(c) => c.iter().map(|c| c.id()).collect(),
+            Actors::Threads(..) => Vec::new(),
+        }
+    }
+}
+
+/// Sends SIGTERM (the actors' nodes turn it into a clean exit).
+fn terminate(pid: u32) {
+    let _ = std::process::Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status();
+}
+
+fn spawn(transport: Transport, args: &ActorArgs, config_file: &Path) -> Result<Actors> {
+    match transport {
+        Transport::Processes => {
+            let exe = std::env::current_exe().context("cannot find the marta executable")?;
+            let mut children = Vec::new();
+            for kind in ActorKind::ALL {
+                let mut c = std::process::Command::new(&exe);
+                c.args(["actor", kind.name(), "--run", &args.run, "--config"])
+                    .arg(config_file)
+                    .stdin(Stdio::null());
+                if kind == ActorKind::Cognition {
+                    if let Some(m) = &args.memory {
+                        c.arg("--memory").arg(m);
+                    }
+                    if let Some(p) = &args.checkpoint {
+                        c.arg("--checkpoint").arg(p);
+                    }
+                }
+                children.push(
+                    c.spawn()
+                        .with_context(|| format!("cannot start the {} actor", kind.name()))?,
+                );
+            }
+            Ok(Actors::Processes(children))
+        }
+        Transport::Threads => {
+            let flag = Arc::new(AtomicBool::new(false));
+            let mut handles = Vec::new();
+            for kind in ActorKind::ALL {
+                let (a, f) = (args.clone(), Arc::clone(&flag));
+                handles.push(
+                    std::thread::Builder::new()
+                        .name(kind.name().into())
+                        .stack_size(32 << 20)
+                        .spawn(move || actors::run(kind, &a, Some(&f)))?,
+                );
+            }
+            Ok(Actors::Threads(handles, flag))
+        }
+        Transport::Inproc => bail!("the inproc transport has no launcher"),
+    }
+}
+
+/// A hook for tests: called with the actors' pids after each episode starts.
+pub type EpisodeHook<'a> = &'a mut dyn FnMut(u32, &[u32]);
+
+/// Trains over iceoryx2; `hook` (tests) sees each episode's number and the actor pids.
+pub fn run(
+    cfg: &StageConfig,
+    out: &Path,
+    from: Option<&Path>,
+    transport: Transport,
+    mut hook: Option<EpisodeHook<'_>>,
+) -> Result<TrainOutcome> {
+    let stage = cfg.stage;
+    if let Some(p) = from {
+        // Fail early, with the file's name, before any actor starts.
+        ProceduralMemory::load_for_stage(p, stage).map_err(|e| crate::InputError(e.to_string()))?;
+    }
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+    let config_file = out.join("config.toml");
+    write_atomic(&config_file, toml::to_string_pretty(cfg)?.as_bytes())?;
+    let checkpoint = out.join("checkpoint.qmem");
+    let _ = std::fs::remove_file(&checkpoint);
+    let run_id = format!(
+        "r{}x{}",
+        std::process::id(),
+        Instant::now().elapsed().as_nanos() % 1000 + u128::from(rand_suffix())
+    );
+    let cleaned = clean_dead_nodes();
+    if cleaned > 0 {
+        tracing::info!(cleaned, "removed the files of dead iceoryx2 nodes");
+    }
+    let launcher = Endpoint::new(&run_id, "launcher")?;
+    let commands = launcher.outbox::<Command>()?;
+    let logs = launcher.inbox::<StepLog>(Buffering::Queue)?;
+    let hellos = launcher.inbox::<Hello>(Buffering::Queue)?;
+
+    let metrics_path = out.join("metrics.csv");
+    let mut metrics = std::fs::File::create(&metrics_path)
+        .with_context(|| format!("cannot create {}", metrics_path.display()))?;
+    writeln!(metrics, "{METRICS_HEADER}")?;
+
+    let episodes = cfg.training.episodes;
+    let mut summaries: Vec<EpisodeSummary> = Vec::with_capacity(episodes as usize);
+    let mut restarts = 0u32;
+    let started = Instant::now();
+    let mut total_steps = 0u64;
+    'restart: loop {
+        let memory: Option<PathBuf> = if checkpoint.exists() {
+            Some(checkpoint.clone())
+        } else {
+            from.map(Path::to_path_buf)
+        };
+        let args = ActorArgs {
+            run: run_id.clone(),
+            config: cfg.clone(),
+            memory,
+            checkpoint: Some(checkpoint.clone()),
+        };
+        let mut actors = spawn(transport, &args, &config_file)?;
+        // Wait for every actor's hello.
+        let mut up = [false; 4];
+        let deadline = Instant::now() + STARTUP;
+        while up.iter().any(|u| !u) {
+            if Instant::now() > deadline || actors.any_dead() {
+                actors.stop();
+                bail!("the actors did not all start (up: {up:?})");
+            }
+            if let Ok(h) = hellos.receive_timeout(&launcher, POLL, None) {
+                if let Some(u) = up.get_mut(h.actor as usize) {
+                    *u = true;
+                }
+            }
+        }
+        while logs.try_receive()?.is_some() {}
+        for episode in summaries.len() as u32 + 1..=episodes {
+            let mut reset = Command::boxed();
+            reset.kind = command_kind::RESET;
+            reset.seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
+            reset.stamp(episode, 0);
+            commands.send_copy(&reset)?;
+            if let Some(h) = hook.as_mut() {
+                h(episode, &actors.pids());
+            }
+            let mut summary = EpisodeSummary::new(episode);
+            loop {
+                match logs.receive_timeout(&launcher, POLL, None) {
+                    Ok(log) => {
+                        log.check()?;
+                        if log.header.episode != episode {
+                            continue;
+                        }
+                        if summary.add(&log) {
+                            break;
+                        }
+                    }
+                    Err(IpcError::Timeout { .. }) => {
+                        if actors.any_dead() {
+                            tracing::warn!(
+                                episode,
+                                "an actor died; restarting from the last checkpoint"
+                            );
+                            actors.stop();
+                            clean_dead_nodes();
+                            restarts += 1;
+                            if restarts > 20 {
+                                bail!("actors died {restarts} times; giving up");
+                            }
+                            continue 'restart;
+                        }
+                    }
+                    Err(e) => {
+                        actors.stop();
+                        return Err(e.into());
+                    }
+                }
+            }
+            total_steps += u64::from(summary.steps);
+            let rows = ProceduralMemory::load(&checkpoint)
+                .map(|m| m.len())
+                .unwrap_or(0);
+            writeln!(
+                metrics,
+                "{stage},{},{},{},{},{:.4},{},{rows}",
+                summary.episode,
+                summary.steps,
+                summary.reward,
+                summary.new_rows,
+                summary.epsilon,
+                end_name(summary.end)
+            )?;
+            metrics.flush()?;
+            tracing::info!(
+                stage,
+                episode,
+                steps = summary.steps,
+                reward = summary.reward,
+                "episode"
+            );
+            summaries.push(summary);
+        }
+        let mut stop = Command::boxed();
+        stop.kind = command_kind::SHUTDOWN;
+        stop.stamp(0, 0);
+        let _ = commands.send_copy(&stop);
+        actors.stop();
+        break;
+    }
+    metrics.sync_all()?;
+    let memory_path = out.join(format!("stage{stage}.qmem"));
+    ProceduralMemory::load(&checkpoint)?.save(&memory_path)?;
+    tracing::info!(restarts, "run finished");
+    Ok(TrainOutcome {
+        episodes: summaries,
+        memory: memory_path,
+        steps_per_second: total_steps as f64 / started.elapsed().as_secs_f64(),
+        restarts,
+    })
+}
+
+/// A little entropy for run ids, so parallel runs never share services.
+fn rand_suffix() -> u32 {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    t ^ std::process::id().rotate_left(16)
+}

@@ -1,0 +1,327 @@
+//! The iceoryx2 transport (feature `ipc`): one node per actor, one publish-subscribe
+//! service per message type, named after the run (`marta/<run>/<Message>`), so runs
+//! and tests never collide. Only this module knows about iceoryx2.
+
+use crate::messages::Message;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use std::time::{Duration, Instant};
+
+/// Why an iceoryx2 operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// The node could not be created.
+    #[error("cannot create the iceoryx2 node `{name}`: {reason}")]
+    Node {
+        /// Node name.
+        name: String,
+        /// What iceoryx2 said.
+        reason: String,
+    },
+    /// A service could not be opened or created.
+    #[error("cannot open the service `{service}`: {reason}")]
+    Service {
+        /// Service name.
+        service: String,
+        /// What iceoryx2 said.
+        reason: String,
+    },
+    /// A port could not be created.
+    #[error("cannot create a {port} on `{service}`: {reason}")]
+    Port {
+        /// `publisher` or `subscriber`.
+        port: &'static str,
+        /// Service name.
+        service: String,
+        /// What iceoryx2 said.
+        reason: String,
+    },
+    /// Sending failed.
+    #[error("cannot send on `{service}`: {reason}")]
+    Send {
+        /// Service name.
+        service: String,
+        /// What iceoryx2 said.
+        reason: String,
+    },
+    /// Receiving failed.
+    #[error("cannot receive on `{service}`: {reason}")]
+    Receive {
+        /// Service name.
+        service: String,
+        /// What iceoryx2 said.
+        reason: String,
+    },
+    /// Nothing arrived in time.
+    #[error("nothing arrived on `{service}` within {timeout:?}")]
+    Timeout {
+        /// Service name.
+        service: String,
+        /// How long it waited.
+        timeout: Duration,
+    },
+    /// The process was asked to stop (Ctrl-C or SIGTERM).
+    #[error("interrupted")]
+    Interrupted,
+}
+
+/// The service name of message `T` in run `run`.
+pub fn service_name<T: Message>(run: &str) -> String {
+    format!("marta/{run}/{}", T::NAME.trim_start_matches("marta::"))
+}
+
+/// Removes what dead nodes (a `kill -9`) left in `/dev/shm` and `/tmp/iceoryx2`.
+/// Returns how many dead nodes were cleaned.
+pub fn clean_dead_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(dead) = state
+            && dead.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+/// One actor's iceoryx2 node.
+pub struct Endpoint {
+    node: Node<ipc::Service>,
+    run: String,
+}
+
+/// How a subscriber's buffer behaves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Buffering {
+    /// Lockstep: keep every message (the receiver asks for them in order).
+    Queue,
+    /// Free-running: only the latest message matters.
+    Latest,
+}
+
+impl Endpoint {
+    /// Creates the node `name` of run `run`.
+    pub fn new(run: &str, name: &str) -> Result<Self, IpcError> {
+        // iceoryx2's own log: errors only, unless IOX2_LOG_LEVEL says otherwise.
+        set_log_level_from_env_or(LogLevel::Error);
+        let node_err = |reason: String| IpcError::Node {
+            name: name.to_string(),
+            reason,
+        };
+        let node_name = NodeName::new(&format!("marta-{run}-{name}"))
+            .map_err(|e| node_err(format!("{e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<ipc::Service>()
+            .map_err(|e| node_err(format!("{e:?}")))?;
+        Ok(Self {
+            node,
+            run: run.to_string(),
+        })
+    }
+
+    /// The run id.
+    pub fn run(&self) -> &str {
+        &self.run
+    }
+
+    fn service<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &self,
+    ) -> Result<
+        (
+            String,
+            iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        ),
+        IpcError,
+    > {
+        let name = service_name::<T>(&self.run);
+        let err = |reason: String| IpcError::Service {
+            service: name.clone(),
+            reason,
+        };
+        let sn = ServiceName::new(&name).map_err(|e| err(format!("{e:?}")))?;
+        let factory = self
+            .node
+            .service_builder(&sn)
+            .publish_subscribe::<T>()
+            .max_publishers(4)
+            .max_subscribers(4)
+            .max_nodes(8)
+            .history_size(0)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(|e| err(format!("{e:?}")))?;
+        Ok((name, factory))
+    }
+
+    /// A publisher of `T`.
+    pub fn outbox<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &self,
+    ) -> Result<Outbox<T>, IpcError> {
+        let (service, f) = self.service::<T>()?;
+        let publisher = f.publisher_builder().create().map_err(|e| IpcError::Port {
+            port: "publisher",
+            service: service.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        Ok(Outbox { publisher, service })
+    }
+
+    /// A subscriber of `T`.
+    pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &self,
+        buffering: Buffering,
+    ) -> Result<Inbox<T>, IpcError> {
+        let (service, f) = self.service::<T>()?;
+        let size = match buffering {
+            Buffering::Queue => 4,
+            Buffering::Latest => 1,
+        };
+        let subscriber = f
+            .subscriber_builder()
+            .buffer_size(size)
+            .create()
+            .map_err(|e| IpcError::Port {
+                port: "subscriber",
+                service: service.clone(),
+                reason: format!("{e:?}"),
+            })?;
+        Ok(Inbox {
+            subscriber,
+            service,
+            dropped: 0,
+        })
+    }
+
+    /// Sleeps for `d`, returning `Interrupted` on Ctrl-C or SIGTERM.
+    pub fn sleep(&self, d: Duration) -> Result<(), IpcError> {
+        self.node.wait(d).map_err(|_| IpcError::Interrupted)
+    }
+}
+
+/// A publisher that fills its messages in place in shared memory.
+pub struct Outbox<T: Message + ZeroCopySend + std::fmt::Debug> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    service: String,
+}
+
+impl<T: Message + ZeroCopySend + std::fmt::Debug> Outbox<T> {
+    /// Loans a sample, lets `fill` write it in place, and sends it.
+    pub fn send_with<E>(
+        &self,
+        fill: impl FnOnce(&mut T) -> Result<(), E>,
+    ) -> Result<Result<(), E>, IpcError> {
+        let send_err = |reason: String| IpcError::Send {
+            service: self.service.clone(),
+            reason,
+        };
+        let mut sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| send_err(format!("{e:?}")))?;
+        // SAFETY: `T: Pod`, so every bit pattern is a valid `T`, and the loaned chunk is
+        // mapped shared memory (bytes the OS zeroed at mapping or earlier samples wrote),
+        // so viewing it as a `T` reads no uninitialised memory. `fill` writes the fields
+        // that receivers read; the header is stamped by `fill` as well.
+        #[allow(unsafe_code)]
+        let sample = unsafe {
+            let r = fill(sample.payload_mut().assume_init_mut());
+            if let Err(e) = r {
+                return Ok(Err(e));
+            }
+            sample.assume_init()
+        };
+        sample.send().map_err(|e| send_err(format!("{e:?}")))?;
+        Ok(Ok(()))
+    }
+
+    /// Sends a copy of a (small) message.
+    pub fn send_copy(&self, value: &T) -> Result<(), IpcError> {
+        self.publisher
+            .send_copy(*value)
+            .map(|_| ())
+            .map_err(|e| IpcError::Send {
+                service: self.service.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+}
+
+/// A subscriber whose messages are checked for version and size on receipt.
+pub struct Inbox<T: Message + ZeroCopySend + std::fmt::Debug> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    service: String,
+    dropped: u64,
+}
+
+/// A received message, still in shared memory.
+pub type Received<T> = Sample<ipc::Service, T, ()>;
+
+impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
+    /// The next message, if one is there.
+    pub fn try_receive(&self) -> Result<Option<Received<T>>, IpcError> {
+        self.subscriber.receive().map_err(|e| IpcError::Receive {
+            service: self.service.clone(),
+            reason: format!("{e:?}"),
+        })
+    }
+
+    /// The newest message, dropping older ones (free-running: the latest wins).
+    pub fn latest(&mut self) -> Result<Option<Received<T>>, IpcError> {
+        let mut newest = None;
+        while let Some(s) = self.try_receive()? {
+            if newest.is_some() {
+                self.dropped += 1;
+            }
+            newest = Some(s);
+        }
+        Ok(newest)
+    }
+
+    /// Messages `latest` skipped.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    /// Waits for the next message, up to `timeout`: spins briefly, then yields, then
+    /// sleeps in growing steps, re-checking `receive` every time (a wake-up can be lost,
+    /// a re-check cannot).
+    /// `stop`, when set, ends the wait with `Interrupted` (threads have no signals).
+    pub fn receive_timeout(
+        &self,
+        endpoint: &Endpoint,
+        timeout: Duration,
+        stop: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Received<T>, IpcError> {
+        let start = Instant::now();
+        let mut round = 0u32;
+        loop {
+            if let Some(s) = self.try_receive()? {
+                return Ok(s);
+            }
+            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                return Err(IpcError::Interrupted);
+            }
+            if start.elapsed() >= timeout {
+                return Err(IpcError::Timeout {
+                    service: self.service.clone(),
+                    timeout,
+                });
+            }
+            round += 1;
+            if round < 64 {
+                std::hint::spin_loop();
+            } else if round < 256 {
+                std::thread::yield_now();
+            } else {
+                let micros = (10 * u64::from(round - 255)).min(500);
+                endpoint.sleep(Duration::from_micros(micros))?;
+            }
+        }
+    }
+}
