@@ -15,7 +15,7 @@ use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::{Cognition, Mode, actions};
 use marta_runtime::Codelet;
-use marta_runtime::ipc::{Buffering, Endpoint, IpcError};
+use marta_runtime::ipc::{Delivery, Endpoint, IpcError};
 use marta_runtime::messages::{
     AttentionControl, Command, Frame, Hello, Message, Salience, StepLog, command_kind,
 };
@@ -94,7 +94,7 @@ impl<T: Message> Zeroed for T {}
 
 /// Runs one actor until the launcher stops it. `stop` ends it from another thread.
 pub fn run(kind: ActorKind, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()> {
-    let endpoint = Endpoint::new(&args.run, kind.name())?;
+    let endpoint = Endpoint::new(&args.run, kind.name(), Delivery::Lossless)?;
     let outcome = match kind {
         ActorKind::Sim => sim(&endpoint, args, stop),
         ActorKind::Attention => attention(&endpoint, args, stop),
@@ -109,7 +109,7 @@ pub fn run(kind: ActorKind, args: &ActorArgs, stop: Option<&AtomicBool>) -> Resu
 
 fn sim(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()> {
     let mut codelet = SimCodelet::new(&args.config.sim())?;
-    let commands = ep.inbox::<Command>(Buffering::Queue)?;
+    let commands = ep.inbox::<Command>()?;
     let frames = ep.outbox::<Frame>()?;
     let _hello = hello(ep, ActorKind::Sim)?;
     loop {
@@ -123,8 +123,8 @@ fn sim(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()>
 
 fn attention(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()> {
     let mut codelet = AttentionCodelet::new(&args.config.attention)?;
-    let frames = ep.inbox::<Frame>(Buffering::Queue)?;
-    let controls = ep.inbox::<AttentionControl>(Buffering::Queue)?;
+    let frames = ep.inbox::<Frame>()?;
+    let controls = ep.inbox::<AttentionControl>()?;
     let salience = ep.outbox::<Salience>()?;
     let _hello = hello(ep, ActorKind::Attention)?;
     loop {
@@ -161,7 +161,7 @@ fn cognition(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Resu
     };
     let cognition = Cognition::new(&cfg.cognition, stage, memory, Mode::Train)?;
     let mut codelet = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
-    let inbox = ep.inbox::<Salience>(Buffering::Queue)?;
+    let inbox = ep.inbox::<Salience>()?;
     let commands = ep.outbox::<Command>()?;
     let controls = ep.outbox::<AttentionControl>()?;
     let logs = ep.outbox::<StepLog>()?;
@@ -185,21 +185,33 @@ fn cognition(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Resu
 }
 
 fn recorder(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()> {
-    let mut frames = ep.inbox::<Frame>(Buffering::Latest)?;
-    let mut salience = ep.inbox::<Salience>(Buffering::Latest)?;
-    let logs = ep.inbox::<StepLog>(Buffering::Queue)?;
+    let frames = ep.inbox::<Frame>()?;
+    let salience = ep.inbox::<Salience>()?;
+    let logs = ep.inbox::<StepLog>()?;
     let _hello = hello(ep, ActorKind::Recorder)?;
-    let (mut n_frames, mut n_salience, mut n_logs) = (0u64, 0u64, 0u64);
+    let mut counts = [0u64; 3];
     let result = loop {
-        match logs.receive_timeout(ep, IDLE, stop) {
-            Ok(_) => n_logs += 1,
-            Err(e) => break e,
+        let mut got = false;
+        while frames.try_receive()?.is_some() {
+            counts[0] += 1;
+            got = true;
         }
-        n_frames += u64::from(frames.latest()?.is_some());
-        n_salience += u64::from(salience.latest()?.is_some());
+        while salience.try_receive()?.is_some() {
+            counts[1] += 1;
+            got = true;
+        }
+        while logs.try_receive()?.is_some() {
+            counts[2] += 1;
+            got = true;
+        }
+        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+            break IpcError::Interrupted;
+        }
+        if !got && let Err(e) = ep.sleep(Duration::from_micros(200)) {
+            break e;
+        }
     };
-    let (df, ds) = (frames.dropped(), salience.dropped());
-    tracing::info!(run = %args.run, logs = n_logs, frames = n_frames + df, salience = n_salience + ds, "recorder counts");
+    tracing::info!(run = %args.run, frames = counts[0], salience = counts[1], logs = counts[2], "recorder counts");
     if matches!(result, IpcError::Interrupted) {
         Ok(())
     } else {

@@ -12,7 +12,7 @@ use crate::viz::write_atomic;
 use anyhow::{Context, Result, bail};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
-use marta_runtime::ipc::{Buffering, Endpoint, IpcError, clean_dead_nodes};
+use marta_runtime::ipc::{Delivery, Endpoint, IpcError, clean_dead_nodes};
 use marta_runtime::messages::{Command, Hello, Message, StepLog, command_kind};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -158,10 +158,10 @@ pub fn run(
     if cleaned > 0 {
         tracing::info!(cleaned, "removed the files of dead iceoryx2 nodes");
     }
-    let launcher = Endpoint::new(&run_id, "launcher")?;
+    let launcher = Endpoint::new(&run_id, "launcher", Delivery::Lossless)?;
     let commands = launcher.outbox::<Command>()?;
-    let logs = launcher.inbox::<StepLog>(Buffering::Queue)?;
-    let hellos = launcher.inbox::<Hello>(Buffering::Queue)?;
+    let logs = launcher.inbox::<StepLog>()?;
+    let hellos = launcher.inbox::<Hello>()?;
 
     let metrics_path = out.join("metrics.csv");
     let mut metrics = std::fs::File::create(&metrics_path)
@@ -194,10 +194,10 @@ pub fn run(
                 actors.stop();
                 bail!("the actors did not all start (up: {up:?})");
             }
-            if let Ok(h) = hellos.receive_timeout(&launcher, POLL, None) {
-                if let Some(u) = up.get_mut(h.actor as usize) {
-                    *u = true;
-                }
+            if let Ok(h) = hellos.receive_timeout(&launcher, POLL, None)
+                && let Some(u) = up.get_mut(h.actor as usize)
+            {
+                *u = true;
             }
         }
         while logs.try_receive()?.is_some() {}

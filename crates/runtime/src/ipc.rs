@@ -91,20 +91,24 @@ pub fn clean_dead_nodes() -> usize {
 pub struct Endpoint {
     node: Node<ipc::Service>,
     run: String,
+    delivery: Delivery,
 }
 
-/// How a subscriber's buffer behaves.
+/// How the services of a run deliver. Every endpoint of a run must use the same.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Buffering {
-    /// Lockstep: keep every message (the receiver asks for them in order).
-    Queue,
-    /// Free-running: only the latest message matters.
-    Latest,
+pub enum Delivery {
+    /// Lockstep: nothing is ever dropped; a full receiver makes the sender wait.
+    Lossless,
+    /// Free-running: a full receiver loses its oldest message; the latest wins.
+    LatestWins,
 }
+
+/// Receive buffer of every subscriber.
+const BUFFER: usize = 16;
 
 impl Endpoint {
     /// Creates the node `name` of run `run`.
-    pub fn new(run: &str, name: &str) -> Result<Self, IpcError> {
+    pub fn new(run: &str, name: &str, delivery: Delivery) -> Result<Self, IpcError> {
         // iceoryx2's own log: errors only, unless IOX2_LOG_LEVEL says otherwise.
         set_log_level_from_env_or(LogLevel::Error);
         let node_err = |reason: String| IpcError::Node {
@@ -121,6 +125,7 @@ impl Endpoint {
         Ok(Self {
             node,
             run: run.to_string(),
+            delivery,
         })
     }
 
@@ -152,8 +157,8 @@ impl Endpoint {
             .max_subscribers(4)
             .max_nodes(8)
             .history_size(0)
-            .subscriber_max_buffer_size(4)
-            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(BUFFER)
+            .enable_safe_overflow(self.delivery == Delivery::LatestWins)
             .open_or_create()
             .map_err(|e| err(format!("{e:?}")))?;
         Ok((name, factory))
@@ -164,27 +169,32 @@ impl Endpoint {
         &self,
     ) -> Result<Outbox<T>, IpcError> {
         let (service, f) = self.service::<T>()?;
-        let publisher = f.publisher_builder().create().map_err(|e| IpcError::Port {
-            port: "publisher",
-            service: service.clone(),
-            reason: format!("{e:?}"),
-        })?;
+        let strategy = match self.delivery {
+            Delivery::Lossless => {
+                iceoryx2::port::backpressure_strategy::BackpressureStrategy::RetryUntilDelivered
+            }
+            Delivery::LatestWins => {
+                iceoryx2::port::backpressure_strategy::BackpressureStrategy::DiscardData
+            }
+        };
+        let publisher = f
+            .publisher_builder()
+            .backpressure_strategy(strategy)
+            .create()
+            .map_err(|e| IpcError::Port {
+                port: "publisher",
+                service: service.clone(),
+                reason: format!("{e:?}"),
+            })?;
         Ok(Outbox { publisher, service })
     }
 
     /// A subscriber of `T`.
-    pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(
-        &self,
-        buffering: Buffering,
-    ) -> Result<Inbox<T>, IpcError> {
+    pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(&self) -> Result<Inbox<T>, IpcError> {
         let (service, f) = self.service::<T>()?;
-        let size = match buffering {
-            Buffering::Queue => 4,
-            Buffering::Latest => 1,
-        };
         let subscriber = f
             .subscriber_builder()
-            .buffer_size(size)
+            .buffer_size(BUFFER)
             .create()
             .map_err(|e| IpcError::Port {
                 port: "subscriber",

@@ -1,0 +1,175 @@
+//! The actors over iceoryx2, as real `marta actor` processes: the three transports
+//! agree, a `kill -9` is survived bit for bit, leftovers of a killed run do not stop the
+//! next one, and parallel runs do not interfere.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marta-actors-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn train(out: &Path, transport: &str, episodes: u32) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--episodes",
+            &episodes.to_string(),
+        ])
+        .args(["--transport", transport, "--out", out.to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits for the run; returns its log.
+fn finish(child: Child) -> String {
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{log}");
+    log
+}
+
+fn files(dir: &Path) -> (String, Vec<u8>) {
+    (
+        std::fs::read_to_string(dir.join("metrics.csv")).unwrap(),
+        std::fs::read(dir.join("stage1.qmem")).unwrap(),
+    )
+}
+
+fn rows(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .map(|s| s.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+/// The pid of `marta actor <kind>` whose parent is `parent`.
+fn actor_pid(parent: u32, kind: &str) -> Option<u32> {
+    let out = Command::new("pgrep")
+        .args(["-P", &parent.to_string(), "-f", &format!("actor {kind} ")])
+        .output()
+        .ok()?;
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .next()?
+        .trim()
+        .parse()
+        .ok()
+}
+
+fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
+    let t = Instant::now();
+    while !f() {
+        assert!(t.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn all_three_transports_and_a_repeated_run_give_the_same_metrics_and_memory() {
+    let dirs: Vec<PathBuf> = ["inproc", "threads", "processes", "processes"]
+        .iter()
+        .enumerate()
+        .map(|(i, t)| temp(&format!("t{i}-{t}")))
+        .collect();
+    for (dir, t) in dirs
+        .iter()
+        .zip(["inproc", "threads", "processes", "processes"])
+    {
+        finish(train(dir, t, 4));
+    }
+    let reference = files(&dirs[0]);
+    assert_eq!(reference.0.lines().count(), 5);
+    for d in &dirs[1..] {
+        assert_eq!(files(d), reference, "{}", d.display());
+    }
+}
+
+fn crash_run(kind: &str) {
+    let episodes = 6;
+    let clean = temp(&format!("crash-ref-{kind}"));
+    finish(train(&clean, "inproc", episodes));
+    let out = temp(&format!("crash-{kind}"));
+    let child = train(&out, "processes", episodes);
+    let launcher = child.id();
+    // Let two episodes finish, then kill the actor in the middle of the third.
+    wait_for("two episodes", Duration::from_secs(120), || rows(&out) >= 2);
+    let pid = actor_pid(launcher, kind).expect("the actor runs");
+    std::thread::sleep(Duration::from_millis(20));
+    let st = Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let killed_during = rows(&out);
+    let log = finish(child);
+    assert!(
+        killed_during < episodes as usize,
+        "the kill came after the run"
+    );
+    assert!(
+        log.contains("restarting from the last checkpoint"),
+        "no restart: {log}"
+    );
+    assert_eq!(
+        files(&out),
+        files(&clean),
+        "the resumed run differs from the uninterrupted one"
+    );
+}
+
+#[test]
+fn kill_9_of_the_cognition_actor_is_survived_bit_for_bit() {
+    crash_run("cognition");
+}
+
+#[test]
+fn kill_9_of_the_sim_actor_is_survived_bit_for_bit() {
+    crash_run("sim");
+}
+
+#[test]
+fn a_run_after_a_killed_run_starts_cleanly() {
+    let out = temp("killed");
+    let mut child = train(&out, "processes", 50);
+    let launcher = child.id();
+    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
+    let pids: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
+        .iter()
+        .filter_map(|k| actor_pid(launcher, k))
+        .collect();
+    assert_eq!(pids.len(), 4);
+    // Kill everything, launcher first, so nothing cleans up after itself.
+    for pid in std::iter::once(launcher).chain(pids) {
+        let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+    }
+    let _ = child.wait();
+    let next = temp("after-killed");
+    finish(train(&next, "processes", 2));
+    assert_eq!(rows(&next), 2);
+}
+
+#[test]
+fn two_runs_in_parallel_do_not_interfere() {
+    let (a, b, reference) = (temp("par-a"), temp("par-b"), temp("par-ref"));
+    let (ca, cb) = (train(&a, "processes", 3), train(&b, "processes", 3));
+    finish(ca);
+    finish(cb);
+    finish(train(&reference, "inproc", 3));
+    assert_eq!(files(&a), files(&reference));
+    assert_eq!(files(&b), files(&reference));
+}
