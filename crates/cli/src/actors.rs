@@ -187,28 +187,21 @@ fn cognition(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Resu
 fn recorder(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Result<()> {
     let frames = ep.inbox::<Frame>()?;
     let salience = ep.inbox::<Salience>()?;
-    let logs = ep.inbox::<StepLog>()?;
+    let mut logs = ep.inbox::<StepLog>()?;
+    logs.set_spin(Duration::ZERO);
     let _hello = hello(ep, ActorKind::Recorder)?;
     let mut counts = [0u64; 3];
+    // One log per step: wake on it, then take whatever frames and maps came with it.
     let result = loop {
-        let mut got = false;
+        match logs.receive_timeout(ep, IDLE, stop) {
+            Ok(_) => counts[2] += 1,
+            Err(e) => break e,
+        }
         while frames.try_receive()?.is_some() {
             counts[0] += 1;
-            got = true;
         }
         while salience.try_receive()?.is_some() {
             counts[1] += 1;
-            got = true;
-        }
-        while logs.try_receive()?.is_some() {
-            counts[2] += 1;
-            got = true;
-        }
-        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-            break IpcError::Interrupted;
-        }
-        if !got && let Err(e) = ep.sleep(Duration::from_micros(200)) {
-            break e;
         }
     };
     tracing::info!(run = %args.run, frames = counts[0], salience = counts[1], logs = counts[2], "recorder counts");

@@ -4,7 +4,7 @@
 use anyhow::Result;
 use marta_sim::config::{Backend, RenderConfig};
 use marta_sim::{JointTargets, Renderer, SimConfig, World};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The median of some samples (they are sorted in place).
 pub fn median(samples: &mut [f64]) -> f64 {
@@ -124,4 +124,119 @@ pub fn physics(batches: usize) -> Result<f64> {
         results.push(secs);
     }
     Ok(results[0])
+}
+
+/// Steps/s of a short training run per transport, side by side: `rounds` rounds, each
+/// running inproc, threads and processes in turn; medians per transport.
+pub fn transports(rounds: usize, episodes: u32) -> Result<()> {
+    use crate::config::StageConfig;
+    use crate::train::Transport;
+    let base = StageConfig::default();
+    for res in [64u32, 256] {
+        let mut cfg = base.clone();
+        cfg.camera.width = res;
+        cfg.camera.height = res;
+        cfg.training.episodes = episodes;
+        let mut rates: Vec<Vec<f64>> = vec![Vec::new(); 3];
+        let order = [Transport::Inproc, Transport::Threads, Transport::Processes];
+        for round in 0..rounds {
+            for (k, t) in order.iter().enumerate() {
+                let dir = std::env::temp_dir().join(format!(
+                    "marta-bench-{}-{res}-{round}-{k}",
+                    std::process::id()
+                ));
+                let o = match t {
+                    Transport::Inproc => crate::train::run(&cfg, &dir, None)?,
+                    t => crate::launcher::run(&cfg, &dir, None, *t, None)?,
+                };
+                let _ = std::fs::remove_dir_all(&dir);
+                rates[k].push(o.steps_per_second);
+            }
+        }
+        let med: Vec<f64> = rates.iter_mut().map(|r| median(r)).collect();
+        for (k, t) in order.iter().enumerate() {
+            println!(
+                "lockstep {res:>3}²  {:<9} {:>6.0} steps/s  ({:>5.1}% of inproc)",
+                format!("{t:?}").to_lowercase(),
+                med[k],
+                100.0 * med[k] / med[0]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Round-trip latency over iceoryx2 between two threads: a small message out and back,
+/// and a full frame out with a small reply.
+pub fn latency(iterations: usize) -> Result<()> {
+    use marta_runtime::ipc::{Delivery, Endpoint};
+    use marta_runtime::messages::{Command, Frame, Hello, Message};
+    let run = format!("lat{}", std::process::id());
+    // The receiving side exists before the echo thread says it is ready.
+    let ep = Endpoint::new(&run, "ping", Delivery::Lossless)?;
+    let small = ep.outbox::<Command>()?;
+    let big = ep.outbox::<Frame>()?;
+    let pongs = ep.inbox::<Hello>()?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (run2, stop2) = (run.clone(), std::sync::Arc::clone(&stop));
+    let echo = std::thread::Builder::new()
+        .stack_size(16 << 20)
+        .spawn(move || -> Result<()> {
+            let ep = Endpoint::new(&run2, "echo", Delivery::Lossless)?;
+            let small = ep.inbox::<Command>()?;
+            let big = ep.inbox::<Frame>()?;
+            let pong = ep.outbox::<Hello>()?;
+            let mut h: Hello = bytemuck::Zeroable::zeroed();
+            h.stamp(0, 0);
+            pong.send_copy(&h)?; // ready
+            while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+                let mut got = false;
+                if small.try_receive()?.is_some() {
+                    got = true;
+                }
+                if big.try_receive()?.is_some() {
+                    got = true;
+                }
+                if got {
+                    pong.send_copy(&h)?;
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+            Ok(())
+        })?;
+    pongs.receive_timeout(&ep, Duration::from_secs(10), None)?;
+    let mut cmd: Command = bytemuck::Zeroable::zeroed();
+    cmd.stamp(0, 0);
+    for (name, frame) in [
+        ("small message (40 B)", false),
+        ("frame (590 KB, all pixels written)", true),
+    ] {
+        let mut samples = Vec::with_capacity(iterations);
+        for _ in 0..iterations {
+            let t = Instant::now();
+            if frame {
+                big.send_with(|f| -> Result<(), std::convert::Infallible> {
+                    f.rgb.fill(7);
+                    f.depth.fill(1.0);
+                    f.ids.fill(1);
+                    f.stamp(0, 0);
+                    Ok(())
+                })?
+                .ok();
+            } else {
+                small.send_copy(&cmd)?;
+            }
+            pongs.receive_timeout(&ep, Duration::from_secs(10), None)?;
+            samples.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        println!(
+            "round trip {name}: median {:.1} µs over {iterations}",
+            median(&mut samples)
+        );
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    echo.join()
+        .map_err(|_| anyhow::anyhow!("the echo thread panicked"))??;
+    Ok(())
 }

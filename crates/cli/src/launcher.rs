@@ -160,7 +160,8 @@ pub fn run(
     }
     let launcher = Endpoint::new(&run_id, "launcher", Delivery::Lossless)?;
     let commands = launcher.outbox::<Command>()?;
-    let logs = launcher.inbox::<StepLog>()?;
+    let mut logs = launcher.inbox::<StepLog>()?;
+    logs.set_spin(Duration::ZERO);
     let hellos = launcher.inbox::<Hello>()?;
 
     let metrics_path = out.join("metrics.csv");
@@ -171,7 +172,7 @@ pub fn run(
     let episodes = cfg.training.episodes;
     let mut summaries: Vec<EpisodeSummary> = Vec::with_capacity(episodes as usize);
     let mut restarts = 0u32;
-    let started = Instant::now();
+    let mut busy = Duration::ZERO;
     let mut total_steps = 0u64;
     'restart: loop {
         let memory: Option<PathBuf> = if checkpoint.exists() {
@@ -206,6 +207,7 @@ pub fn run(
             reset.kind = command_kind::RESET;
             reset.seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
             reset.stamp(episode, 0);
+            let episode_start = Instant::now();
             commands.send_copy(&reset)?;
             if let Some(h) = hook.as_mut() {
                 h(episode, &actors.pids());
@@ -243,6 +245,7 @@ pub fn run(
                     }
                 }
             }
+            busy += episode_start.elapsed();
             total_steps += u64::from(summary.steps);
             let rows = ProceduralMemory::load(&checkpoint)
                 .map(|m| m.len())
@@ -281,7 +284,7 @@ pub fn run(
     Ok(TrainOutcome {
         episodes: summaries,
         memory: memory_path,
-        steps_per_second: total_steps as f64 / started.elapsed().as_secs_f64(),
+        steps_per_second: total_steps as f64 / busy.as_secs_f64(),
         restarts,
     })
 }

@@ -109,6 +109,8 @@ enum BenchWhat {
     All,
     Render,
     Physics,
+    Latency,
+    Transports,
 }
 
 #[derive(Subcommand)]
@@ -208,6 +210,12 @@ fn run(cli: Cli) -> Result<()> {
             }
             if matches!(what, BenchWhat::All | BenchWhat::Physics) {
                 bench::physics(batches)?;
+            }
+            if matches!(what, BenchWhat::All | BenchWhat::Latency) {
+                bench::latency(2000)?;
+            }
+            if matches!(what, BenchWhat::All | BenchWhat::Transports) {
+                bench::transports(batches.clamp(1, 5), 10)?;
             }
         }
         Command::Config {

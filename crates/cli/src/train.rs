@@ -73,12 +73,14 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
     let mut metrics = std::fs::File::create(&metrics_path)
         .with_context(|| format!("cannot create {}", metrics_path.display()))?;
     writeln!(metrics, "{METRICS_HEADER}")?;
-    let started = Instant::now();
+    let mut busy = std::time::Duration::ZERO;
     let mut summaries = Vec::with_capacity(episodes as usize);
     let mut total_steps = 0u64;
     for episode in 1..=episodes {
         let seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
+        let t = Instant::now();
         let s = lockstep.run_episode(episode, seed, |_, _, _| {})?;
+        busy += t.elapsed();
         total_steps += u64::from(s.steps);
         let rows = lockstep.cognition.cognition().memory().len();
         writeln!(
@@ -108,7 +110,7 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
     Ok(TrainOutcome {
         episodes: summaries,
         memory: memory_path,
-        steps_per_second: total_steps as f64 / started.elapsed().as_secs_f64(),
+        steps_per_second: total_steps as f64 / busy.as_secs_f64(),
         restarts: 0,
     })
 }

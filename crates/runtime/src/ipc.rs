@@ -103,6 +103,9 @@ pub enum Delivery {
     LatestWins,
 }
 
+/// How long a receiver yields before it blocks on the event.
+const SPIN: Duration = Duration::from_micros(60);
+
 /// Receive buffer of every subscriber.
 const BUFFER: usize = 16;
 
@@ -164,6 +167,39 @@ impl Endpoint {
         Ok((name, factory))
     }
 
+    /// The event service that wakes the receivers of `T`.
+    fn event<T: Message>(
+        &self,
+    ) -> Result<
+        (
+            String,
+            iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+        ),
+        IpcError,
+    > {
+        let name = format!("{}/event", service_name::<T>(&self.run));
+        let err = |reason: String| IpcError::Service {
+            service: name.clone(),
+            reason,
+        };
+        let sn = ServiceName::new(&name).map_err(|e| err(format!("{e:?}")))?;
+        let factory = self
+            .node
+            .service_builder(&sn)
+            .event()
+            .max_notifiers(4)
+            .max_listeners(4)
+            .max_nodes(8)
+            .open_or_create()
+            .map_err(|e| err(format!("{e:?}")))?;
+        Ok((name, factory))
+    }
+
+    /// Whether Ctrl-C or SIGTERM asked this process to stop.
+    fn interrupted(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+
     /// A publisher of `T`.
     pub fn outbox<T: Message + ZeroCopySend + std::fmt::Debug>(
         &self,
@@ -186,7 +222,17 @@ impl Endpoint {
                 service: service.clone(),
                 reason: format!("{e:?}"),
             })?;
-        Ok(Outbox { publisher, service })
+        let (event, ef) = self.event::<T>()?;
+        let notifier = ef.notifier_builder().create().map_err(|e| IpcError::Port {
+            port: "notifier",
+            service: event,
+            reason: format!("{e:?}"),
+        })?;
+        Ok(Outbox {
+            publisher,
+            notifier,
+            service,
+        })
     }
 
     /// A subscriber of `T`.
@@ -201,10 +247,18 @@ impl Endpoint {
                 service: service.clone(),
                 reason: format!("{e:?}"),
             })?;
+        let (event, ef) = self.event::<T>()?;
+        let listener = ef.listener_builder().create().map_err(|e| IpcError::Port {
+            port: "listener",
+            service: event,
+            reason: format!("{e:?}"),
+        })?;
         Ok(Inbox {
             subscriber,
+            listener,
             service,
             dropped: 0,
+            spin: SPIN,
         })
     }
 
@@ -217,6 +271,7 @@ impl Endpoint {
 /// A publisher that fills its messages in place in shared memory.
 pub struct Outbox<T: Message + ZeroCopySend + std::fmt::Debug> {
     publisher: Publisher<ipc::Service, T, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
     service: String,
 }
 
@@ -247,26 +302,40 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Outbox<T> {
             sample.assume_init()
         };
         sample.send().map_err(|e| send_err(format!("{e:?}")))?;
+        self.wake()?;
         Ok(Ok(()))
+    }
+
+    /// Wakes the receivers.
+    fn wake(&self) -> Result<(), IpcError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| IpcError::Send {
+                service: format!("{}/event", self.service),
+                reason: format!("{e:?}"),
+            })
     }
 
     /// Sends a copy of a (small) message.
     pub fn send_copy(&self, value: &T) -> Result<(), IpcError> {
         self.publisher
             .send_copy(*value)
-            .map(|_| ())
             .map_err(|e| IpcError::Send {
                 service: self.service.clone(),
                 reason: format!("{e:?}"),
-            })
+            })?;
+        self.wake()
     }
 }
 
 /// A subscriber whose messages are checked for version and size on receipt.
 pub struct Inbox<T: Message + ZeroCopySend + std::fmt::Debug> {
     subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: iceoryx2::port::listener::Listener<ipc::Service>,
     service: String,
     dropped: u64,
+    spin: Duration,
 }
 
 /// A received message, still in shared memory.
@@ -293,14 +362,21 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
         Ok(newest)
     }
 
+    /// Sets how long `receive_timeout` yields before it blocks (0: block at once, for
+    /// receivers off the critical path such as the launcher and the recorder).
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.spin = spin;
+    }
+
     /// Messages `latest` skipped.
     pub fn dropped(&self) -> u64 {
         self.dropped
     }
 
-    /// Waits for the next message, up to `timeout`: spins briefly, then yields, then
-    /// sleeps in growing steps, re-checking `receive` every time (a wake-up can be lost,
-    /// a re-check cannot).
+    /// Waits for the next message, up to `timeout`: blocks on the service's event (the
+    /// sender notifies after every message) in slices of at most 20 ms, and re-checks
+    /// `receive` after every wake-up and every slice (a wake-up can be lost, a re-check
+    /// cannot).
     /// `stop`, when set, ends the wait with `Interrupted` (threads have no signals).
     pub fn receive_timeout(
         &self,
@@ -309,29 +385,37 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
         stop: Option<&std::sync::atomic::AtomicBool>,
     ) -> Result<Received<T>, IpcError> {
         let start = Instant::now();
-        let mut round = 0u32;
+        // A reply that is already on its way (a few µs of work downstream) is caught by
+        // yielding; a longer wait blocks on the event and costs no CPU.
+        while start.elapsed() < self.spin {
+            if let Some(s) = self.try_receive()? {
+                return Ok(s);
+            }
+            std::thread::yield_now();
+        }
         loop {
             if let Some(s) = self.try_receive()? {
                 return Ok(s);
             }
-            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+                || endpoint.interrupted()
+            {
                 return Err(IpcError::Interrupted);
             }
-            if start.elapsed() >= timeout {
+            let elapsed = start.elapsed();
+            if elapsed >= timeout {
                 return Err(IpcError::Timeout {
                     service: self.service.clone(),
                     timeout,
                 });
             }
-            round += 1;
-            if round < 64 {
-                std::hint::spin_loop();
-            } else if round < 256 {
-                std::thread::yield_now();
-            } else {
-                let micros = (10 * u64::from(round - 255)).min(500);
-                endpoint.sleep(Duration::from_micros(micros))?;
-            }
+            let slice = (timeout - elapsed).min(Duration::from_millis(20));
+            self.listener
+                .timed_wait(|_| {}, slice)
+                .map_err(|e| IpcError::Receive {
+                    service: format!("{}/event", self.service),
+                    reason: format!("{e:?}"),
+                })?;
         }
     }
 }
