@@ -74,7 +74,10 @@ pub struct ActorArgs {
 const IDLE: Duration = Duration::from_secs(3600);
 
 /// Announces the actor; keep the returned publisher alive while the actor runs.
-fn hello(endpoint: &Endpoint, kind: ActorKind) -> Result<marta_runtime::ipc::Outbox<Hello>> {
+pub(crate) fn hello(
+    endpoint: &Endpoint,
+    kind: ActorKind,
+) -> Result<marta_runtime::ipc::Outbox<Hello>> {
     let out = endpoint.outbox::<Hello>()?;
     let mut h = Hello::zeroed_message();
     h.actor = ActorKind::ALL.iter().position(|k| *k == kind).unwrap_or(0) as u32;

@@ -239,6 +239,17 @@ pub fn run(
                             continue 'restart;
                         }
                     }
+                    Err(IpcError::Interrupted) => {
+                        actors.stop();
+                        metrics.sync_all()?;
+                        return Err(crate::Interrupted(format!(
+                            "interrupted during episode {episode}; {} episodes are in {} and their memory in {}",
+                            summaries.len(),
+                            metrics_path.display(),
+                            checkpoint.display()
+                        ))
+                        .into());
+                    }
                     Err(e) => {
                         actors.stop();
                         return Err(e.into());

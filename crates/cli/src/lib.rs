@@ -5,6 +5,7 @@ pub mod actors;
 pub mod attention_view;
 pub mod bench;
 pub mod config;
+pub mod free;
 pub mod launcher;
 pub mod render;
 pub mod train;
@@ -15,8 +16,17 @@ pub mod viz;
 #[error("{0}")]
 pub struct InputError(pub String);
 
-/// The process exit code for an error: 2 for bad input, 1 for anything else.
+/// A run stopped by Ctrl-C or SIGTERM: exit code 130.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Interrupted(pub String);
+
+/// The process exit code for an error: 2 for bad input, 130 for an interrupted run,
+/// 1 for anything else.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
+    if err.chain().any(|e| e.is::<Interrupted>()) {
+        return 130;
+    }
     let bad_input = err.chain().any(|e| {
         e.is::<config::ConfigError>()
             || e.is::<marta_attention::ConfigError>()

@@ -8,6 +8,7 @@ use marta_cli::train::Transport;
 use marta_cli::{attention_view, bench, exit_code, launcher, render, train};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -87,6 +88,35 @@ enum Command {
         /// Cognition: the checkpoint written at every episode end.
         #[arg(long)]
         checkpoint: Option<PathBuf>,
+        /// Lockstep (wait for every input) or free-running (tick at a period).
+        #[arg(long, value_enum, default_value = "lockstep")]
+        clock: Clock,
+        /// Free-running: the tick period, µs.
+        #[arg(long, default_value_t = 200_000)]
+        period_us: u64,
+        /// Free-running: where to write the actor's tick and message counts.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+    },
+    /// Run the actors free-running for a while and report tick rates and message counts.
+    Free {
+        /// Stage configuration file.
+        config: PathBuf,
+        /// How long to run, seconds.
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f64,
+        /// Tick period of every actor, ms (CST codelets ran every 200 ms).
+        #[arg(long, default_value_t = 200.0)]
+        period_ms: f64,
+        /// Run this many times faster than real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Threads or processes over iceoryx2.
+        #[arg(long, value_enum, default_value = "processes")]
+        transport: Transport,
+        /// Output folder.
+        #[arg(long, default_value = "runs/free")]
+        out: PathBuf,
     },
     /// Print benchmark figures.
     Bench {
@@ -111,6 +141,12 @@ enum BenchWhat {
     Physics,
     Latency,
     Transports,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Clock {
+    Lockstep,
+    Free,
 }
 
 #[derive(Subcommand)]
@@ -154,19 +190,86 @@ fn run(cli: Cli) -> Result<()> {
             config,
             memory,
             checkpoint,
+            clock,
+            period_us,
+            stats,
         } => {
             actors::check_run_id(&run)?;
             let cfg = StageConfig::load(&config)?;
-            actors::run(
-                kind,
-                &ActorArgs {
-                    run,
-                    config: cfg,
-                    memory,
-                    checkpoint,
-                },
-                None,
-            )?;
+            let args = ActorArgs {
+                run,
+                config: cfg,
+                memory,
+                checkpoint,
+            };
+            match clock {
+                Clock::Lockstep => actors::run(kind, &args, None)?,
+                Clock::Free => {
+                    let stats = stats.ok_or_else(|| {
+                        marta_cli::InputError("--clock free needs --stats <file>".into())
+                    })?;
+                    marta_cli::free::run_actor(
+                        kind,
+                        &args,
+                        Duration::from_micros(period_us.max(1)),
+                        &stats,
+                        None,
+                    )?
+                }
+            }
+        }
+        Command::Free {
+            config,
+            seconds,
+            period_ms,
+            speed,
+            transport,
+            out,
+        } => {
+            let cfg = StageConfig::load(&config)?;
+            if !(seconds > 0.0
+                && seconds < 3600.0
+                && period_ms > 0.0
+                && speed > 0.0
+                && speed.is_finite())
+            {
+                return Err(marta_cli::InputError(
+                    "--seconds, --period-ms and --speed must be positive".into(),
+                )
+                .into());
+            }
+            let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
+            let threads = match transport {
+                Transport::Threads => true,
+                Transport::Processes => false,
+                Transport::Inproc => {
+                    return Err(marta_cli::InputError(
+                        "free-running needs --transport threads or processes".into(),
+                    )
+                    .into());
+                }
+            };
+            let stats = marta_cli::free::run(&cfg, &out, seconds, period, threads)?;
+            println!(
+                "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
+                period.as_secs_f64() * 1000.0
+            );
+            println!(
+                "{:<10} {:>9} {:>10} {:>10} {:>8} {:>8} {:>9}",
+                "actor", "ticks/s", "processed", "stale", "dropped", "episodes", "ticks"
+            );
+            for (kind, s) in stats {
+                println!(
+                    "{:<10} {:>9.1} {:>10} {:>10} {:>8} {:>8} {:>9}",
+                    kind.name(),
+                    s.ticks as f64 / s.seconds.max(1e-9),
+                    s.processed,
+                    s.stale,
+                    s.dropped,
+                    s.episodes,
+                    s.ticks
+                );
+            }
         }
         Command::Train {
             config,

@@ -173,3 +173,81 @@ fn two_runs_in_parallel_do_not_interfere() {
     assert_eq!(files(&a), files(&reference));
     assert_eq!(files(&b), files(&reference));
 }
+
+#[test]
+fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
+    let out = temp("ctrlc");
+    let child = train(&out, "processes", 200);
+    let launcher = child.id();
+    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
+    let actors: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
+        .iter()
+        .filter_map(|k| actor_pid(launcher, k))
+        .collect();
+    assert_eq!(actors.len(), 4);
+    Command::new("kill")
+        .args(["-INT", &launcher.to_string()])
+        .status()
+        .unwrap();
+    let out_put = child.wait_with_output().unwrap();
+    assert_eq!(
+        out_put.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out_put.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out_put.stderr).contains("interrupted during episode"));
+    // Every actor is gone, the metrics parse and the checkpoint loads.
+    for pid in actors {
+        assert!(
+            !Path::new(&format!("/proc/{pid}")).exists()
+                || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                    .map(|s| s.contains(") Z "))
+                    .unwrap_or(true),
+            "actor {pid} still runs"
+        );
+    }
+    let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let n = metrics.lines().count() - 1;
+    assert!((1..200).contains(&n));
+    assert!(metrics.lines().skip(1).all(|l| l.split(',').count() == 8));
+    let m = marta_cognition::memory::ProceduralMemory::load(&out.join("checkpoint.qmem")).unwrap();
+    assert!(!m.is_empty());
+}
+
+#[test]
+fn free_running_reports_tick_rates_and_message_counts() {
+    let out = temp("free");
+    for transport in ["processes", "threads"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+            .args([
+                "free",
+                repo("configs/stage1.toml").to_str().unwrap(),
+                "--seconds",
+                "2",
+                "--speed",
+                "20",
+            ])
+            .args(["--transport", transport, "--out", out.to_str().unwrap()])
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // 200 ms / 20 = a 10 ms period: about 100 ticks a second for every actor.
+        for actor in ["sim", "attention", "cognition", "recorder"] {
+            let line = text
+                .lines()
+                .find(|l| l.starts_with(actor))
+                .unwrap_or_else(|| panic!("{actor} missing: {text}"));
+            let cols: Vec<&str> = line.split_whitespace().collect();
+            let rate: f64 = cols[1].parse().unwrap();
+            let processed: u64 = cols[2].parse().unwrap();
+            assert!(
+                (40.0..=110.0).contains(&rate),
+                "{transport} {actor}: {rate} ticks/s"
+            );
+            assert!(processed > 20, "{transport} {actor}: processed {processed}");
+        }
+    }
+}

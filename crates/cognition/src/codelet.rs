@@ -13,6 +13,7 @@ pub struct CognitionCodelet {
     cognition: Cognition,
     episodes: u32,
     run_seed: u64,
+    episode: u32,
 }
 
 impl CognitionCodelet {
@@ -22,6 +23,7 @@ impl CognitionCodelet {
             cognition,
             episodes,
             run_seed,
+            episode: 0,
         }
     }
 
@@ -59,7 +61,10 @@ impl Codelet for CognitionCodelet {
     ) -> Result<(), CodeletError> {
         s.check()?;
         let (episode, step) = (s.header.episode, s.header.step);
-        if step == 0 {
+        // A new episode starts at its step 0, or (free-running, where frames can be
+        // skipped) at the first message of a new episode number.
+        if step == 0 || episode != self.episode {
+            self.episode = episode;
             let seed = episode_seed(self.run_seed, self.cognition.stage(), episode);
             self.cognition.begin_episode(episode, self.episodes, seed);
         }

@@ -75,6 +75,7 @@ pub fn service_name<T: Message>(run: &str) -> String {
 /// Removes what dead nodes (a `kill -9`) left in `/dev/shm` and `/tmp/iceoryx2`.
 /// Returns how many dead nodes were cleaned.
 pub fn clean_dead_nodes() -> usize {
+    set_log_level_from_env_or(LogLevel::Error);
     let mut cleaned = 0;
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Dead(dead) = state
@@ -410,12 +411,17 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
                 });
             }
             let slice = (timeout - elapsed).min(Duration::from_millis(20));
-            self.listener
-                .timed_wait(|_| {}, slice)
-                .map_err(|e| IpcError::Receive {
-                    service: format!("{}/event", self.service),
-                    reason: format!("{e:?}"),
-                })?;
+            match self.listener.timed_wait(|_| {}, slice) {
+                Ok(_) => {}
+                // A signal ends the wait; the loop's check turns SIGINT/SIGTERM into `Interrupted`.
+                Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {}
+                Err(e) => {
+                    return Err(IpcError::Receive {
+                        service: format!("{}/event", self.service),
+                        reason: format!("{e:?}"),
+                    });
+                }
+            }
         }
     }
 }
