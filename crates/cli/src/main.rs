@@ -67,8 +67,8 @@ enum Command {
         /// Run folder.
         #[arg(long, default_value = "runs/train")]
         out: PathBuf,
-        /// How the actors talk: direct calls, threads or processes over iceoryx2.
-        #[arg(long, value_enum, default_value = "inproc")]
+        /// How the actors talk: processes or threads over iceoryx2, or direct calls.
+        #[arg(long, value_enum, default_value = "processes")]
         transport: Transport,
     },
     /// Run one actor of a run (the launcher of `train --transport processes` starts these).
