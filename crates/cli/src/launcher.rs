@@ -7,7 +7,7 @@
 
 use crate::actors::{self, ActorArgs, ActorKind};
 use crate::config::StageConfig;
-use crate::train::{METRICS_HEADER, TrainOutcome, Transport, end_name};
+use crate::train::{METRICS_HEADER, TrainOutcome, Transport};
 use crate::viz::write_atomic;
 use anyhow::{Context, Result, bail};
 use marta_cognition::memory::ProceduralMemory;
@@ -261,24 +261,7 @@ pub fn run(
             let rows = ProceduralMemory::load(&checkpoint)
                 .map(|m| m.len())
                 .unwrap_or(0);
-            writeln!(
-                metrics,
-                "{stage},{},{},{},{},{:.4},{},{rows}",
-                summary.episode,
-                summary.steps,
-                summary.reward,
-                summary.new_rows,
-                summary.epsilon,
-                end_name(summary.end)
-            )?;
-            metrics.flush()?;
-            tracing::info!(
-                stage,
-                episode,
-                steps = summary.steps,
-                reward = summary.reward,
-                "episode"
-            );
+            crate::train::write_metrics_row(&mut metrics, stage, &summary, rows)?;
             summaries.push(summary);
         }
         let mut stop = Command::boxed();

@@ -19,6 +19,36 @@ use std::time::Instant;
 /// The header of `metrics.csv`.
 pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total";
 
+/// Appends one episode's row to `metrics.csv` and flushes it (every transport writes
+/// the file through here, so the files compare byte for byte).
+pub fn write_metrics_row(
+    out: &mut impl Write,
+    stage: u8,
+    s: &EpisodeSummary,
+    rows: usize,
+) -> Result<()> {
+    writeln!(
+        out,
+        "{stage},{},{},{},{},{:.4},{},{rows}",
+        s.episode,
+        s.steps,
+        s.reward,
+        s.new_rows,
+        s.epsilon,
+        end_name(s.end)
+    )?;
+    out.flush()?;
+    tracing::info!(
+        stage,
+        episode = s.episode,
+        steps = s.steps,
+        reward = s.reward,
+        end = end_name(s.end),
+        "episode"
+    );
+    Ok(())
+}
+
 /// Names of the episode ends, by `StepLog::end` code.
 pub fn end_name(code: u32) -> &'static str {
     match code {
@@ -83,25 +113,7 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
         busy += t.elapsed();
         total_steps += u64::from(s.steps);
         let rows = lockstep.cognition.cognition().memory().len();
-        writeln!(
-            metrics,
-            "{stage},{},{},{},{},{:.4},{},{rows}",
-            s.episode,
-            s.steps,
-            s.reward,
-            s.new_rows,
-            s.epsilon,
-            end_name(s.end)
-        )?;
-        metrics.flush()?;
-        tracing::info!(
-            stage,
-            episode,
-            steps = s.steps,
-            reward = s.reward,
-            end = end_name(s.end),
-            "episode"
-        );
+        write_metrics_row(&mut metrics, stage, &s, rows)?;
         summaries.push(s);
     }
     metrics.sync_all()?;
