@@ -5,6 +5,7 @@ pub mod actors;
 pub mod attention_view;
 pub mod bench;
 pub mod config;
+pub mod curriculum;
 pub mod free;
 pub mod launcher;
 pub mod render;

@@ -17,12 +17,25 @@ use std::time::Duration;
     about = "Marta: incremental sensorimotor learning through Piaget's first substages"
 )]
 struct Cli {
+    /// Without a command, runs the default curriculum (configs/curriculum.toml).
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Train stage 1 → 2 → 3 with reuse, and stages 2 and 3 from scratch.
+    Curriculum {
+        /// The curriculum file.
+        #[arg(default_value = "configs/curriculum.toml")]
+        config: PathBuf,
+        /// Override every stage's episodes.
+        #[arg(long)]
+        episodes: Option<u32>,
+        /// Override the run folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run the world for some steps and write PNGs of what Marta sees.
     Render {
         /// Stage configuration file, e.g. configs/stage1.toml.
@@ -159,7 +172,30 @@ enum ConfigCommand {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    match cli.command {
+    let command = cli.command.unwrap_or(Command::Curriculum {
+        config: "configs/curriculum.toml".into(),
+        episodes: None,
+        out: None,
+    });
+    match command {
+        Command::Curriculum {
+            config,
+            episodes,
+            out,
+        } => {
+            let (mut cfg, mut stages) = marta_cli::curriculum::CurriculumConfig::load(&config)?;
+            if let Some(e) = episodes {
+                for s in &mut stages {
+                    s.training.episodes = e;
+                }
+            }
+            if let Some(o) = out {
+                cfg.out = o;
+            }
+            let (results, seconds) = marta_cli::curriculum::run(&cfg, &stages)?;
+            print!("{}", marta_cli::curriculum::summary(&results, seconds));
+            println!("run folder: {}", cfg.out.display());
+        }
         Command::Render {
             config,
             out,

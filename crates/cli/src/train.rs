@@ -128,7 +128,10 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
 }
 
 /// How the codelets talk.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Transport {
     /// Direct calls in one thread, no IPC.
     Inproc,

@@ -180,3 +180,76 @@ fn a_message_with_the_wrong_version_is_rejected_by_the_codelet() {
         "{err}"
     );
 }
+
+#[test]
+fn a_shortened_curriculum_runs_end_to_end_through_the_cli() {
+    let out = temp("curriculum");
+    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "curriculum",
+            repo("configs/curriculum.toml").to_str().unwrap(),
+            "--episodes",
+            "2",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    for (dir, stage, actions) in [
+        ("stage1", 1, 10),
+        ("reuse-stage2", 2, 10),
+        ("reuse-stage3", 3, 17),
+        ("scratch-stage2", 2, 10),
+        ("scratch-stage3", 3, 17),
+    ] {
+        let d = out.join(dir);
+        assert_eq!(metrics(&d).len(), 3, "{dir}");
+        let m = ProceduralMemory::load(&d.join(format!("stage{stage}.qmem"))).unwrap();
+        assert_eq!(m.actions(), actions, "{dir}");
+        StageConfig::load(&d.join("config.toml")).unwrap();
+    }
+    // Reuse carries the rows forward; scratch starts empty.
+    let s1 = ProceduralMemory::load(&out.join("stage1/stage1.qmem")).unwrap();
+    let r2 = ProceduralMemory::load(&out.join("reuse-stage2/stage2.qmem")).unwrap();
+    assert!(s1.states().iter().all(|s| r2.row(*s).is_some()));
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert_eq!(
+        summary
+            .lines()
+            .filter(|l| l.starts_with("| reuse")
+                || l.starts_with("| scratch")
+                || l.starts_with("| both"))
+            .count(),
+        5
+    );
+}
+
+#[test]
+fn a_curriculum_with_a_missing_stage_file_is_exit_2() {
+    let dir = temp("badcur");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cur = dir.join("c.toml");
+    std::fs::write(
+        &cur,
+        "stages = [\"nope1.toml\", \"stage2.toml\", \"stage3.toml\"]\n",
+    )
+    .unwrap();
+    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args(["curriculum", cur.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("nope1.toml"));
+    std::fs::write(&cur, "stagez = []\n").unwrap();
+    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args(["curriculum", cur.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("stagez"));
+}
