@@ -10,6 +10,7 @@ pub mod free;
 pub mod launcher;
 pub mod render;
 pub mod train;
+pub mod validate;
 pub mod viz;
 
 /// Bad input from the user (a path, a flag value): exit code 2.

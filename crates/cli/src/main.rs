@@ -36,6 +36,20 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run the paper's validation experiments on a trained run or memory file.
+    Validate {
+        /// A run folder (a curriculum's or a stage's) or a procedural-memory file.
+        source: PathBuf,
+        /// Which experiment: 1A … 3B, or all.
+        #[arg(long, default_value = "all")]
+        experiment: String,
+        /// The scenario folder.
+        #[arg(long, default_value = "configs/validate")]
+        scenarios: PathBuf,
+        /// Override the episodes per experiment (100 in the paper).
+        #[arg(long)]
+        episodes: Option<u32>,
+    },
     /// Run the world for some steps and write PNGs of what Marta sees.
     Render {
         /// Stage configuration file, e.g. configs/stage1.toml.
@@ -178,6 +192,23 @@ fn run(cli: Cli) -> Result<()> {
         out: None,
     });
     match command {
+        Command::Validate {
+            source,
+            experiment,
+            scenarios,
+            episodes,
+        } => {
+            let verdicts = marta_cli::validate::run(&source, &scenarios, &experiment, episodes)?;
+            let table = marta_cli::validate::table(&verdicts);
+            print!("{table}");
+            let target = if source.is_dir() {
+                source.join("validation.md")
+            } else {
+                source.with_extension("validation.md")
+            };
+            marta_cli::validate::write_table(&target, &verdicts)?;
+            println!("written to {}", target.display());
+        }
         Command::Curriculum {
             config,
             episodes,

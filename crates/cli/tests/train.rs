@@ -253,3 +253,59 @@ fn a_curriculum_with_a_missing_stage_file_is_exit_2() {
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("stagez"));
 }
+
+#[test]
+fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
+    let out = temp("validate");
+    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "curriculum",
+            repo("configs/curriculum.toml").to_str().unwrap(),
+            "--episodes",
+            "2",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(st.status.success());
+    let v = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "validate",
+            out.to_str().unwrap(),
+            "--episodes",
+            "1",
+            "--scenarios",
+            repo("configs/validate").to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let table = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    for exp in ["1A", "1B", "1C", "2A", "2B", "2C", "3A", "3B"] {
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {exp} |")))
+            .unwrap_or_else(|| panic!("{exp} missing"));
+        assert!(row.contains("expected"), "{row}");
+    }
+    for args in [
+        vec!["validate", "/nonexistent/run"],
+        vec!["validate", out.to_str().unwrap(), "--experiment", "9Z"],
+    ] {
+        let mut a = args.clone();
+        let scen = repo("configs/validate");
+        a.extend(["--scenarios", scen.to_str().unwrap()]);
+        let bad = Process::new(env!("CARGO_BIN_EXE_marta"))
+            .args(&a)
+            .output()
+            .unwrap();
+        assert_eq!(
+            bad.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&bad.stderr)
+        );
+    }
+}

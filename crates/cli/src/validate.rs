@@ -1,0 +1,319 @@
+//! `marta validate`: the paper's eight validation experiments. Each runs its episodes
+//! with the trained memory frozen (ε = 0, no learning), in lockstep, and measures from
+//! the object-id mask (ground truth the agent never sees):
+//!
+//! - **on-target**: the share of steps whose winner's 16×16 block holds at least one
+//!   Pioneer pixel;
+//! - **on-target in view**: the same share, over the steps in which the Pioneer is
+//!   visible at all;
+//! - **in-view**: the share of steps in which any Pioneer pixel is visible;
+//! - **follow**: the share of steps with the Pioneer in view, counted from the first
+//!   step at which it had left the field of view (NaN when it never left).
+//!
+//! Each scenario file (`configs/validate/*.toml`) names the metric its expected
+//! behaviour is judged on and the threshold, chosen before any run.
+
+use crate::InputError;
+use crate::config::{ConfigError, StageConfig};
+use crate::viz::write_atomic;
+use anyhow::{Context, Result};
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::{Cognition, Mode};
+use marta_runtime::Lockstep;
+use marta_runtime::messages::salience_flags;
+use marta_sim::codelet::SimCodelet;
+use marta_sim::object_id;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The Pioneer of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioPioneer {
+    /// `[x, y, heading]`.
+    pub start: [f32; 3],
+    /// m/s (0: fixed).
+    pub speed: f32,
+}
+
+/// Which metric judges an experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// Winner on the Pioneer, over all steps.
+    OnTarget,
+    /// Winner on the Pioneer, over the steps it is visible.
+    OnTargetInView,
+    /// Pioneer visible.
+    InView,
+    /// Pioneer visible after it first left the view.
+    Follow,
+}
+
+/// The expected behaviour as a threshold on one metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Expectation {
+    /// The metric.
+    pub metric: Metric,
+    /// Pass when the metric is at least this.
+    pub at_least: Option<f64>,
+    /// Pass when the metric is at most this.
+    pub at_most: Option<f64>,
+}
+
+/// One scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// `1A` … `3B`.
+    pub experiment: String,
+    /// The stage file, relative to the scenario file.
+    pub stage: PathBuf,
+    /// Test episodes (100 in the paper).
+    pub episodes: u32,
+    /// Steps per episode at most (500).
+    pub max_steps: u32,
+    /// The Pioneer.
+    pub pioneer: ScenarioPioneer,
+    /// What counts as the expected behaviour.
+    pub expect: Expectation,
+}
+
+/// The metrics of one experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Metrics {
+    /// On-target share.
+    pub on_target: f64,
+    /// On-target share while in view.
+    pub on_target_in_view: f64,
+    /// In-view share.
+    pub in_view: f64,
+    /// Follow share (NaN if the Pioneer never left the view).
+    pub follow: f64,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+}
+
+impl Metrics {
+    fn get(&self, m: Metric) -> f64 {
+        match m {
+            Metric::OnTarget => self.on_target,
+            Metric::OnTargetInView => self.on_target_in_view,
+            Metric::InView => self.in_view,
+            Metric::Follow => self.follow,
+        }
+    }
+}
+
+/// One experiment's outcome.
+#[derive(Debug, Clone)]
+pub struct Verdict {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// What was measured.
+    pub metrics: Metrics,
+    /// Whether the expectation holds.
+    pub pass: bool,
+}
+
+fn load_scenario(path: &Path) -> Result<(Scenario, StageConfig), ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let s: Scenario = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let mut stage = StageConfig::load(&path.parent().unwrap_or(Path::new(".")).join(&s.stage))?;
+    stage.world.pioneer.start = Some(s.pioneer.start);
+    stage.world.pioneer.speed = s.pioneer.speed;
+    stage.cognition.max_steps = s.max_steps;
+    stage.training.episodes = s.episodes;
+    stage.validate().map_err(|reason| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    Ok((s, stage))
+}
+
+/// The memory to test for `stage`, from a run folder (a curriculum's or a stage's) or
+/// a memory file.
+pub fn memory_for(source: &Path, stage: u8) -> Result<Option<PathBuf>> {
+    if source.is_file() {
+        let m = ProceduralMemory::load(source).map_err(|e| InputError(e.to_string()))?;
+        return Ok((m.stage() == stage).then(|| source.to_path_buf()));
+    }
+    if !source.is_dir() {
+        return Err(InputError(format!(
+            "{}: neither a run folder nor a memory file",
+            source.display()
+        ))
+        .into());
+    }
+    let name = format!("stage{stage}.qmem");
+    let candidates = [
+        source
+            .join(if stage == 1 {
+                "stage1".into()
+            } else {
+                format!("reuse-stage{stage}")
+            })
+            .join(&name),
+        source.join(&name),
+    ];
+    Ok(candidates.into_iter().find(|p| p.exists()))
+}
+
+/// Runs one experiment with `memory` frozen.
+pub fn run_experiment(scenario: &Scenario, stage: &StageConfig, memory: &Path) -> Result<Metrics> {
+    let m = ProceduralMemory::load_for_stage(memory, stage.stage)
+        .map_err(|e| InputError(e.to_string()))?;
+    let cognition = Cognition::new(&stage.cognition, stage.stage, m, Mode::Test)?;
+    let sim = SimCodelet::new(&stage.sim())?;
+    let attention = AttentionCodelet::new(&stage.attention)?;
+    let mut lockstep = Lockstep::new(
+        sim,
+        attention,
+        CognitionCodelet::new(cognition, scenario.episodes, stage.training.seed),
+    );
+    let (mut steps, mut on, mut visible, mut on_visible) = (0u64, 0u64, 0u64, 0u64);
+    let (mut after_left, mut visible_after_left) = (0u64, 0u64);
+    for episode in 1..=scenario.episodes {
+        let seed =
+            marta_cognition::episode_seed(stage.training.seed ^ 0xA11D, stage.stage, episode);
+        let mut left = false;
+        lockstep.run_episode(episode, seed, |log, frame, sal| {
+            if log.end != 0 {
+                return;
+            }
+            let n = frame.pixels();
+            let seen = frame.ids[..n].contains(&object_id::PIONEER);
+            let target = sal.flags & salience_flags::WINNER != 0 && {
+                let (w, h) = (frame.width as usize, frame.height as usize);
+                let (kw, kh) = (w / 16, h / 16);
+                let cell = sal.winner_cell as usize;
+                let (r0, c0) = ((cell / 16) * kh, (cell % 16) * kw);
+                (r0..r0 + kh)
+                    .any(|y| frame.ids[y * w + c0..y * w + c0 + kw].contains(&object_id::PIONEER))
+            };
+            steps += 1;
+            on += u64::from(target);
+            visible += u64::from(seen);
+            on_visible += u64::from(target && seen);
+            if !seen {
+                left = true;
+            }
+            if left {
+                after_left += 1;
+                visible_after_left += u64::from(seen);
+            }
+        })?;
+    }
+    let share = |a: u64, b: u64| {
+        if b == 0 {
+            f64::NAN
+        } else {
+            a as f64 / b as f64
+        }
+    };
+    Ok(Metrics {
+        on_target: share(on, steps),
+        on_target_in_view: share(on_visible, visible),
+        in_view: share(visible, steps),
+        follow: share(visible_after_left, after_left),
+        mean_steps: steps as f64 / f64::from(scenario.episodes.max(1)),
+    })
+}
+
+/// Runs the experiments in `dir` whose names match `which` (`all` or e.g. `1A`).
+pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Result<Vec<Verdict>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read the scenario folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    let mut verdicts = Vec::new();
+    let mut matched = false;
+    for f in files {
+        let (mut scenario, mut stage) = load_scenario(&f)?;
+        if which != "all" && !scenario.experiment.eq_ignore_ascii_case(which) {
+            continue;
+        }
+        matched = true;
+        if let Some(e) = episodes {
+            scenario.episodes = e;
+            stage.training.episodes = e;
+        }
+        let Some(memory) = memory_for(source, stage.stage)? else {
+            tracing::warn!(experiment = %scenario.experiment, stage = stage.stage, "no memory for this stage; skipped");
+            continue;
+        };
+        let metrics = run_experiment(&scenario, &stage, &memory)?;
+        let v = metrics.get(scenario.expect.metric);
+        let pass = !v.is_nan()
+            && scenario.expect.at_least.is_none_or(|t| v >= t)
+            && scenario.expect.at_most.is_none_or(|t| v <= t);
+        tracing::info!(experiment = %scenario.experiment, pass, value = v, "validated");
+        verdicts.push(Verdict {
+            scenario,
+            metrics,
+            pass,
+        });
+    }
+    if !matched {
+        return Err(InputError(format!("no experiment `{which}` in {}", dir.display())).into());
+    }
+    Ok(verdicts)
+}
+
+/// The verdicts as a Markdown table.
+pub fn table(verdicts: &[Verdict]) -> String {
+    let mut s = String::from(
+        "| exp | on-target | on-target in view | in-view | follow | mean steps | judged on | threshold | verdict |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for v in verdicts {
+        let e = &v.scenario.expect;
+        let threshold = match (e.at_least, e.at_most) {
+            (Some(a), _) => format!("≥ {a}"),
+            (None, Some(b)) => format!("≤ {b}"),
+            _ => "—".into(),
+        };
+        let f = |x: f64| {
+            if x.is_nan() {
+                "—".to_string()
+            } else {
+                format!("{x:.3}")
+            }
+        };
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {:.1} | {:?} | {} | {} |\n",
+            v.scenario.experiment,
+            f(v.metrics.on_target),
+            f(v.metrics.on_target_in_view),
+            f(v.metrics.in_view),
+            f(v.metrics.follow),
+            v.metrics.mean_steps,
+            e.metric,
+            threshold,
+            if v.pass {
+                "**as expected**"
+            } else {
+                "not as expected"
+            }
+        );
+    }
+    s
+}
+
+/// Writes `validation.md` beside the run (or into `out`).
+pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
+    write_atomic(
+        path,
+        format!("# Validation\n\n{}", table(verdicts)).as_bytes(),
+    )
+}
