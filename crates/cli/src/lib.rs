@@ -9,6 +9,7 @@ pub mod curriculum;
 pub mod free;
 pub mod launcher;
 pub mod render;
+pub mod report;
 pub mod train;
 pub mod validate;
 pub mod viz;

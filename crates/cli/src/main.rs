@@ -50,6 +50,17 @@ enum Command {
         #[arg(long)]
         episodes: Option<u32>,
     },
+    /// Write a curriculum run's plots: the results figure and a paper-style panel.
+    Report {
+        /// The curriculum run folder.
+        run: PathBuf,
+        /// The stage of the panel.
+        #[arg(long, default_value_t = 3)]
+        stage: u8,
+        /// The step of the panel.
+        #[arg(long, default_value_t = 60)]
+        step: u32,
+    },
     /// Run the world for some steps and write PNGs of what Marta sees.
     Render {
         /// Stage configuration file, e.g. configs/stage1.toml.
@@ -192,6 +203,20 @@ fn run(cli: Cli) -> Result<()> {
         out: None,
     });
     match command {
+        Command::Report { run, stage, step } => {
+            let fig = marta_cli::report::results_figure(&run)?;
+            println!("  {}", fig.display());
+            let dir = match stage {
+                1 => "stage1",
+                2 => "reuse-stage2",
+                _ => "reuse-stage3",
+            };
+            let cfg = StageConfig::load(&run.join(dir).join("config.toml"))?;
+            println!(
+                "  {}",
+                marta_cli::report::panel(&run, &cfg, step)?.display()
+            );
+        }
         Command::Validate {
             source,
             experiment,

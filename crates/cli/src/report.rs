@@ -1,0 +1,297 @@
+//! `marta report <run>`: the paper's results figure (reward and steps per episode for
+//! each stage, reuse against scratch, with a moving average) and a paper-style panel
+//! of one step (camera view, salience map with the winner, top-down view).
+
+use crate::InputError;
+use crate::config::StageConfig;
+use crate::viz;
+use anyhow::{Context, Result};
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::{Cognition, Mode};
+use marta_runtime::Lockstep;
+use marta_runtime::messages::{Frame, Message, Salience, salience_flags};
+use marta_sim::codelet::SimCodelet;
+use marta_sim::math::{Pose, Rot3, Vec3};
+use marta_sim::world::pioneer_half_extents;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Episodes of the moving average.
+pub const WINDOW: usize = 10;
+
+/// One stage's per-episode reward and steps.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    /// Stage 1–3.
+    pub stage: u8,
+    /// Reward per episode.
+    pub reward: Vec<f64>,
+    /// Steps per episode.
+    pub steps: Vec<f64>,
+}
+
+/// Reads `metrics.csv`.
+pub fn read_metrics(path: &Path) -> Result<Curve> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    if !header.starts_with("stage,episode,steps,reward") {
+        return Err(InputError(format!("{}: not a marta metrics file", path.display())).into());
+    }
+    let mut c = Curve {
+        stage: 0,
+        reward: Vec::new(),
+        steps: Vec::new(),
+    };
+    for (i, l) in lines.enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        let bad = || InputError(format!("{}: line {} is malformed", path.display(), i + 2));
+        if f.len() < 4 {
+            return Err(bad().into());
+        }
+        c.stage = f[0].parse().map_err(|_| bad())?;
+        c.steps.push(f[2].parse().map_err(|_| bad())?);
+        c.reward.push(f[3].parse().map_err(|_| bad())?);
+    }
+    Ok(c)
+}
+
+/// The moving average over `w` episodes (shorter at the start).
+pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
+    (0..v.len())
+        .map(|i| {
+            let lo = (i + 1).saturating_sub(w);
+            v[lo..=i].iter().sum::<f64>() / (i + 1 - lo) as f64
+        })
+        .collect()
+}
+
+fn register_font() {
+    let _ = plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        epaint_default_fonts::UBUNTU_LIGHT,
+    );
+}
+
+const STAGE_COLORS: [RGBColor; 3] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+];
+
+/// One chart: a value per episode for each stage, raw (faint) and averaged.
+fn chart(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    y_label: &str,
+    curves: &[(u8, Vec<f64>)],
+) -> Result<()> {
+    let n = curves
+        .iter()
+        .map(|(_, v)| v.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    let ymax = curves
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .fold(1.0f64, f64::max)
+        * 1.05;
+    let mut c = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(48)
+        .build_cartesian_2d(1f64..n as f64, 0f64..ymax)?;
+    c.configure_mesh()
+        .x_desc("episode")
+        .y_desc(y_label)
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    for (stage, v) in curves {
+        let color = STAGE_COLORS[(*stage as usize).saturating_sub(1).min(2)];
+        c.draw_series(LineSeries::new(
+            v.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)),
+            color.mix(0.25),
+        ))?;
+        c.draw_series(LineSeries::new(
+            moving_average(v, WINDOW)
+                .into_iter()
+                .enumerate()
+                .map(|(i, y)| (i as f64 + 1.0, y)),
+            color.stroke_width(2),
+        ))?
+        .label(format!("stage {stage}"))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
+/// Writes `plots/results.png`: reward and steps per episode, reuse (top) against
+/// scratch (bottom), as in the paper's results figure.
+pub fn results_figure(run: &Path) -> Result<PathBuf> {
+    register_font();
+    let load = |d: &str| read_metrics(&run.join(d).join("metrics.csv"));
+    let s1 = load("stage1").context("a curriculum run folder holds stage1/metrics.csv")?;
+    let reuse = [s1.clone(), load("reuse-stage2")?, load("reuse-stage3")?];
+    let scratch: Vec<Curve> = ["scratch-stage2", "scratch-stage3"]
+        .iter()
+        .filter_map(|d| load(d).ok())
+        .collect();
+    let (w, h) = (1400u32, 900u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panes = root.split_evenly((2, 2));
+        let pick = |cs: &[Curve], f: fn(&Curve) -> Vec<f64>| {
+            cs.iter().map(|c| (c.stage, f(c))).collect::<Vec<_>>()
+        };
+        chart(
+            &panes[0],
+            "Reward per episode, reusing the previous stage",
+            "reward",
+            &pick(&reuse, |c| c.reward.clone()),
+        )?;
+        chart(
+            &panes[1],
+            "Actions per episode, reusing the previous stage",
+            "steps",
+            &pick(&reuse, |c| c.steps.clone()),
+        )?;
+        let mut from_scratch = vec![s1.clone()];
+        from_scratch.extend(scratch);
+        chart(
+            &panes[2],
+            "Reward per episode, from scratch",
+            "reward",
+            &pick(&from_scratch, |c| c.reward.clone()),
+        )?;
+        chart(
+            &panes[3],
+            "Actions per episode, from scratch",
+            "steps",
+            &pick(&from_scratch, |c| c.steps.clone()),
+        )?;
+        root.present()?;
+    }
+    let dir = run.join("plots");
+    std::fs::create_dir_all(&dir)?;
+    let path = dir.join("results.png");
+    viz::write_png(&path, w, h, &buf, 1)?;
+    Ok(path)
+}
+
+/// Writes `plots/panel.png`: stage `stage`'s memory, frozen, run for `step` steps of
+/// one episode; then the camera view, the salience map with the winner, and a
+/// top-down view of the positions.
+pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
+    let memory = crate::validate::memory_for(run, cfg.stage)?
+        .ok_or_else(|| InputError(format!("{}: no stage-{} memory", run.display(), cfg.stage)))?;
+    let m = ProceduralMemory::load_for_stage(&memory, cfg.stage)
+        .map_err(|e| InputError(e.to_string()))?;
+    let cognition = Cognition::new(&cfg.cognition, cfg.stage, m, Mode::Test)?;
+    let mut lockstep = Lockstep::new(
+        SimCodelet::new(&cfg.sim())?,
+        AttentionCodelet::new(&cfg.attention)?,
+        CognitionCodelet::new(cognition, 1, cfg.training.seed),
+    );
+    let mut frame = Frame::boxed();
+    let mut salience = Salience::boxed();
+    let mut path = Vec::new();
+    let mut taken = false;
+    lockstep.run_episode(
+        1,
+        marta_cognition::episode_seed(cfg.training.seed, cfg.stage, 1),
+        |log, f, s| {
+            if !taken {
+                path.push((f.pioneer[0], f.pioneer[1]));
+            }
+            if !taken && (log.header.step >= step || log.end != 0) {
+                *frame = *f;
+                *salience = *s;
+                taken = true;
+            }
+        },
+    )?;
+    let side = 320u32;
+    let n = frame.pixels();
+    let camera = viz::resize(&frame.rgb[..3 * n], frame.width, frame.height, side);
+    let mut overlay = viz::salience_overlay(&camera, side, &salience.salience);
+    let mut map = viz::resize(
+        &viz::map_rgb(
+            &salience.salience,
+            salience.salience.iter().copied().fold(1e-6, f32::max),
+        ),
+        16,
+        16,
+        side,
+    );
+    if salience.flags & salience_flags::WINNER != 0 {
+        viz::outline_cell(
+            &mut overlay,
+            side,
+            salience.winner_cell as usize,
+            [0, 255, 255],
+            3,
+        );
+        viz::outline_cell(
+            &mut map,
+            side,
+            salience.winner_cell as usize,
+            [255, 255, 255],
+            3,
+        );
+    }
+    let tmp = std::env::temp_dir().join(format!("marta-overview-{}.png", std::process::id()));
+    let c = frame.camera;
+    let pioneer = Pose::from_parts(
+        Vec3::new(frame.pioneer[0], frame.pioneer[1], 0.12),
+        Rot3::from_rotation_z(frame.pioneer[2]),
+    );
+    let world = marta_sim::World::new(&cfg.sim(), 0);
+    let renderer_intrinsics = marta_sim::Intrinsics::new(&cfg.camera);
+    viz::draw_overview(
+        &tmp,
+        &viz::Overview {
+            arena_size: cfg.world.arena_size,
+            arena_center: cfg.world.arena_center,
+            blocks: &world.info().blocks,
+            pioneer_path: &path,
+            pioneer,
+            pioneer_half: pioneer_half_extents(),
+            camera: Pose::from_parts(
+                Vec3::new(c[0], c[1], c[2]),
+                Rot3::from_xyzw(c[3], c[4], c[5], c[6]),
+            ),
+            intrinsics: renderer_intrinsics,
+        },
+        side,
+    )?;
+    let overview = decode_png(&tmp)?;
+    let _ = std::fs::remove_file(&tmp);
+    let (w, h, tiled) = viz::tile(&[camera, overlay, map, overview], side, 4);
+    let dir = run.join("plots");
+    std::fs::create_dir_all(&dir)?;
+    let out = dir.join("panel.png");
+    viz::write_png(&out, w, h, &tiled, 1)?;
+    Ok(out)
+}
+
+fn decode_png(path: &Path) -> Result<Vec<u8>> {
+    let f = std::fs::File::open(path)?;
+    let mut r = png::Decoder::new(std::io::BufReader::new(f)).read_info()?;
+    let mut buf = vec![0; r.output_buffer_size().context("png size")?];
+    let info = r.next_frame(&mut buf)?;
+    buf.truncate(info.buffer_size());
+    Ok(buf)
+}
