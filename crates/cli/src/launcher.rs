@@ -7,14 +7,12 @@
 
 use crate::actors::{self, ActorArgs, ActorKind};
 use crate::config::StageConfig;
-use crate::train::{METRICS_HEADER, TrainOutcome, Transport};
-use crate::viz::write_atomic;
+use crate::train::{TrainOutcome, Transport};
 use anyhow::{Context, Result, bail};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::ipc::{Delivery, Endpoint, IpcError, clean_dead_nodes};
 use marta_runtime::messages::{Command, Hello, Message, StepLog, command_kind};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::sync::Arc;
@@ -136,19 +134,25 @@ pub fn run(
     out: &Path,
     from: Option<&Path>,
     transport: Transport,
+    hook: Option<EpisodeHook<'_>>,
+) -> Result<TrainOutcome> {
+    run_resumable(cfg, out, from, transport, hook, false)
+}
+
+/// Like [`run`]; with `resume`, continues a stopped run from its checkpoint.
+pub fn run_resumable(
+    cfg: &StageConfig,
+    out: &Path,
+    from: Option<&Path>,
+    transport: Transport,
     mut hook: Option<EpisodeHook<'_>>,
+    resume: bool,
 ) -> Result<TrainOutcome> {
     let stage = cfg.stage;
-    if let Some(p) = from {
-        // Fail early, with the file's name, before any actor starts.
-        ProceduralMemory::load_for_stage(p, stage).map_err(|e| crate::InputError(e.to_string()))?;
-    }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+    let mut dir = crate::train::RunDir::open(cfg, out, from, resume)?;
     let config_file = out.join("config.toml");
-    write_atomic(&config_file, toml::to_string_pretty(cfg)?.as_bytes())?;
-    let checkpoint = out.join("checkpoint.qmem");
-    let _ = std::fs::remove_file(&checkpoint);
+    let checkpoint = dir.checkpoint.clone();
+    let metrics_path = dir.metrics_path.clone();
     let run_id = format!(
         "r{}x{}",
         std::process::id(),
@@ -164,13 +168,11 @@ pub fn run(
     logs.set_spin(Duration::ZERO);
     let hellos = launcher.inbox::<Hello>()?;
 
-    let metrics_path = out.join("metrics.csv");
-    let mut metrics = std::fs::File::create(&metrics_path)
-        .with_context(|| format!("cannot create {}", metrics_path.display()))?;
-    writeln!(metrics, "{METRICS_HEADER}")?;
-
     let episodes = cfg.training.episodes;
-    let mut summaries: Vec<EpisodeSummary> = Vec::with_capacity(episodes as usize);
+    let mut summaries: Vec<EpisodeSummary> = std::mem::take(&mut dir.done);
+    let start_memory = dir.start_memory.clone();
+    let metrics = &mut dir.metrics;
+    let progress = crate::progress::bar(stage, episodes, summaries.len() as u32);
     let mut restarts = 0u32;
     let mut busy = Duration::ZERO;
     let mut total_steps = 0u64;
@@ -178,7 +180,7 @@ pub fn run(
         let memory: Option<PathBuf> = if checkpoint.exists() {
             Some(checkpoint.clone())
         } else {
-            from.map(Path::to_path_buf)
+            start_memory.clone()
         };
         let args = ActorArgs {
             run: run_id.clone(),
@@ -261,7 +263,12 @@ pub fn run(
             let rows = ProceduralMemory::load(&checkpoint)
                 .map(|m| m.len())
                 .unwrap_or(0);
-            crate::train::write_metrics_row(&mut metrics, stage, &summary, rows)?;
+            crate::train::write_metrics_row(metrics, stage, &summary, rows)?;
+            crate::progress::advance(
+                &progress,
+                &summary,
+                total_steps as f64 / busy.as_secs_f64().max(1e-9),
+            );
             summaries.push(summary);
         }
         let mut stop = Command::boxed();
@@ -271,6 +278,7 @@ pub fn run(
         actors.stop();
         break;
     }
+    progress.finish_and_clear();
     metrics.sync_all()?;
     let memory_path = out.join(format!("stage{stage}.qmem"));
     ProceduralMemory::load(&checkpoint)?.save(&memory_path)?;

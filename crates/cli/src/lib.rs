@@ -8,6 +8,7 @@ pub mod config;
 pub mod curriculum;
 pub mod free;
 pub mod launcher;
+pub mod progress;
 pub mod render;
 pub mod report;
 pub mod train;

@@ -108,6 +108,9 @@ enum Command {
         /// How the actors talk: processes or threads over iceoryx2, or direct calls.
         #[arg(long, value_enum, default_value = "processes")]
         transport: Transport,
+        /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
+        #[arg(long)]
+        resume: bool,
     },
     /// Run one actor of a run (the launcher of `train --transport processes` starts these).
     Actor {
@@ -370,6 +373,7 @@ fn run(cli: Cli) -> Result<()> {
             episodes,
             out,
             transport,
+            resume,
         } => {
             let mut cfg = StageConfig::load(&config)?;
             if let Some(s) = seed {
@@ -381,8 +385,8 @@ fn run(cli: Cli) -> Result<()> {
             cfg.validate()
                 .map_err(|e| marta_cli::InputError(format!("{}: {e}", config.display())))?;
             let o = match transport {
-                Transport::Inproc => train::run(&cfg, &out, from.as_deref())?,
-                t => launcher::run(&cfg, &out, from.as_deref(), t, None)?,
+                Transport::Inproc => train::run_resumable(&cfg, &out, from.as_deref(), resume)?,
+                t => launcher::run_resumable(&cfg, &out, from.as_deref(), t, None, resume)?,
             };
             let last: Vec<_> = o.episodes.iter().rev().take(20).collect();
             let mean = |f: &dyn Fn(&&marta_runtime::EpisodeSummary) -> f64| {

@@ -76,19 +76,134 @@ pub struct TrainOutcome {
 /// Trains `cfg`'s stage into `out`, starting from `from` (a memory file) or from
 /// scratch.
 pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOutcome> {
+    run_resumable(cfg, out, from, false)
+}
+
+/// A run folder opened for training: the metrics file to append to, the episodes
+/// already done (when resuming) and the memory to start from.
+pub struct RunDir {
+    /// `metrics.csv`, positioned at its end.
+    pub metrics: std::fs::File,
+    /// Its path.
+    pub metrics_path: PathBuf,
+    /// Episodes already in `metrics.csv`.
+    pub done: Vec<EpisodeSummary>,
+    /// The memory the first episode to run starts from.
+    pub start_memory: Option<PathBuf>,
+    /// The checkpoint written at every episode end.
+    pub checkpoint: PathBuf,
+}
+
+fn end_code(name: &str) -> Option<u32> {
+    (0..=4).find(|c| end_name(*c) == name)
+}
+
+impl RunDir {
+    /// Creates the run folder (or, with `resume`, reopens it after checking that it is
+    /// a run of this very configuration).
+    pub fn open(cfg: &StageConfig, out: &Path, from: Option<&Path>, resume: bool) -> Result<Self> {
+        if let Some(p) = from {
+            // Fail early, naming the file, before anything is written.
+            ProceduralMemory::load_for_stage(p, cfg.stage)
+                .map_err(|e| InputError(e.to_string()))?;
+        }
+        let config_path = out.join("config.toml");
+        let metrics_path = out.join("metrics.csv");
+        let checkpoint = out.join("checkpoint.qmem");
+        let resolved = toml::to_string_pretty(cfg)?;
+        if !resume {
+            std::fs::create_dir_all(out)
+                .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+            write_atomic(&config_path, resolved.as_bytes())?;
+            let _ = std::fs::remove_file(&checkpoint);
+            let mut metrics = std::fs::File::create(&metrics_path)
+                .with_context(|| format!("cannot create {}", metrics_path.display()))?;
+            writeln!(metrics, "{METRICS_HEADER}")?;
+            return Ok(Self {
+                metrics,
+                metrics_path,
+                done: Vec::new(),
+                start_memory: from.map(Path::to_path_buf),
+                checkpoint,
+            });
+        }
+        let not_a_run =
+            |why: &str| InputError(format!("{}: not a run to resume ({why})", out.display()));
+        let stored =
+            StageConfig::load(&config_path).map_err(|_| not_a_run("no readable config.toml"))?;
+        if toml::to_string_pretty(&stored)? != resolved {
+            return Err(InputError(format!(
+                "{}: the run was made with another configuration; resume it with its own config.toml",
+                out.display()
+            ))
+            .into());
+        }
+        let text =
+            std::fs::read_to_string(&metrics_path).map_err(|_| not_a_run("no metrics.csv"))?;
+        let mut lines = text.lines();
+        if lines.next() != Some(METRICS_HEADER) {
+            return Err(not_a_run("metrics.csv has another header").into());
+        }
+        let mut done = Vec::new();
+        for (i, l) in lines.enumerate() {
+            let f: Vec<&str> = l.split(',').collect();
+            let bad = || {
+                InputError(format!(
+                    "{}: line {} is malformed",
+                    metrics_path.display(),
+                    i + 2
+                ))
+            };
+            if f.len() != 8 {
+                return Err(bad().into());
+            }
+            done.push(EpisodeSummary {
+                episode: f[1].parse().map_err(|_| bad())?,
+                steps: f[2].parse().map_err(|_| bad())?,
+                reward: f[3].parse().map_err(|_| bad())?,
+                new_rows: f[4].parse().map_err(|_| bad())?,
+                epsilon: f[5].parse().map_err(|_| bad())?,
+                end: end_code(f[6]).ok_or_else(bad)?,
+            });
+        }
+        let start_memory = if done.is_empty() {
+            from.map(Path::to_path_buf)
+        } else {
+            ProceduralMemory::load_for_stage(&checkpoint, cfg.stage)
+                .map_err(|e| InputError(e.to_string()))?;
+            Some(checkpoint.clone())
+        };
+        let metrics = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&metrics_path)
+            .with_context(|| format!("cannot append to {}", metrics_path.display()))?;
+        tracing::info!(done = done.len(), "resuming");
+        Ok(Self {
+            metrics,
+            metrics_path,
+            done,
+            start_memory,
+            checkpoint,
+        })
+    }
+}
+
+/// Trains `cfg`'s stage into `out` in one process; with `resume`, continues a run that
+/// was stopped, from its checkpoint. The result is the same as an uninterrupted run.
+pub fn run_resumable(
+    cfg: &StageConfig,
+    out: &Path,
+    from: Option<&Path>,
+    resume: bool,
+) -> Result<TrainOutcome> {
     let stage = cfg.stage;
-    let memory = match from {
+    let mut dir = RunDir::open(cfg, out, from, resume)?;
+    let memory = match &dir.start_memory {
         Some(p) => {
             ProceduralMemory::load_for_stage(p, stage).map_err(|e| InputError(e.to_string()))?
         }
         None => ProceduralMemory::new(stage, actions::count(stage)),
     };
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the run folder {}", out.display()))?;
-    write_atomic(
-        &out.join("config.toml"),
-        toml::to_string_pretty(cfg)?.as_bytes(),
-    )?;
     let sim = SimCodelet::new(&cfg.sim())?;
     let attention = AttentionCodelet::new(&cfg.attention)?;
     let cognition = Cognition::new(&cfg.cognition, stage, memory, Mode::Train)?;
@@ -98,31 +213,34 @@ pub fn run(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<TrainOu
         attention,
         CognitionCodelet::new(cognition, episodes, cfg.training.seed),
     );
-
-    let metrics_path = out.join("metrics.csv");
-    let mut metrics = std::fs::File::create(&metrics_path)
-        .with_context(|| format!("cannot create {}", metrics_path.display()))?;
-    writeln!(metrics, "{METRICS_HEADER}")?;
     let mut busy = std::time::Duration::ZERO;
-    let mut summaries = Vec::with_capacity(episodes as usize);
+    let mut summaries = std::mem::take(&mut dir.done);
     let mut total_steps = 0u64;
-    for episode in 1..=episodes {
+    let progress = crate::progress::bar(stage, episodes, summaries.len() as u32);
+    for episode in summaries.len() as u32 + 1..=episodes {
         let seed = marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, stage, episode);
         let t = Instant::now();
         let s = lockstep.run_episode(episode, seed, |_, _, _| {})?;
         busy += t.elapsed();
         total_steps += u64::from(s.steps);
-        let rows = lockstep.cognition.cognition().memory().len();
-        write_metrics_row(&mut metrics, stage, &s, rows)?;
+        let memory = lockstep.cognition.cognition().memory();
+        memory.save(&dir.checkpoint)?;
+        write_metrics_row(&mut dir.metrics, stage, &s, memory.len())?;
+        crate::progress::advance(
+            &progress,
+            &s,
+            total_steps as f64 / busy.as_secs_f64().max(1e-9),
+        );
         summaries.push(s);
     }
-    metrics.sync_all()?;
+    progress.finish_and_clear();
+    dir.metrics.sync_all()?;
     let memory_path = out.join(format!("stage{stage}.qmem"));
     lockstep.cognition.cognition().memory().save(&memory_path)?;
     Ok(TrainOutcome {
         episodes: summaries,
         memory: memory_path,
-        steps_per_second: total_steps as f64 / busy.as_secs_f64(),
+        steps_per_second: total_steps as f64 / busy.as_secs_f64().max(1e-9),
         restarts: 0,
     })
 }

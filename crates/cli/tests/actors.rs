@@ -177,7 +177,8 @@ fn two_runs_in_parallel_do_not_interfere() {
 #[test]
 fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     let out = temp("ctrlc");
-    let child = train(&out, "processes", 200);
+    let episodes = 40;
+    let child = train(&out, "processes", episodes);
     let launcher = child.id();
     wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
     let actors: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
@@ -209,10 +210,91 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     }
     let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let n = metrics.lines().count() - 1;
-    assert!((1..200).contains(&n));
+    assert!((1..episodes as usize).contains(&n));
     assert!(metrics.lines().skip(1).all(|l| l.split(',').count() == 8));
     let m = marta_cognition::memory::ProceduralMemory::load(&out.join("checkpoint.qmem")).unwrap();
     assert!(!m.is_empty());
+    // --resume finishes it, and the result is the uninterrupted run's.
+    let resumed = Command::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--episodes",
+            &episodes.to_string(),
+        ])
+        .args(["--out", out.to_str().unwrap(), "--resume"])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    finish(resumed);
+    let reference = temp("ctrlc-ref");
+    finish(train(&reference, "inproc", episodes));
+    assert_eq!(files(&out), files(&reference));
+}
+
+#[test]
+fn resume_of_something_that_is_not_a_run_is_exit_2() {
+    let empty = temp("not-a-run");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--out",
+            empty.to_str().unwrap(),
+            "--resume",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a run to resume"));
+    // A run of another configuration is not resumed with this one, and nothing is overwritten.
+    let run = temp("other-config");
+    finish(train(&run, "inproc", 2));
+    let before = files(&run);
+    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "train",
+            repo("configs/stage1.toml").to_str().unwrap(),
+            "--episodes",
+            "3",
+            "--out",
+            run.to_str().unwrap(),
+            "--resume",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(files(&run), before);
+}
+
+#[test]
+fn a_from_file_of_another_format_version_is_exit_2() {
+    let run = temp("version");
+    finish(train(&run, "inproc", 1));
+    let mut bytes = std::fs::read(run.join("stage1.qmem")).unwrap();
+    bytes[8] = 9;
+    let bad = run.join("v9.qmem");
+    std::fs::write(&bad, bytes).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "train",
+            repo("configs/stage2.toml").to_str().unwrap(),
+            "--from",
+            bad.to_str().unwrap(),
+            "--out",
+            temp("version-out").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("v9.qmem") && err.contains("version 9"),
+        "{err}"
+    );
 }
 
 #[test]
