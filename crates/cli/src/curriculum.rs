@@ -123,11 +123,34 @@ fn train_stage(
     from: Option<&Path>,
     transport: Transport,
     arm: &'static str,
+    resume: bool,
 ) -> Result<StageResult> {
     let t = Instant::now();
+    let memory = dir.join(format!("stage{}.qmem", cfg.stage));
+    let started = dir.join("config.toml").exists();
+    if resume && started && memory.exists() {
+        let done = crate::train::RunDir::open(cfg, dir, from, true)?.done;
+        if done.len() == cfg.training.episodes as usize {
+            tracing::info!(stage = cfg.stage, arm, "already complete");
+            let outcome = TrainOutcome {
+                episodes: done,
+                memory,
+                steps_per_second: f64::NAN,
+                restarts: 0,
+            };
+            return Ok(StageResult {
+                arm,
+                stage: cfg.stage,
+                outcome,
+                dir: dir.to_path_buf(),
+                seconds: 0.0,
+            });
+        }
+    }
+    let resume = resume && started;
     let outcome = match transport {
-        Transport::Inproc => crate::train::run(cfg, dir, from)?,
-        t => crate::launcher::run(cfg, dir, from, t, None)?,
+        Transport::Inproc => crate::train::run_resumable(cfg, dir, from, resume)?,
+        t => crate::launcher::run_resumable(cfg, dir, from, t, None, resume)?,
     };
     Ok(StageResult {
         arm,
@@ -139,9 +162,22 @@ fn train_stage(
 }
 
 /// Runs the curriculum; returns every stage of both arms and the total wall time.
-pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<StageResult>, f64)> {
+/// With `resume`, completed stages are kept and a stopped one continues from its
+/// checkpoint.
+pub fn run(
+    cfg: &CurriculumConfig,
+    stages: &[StageConfig; 3],
+    resume: bool,
+) -> Result<(Vec<StageResult>, f64)> {
     let started = Instant::now();
     let out = &cfg.out;
+    if resume && !out.join("stage1").join("config.toml").exists() {
+        return Err(crate::InputError(format!(
+            "{}: not a curriculum run to resume",
+            out.display()
+        ))
+        .into());
+    }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     write_atomic(
         &out.join("curriculum.toml"),
@@ -153,6 +189,7 @@ pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<Sta
         None,
         cfg.transport,
         "reuse",
+        resume,
     )?;
     let memory1 = first.outcome.memory.clone();
     let reuse = || -> Result<Vec<StageResult>> {
@@ -162,6 +199,7 @@ pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<Sta
             Some(&memory1),
             cfg.transport,
             "reuse",
+            resume,
         )?;
         let m2 = s2.outcome.memory.clone();
         let s3 = train_stage(
@@ -170,6 +208,7 @@ pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<Sta
             Some(&m2),
             cfg.transport,
             "reuse",
+            resume,
         )?;
         Ok(vec![s2, s3])
     };
@@ -180,6 +219,7 @@ pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<Sta
             None,
             cfg.transport,
             "scratch",
+            resume,
         )?;
         let s3 = train_stage(
             &stages[2],
@@ -187,6 +227,7 @@ pub fn run(cfg: &CurriculumConfig, stages: &[StageConfig; 3]) -> Result<(Vec<Sta
             None,
             cfg.transport,
             "scratch",
+            resume,
         )?;
         Ok(vec![s2, s3])
     };
@@ -231,4 +272,92 @@ pub fn summary(results: &[StageResult], seconds: f64) -> String {
     }
     s += &format!("\nTotal wall time: {seconds:.1} s.\n");
     s
+}
+
+/// The stage folders of a curriculum run, in table order, with their arm and stage.
+pub const STAGE_DIRS: [(&str, &str, u8); 5] = [
+    ("stage1", "both", 1),
+    ("reuse-stage2", "reuse", 2),
+    ("reuse-stage3", "reuse", 3),
+    ("scratch-stage2", "scratch", 2),
+    ("scratch-stage3", "scratch", 3),
+];
+
+/// Runs `seeds` curricula in parallel processes (`<out>/seed-<k>/`) and returns the
+/// summary over seeds (mean ± standard deviation of the last-20 means), also written
+/// to `<out>/summary.md`.
+pub fn run_seeds(
+    config: &Path,
+    out: &Path,
+    first: u64,
+    seeds: u32,
+    episodes: Option<u32>,
+    resume: bool,
+) -> Result<String> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let exe = std::env::current_exe().context("cannot find the marta executable")?;
+    let started = Instant::now();
+    let mut children = Vec::new();
+    for k in 0..u64::from(seeds) {
+        let mut c = std::process::Command::new(&exe);
+        c.arg("curriculum")
+            .arg(config)
+            .args(["--seed", &(first + k).to_string(), "--out"]);
+        c.arg(out.join(format!("seed-{}", first + k)));
+        if let Some(e) = episodes {
+            c.args(["--episodes", &e.to_string()]);
+        }
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdout(std::process::Stdio::null());
+        children.push((
+            first + k,
+            c.spawn().context("cannot start a curriculum process")?,
+        ));
+    }
+    for (seed, mut c) in children {
+        let st = c.wait()?;
+        if !st.success() {
+            anyhow::bail!("the curriculum of seed {seed} failed ({st})");
+        }
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    let mut text = format!(
+        "# Curriculum summary, {seeds} seeds ({first}..{})\n\n| arm | stage | mean reward, last 20 | mean steps, last 20 |\n|---|---|---|---|\n",
+        first + u64::from(seeds) - 1
+    );
+    for (dir, arm, stage) in STAGE_DIRS {
+        let mut rewards = Vec::new();
+        let mut steps = Vec::new();
+        for k in 0..u64::from(seeds) {
+            let c = crate::report::read_metrics(
+                &out.join(format!("seed-{}", first + k))
+                    .join(dir)
+                    .join("metrics.csv"),
+            )?;
+            let n = c.reward.len().clamp(1, 20);
+            rewards.push(c.reward.iter().rev().take(n).sum::<f64>() / n as f64);
+            steps.push(c.steps.iter().rev().take(n).sum::<f64>() / n as f64);
+        }
+        let (mr, sr) = mean_sd(&rewards);
+        let (ms, ss) = mean_sd(&steps);
+        text += &format!("| {arm} | {stage} | {mr:.1} ± {sr:.1} | {ms:.1} ± {ss:.1} |\n");
+    }
+    text +=
+        &format!("\n± is the standard deviation over seeds. Total wall time: {seconds:.1} s.\n");
+    write_atomic(&out.join("summary.md"), text.as_bytes())?;
+    Ok(text)
+}
+
+/// Mean and (sample) standard deviation.
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
 }

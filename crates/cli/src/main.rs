@@ -35,6 +35,16 @@ enum Command {
         /// Override the run folder.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Override every stage's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Run this many seeds (seed, seed + 1, …) in parallel processes, into
+        /// `<out>/seed-<k>/`, and summarise them together.
+        #[arg(long, default_value_t = 1)]
+        seeds: u32,
+        /// Continue a stopped curriculum in its run folder (completed stages are kept).
+        #[arg(long)]
+        resume: bool,
     },
     /// Run the paper's validation experiments on a trained run or memory file.
     Validate {
@@ -204,6 +214,9 @@ fn run(cli: Cli) -> Result<()> {
         config: "configs/curriculum.toml".into(),
         episodes: None,
         out: None,
+        seed: None,
+        seeds: 1,
+        resume: false,
     });
     match command {
         Command::Report { run, stage, step } => {
@@ -214,7 +227,8 @@ fn run(cli: Cli) -> Result<()> {
                 2 => "reuse-stage2",
                 _ => "reuse-stage3",
             };
-            let cfg = StageConfig::load(&run.join(dir).join("config.toml"))?;
+            let first = marta_cli::report::seed_runs(&run).remove(0);
+            let cfg = StageConfig::load(&first.join(dir).join("config.toml"))?;
             println!(
                 "  {}",
                 marta_cli::report::panel(&run, &cfg, step)?.display()
@@ -241,18 +255,37 @@ fn run(cli: Cli) -> Result<()> {
             config,
             episodes,
             out,
+            seed,
+            seeds,
+            resume,
         } => {
             let (mut cfg, mut stages) = marta_cli::curriculum::CurriculumConfig::load(&config)?;
-            if let Some(e) = episodes {
-                for s in &mut stages {
+            for s in &mut stages {
+                if let Some(e) = episodes {
                     s.training.episodes = e;
+                }
+                if let Some(k) = seed {
+                    s.training.seed = k;
                 }
             }
             if let Some(o) = out {
                 cfg.out = o;
             }
-            let (results, seconds) = marta_cli::curriculum::run(&cfg, &stages)?;
-            print!("{}", marta_cli::curriculum::summary(&results, seconds));
+            if seeds > 1 {
+                if !(2..=64).contains(&seeds) {
+                    return Err(
+                        marta_cli::InputError(format!("--seeds {seeds}: use 1 to 64")).into(),
+                    );
+                }
+                let first = stages[0].training.seed;
+                let text = marta_cli::curriculum::run_seeds(
+                    &config, &cfg.out, first, seeds, episodes, resume,
+                )?;
+                print!("{text}");
+            } else {
+                let (results, seconds) = marta_cli::curriculum::run(&cfg, &stages, resume)?;
+                print!("{}", marta_cli::curriculum::summary(&results, seconds));
+            }
             println!("run folder: {}", cfg.out.display());
         }
         Command::Render {

@@ -83,22 +83,24 @@ const STAGE_COLORS: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 
-/// One chart: a value per episode for each stage, raw (faint) and averaged.
+/// One chart: a value per episode for each stage. With one seed: the raw values
+/// (faint) and their moving average; with several: the mean over seeds of the moving
+/// averages and a band of ± one standard deviation.
 fn chart(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
-    curves: &[(u8, Vec<f64>)],
+    curves: &[(u8, Vec<Vec<f64>>)],
 ) -> Result<()> {
     let n = curves
         .iter()
-        .map(|(_, v)| v.len())
+        .flat_map(|(_, v)| v.iter().map(Vec::len))
         .max()
         .unwrap_or(1)
         .max(2);
     let ymax = curves
         .iter()
-        .flat_map(|(_, v)| v.iter().copied())
+        .flat_map(|(_, v)| v.iter().flatten().copied())
         .fold(1.0f64, f64::max)
         * 1.05;
     let mut c = ChartBuilder::on(area)
@@ -112,17 +114,26 @@ fn chart(
         .y_desc(y_label)
         .label_style(("sans-serif", 13))
         .draw()?;
-    for (stage, v) in curves {
+    for (stage, seeds) in curves {
         let color = STAGE_COLORS[(*stage as usize).saturating_sub(1).min(2)];
+        let averaged: Vec<Vec<f64>> = seeds.iter().map(|v| moving_average(v, WINDOW)).collect();
+        let len = averaged.iter().map(Vec::len).min().unwrap_or(0);
+        let xs = |i: usize| i as f64 + 1.0;
+        let (mean, sd): (Vec<f64>, Vec<f64>) = (0..len)
+            .map(|i| crate::curriculum::mean_sd(&averaged.iter().map(|a| a[i]).collect::<Vec<_>>()))
+            .unzip();
+        if seeds.len() == 1 {
+            c.draw_series(LineSeries::new(
+                seeds[0].iter().enumerate().map(|(i, y)| (xs(i), *y)),
+                color.mix(0.25),
+            ))?;
+        } else {
+            let mut band: Vec<(f64, f64)> = (0..len).map(|i| (xs(i), mean[i] + sd[i])).collect();
+            band.extend((0..len).rev().map(|i| (xs(i), (mean[i] - sd[i]).max(0.0))));
+            c.draw_series(std::iter::once(Polygon::new(band, color.mix(0.2).filled())))?;
+        }
         c.draw_series(LineSeries::new(
-            v.iter().enumerate().map(|(i, y)| (i as f64 + 1.0, *y)),
-            color.mix(0.25),
-        ))?;
-        c.draw_series(LineSeries::new(
-            moving_average(v, WINDOW)
-                .into_iter()
-                .enumerate()
-                .map(|(i, y)| (i as f64 + 1.0, y)),
+            mean.iter().enumerate().map(|(i, y)| (xs(i), *y)),
             color.stroke_width(2),
         ))?
         .label(format!("stage {stage}"))
@@ -136,51 +147,84 @@ fn chart(
     Ok(())
 }
 
+/// The folders holding one curriculum each: `seed-*` subfolders, or the run itself.
+pub fn seed_runs(run: &Path) -> Vec<PathBuf> {
+    let mut seeds: Vec<PathBuf> = std::fs::read_dir(run)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.is_dir()
+                        && p.file_name()
+                            .is_some_and(|n| n.to_string_lossy().starts_with("seed-"))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    seeds.sort();
+    if seeds.is_empty() {
+        vec![run.to_path_buf()]
+    } else {
+        seeds
+    }
+}
+
 /// Writes `plots/results.png`: reward and steps per episode, reuse (top) against
-/// scratch (bottom), as in the paper's results figure.
+/// scratch (bottom), as in the paper's results figure; over every seed of the run.
 pub fn results_figure(run: &Path) -> Result<PathBuf> {
     register_font();
-    let load = |d: &str| read_metrics(&run.join(d).join("metrics.csv"));
+    let runs = seed_runs(run);
+    let load = |d: &str| -> Result<Vec<Curve>> {
+        runs.iter()
+            .map(|r| read_metrics(&r.join(d).join("metrics.csv")))
+            .collect()
+    };
     let s1 = load("stage1").context("a curriculum run folder holds stage1/metrics.csv")?;
     let reuse = [s1.clone(), load("reuse-stage2")?, load("reuse-stage3")?];
-    let scratch: Vec<Curve> = ["scratch-stage2", "scratch-stage3"]
-        .iter()
-        .filter_map(|d| load(d).ok())
-        .collect();
+    let mut scratch = vec![s1];
+    for d in ["scratch-stage2", "scratch-stage3"] {
+        if let Ok(c) = load(d) {
+            scratch.push(c);
+        }
+    }
     let (w, h) = (1400u32, 900u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         let panes = root.split_evenly((2, 2));
-        let pick = |cs: &[Curve], f: fn(&Curve) -> Vec<f64>| {
-            cs.iter().map(|c| (c.stage, f(c))).collect::<Vec<_>>()
+        let pick = |arm: &[Vec<Curve>], f: fn(&Curve) -> Vec<f64>| -> Vec<(u8, Vec<Vec<f64>>)> {
+            arm.iter()
+                .map(|seeds| (seeds[0].stage, seeds.iter().map(f).collect()))
+                .collect()
+        };
+        let suffix = if runs.len() > 1 {
+            format!(" ({} seeds)", runs.len())
+        } else {
+            String::new()
         };
         chart(
             &panes[0],
-            "Reward per episode, reusing the previous stage",
+            &format!("Reward per episode, reusing the previous stage{suffix}"),
             "reward",
             &pick(&reuse, |c| c.reward.clone()),
         )?;
         chart(
             &panes[1],
-            "Actions per episode, reusing the previous stage",
+            &format!("Actions per episode, reusing the previous stage{suffix}"),
             "steps",
             &pick(&reuse, |c| c.steps.clone()),
         )?;
-        let mut from_scratch = vec![s1.clone()];
-        from_scratch.extend(scratch);
         chart(
             &panes[2],
-            "Reward per episode, from scratch",
+            &format!("Reward per episode, from scratch{suffix}"),
             "reward",
-            &pick(&from_scratch, |c| c.reward.clone()),
+            &pick(&scratch, |c| c.reward.clone()),
         )?;
         chart(
             &panes[3],
-            "Actions per episode, from scratch",
+            &format!("Actions per episode, from scratch{suffix}"),
             "steps",
-            &pick(&from_scratch, |c| c.steps.clone()),
+            &pick(&scratch, |c| c.steps.clone()),
         )?;
         root.present()?;
     }
@@ -195,7 +239,8 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
 /// one episode; then the camera view, the salience map with the winner, and a
 /// top-down view of the positions.
 pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
-    let memory = crate::validate::memory_for(run, cfg.stage)?
+    let first = seed_runs(run).remove(0);
+    let memory = crate::validate::memory_for(&first, cfg.stage)?
         .ok_or_else(|| InputError(format!("{}: no stage-{} memory", run.display(), cfg.stage)))?;
     let m = ProceduralMemory::load_for_stage(&memory, cfg.stage)
         .map_err(|e| InputError(e.to_string()))?;

@@ -309,3 +309,141 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         );
     }
 }
+
+#[test]
+fn several_seeds_run_in_parallel_and_are_summarised_together() {
+    let out = temp("seeds");
+    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "curriculum",
+            repo("configs/curriculum.toml").to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--seeds",
+            "2",
+            "--seed",
+            "5",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    for seed in ["seed-5", "seed-6"] {
+        assert_eq!(metrics(&out.join(seed).join("reuse-stage3")).len(), 3);
+    }
+    assert_ne!(
+        metrics(&out.join("seed-5/stage1")),
+        metrics(&out.join("seed-6/stage1")),
+        "seeds differ"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("2 seeds") && summary.contains("±"),
+        "{summary}"
+    );
+    let r = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args(["report", out.to_str().unwrap(), "--step", "2"])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(out.join("plots/results.png").exists());
+}
+
+#[test]
+fn a_stopped_curriculum_resumes_to_the_same_result() {
+    let reference = temp("cur-ref");
+    let full = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "curriculum",
+            repo("configs/curriculum.toml").to_str().unwrap(),
+            "--episodes",
+            "3",
+            "--out",
+            reference.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(full.status.success());
+    // The same curriculum, stopped after stage 1 and one episode of reuse stage 2 (as
+    // Ctrl-C would leave it): rebuild that state by training those parts on their own.
+    let out = temp("cur-resume");
+    let (cur, stages) =
+        marta_cli::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml")).unwrap();
+    let mut stages = stages;
+    for s in &mut stages {
+        s.training.episodes = 3;
+    }
+    // In-process here (the test binary is not marta); every transport gives the same bits.
+    let cur = marta_cli::curriculum::CurriculumConfig {
+        out: out.clone(),
+        transport: marta_cli::train::Transport::Inproc,
+        ..cur
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    train::run(&stages[0], &out.join("stage1"), None).unwrap();
+    let partial = train::run(
+        &stages[1],
+        &out.join("reuse-stage2"),
+        Some(&out.join("stage1/stage1.qmem")),
+    )
+    .unwrap();
+    assert_eq!(partial.episodes.len(), 3);
+    // Cut reuse stage 2 back to one finished episode, with its checkpoint.
+    let m = std::fs::read_to_string(out.join("reuse-stage2/metrics.csv")).unwrap();
+    let kept: Vec<&str> = m.lines().take(2).collect();
+    std::fs::write(
+        out.join("reuse-stage2/metrics.csv"),
+        format!("{}\n", kept.join("\n")),
+    )
+    .unwrap();
+    let mut one = stages[1].clone();
+    one.training.episodes = 1;
+    let first = train::run(
+        &one,
+        &temp("cur-one"),
+        Some(&out.join("stage1/stage1.qmem")),
+    )
+    .unwrap();
+    std::fs::copy(&first.memory, out.join("reuse-stage2/checkpoint.qmem")).unwrap();
+    std::fs::remove_file(out.join("reuse-stage2/stage2.qmem")).unwrap();
+    let (results, _) = marta_cli::curriculum::run(&cur, &stages, true).unwrap();
+    assert_eq!(results.len(), 5);
+    for dir in [
+        "stage1",
+        "reuse-stage2",
+        "reuse-stage3",
+        "scratch-stage2",
+        "scratch-stage3",
+    ] {
+        assert_eq!(
+            metrics(&out.join(dir)),
+            metrics(&reference.join(dir)),
+            "{dir}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(out.join("reuse-stage3/stage3.qmem")).unwrap(),
+        std::fs::read(reference.join("reuse-stage3/stage3.qmem")).unwrap()
+    );
+    // --resume of something that is not a curriculum run: exit 2, nothing written.
+    let empty = temp("cur-empty");
+    let bad = Process::new(env!("CARGO_BIN_EXE_marta"))
+        .args([
+            "curriculum",
+            repo("configs/curriculum.toml").to_str().unwrap(),
+            "--resume",
+            "--out",
+            empty.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(!empty.exists());
+}
