@@ -4,20 +4,15 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::repo;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-actors-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::temp("actors", name)
 }
 
 fn train(out: &Path, transport: &str, episodes: u32) -> Child {

@@ -3,7 +3,9 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
@@ -18,18 +20,13 @@ fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = common::temp("cli", name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
 fn repo_file(rel: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-        .to_string_lossy()
-        .into_owned()
+    common::repo(rel).to_string_lossy().into_owned()
 }
 
 /// Writes stage1.toml with `edit` applied and runs `config check` on it.

@@ -2,6 +2,9 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::repo;
+
 use marta_attention::codelet::AttentionCodelet;
 use marta_cli::config::StageConfig;
 use marta_cli::train;
@@ -12,16 +15,8 @@ use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-train-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::temp("train", name)
 }
 
 fn stage(n: u8, episodes: u32) -> StageConfig {
