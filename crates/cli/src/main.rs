@@ -70,6 +70,12 @@ enum Command {
         /// The step of the panel.
         #[arg(long, default_value_t = 60)]
         step: u32,
+        /// Scenario folder for the validation table, written when the run has none yet.
+        #[arg(long, default_value = "configs/validate")]
+        scenarios: PathBuf,
+        /// Episodes per validation experiment, when the table is written here.
+        #[arg(long)]
+        validation_episodes: Option<u32>,
     },
     /// Run the world for some steps and write PNGs of what Marta sees.
     Render {
@@ -219,9 +225,23 @@ fn run(cli: Cli) -> Result<()> {
         resume: false,
     });
     match command {
-        Command::Report { run, stage, step } => {
+        Command::Report {
+            run,
+            stage,
+            step,
+            scenarios,
+            validation_episodes,
+        } => {
             let fig = marta_cli::report::results_figure(&run)?;
             println!("  {}", fig.display());
+            let table = run.join("validation.md");
+            if !table.exists() {
+                let first = marta_cli::report::seed_runs(&run).remove(0);
+                let verdicts =
+                    marta_cli::validate::run(&first, &scenarios, "all", validation_episodes)?;
+                marta_cli::validate::write_table(&table, &verdicts)?;
+            }
+            println!("  {}", table.display());
             let dir = match stage {
                 1 => "stage1",
                 2 => "reuse-stage2",

@@ -341,13 +341,25 @@ fn several_seeds_run_in_parallel_and_are_summarised_together() {
         summary.contains("2 seeds") && summary.contains("±"),
         "{summary}"
     );
+    let scen = repo("configs/validate");
     let r = Process::new(env!("CARGO_BIN_EXE_marta"))
-        .args(["report", out.to_str().unwrap(), "--step", "2"])
+        .args([
+            "report",
+            out.to_str().unwrap(),
+            "--step",
+            "2",
+            "--validation-episodes",
+            "1",
+        ])
+        .args(["--scenarios", scen.to_str().unwrap()])
         .env("RUST_LOG", "warn")
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(out.join("plots/results.png").exists());
+    // The report wrote the validation table the run lacked.
+    let table = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    assert!(table.contains("| 3B |"), "{table}");
 }
 
 #[test]
