@@ -95,7 +95,7 @@ fn all_three_transports_and_a_repeated_run_give_the_same_metrics_and_memory() {
 }
 
 fn crash_run(kind: &str) {
-    let episodes = 6;
+    let episodes = 10;
     let clean = temp(&format!("crash-ref-{kind}"));
     finish(train(&clean, "inproc", episodes));
     let out = temp(&format!("crash-{kind}"));
@@ -103,8 +103,8 @@ fn crash_run(kind: &str) {
     let launcher = child.id();
     // Let two episodes finish, then kill the actor in the middle of the third.
     wait_for("two episodes", Duration::from_secs(120), || rows(&out) >= 2);
+    // At once: the third episode has just begun.
     let pid = actor_pid(launcher, kind).expect("the actor runs");
-    std::thread::sleep(Duration::from_millis(20));
     let st = Command::new("kill")
         .args(["-9", &pid.to_string()])
         .status()
