@@ -181,7 +181,8 @@ fn cognition(ep: &Endpoint, args: &ActorArgs, stop: Option<&AtomicBool>) -> Resu
             controls.send_copy(&control)?;
             commands.send_copy(&command)?;
         } else if let Some(p) = &args.checkpoint {
-            codelet.cognition().memory().save(p)?;
+            let path = crate::train::checkpoint_path(p, log.header.episode);
+            codelet.cognition().memory().save(&path)?;
         }
         logs.send_copy(&log)?;
     }

@@ -177,8 +177,13 @@ pub fn run_resumable(
     let mut busy = Duration::ZERO;
     let mut total_steps = 0u64;
     'restart: loop {
-        let memory: Option<PathBuf> = if checkpoint.exists() {
-            Some(checkpoint.clone())
+        // The checkpoint of the last episode in metrics.csv (a newer one may exist if an
+        // actor died between saving it and the launcher writing the row; it is redone).
+        let memory: Option<PathBuf> = if !summaries.is_empty() {
+            Some(crate::train::checkpoint_path(
+                &checkpoint,
+                summaries.len() as u32,
+            ))
         } else {
             start_memory.clone()
         };
@@ -248,7 +253,7 @@ pub fn run_resumable(
                             "interrupted during episode {episode}; {} episodes are in {} and their memory in {}",
                             summaries.len(),
                             metrics_path.display(),
-                            checkpoint.display()
+                            crate::train::checkpoint_path(&checkpoint, summaries.len() as u32).display()
                         ))
                         .into());
                     }
@@ -260,10 +265,11 @@ pub fn run_resumable(
             }
             busy += episode_start.elapsed();
             total_steps += u64::from(summary.steps);
-            let rows = ProceduralMemory::load(&checkpoint)
+            let rows = ProceduralMemory::load(&crate::train::checkpoint_path(&checkpoint, episode))
                 .map(|m| m.len())
                 .unwrap_or(0);
             crate::train::write_metrics_row(metrics, stage, &summary, rows)?;
+            crate::train::retire_checkpoint(&checkpoint, episode);
             crate::progress::advance(
                 &progress,
                 &summary,
@@ -281,7 +287,8 @@ pub fn run_resumable(
     progress.finish_and_clear();
     metrics.sync_all()?;
     let memory_path = out.join(format!("stage{stage}.qmem"));
-    ProceduralMemory::load(&checkpoint)?.save(&memory_path)?;
+    ProceduralMemory::load(&crate::train::checkpoint_path(&checkpoint, episodes))?
+        .save(&memory_path)?;
     tracing::info!(restarts, "run finished");
     Ok(TrainOutcome {
         episodes: summaries,

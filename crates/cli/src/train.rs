@@ -90,8 +90,35 @@ pub struct RunDir {
     pub done: Vec<EpisodeSummary>,
     /// The memory the first episode to run starts from.
     pub start_memory: Option<PathBuf>,
-    /// The checkpoint written at every episode end.
+    /// The base name of the checkpoints (see [`checkpoint_path`]).
     pub checkpoint: PathBuf,
+}
+
+/// The checkpoint written when `episode` ended: one file per episode, so that the
+/// checkpoint matching the episodes in `metrics.csv` always exists, whenever a run
+/// stops (the one before is removed only after the newer row is written).
+pub fn checkpoint_path(base: &Path, episode: u32) -> PathBuf {
+    base.with_file_name(format!("checkpoint-{episode}.qmem"))
+}
+
+/// Removes every `checkpoint-*.qmem` beside `base`.
+fn remove_checkpoints(base: &Path) {
+    let Some(dir) = base.parent() else { return };
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with("checkpoint-") && name.ends_with(".qmem") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// After row `episode` is written: the checkpoint before it is no longer needed.
+pub fn retire_checkpoint(base: &Path, episode: u32) {
+    if episode > 1 {
+        let _ = std::fs::remove_file(checkpoint_path(base, episode - 1));
+    }
 }
 
 fn end_code(name: &str) -> Option<u32> {
@@ -115,7 +142,7 @@ impl RunDir {
             std::fs::create_dir_all(out)
                 .with_context(|| format!("cannot create the run folder {}", out.display()))?;
             write_atomic(&config_path, resolved.as_bytes())?;
-            let _ = std::fs::remove_file(&checkpoint);
+            remove_checkpoints(&checkpoint);
             let mut metrics = std::fs::File::create(&metrics_path)
                 .with_context(|| format!("cannot create {}", metrics_path.display()))?;
             writeln!(metrics, "{METRICS_HEADER}")?;
@@ -169,9 +196,10 @@ impl RunDir {
         let start_memory = if done.is_empty() {
             from.map(Path::to_path_buf)
         } else {
-            ProceduralMemory::load_for_stage(&checkpoint, cfg.stage)
+            let last = checkpoint_path(&checkpoint, done.len() as u32);
+            ProceduralMemory::load_for_stage(&last, cfg.stage)
                 .map_err(|e| InputError(e.to_string()))?;
-            Some(checkpoint.clone())
+            Some(last)
         };
         let metrics = std::fs::OpenOptions::new()
             .append(true)
@@ -224,8 +252,9 @@ pub fn run_resumable(
         busy += t.elapsed();
         total_steps += u64::from(s.steps);
         let memory = lockstep.cognition.cognition().memory();
-        memory.save(&dir.checkpoint)?;
+        memory.save(&checkpoint_path(&dir.checkpoint, episode))?;
         write_metrics_row(&mut dir.metrics, stage, &s, memory.len())?;
+        retire_checkpoint(&dir.checkpoint, episode);
         crate::progress::advance(
             &progress,
             &s,

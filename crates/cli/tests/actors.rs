@@ -207,7 +207,9 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     let n = metrics.lines().count() - 1;
     assert!((1..episodes as usize).contains(&n));
     assert!(metrics.lines().skip(1).all(|l| l.split(',').count() == 8));
-    let m = marta_cognition::memory::ProceduralMemory::load(&out.join("checkpoint.qmem")).unwrap();
+    let m =
+        marta_cognition::memory::ProceduralMemory::load(&out.join(format!("checkpoint-{n}.qmem")))
+            .unwrap();
     assert!(!m.is_empty());
     // --resume finishes it, and the result is the uninterrupted run's.
     let resumed = Command::new(env!("CARGO_BIN_EXE_marta"))

@@ -418,7 +418,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
         Some(&out.join("stage1/stage1.qmem")),
     )
     .unwrap();
-    std::fs::copy(&first.memory, out.join("reuse-stage2/checkpoint.qmem")).unwrap();
+    std::fs::copy(&first.memory, out.join("reuse-stage2/checkpoint-1.qmem")).unwrap();
     std::fs::remove_file(out.join("reuse-stage2/stage2.qmem")).unwrap();
     let (results, _) = marta_cli::curriculum::run(&cur, &stages, true).unwrap();
     assert_eq!(results.len(), 5);
