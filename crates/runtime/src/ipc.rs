@@ -88,6 +88,16 @@ pub fn clean_dead_nodes() -> usize {
     cleaned
 }
 
+/// Maps a port-creation failure to [`IpcError::Port`].
+fn port_error<E: std::fmt::Debug>(port: &'static str, service: &str) -> impl FnOnce(E) -> IpcError {
+    let service = service.to_string();
+    move |e| IpcError::Port {
+        port,
+        service,
+        reason: format!("{e:?}"),
+    }
+}
+
 /// One actor's iceoryx2 node.
 pub struct Endpoint {
     node: Node<ipc::Service>,
@@ -218,17 +228,12 @@ impl Endpoint {
             .publisher_builder()
             .backpressure_strategy(strategy)
             .create()
-            .map_err(|e| IpcError::Port {
-                port: "publisher",
-                service: service.clone(),
-                reason: format!("{e:?}"),
-            })?;
+            .map_err(port_error("publisher", &service))?;
         let (event, ef) = self.event::<T>()?;
-        let notifier = ef.notifier_builder().create().map_err(|e| IpcError::Port {
-            port: "notifier",
-            service: event,
-            reason: format!("{e:?}"),
-        })?;
+        let notifier = ef
+            .notifier_builder()
+            .create()
+            .map_err(port_error("notifier", &event))?;
         Ok(Outbox {
             publisher,
             notifier,
@@ -243,17 +248,12 @@ impl Endpoint {
             .subscriber_builder()
             .buffer_size(BUFFER)
             .create()
-            .map_err(|e| IpcError::Port {
-                port: "subscriber",
-                service: service.clone(),
-                reason: format!("{e:?}"),
-            })?;
+            .map_err(port_error("subscriber", &service))?;
         let (event, ef) = self.event::<T>()?;
-        let listener = ef.listener_builder().create().map_err(|e| IpcError::Port {
-            port: "listener",
-            service: event,
-            reason: format!("{e:?}"),
-        })?;
+        let listener = ef
+            .listener_builder()
+            .create()
+            .map_err(port_error("listener", &event))?;
         Ok(Inbox {
             subscriber,
             listener,

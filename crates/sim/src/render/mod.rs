@@ -219,7 +219,7 @@ impl Renderer {
 
         let (w, h) = (camera.width, camera.height);
         let intrinsics = Intrinsics::new(camera);
-        let target = |format, label| {
+        let texture = |format, label, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: wgpu::Extent3d {
@@ -231,26 +231,18 @@ impl Renderer {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                usage,
                 view_formats: &[],
             })
         };
-        let color_tex = target(wgpu::TextureFormat::Rgba8Unorm, "color");
-        let aux_tex = target(wgpu::TextureFormat::R32Uint, "linear depth");
-        let depth_tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("z-buffer"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+        let readable = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let color_tex = texture(wgpu::TextureFormat::Rgba8Unorm, "color", readable);
+        let aux_tex = texture(wgpu::TextureFormat::R32Uint, "linear depth", readable);
+        let depth_tex = texture(
+            wgpu::TextureFormat::Depth32Float,
+            "z-buffer",
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         let color_view = color_tex.create_view(&Default::default());
         let aux_view = aux_tex.create_view(&Default::default());
         let depth_view = depth_tex.create_view(&Default::default());
