@@ -1,7 +1,7 @@
 //! One full attention step at 64², 128² and 256² on a rendered-like frame.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, TopDown};
+use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Emphasis};
 use std::hint::black_box;
 
 fn frame(side: u32) -> (Vec<u8>, Vec<f32>) {
@@ -27,7 +27,7 @@ fn bench(c: &mut Criterion) {
     for side in [64u32, 128, 256] {
         let (rgb, depth) = frame(side);
         let mut a = Attention::new(&AttentionConfig::default()).expect("defaults are valid");
-        let view = FrameView {
+        let view = FrameView { head: None, 
             width: side,
             height: side,
             rgb: &rgb,
@@ -38,7 +38,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(a.step(black_box(view), &bottom_up).map(|o| o.winner)))
         });
         let color = AttentionControl {
-            emphasis: Some(TopDown::Color),
+            emphasis: Some(Emphasis::Color),
             ..Default::default()
         };
         c.bench_function(

@@ -11,9 +11,10 @@ pub mod config;
 pub mod map;
 
 pub use config::{AttentionConfig, ConfigError, IorConfig};
-pub use map::{AttentionalMap, CELLS, CombinedMap, FeatureMap, Map16, Region, SIDE, SalienceMap};
+pub use map::{AttentionalMap, CELLS, CombinedMap, FeatureMap, Map16, SIDE, SalienceMap};
+pub use marta_vocab::{Emphasis, Region};
 
-use serde::{Deserialize, Serialize};
+
 use std::collections::VecDeque;
 
 /// What one frame looks like to attention.
@@ -27,25 +28,22 @@ pub struct FrameView<'a> {
     pub rgb: &'a [u8],
     /// Linear depth in metres, row-major; non-finite where nothing was hit.
     pub depth: &'a [f32],
+    /// The measured head pose (yaw, pitch) in radians, for motion detection; `None`
+    /// when unknown (nothing then counts as moving).
+    pub head: Option<[f32; 2]>,
 }
 
-/// The top-down map the agent emphasises (actions 15–17).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TopDown {
-    /// F_color: closeness to the goal colour.
-    Color,
-    /// F_dist: closeness to the goal distance.
-    Distance,
-    /// F_reg: closeness to the goal region.
-    Region,
-}
+/// A winner's block counts as moving when its mean proximity changed by more than
+/// this (metres) between two frames taken with the head still.
+pub const MOTION_THRESHOLD: f32 = 0.05;
+/// The head counts as still when |Δyaw| + |Δpitch| stays below this (radians).
+pub const HEAD_STILL: f32 = 1e-4;
 
 /// What cognition asks of attention this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttentionControl {
     /// The emphasised top-down map, if any.
-    pub emphasis: Option<TopDown>,
+    pub emphasis: Option<Emphasis>,
     /// Goal colour, RGB in 0..=255.
     pub goal_color: [f32; 3],
     /// Goal distance, metres (> 0).
@@ -95,6 +93,13 @@ pub struct Winner {
     pub salience: f32,
     /// Whether its top-down term exceeds its bottom-up term.
     pub top_down: bool,
+    /// Mean colour (0–255) of its block.
+    pub color: [f32; 3],
+    /// Mean depth of its block, metres, counting no hit as `d_max`.
+    pub depth: f32,
+    /// Whether its block's proximity changed while the head stood still: a moving
+    /// stimulus.
+    pub moving: bool,
 }
 
 impl Winner {
@@ -116,7 +121,7 @@ pub struct Output {
     /// Bottom-up maps F_R, F_G, F_B, F_D.
     pub bottom_up: [FeatureMap; 4],
     /// The emphasised top-down map, if one was enabled this step.
-    pub top_down: Option<TopDown>,
+    pub top_down: Option<Emphasis>,
     /// Its values (all 0 when none is enabled).
     pub top_down_map: FeatureMap,
     /// The combined feature map C.
@@ -174,6 +179,8 @@ pub struct Attention {
     region_maps: [FeatureMap; 5],
     traces: VecDeque<Trace>,
     previous_winner: Option<usize>,
+    previous_proximity: [f32; CELLS],
+    previous_head: Option<[f32; 2]>,
     step: u64,
     pooled: Box<Pooled>,
     columns: Columns,
@@ -226,6 +233,8 @@ impl Attention {
             region_maps,
             traces: VecDeque::with_capacity(ior.forget as usize + 1),
             previous_winner: None,
+            previous_proximity: [0.0; CELLS],
+            previous_head: None,
             step: 0,
             pooled: Box::new(Pooled {
                 rgb: [[0.0; 3]; CELLS],
@@ -257,6 +266,7 @@ impl Attention {
     pub fn reset(&mut self) {
         self.traces.clear();
         self.previous_winner = None;
+        self.previous_head = None;
         self.step = 0;
     }
 
@@ -282,7 +292,7 @@ impl Attention {
         control: &AttentionControl,
     ) -> Result<&Output, AttentionError> {
         check_frame(&frame)?;
-        if control.emphasis == Some(TopDown::Distance)
+        if control.emphasis == Some(Emphasis::Distance)
             && !(control.goal_distance.is_finite() && control.goal_distance > 0.0)
         {
             return Err(AttentionError::Control(format!(
@@ -290,12 +300,13 @@ impl Attention {
                 control.goal_distance
             )));
         }
-        self.pool(&frame, control.emphasis == Some(TopDown::Distance));
+        self.pool(&frame, control.emphasis == Some(Emphasis::Distance));
         self.bottom_up();
         self.top_down(control);
         self.combine();
         self.attentional_map();
         self.salience_and_winner();
+        self.describe_winner(&frame);
         self.out.step = self.step;
         self.step += 1;
         Ok(&self.out)
@@ -394,8 +405,8 @@ impl Attention {
         let min = self.config.min_value;
         let map = match control.emphasis {
             None => FeatureMap::default(),
-            Some(TopDown::Region) => self.region_maps[control.goal_region.index()],
-            Some(TopDown::Color) => {
+            Some(Emphasis::Region) => self.region_maps[control.goal_region.index()],
+            Some(Emphasis::Color) => {
                 let mut m = FeatureMap::default();
                 for c in 0..CELLS {
                     let rgb = self.pooled.rgb[c];
@@ -406,7 +417,7 @@ impl Attention {
                 }
                 m
             }
-            Some(TopDown::Distance) => {
+            Some(Emphasis::Distance) => {
                 let mut m = FeatureMap::default();
                 let goal = control.goal_distance;
                 for c in 0..CELLS {
@@ -503,6 +514,9 @@ impl Attention {
                 cell,
                 salience: value,
                 top_down: td > bu,
+                color: [0.0; 3],
+                depth: 0.0,
+                moving: false,
             })
         } else {
             None
@@ -521,6 +535,40 @@ impl Attention {
             None => self.previous_winner = None,
         }
     }
+}
+
+impl Attention {
+    /// What the winner looks like (its block's colour and depth) and whether it moves;
+    /// then remembers this frame's proximity and head pose for the next step.
+    fn describe_winner(&mut self, frame: &FrameView<'_>) {
+        let prox = self.pooled.proximity;
+        if let Some(w) = self.out.winner.as_mut() {
+            let still = match (self.previous_head, frame.head) {
+                (Some([y0, p0]), Some([y, p])) => (y0 - y).abs() + (p0 - p).abs() < HEAD_STILL,
+                _ => false,
+            };
+            w.moving = still
+                && (prox[w.cell] - self.previous_proximity[w.cell]).abs() > MOTION_THRESHOLD;
+            w.color = self.pooled.rgb[w.cell];
+            w.depth = block_depth(frame, w.cell, self.config.d_max);
+        }
+        self.previous_proximity = prox;
+        self.previous_head = frame.head;
+    }
+}
+
+/// Mean depth of one block, counting no hit as `d_max` (summed row by row).
+fn block_depth(frame: &FrameView<'_>, cell: usize, d_max: f32) -> f32 {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let (kw, kh) = (w / SIDE, h / SIDE);
+    let (r0, c0) = ((cell / SIDE) * kh, (cell % SIDE) * kw);
+    let mut sum = 0.0;
+    for y in r0..r0 + kh {
+        for &d in &frame.depth[y * w + c0..y * w + c0 + kw] {
+            sum += if d.is_finite() { d } else { d_max };
+        }
+    }
+    sum / (kw * kh) as f32
 }
 
 fn check_frame(f: &FrameView<'_>) -> Result<(), AttentionError> {

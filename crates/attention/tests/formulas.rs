@@ -33,7 +33,7 @@ impl Img {
         self
     }
     fn view(&self) -> FrameView<'_> {
-        FrameView {
+        FrameView { head: None, 
             width: self.w,
             height: self.w,
             rgb: &self.rgb,
@@ -132,7 +132,7 @@ fn top_down_at_cell0(color: [u8; 3], depth: f32, control: AttentionControl) -> f
 fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
     // e = |mean − goal| / 255 with goal 0: k/255 for k = 51, 102, 153, 204 is exactly the edge.
     let control = AttentionControl {
-        emphasis: Some(TopDown::Color),
+        emphasis: Some(Emphasis::Color),
         goal_color: [0.0, 0.0, 0.0],
         ..Default::default()
     };
@@ -158,7 +158,7 @@ fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
 #[test]
 fn distance_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
     let control = AttentionControl {
-        emphasis: Some(TopDown::Distance),
+        emphasis: Some(Emphasis::Distance),
         goal_distance: 5.0,
         ..Default::default()
     };
@@ -187,7 +187,7 @@ fn region_rings_have_the_right_values() {
     let img = Img::new(64, GREY, 5.0);
     let mut map = |region| {
         let control = AttentionControl {
-            emphasis: Some(TopDown::Region),
+            emphasis: Some(Emphasis::Region),
             goal_region: region,
             ..Default::default()
         };
@@ -240,7 +240,7 @@ fn the_combined_map_is_the_weighted_mean_of_the_enabled_maps() {
     let mut img = Img::new(64, GREY, 5.0);
     img.cell(3, 3, [200, 40, 90], 2.0)
         .cell(9, 12, [20, 200, 90], 8.0);
-    for emphasis in [None, Some(TopDown::Color), Some(TopDown::Region)] {
+    for emphasis in [None, Some(Emphasis::Color), Some(Emphasis::Region)] {
         let control = AttentionControl {
             emphasis,
             goal_color: [200.0, 40.0, 90.0],
@@ -286,7 +286,7 @@ fn the_winner_is_top_down_when_the_emphasised_map_dominates() {
     assert!(!bottom_up.top_down);
     a.reset();
     let control = AttentionControl {
-        emphasis: Some(TopDown::Color),
+        emphasis: Some(Emphasis::Color),
         goal_color: [140.0, 120.0, 128.0],
         ..Default::default()
     };
@@ -346,7 +346,7 @@ fn top_down_winners_excite_but_do_not_inhibit() {
     img.cell(8, 8, [200, 30, 30], 5.0);
     let mut a = attention();
     let control = AttentionControl {
-        emphasis: Some(TopDown::Color),
+        emphasis: Some(Emphasis::Color),
         goal_color: [200.0, 30.0, 30.0],
         ..Default::default()
     };
@@ -414,7 +414,7 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
             .cell(9, 9, [129, 128, 128], 4.0);
         let mut a = attention();
         let control = AttentionControl {
-            emphasis: Some(TopDown::Distance),
+            emphasis: Some(Emphasis::Distance),
             goal_distance: 2.0,
             ..Default::default()
         };
@@ -435,7 +435,7 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
 fn bad_frames_and_goals_are_errors_not_panics() {
     let img = Img::new(64, GREY, 5.0);
     let mut a = attention();
-    let short = FrameView {
+    let short = FrameView { head: None, 
         width: 64,
         height: 64,
         rgb: &img.rgb[..100],
@@ -445,7 +445,7 @@ fn bad_frames_and_goals_are_errors_not_panics() {
         a.step(short, &AttentionControl::default()),
         Err(AttentionError::Frame { .. })
     ));
-    let odd = FrameView {
+    let odd = FrameView { head: None, 
         width: 60,
         height: 64,
         rgb: &img.rgb,
@@ -453,7 +453,7 @@ fn bad_frames_and_goals_are_errors_not_panics() {
     };
     assert!(a.step(odd, &AttentionControl::default()).is_err());
     let control = AttentionControl {
-        emphasis: Some(TopDown::Distance),
+        emphasis: Some(Emphasis::Distance),
         goal_distance: 0.0,
         ..Default::default()
     };
@@ -478,7 +478,7 @@ fn non_square_frames_work() {
     let mut a = attention();
     let out = a
         .step(
-            FrameView {
+            FrameView { head: None, 
                 width: w,
                 height: h,
                 rgb: &rgb,

@@ -2,10 +2,16 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use marta_cli::actors::{self, ActorArgs, ActorKind};
-use marta_cli::config::StageConfig;
-use marta_cli::train::Transport;
-use marta_cli::{attention_view, bench, exit_code, launcher, render, train};
+use marta_experiments::actors::{self, ActorArgs};
+use marta_experiments::config::StageConfig;
+use marta_experiments::train::{self, Transport};
+use marta_experiments::{
+    InputError, attention_view, bench, curriculum, exit_code, free, render, report, validate,
+};
+use marta_runtime::graph::Actor;
+use marta_runtime::node::Clock;
+use marta_vocab::Stage;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -65,8 +71,8 @@ enum Command {
         /// The curriculum run folder.
         run: PathBuf,
         /// The stage of the panel.
-        #[arg(long, default_value_t = 3)]
-        stage: u8,
+        #[arg(long, default_value = "3", value_parser = parse_stage)]
+        stage: Stage,
         /// The step of the panel.
         #[arg(long, default_value_t = 60)]
         step: u32,
@@ -105,7 +111,7 @@ enum Command {
         #[arg(long, default_value_t = 30)]
         steps: u32,
     },
-    /// Train one stage (lockstep, in one process).
+    /// Train one stage, in lockstep (every actor its own process by default).
     Train {
         /// Stage configuration file, e.g. configs/stage1.toml.
         config: PathBuf,
@@ -121,8 +127,9 @@ enum Command {
         /// Run folder.
         #[arg(long, default_value = "runs/train")]
         out: PathBuf,
-        /// How the actors talk: processes or threads over iceoryx2, or direct calls.
-        #[arg(long, value_enum, default_value = "processes")]
+        /// How the actors talk: processes or threads over iceoryx2, or inproc (direct
+        /// calls).
+        #[arg(long, default_value = "processes", value_parser = parse_transport)]
         transport: Transport,
         /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
         #[arg(long)]
@@ -130,9 +137,9 @@ enum Command {
     },
     /// Run one actor of a run (the launcher of `train --transport processes` starts these).
     Actor {
-        /// Which actor.
-        #[arg(value_enum)]
-        kind: ActorKind,
+        /// Which actor: sim, attention, cognition or recorder.
+        #[arg(value_parser = parse_actor)]
+        kind: Actor,
         /// The run id that names the services.
         #[arg(long)]
         run: String,
@@ -142,12 +149,12 @@ enum Command {
         /// Cognition: start from this procedural memory.
         #[arg(long)]
         memory: Option<PathBuf>,
-        /// Cognition: the checkpoint written at every episode end.
+        /// Cognition: the folder of the checkpoints written at every episode end.
         #[arg(long)]
-        checkpoint: Option<PathBuf>,
+        checkpoints: Option<PathBuf>,
         /// Lockstep (wait for every input) or free-running (tick at a period).
         #[arg(long, value_enum, default_value = "lockstep")]
-        clock: Clock,
+        clock: ClockArg,
         /// Free-running: the tick period, µs.
         #[arg(long, default_value_t = 200_000)]
         period_us: u64,
@@ -169,7 +176,7 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
         /// Threads or processes over iceoryx2.
-        #[arg(long, value_enum, default_value = "processes")]
+        #[arg(long, default_value = "processes", value_parser = parse_transport)]
         transport: Transport,
         /// Output folder.
         #[arg(long, default_value = "runs/free")]
@@ -201,7 +208,7 @@ enum BenchWhat {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Clock {
+enum ClockArg {
     Lockstep,
     Free,
 }
@@ -213,6 +220,23 @@ enum ConfigCommand {
         /// The file.
         config: PathBuf,
     },
+}
+
+fn parse_transport(s: &str) -> Result<Transport, String> {
+    s.parse().map_err(|e: InputError| e.0)
+}
+
+fn parse_actor(s: &str) -> Result<Actor, String> {
+    Actor::from_name(s)
+        .filter(|a| *a != Actor::Launcher)
+        .ok_or_else(|| format!("`{s}`: use sim, attention, cognition or recorder"))
+}
+
+fn parse_stage(s: &str) -> Result<Stage, String> {
+    s.parse::<u8>()
+        .ok()
+        .and_then(|n| Stage::try_from(n).ok())
+        .ok_or_else(|| format!("`{s}`: use 1, 2 or 3"))
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -232,45 +256,16 @@ fn run(cli: Cli) -> Result<()> {
             scenarios,
             validation_episodes,
         } => {
-            let fig = marta_cli::report::results_figure(&run)?;
-            println!("  {}", fig.display());
-            let table = run.join("validation.md");
-            if !table.exists() {
-                let first = marta_cli::report::seed_runs(&run).remove(0);
-                let verdicts =
-                    marta_cli::validate::run(&first, &scenarios, "all", validation_episodes)?;
-                marta_cli::validate::write_table(&table, &verdicts)?;
+            for f in report::write_all(&run, stage, step, &scenarios, validation_episodes)? {
+                println!("  {}", f.display());
             }
-            println!("  {}", table.display());
-            let dir = match stage {
-                1 => "stage1",
-                2 => "reuse-stage2",
-                _ => "reuse-stage3",
-            };
-            let first = marta_cli::report::seed_runs(&run).remove(0);
-            let cfg = StageConfig::load(&first.join(dir).join("config.toml"))?;
-            println!(
-                "  {}",
-                marta_cli::report::panel(&run, &cfg, step)?.display()
-            );
         }
         Command::Validate {
             source,
             experiment,
             scenarios,
             episodes,
-        } => {
-            let verdicts = marta_cli::validate::run(&source, &scenarios, &experiment, episodes)?;
-            let table = marta_cli::validate::table(&verdicts);
-            print!("{table}");
-            let target = if source.is_dir() {
-                source.join("validation.md")
-            } else {
-                source.with_extension("validation.md")
-            };
-            marta_cli::validate::write_table(&target, &verdicts)?;
-            println!("written to {}", target.display());
-        }
+        } => validate_cmd(&source, &scenarios, &experiment, episodes)?,
         Command::Curriculum {
             config,
             episodes,
@@ -278,44 +273,14 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             seeds,
             resume,
-        } => {
-            let (mut cfg, mut stages) = marta_cli::curriculum::CurriculumConfig::load(&config)?;
-            for s in &mut stages {
-                if let Some(e) = episodes {
-                    s.training.episodes = e;
-                }
-                if let Some(k) = seed {
-                    s.training.seed = k;
-                }
-            }
-            if let Some(o) = out {
-                cfg.out = o;
-            }
-            if seeds > 1 {
-                if !(2..=64).contains(&seeds) {
-                    return Err(
-                        marta_cli::InputError(format!("--seeds {seeds}: use 1 to 64")).into(),
-                    );
-                }
-                let first = stages[0].training.seed;
-                let text = marta_cli::curriculum::run_seeds(
-                    &config, &cfg.out, first, seeds, episodes, resume,
-                )?;
-                print!("{text}");
-            } else {
-                let (results, seconds) = marta_cli::curriculum::run(&cfg, &stages, resume)?;
-                print!("{}", marta_cli::curriculum::summary(&results, seconds));
-            }
-            println!("run folder: {}", cfg.out.display());
-        }
+        } => curriculum_cmd(&config, episodes, out, seed, seeds, resume)?,
         Command::Render {
             config,
             out,
             seed,
             steps,
         } => {
-            let cfg = StageConfig::load(&config)?;
-            let r = render::run(&cfg, &out, seed, steps)?;
+            let r = render::run(&StageConfig::load(&config)?, &out, seed, steps)?;
             println!("rendered with {} backend:", r.backend);
             for f in r.files {
                 println!("  {}", f.display());
@@ -327,8 +292,7 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             steps,
         } => {
-            let cfg = StageConfig::load(&config)?;
-            for f in attention_view::run(&cfg, &out, seed, steps)? {
+            for f in attention_view::run(&StageConfig::load(&config)?, &out, seed, steps)? {
                 println!("  {}", f.display());
             }
         }
@@ -337,34 +301,19 @@ fn run(cli: Cli) -> Result<()> {
             run,
             config,
             memory,
-            checkpoint,
+            checkpoints,
             clock,
             period_us,
             stats,
         } => {
             actors::check_run_id(&run)?;
-            let cfg = StageConfig::load(&config)?;
             let args = ActorArgs {
                 run,
-                config: cfg,
+                config: StageConfig::load(&config)?,
                 memory,
-                checkpoint,
+                checkpoints,
             };
-            match clock {
-                Clock::Lockstep => actors::run(kind, &args, None)?,
-                Clock::Free => {
-                    let stats = stats.ok_or_else(|| {
-                        marta_cli::InputError("--clock free needs --stats <file>".into())
-                    })?;
-                    marta_cli::free::run_actor(
-                        kind,
-                        &args,
-                        Duration::from_micros(period_us.max(1)),
-                        &stats,
-                        None,
-                    )?
-                }
-            }
+            actor_cmd(kind, &args, clock, period_us, stats)?;
         }
         Command::Free {
             config,
@@ -373,52 +322,7 @@ fn run(cli: Cli) -> Result<()> {
             speed,
             transport,
             out,
-        } => {
-            let cfg = StageConfig::load(&config)?;
-            if !(seconds > 0.0
-                && seconds < 3600.0
-                && period_ms > 0.0
-                && speed > 0.0
-                && speed.is_finite())
-            {
-                return Err(marta_cli::InputError(
-                    "--seconds, --period-ms and --speed must be positive".into(),
-                )
-                .into());
-            }
-            let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
-            let threads = match transport {
-                Transport::Threads => true,
-                Transport::Processes => false,
-                Transport::Inproc => {
-                    return Err(marta_cli::InputError(
-                        "free-running needs --transport threads or processes".into(),
-                    )
-                    .into());
-                }
-            };
-            let stats = marta_cli::free::run(&cfg, &out, seconds, period, threads)?;
-            println!(
-                "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
-                period.as_secs_f64() * 1000.0
-            );
-            println!(
-                "{:<10} {:>9} {:>10} {:>10} {:>8} {:>8} {:>9}",
-                "actor", "ticks/s", "processed", "stale", "dropped", "episodes", "ticks"
-            );
-            for (kind, s) in stats {
-                println!(
-                    "{:<10} {:>9.1} {:>10} {:>10} {:>8} {:>8} {:>9}",
-                    kind.name(),
-                    s.ticks as f64 / s.seconds.max(1e-9),
-                    s.processed,
-                    s.stale,
-                    s.dropped,
-                    s.episodes,
-                    s.ticks
-                );
-            }
-        }
+        } => free_cmd(&config, seconds, period_ms, speed, transport, &out)?,
         Command::Train {
             config,
             from,
@@ -429,54 +333,136 @@ fn run(cli: Cli) -> Result<()> {
             resume,
         } => {
             let mut cfg = StageConfig::load(&config)?;
-            if let Some(s) = seed {
-                cfg.training.seed = s;
-            }
-            if let Some(e) = episodes {
-                cfg.training.episodes = e;
-            }
+            cfg.training.seed = seed.unwrap_or(cfg.training.seed);
+            cfg.training.episodes = episodes.unwrap_or(cfg.training.episodes);
             cfg.validate()
-                .map_err(|e| marta_cli::InputError(format!("{}: {e}", config.display())))?;
-            let o = match transport {
-                Transport::Inproc => train::run_resumable(&cfg, &out, from.as_deref(), resume)?,
-                t => launcher::run_resumable(&cfg, &out, from.as_deref(), t, None, resume)?,
-            };
-            let last: Vec<_> = o.episodes.iter().rev().take(20).collect();
-            let mean = |f: &dyn Fn(&&marta_runtime::EpisodeSummary) -> f64| {
-                last.iter().map(f).sum::<f64>() / last.len().max(1) as f64
-            };
-            println!(
-                "stage {}: {} episodes, last {} mean reward {:.1}, mean steps {:.1}; {:.0} steps/s; memory {}",
-                cfg.stage,
-                o.episodes.len(),
-                last.len(),
-                mean(&|s| f64::from(s.reward)),
-                mean(&|s| f64::from(s.steps)),
-                o.steps_per_second,
-                o.memory.display()
-            );
+                .map_err(|e| InputError(format!("{}: {e}", config.display())))?;
+            let o = train::run_on(&cfg, &out, from.as_deref(), transport, resume)?;
+            println!("{}", train::describe(cfg.stage, &o));
         }
-        Command::Bench { what, batches } => {
-            if matches!(what, BenchWhat::All | BenchWhat::Render) {
-                bench::render(batches)?;
-            }
-            if matches!(what, BenchWhat::All | BenchWhat::Physics) {
-                bench::physics(batches)?;
-            }
-            if matches!(what, BenchWhat::All | BenchWhat::Latency) {
-                bench::latency(2000)?;
-            }
-            if matches!(what, BenchWhat::All | BenchWhat::Transports) {
-                bench::transports(batches.clamp(1, 5), 10)?;
-            }
-        }
+        Command::Bench { what, batches } => bench_cmd(what, batches)?,
         Command::Config {
             command: ConfigCommand::Check { config },
-        } => {
-            let cfg = StageConfig::load(&config)?;
-            println!("# {}: valid", config.display());
-            print!("{}", toml::to_string_pretty(&cfg)?);
+        } => print!("{}", marta_experiments::config::check(&config)?),
+    }
+    Ok(())
+}
+
+fn validate_cmd(
+    source: &std::path::Path,
+    scenarios: &std::path::Path,
+    experiment: &str,
+    episodes: Option<u32>,
+) -> Result<()> {
+    let verdicts = validate::run(source, scenarios, experiment, episodes)?;
+    print!("{}", validate::table(&verdicts));
+    let target = if source.is_dir() {
+        source.join("validation.md")
+    } else {
+        source.with_extension("validation.md")
+    };
+    validate::write_table(&target, &verdicts)?;
+    println!("written to {}", target.display());
+    Ok(())
+}
+
+fn curriculum_cmd(
+    config: &std::path::Path,
+    episodes: Option<u32>,
+    out: Option<PathBuf>,
+    seed: Option<u64>,
+    seeds: u32,
+    resume: bool,
+) -> Result<()> {
+    let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(config)?;
+    for s in &mut stages {
+        s.training.episodes = episodes.unwrap_or(s.training.episodes);
+        s.training.seed = seed.unwrap_or(s.training.seed);
+    }
+    if let Some(o) = out {
+        cfg.out = o;
+    }
+    if !(1..=64).contains(&seeds) {
+        return Err(InputError(format!("--seeds {seeds}: use 1 to 64")).into());
+    }
+    if seeds > 1 {
+        let first = stages[0].training.seed;
+        let text = curriculum::run_seeds(config, &cfg.out, first, seeds, episodes, resume)?;
+        print!("{text}");
+    } else {
+        let (results, seconds) = curriculum::run(&cfg, &stages, resume)?;
+        print!("{}", curriculum::summary(&results, seconds));
+    }
+    println!("run folder: {}", cfg.out.display());
+    Ok(())
+}
+
+fn actor_cmd(
+    actor: Actor,
+    args: &ActorArgs,
+    clock: ClockArg,
+    period_us: u64,
+    stats: Option<PathBuf>,
+) -> Result<()> {
+    match clock {
+        ClockArg::Lockstep => {
+            actors::run(actor, args, Clock::Lockstep, None)?;
         }
+        ClockArg::Free => {
+            let file =
+                stats.ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
+            let period = Duration::from_micros(period_us.max(1));
+            let s = actors::run(actor, args, Clock::Free(period), None)?;
+            free::write_stats(&file, &s)?;
+        }
+    }
+    Ok(())
+}
+
+fn free_cmd(
+    config: &std::path::Path,
+    seconds: f64,
+    period_ms: f64,
+    speed: f64,
+    transport: Transport,
+    out: &std::path::Path,
+) -> Result<()> {
+    let cfg = StageConfig::load(config)?;
+    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite())
+    {
+        return Err(InputError("--seconds, --period-ms and --speed must be positive".into()).into());
+    }
+    let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
+    let threads = match transport {
+        Transport::Threads => true,
+        Transport::Processes => false,
+        Transport::Inproc => {
+            return Err(
+                InputError("free-running needs --transport threads or processes".into()).into(),
+            );
+        }
+    };
+    let stats = free::run(&cfg, out, seconds, period, threads)?;
+    println!(
+        "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
+        period.as_secs_f64() * 1000.0
+    );
+    print!("{}", free::table(&stats));
+    Ok(())
+}
+
+fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
+    if matches!(what, BenchWhat::All | BenchWhat::Render) {
+        bench::render(batches)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Physics) {
+        bench::physics(batches)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Latency) {
+        bench::latency(2000)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Transports) {
+        bench::transports(batches.clamp(1, 5), 10)?;
     }
     Ok(())
 }
@@ -488,6 +474,8 @@ fn main() -> ExitCode {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,wgpu=warn,naga=warn")),
         )
         .with_writer(std::io::stderr)
+        // Colour codes only on a terminal, never in a log file or a pipe.
+        .with_ansi(std::io::stderr().is_terminal())
         .init();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,12 +1,13 @@
-//! The cognition actor's adapter: [`Salience`] in; [`Command`], [`AttentionControl`]
-//! and [`StepLog`] out. A salience message of step 0 starts a new episode, seeded from
-//! the run's seed and the episode number.
+//! The cognition actor's adapter: [`Salience`] and the [`Body`] in; [`Command`],
+//! [`AttentionControl`] and [`StepLog`] out. A salience message that begins an
+//! episode begins cognition's episode, seeded from the run's seed and its number.
 
-use crate::{Choice, Cognition, Emphasis, EpisodeEnd, Observation, WinnerInfo, episode_seed};
+use crate::{Choice, Cognition, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed};
 use marta_runtime::messages::{
-    AttentionControl, Command, Message, Salience, StepLog, command_kind, salience_flags,
+    AttentionControl, Body, Command, CommandKind, Message, Salience, StepLog, body_flags,
+    salience_flags,
 };
-use marta_runtime::{Codelet, CodeletError};
+use marta_runtime::{Codelet, CodeletError, MessageError};
 
 /// The cognitive system and the run it belongs to.
 pub struct CognitionCodelet {
@@ -36,53 +37,58 @@ impl CognitionCodelet {
     pub fn into_cognition(self) -> Cognition {
         self.cognition
     }
+
+    /// The stage.
+    pub fn stage(&self) -> Stage {
+        self.cognition.stage()
+    }
 }
 
-/// The `StepLog::end` code of an episode end.
-pub fn end_code(end: Option<EpisodeEnd>) -> u32 {
-    match end {
-        None => 0,
-        Some(EpisodeEnd::Fell) => 1,
-        Some(EpisodeEnd::JointLimit) => 2,
-        Some(EpisodeEnd::NoSalience) => 3,
-        Some(EpisodeEnd::MaxSteps) => 4,
-    }
+/// What cognition observes in the messages.
+fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, MessageError> {
+    let winner = (s.flags & salience_flags::WINNER != 0).then_some(WinnerInfo {
+        cell: s.winner_cell as usize,
+        top_down: s.flags & salience_flags::WINNER_TOP_DOWN != 0,
+        color: s.winner_color,
+        depth: s.winner_depth,
+        moving: s.flags & salience_flags::WINNER_MOVING != 0,
+    });
+    let emphasis = Emphasis::from_code(s.emphasis).map_err(|code| MessageError::Code {
+        message: Salience::NAME,
+        field: "emphasis",
+        code,
+    })?;
+    Ok(Observation {
+        salience: &s.salience,
+        winner,
+        top_down_at_winner: (emphasis.is_some() && winner.is_some())
+            .then_some(s.top_down_at_winner),
+        fell: body.flags & body_flags::FELL != 0,
+        limit_exceeded: body.flags & body_flags::LIMIT_EXCEEDED != 0,
+    })
 }
 
 impl Codelet for CognitionCodelet {
     const NAME: &'static str = "cognition";
-    type Input<'a> = &'a Salience;
+    type Input<'a> = (&'a Salience, &'a Body);
     type Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog);
 
     fn process(
         &mut self,
-        s: &Salience,
+        (s, body): (&Salience, &Body),
         (command, control, log): (&mut Command, &mut AttentionControl, &mut StepLog),
     ) -> Result<(), CodeletError> {
         s.check()?;
+        body.check()?;
         let (episode, step) = (s.header.episode, s.header.step);
-        // A new episode starts at its step 0, or (free-running, where frames can be
-        // skipped) at the first message of a new episode number.
-        if step == 0 || episode != self.episode {
+        // Free-running can drop the message that began an episode: a new episode
+        // number begins it as well.
+        if s.header.begins_episode() || episode != self.episode {
             self.episode = episode;
             let seed = episode_seed(self.run_seed, self.cognition.stage(), episode);
             self.cognition.begin_episode(episode, self.episodes, seed);
         }
-        let winner = (s.flags & salience_flags::WINNER != 0).then_some(WinnerInfo {
-            cell: s.winner_cell as usize,
-            top_down: s.flags & salience_flags::WINNER_TOP_DOWN != 0,
-            color: s.winner_color,
-            depth: s.winner_depth,
-            moving: s.flags & salience_flags::WINNER_MOVING != 0,
-        });
-        let obs = Observation {
-            salience: &s.salience,
-            winner,
-            top_down_at_winner: (s.emphasis != 0 && winner.is_some())
-                .then_some(s.top_down_at_winner),
-            fell: s.flags & salience_flags::FELL != 0,
-            limit_exceeded: s.flags & salience_flags::LIMIT_EXCEEDED != 0,
-        };
+        let obs = observation(s, body)?;
         let actions = self.cognition.actions() as u32;
         let r = self.cognition.step(&obs);
         log.state = u32::from(r.state);
@@ -95,36 +101,25 @@ impl Codelet for CognitionCodelet {
         ];
         log.epsilon = r.epsilon;
         log.curiosity = r.curiosity;
-        log.end = end_code(r.end);
+        log.end = EpisodeEnd::code(r.end);
         log.actions = actions;
         log.q_values = r.q_values;
-        log.choice = match r.choice {
-            Some(Choice::Explore) => 0,
-            Some(Choice::Exploit) => 1,
-            Some(Choice::Curious) => 2,
-            None => 3,
-        };
+        log.choice = Choice::code(r.choice);
+        command.kind = CommandKind::Step as u32;
+        command.seed = 0;
         match r.command {
             Some(c) => {
                 log.action = u32::from(c.action);
-                command.kind = command_kind::STEP;
                 command.action = u32::from(c.action);
                 command.yaw_delta = c.yaw_delta;
                 command.pitch_delta = c.pitch_delta;
-                control.emphasis = match c.emphasis {
-                    None => 0,
-                    Some(Emphasis::Color) => 1,
-                    Some(Emphasis::Distance) => 2,
-                    Some(Emphasis::Region) => 3,
-                };
+                control.emphasis = Emphasis::code(c.emphasis);
                 control.goal_color = c.goals.color;
                 control.goal_distance = c.goals.distance;
-                control.goal_region = c.goals.region as u32;
-                control.fovea = c.fovea as u32;
+                control.goal_region = u32::from(c.goals.region);
             }
             None => {
                 log.action = 0;
-                command.kind = command_kind::STEP;
                 command.action = 0;
                 command.yaw_delta = 0.0;
                 command.pitch_delta = 0.0;

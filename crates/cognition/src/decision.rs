@@ -1,5 +1,6 @@
 //! The decision maker: ε-greedy over the recalled Q-row, with the curiosity drive.
 
+pub use marta_vocab::Choice;
 use rand::RngExt;
 use rand::rngs::StdRng;
 
@@ -31,17 +32,6 @@ pub fn greedy(row: &[f32]) -> usize {
         }
     }
     best
-}
-
-/// How the decision was made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Choice {
-    /// A uniformly random action (exploration, probability ε).
-    Explore,
-    /// The greedy action.
-    Exploit,
-    /// A random untried action, picked by curiosity while exploiting.
-    Curious,
 }
 
 /// Chooses an action index from `row`. `tried` is the bitmask of action indices tried

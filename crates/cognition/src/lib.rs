@@ -5,7 +5,6 @@
 //! A pure library: it consumes the 16×16 salience map, the winner and the top-down
 //! flags ([`Observation`]) and emits an action with its effects ([`Command`]).
 
-pub mod actions;
 pub mod codelet;
 pub mod config;
 pub mod decision;
@@ -14,12 +13,10 @@ pub mod memory;
 pub mod reward;
 pub mod state;
 
-pub use actions::{ActionGroup, ActionId};
 pub use config::{CognitionConfig, ConfigError};
-pub use decision::Choice;
 pub use memory::{MemoryError, ProceduralMemory};
-pub use reward::{EpisodeEnd, RewardTerms};
-pub use state::Region;
+pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
+pub use reward::RewardTerms;
 
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -28,17 +25,6 @@ use rand::rngs::StdRng;
 pub const SALIENCE_CELLS: usize = 256;
 /// The most actions any stage has.
 pub const MAX_ACTIONS: usize = 17;
-
-/// The top-down map that an action emphasises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Emphasis {
-    /// Action 15: the goal colour.
-    Color,
-    /// Action 16: the goal distance.
-    Distance,
-    /// Action 17: the goal region.
-    Region,
-}
 
 /// The goals volition hands to top-down attention.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,9 +129,9 @@ struct Previous {
 
 /// A seed for one episode from the run's seed: every random draw of an episode comes
 /// from it, so a resumed run replays exactly (SplitMix64 finaliser).
-pub fn episode_seed(run_seed: u64, stage: u8, episode: u32) -> u64 {
+pub fn episode_seed(run_seed: u64, stage: Stage, episode: u32) -> u64 {
     let mut z = run_seed
-        ^ (u64::from(stage) << 56)
+        ^ (u64::from(stage.number()) << 56)
         ^ u64::from(episode).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -155,7 +141,7 @@ pub fn episode_seed(run_seed: u64, stage: u8, episode: u32) -> u64 {
 /// The cognitive system of one stage.
 pub struct Cognition {
     cfg: CognitionConfig,
-    stage: u8,
+    stage: Stage,
     mode: Mode,
     actions: usize,
     memory: ProceduralMemory,
@@ -179,18 +165,12 @@ impl Cognition {
     /// actions if it comes from an earlier stage).
     pub fn new(
         cfg: &CognitionConfig,
-        stage: u8,
+        stage: Stage,
         mut memory: ProceduralMemory,
         mode: Mode,
     ) -> Result<Self, ConfigError> {
         cfg.validate()?;
-        if !(1..=3).contains(&stage) {
-            return Err(ConfigError {
-                key: "stage".into(),
-                reason: format!("{stage} must be 1, 2 or 3"),
-            });
-        }
-        let actions = actions::count(stage);
+        let actions = stage.actions();
         if memory.actions() > actions {
             return Err(ConfigError {
                 key: "stage".into(),
@@ -249,7 +229,7 @@ impl Cognition {
     }
 
     /// The stage.
-    pub fn stage(&self) -> u8 {
+    pub fn stage(&self) -> Stage {
         self.stage
     }
 
@@ -324,9 +304,11 @@ impl Cognition {
         let mut terms = RewardTerms::default();
         if let Some(p) = self.previous {
             let winner = obs.winner.map(|w| w.cell);
-            let action = (p.action_index + 1) as ActionId;
+            let action = ActionId::from_index(p.action_index);
             terms.new_row = if new_row { 1.0 } else { 0.0 };
-            if reward::actuator_on_winner(action, p.winner, winner, p.yaw, p.pitch, self.fovea) {
+            if action.is_some_and(|a| {
+                reward::actuator_on_winner(a, p.winner, winner, p.yaw, p.pitch, self.fovea)
+            }) {
                 terms.actuator = 1.0;
             }
             if self.cfg.volition
@@ -377,7 +359,7 @@ impl Cognition {
                 &mut self.rng,
             );
             self.tried[s as usize] = (self.generation, tried | (1 << index));
-            let command = self.apply((index + 1) as ActionId, obs.winner);
+            let command = self.apply(index, obs.winner);
             self.previous = Some(Previous {
                 state: s,
                 action_index: index,
@@ -404,17 +386,18 @@ impl Cognition {
     }
 
     /// The effect of an action, and volition's new goals.
-    fn apply(&mut self, action: ActionId, winner: Option<WinnerInfo>) -> Command {
+    fn apply(&mut self, index: usize, winner: Option<WinnerInfo>) -> Command {
+        let action = ActionId::from_index(index).unwrap_or(ActionId::STAY);
         let step = self.cfg.neck_step;
         let (mut yaw, mut pitch) = (0.0, 0.0);
         let toward_yaw = |left: bool| if left { step } else { -step };
         let toward_pitch = |up: bool| if up { -step } else { step };
-        match action {
+        match action.get() {
             2 => yaw = -step,
             3 => yaw = step,
             4 => pitch = -step,
             5 => pitch = step,
-            6..=10 => self.fovea = Region::ALL[(action - 6) as usize],
+            6..=10 => self.fovea = Region::ALL[action.index() - 5],
             11 => yaw = winner.map_or(0.0, |w| toward_yaw(w.cell % 16 < 8)),
             12 => pitch = winner.map_or(0.0, |w| toward_pitch(w.cell / 16 < 8)),
             13 => {
@@ -439,10 +422,10 @@ impl Cognition {
         if self.cfg.volition
             && let Some(w) = winner
         {
-            self.goals.region = if Region::Centre.contains(w.cell) {
+            self.goals.region = if Region::Centre.contains_cell(w.cell) {
                 Region::Centre
             } else {
-                Region::quadrant_of(w.cell)
+                Region::quadrant_of_cell(w.cell)
             };
             if w.depth.is_finite() && w.depth > 0.0 {
                 self.goals.distance = w.depth;

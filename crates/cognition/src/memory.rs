@@ -15,6 +15,7 @@
 //! Rows are stored in the order they were created, so a save → load round trip gives
 //! the same bits and the same iteration order.
 
+use marta_vocab::Stage;
 use rand::RngExt;
 use rand::rngs::StdRng;
 use std::io::Write;
@@ -81,7 +82,7 @@ pub enum MemoryError {
 /// Q-rows addressed by state. Lookup is a direct index over all 2^16 states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProceduralMemory {
-    stage: u8,
+    stage: Stage,
     actions: usize,
     /// Row index of each state, or `NO_ROW`.
     index: Vec<u32>,
@@ -93,7 +94,7 @@ pub struct ProceduralMemory {
 
 impl ProceduralMemory {
     /// An empty memory for `stage` with `actions` values per row.
-    pub fn new(stage: u8, actions: usize) -> Self {
+    pub fn new(stage: Stage, actions: usize) -> Self {
         Self {
             stage,
             actions,
@@ -104,7 +105,7 @@ impl ProceduralMemory {
     }
 
     /// The stage it was last trained in.
-    pub fn stage(&self) -> u8 {
+    pub fn stage(&self) -> Stage {
         self.stage
     }
 
@@ -163,7 +164,7 @@ impl ProceduralMemory {
 
     /// Moves the memory to a later stage, growing every row to `actions` values; the
     /// new actions start at 0 and the old values are kept.
-    pub fn grow(&mut self, stage: u8, actions: usize) {
+    pub fn grow(&mut self, stage: Stage, actions: usize) {
         self.stage = stage;
         if actions <= self.actions {
             return;
@@ -183,7 +184,7 @@ impl ProceduralMemory {
         let mut b = Vec::with_capacity(HEADER + self.states.len() * (2 + 4 * self.actions) + 4);
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        b.push(self.stage);
+        b.push(self.stage.number());
         b.extend_from_slice(&(self.actions as u32).to_le_bytes());
         b.extend_from_slice(&(self.states.len() as u32).to_le_bytes());
         for (k, s) in self.states.iter().enumerate() {
@@ -219,17 +220,20 @@ impl ProceduralMemory {
                 found: version,
             });
         }
-        let stage = bytes[12];
+        let stage_byte = bytes[12];
         let actions = u32_at(13) as usize;
         let rows = u32_at(17) as usize;
-        if !(1..=3).contains(&stage) || !(actions == 10 || actions == 17) {
-            return Err(MemoryError::WrongStage {
-                path: p(),
-                reason: format!(
-                    "stage {stage} with {actions} actions per row is not a marta stage"
-                ),
-            });
-        }
+        let stage = match Stage::try_from(stage_byte) {
+            Ok(s) if actions == 10 || actions == 17 => s,
+            _ => {
+                return Err(MemoryError::WrongStage {
+                    path: p(),
+                    reason: format!(
+                        "stage {stage_byte} with {actions} actions per row is not a marta stage"
+                    ),
+                });
+            }
+        };
         let expected = HEADER + rows * (2 + 4 * actions) + 4;
         if bytes.len() != expected {
             return Err(MemoryError::Truncated {
@@ -296,7 +300,7 @@ impl ProceduralMemory {
 
     /// Reads a memory file for use in `stage`: a file from the same or an earlier stage
     /// is accepted, and grown from 10 to 17 actions when it enters stage 3.
-    pub fn load_for_stage(path: &Path, stage: u8) -> Result<Self, MemoryError> {
+    pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut m = Self::load(path)?;
         if m.stage > stage {
             return Err(MemoryError::WrongStage {
@@ -307,7 +311,7 @@ impl ProceduralMemory {
                 ),
             });
         }
-        m.grow(stage, crate::actions::count(stage));
+        m.grow(stage, stage.actions());
         Ok(m)
     }
 }

@@ -1,7 +1,7 @@
 //! The reward function and the episode's end, each term reported on its own.
 
-use crate::actions::{self, ActionGroup, ActionId};
-use crate::state::Region;
+use marta_vocab::{ActionGroup, ActionId};
+use marta_vocab::Region;
 
 /// The reward of one step, term by term.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -23,41 +23,12 @@ impl RewardTerms {
     }
 }
 
-/// Why an episode ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EpisodeEnd {
-    /// Marta fell (camera below 0.35 m or torso tilt above 45°).
-    Fell,
-    /// An action would have driven a joint beyond its limit.
-    JointLimit,
-    /// No salience for too many steps in a row.
-    NoSalience,
-    /// The step limit (500) was reached; not a failure.
-    MaxSteps,
-}
-
-impl EpisodeEnd {
-    /// A failure: penalised, and terminal for learning.
-    pub fn is_failure(self) -> bool {
-        !matches!(self, EpisodeEnd::MaxSteps)
-    }
-
-    /// A short name for logs and metrics.
-    pub fn name(self) -> &'static str {
-        match self {
-            EpisodeEnd::Fell => "fell",
-            EpisodeEnd::JointLimit => "joint-limit",
-            EpisodeEnd::NoSalience => "no-salience",
-            EpisodeEnd::MaxSteps => "max-steps",
-        }
-    }
-}
 
 /// The motor rule: the winner is in the centre after the action, or the action moved
 /// the head toward the side where the winner was. `yaw` > 0 turns left (toward columns
 /// 0–7); `pitch` > 0 looks down (toward rows 8–15).
 pub fn motor_on_winner(before: Option<usize>, after: Option<usize>, yaw: f32, pitch: f32) -> bool {
-    if after.is_some_and(|w| Region::Centre.contains(w)) {
+    if after.is_some_and(|w| Region::Centre.contains_cell(w)) {
         return true;
     }
     let Some(w) = before else { return false };
@@ -77,11 +48,9 @@ pub fn actuator_on_winner(
     pitch: f32,
     fovea: Region,
 ) -> bool {
-    match actions::group(action) {
-        Some(ActionGroup::Motor | ActionGroup::Attentional) => {
-            motor_on_winner(before, after, yaw, pitch)
-        }
-        Some(ActionGroup::Virtual) => after.is_some_and(|w| fovea.contains(w)),
-        Some(ActionGroup::TopDown) | None => false,
+    match action.group() {
+        ActionGroup::Motor | ActionGroup::Attentional => motor_on_winner(before, after, yaw, pitch),
+        ActionGroup::Virtual => after.is_some_and(|w| fovea.contains_cell(w)),
+        ActionGroup::TopDown => false,
     }
 }

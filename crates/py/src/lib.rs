@@ -1,8 +1,8 @@
 //! Python bindings (`import marta`): render Marta's camera view and run the attention
 //! pipeline on numpy arrays.
 
-use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Region, TopDown};
-use marta_cli::config::StageConfig;
+use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Region, Emphasis};
+use marta_experiments::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -53,12 +53,12 @@ fn render<'py>(
     Ok(d)
 }
 
-fn parse_emphasis(s: Option<&str>) -> PyResult<Option<TopDown>> {
+fn parse_emphasis(s: Option<&str>) -> PyResult<Option<Emphasis>> {
     match s {
         None => Ok(None),
-        Some("color" | "colour") => Ok(Some(TopDown::Color)),
-        Some("distance") => Ok(Some(TopDown::Distance)),
-        Some("region") => Ok(Some(TopDown::Region)),
+        Some("color" | "colour") => Ok(Some(Emphasis::Color)),
+        Some("distance") => Ok(Some(Emphasis::Distance)),
+        Some("region") => Ok(Some(Emphasis::Region)),
         Some(other) => Err(PyValueError::new_err(format!(
             "emphasis `{other}` is not one of color, distance, region"
         ))),
@@ -119,7 +119,7 @@ fn attention<'py>(
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let out = a
         .step(
-            FrameView {
+            FrameView { head: None, 
                 width: w,
                 height: h,
                 rgb: rgb_s,

@@ -2,6 +2,7 @@
 //! service per message type, named after the run (`marta/<run>/<Message>`), so runs
 //! and tests never collide. Only this module knows about iceoryx2.
 
+use crate::graph::{Actor, Topic};
 use crate::messages::Message;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -65,6 +66,16 @@ pub enum IpcError {
     /// The process was asked to stop (Ctrl-C or SIGTERM).
     #[error("interrupted")]
     Interrupted,
+    /// An actor opened a port that the graph does not declare.
+    #[error("the {actor} actor does not {how} {topic:?} in the actor graph")]
+    Undeclared {
+        /// The actor's name.
+        actor: &'static str,
+        /// `read` or `write`.
+        how: &'static str,
+        /// The topic.
+        topic: crate::graph::Topic,
+    },
 }
 
 /// The service name of message `T` in run `run`.
@@ -103,6 +114,7 @@ pub struct Endpoint {
     node: Node<ipc::Service>,
     run: String,
     delivery: Delivery,
+    actor: Option<Actor>,
 }
 
 /// How the services of a run deliver. Every endpoint of a run must use the same.
@@ -140,7 +152,34 @@ impl Endpoint {
             node,
             run: run.to_string(),
             delivery,
+            actor: None,
         })
+    }
+
+    /// The node of graph actor `actor` in run `run`: it can open only the ports the
+    /// graph declares for it.
+    pub fn for_actor(run: &str, actor: Actor, delivery: Delivery) -> Result<Self, IpcError> {
+        let mut ep = Self::new(run, actor.name(), delivery)?;
+        ep.actor = Some(actor);
+        Ok(ep)
+    }
+
+    /// Checks a port against the graph.
+    fn declared<T: Message>(&self, write: bool) -> Result<(), IpcError> {
+        let topic = Topic::of::<T>();
+        match self.actor {
+            Some(a) if write && !a.writes(topic) => Err(IpcError::Undeclared {
+                actor: a.name(),
+                how: "write",
+                topic,
+            }),
+            Some(a) if !write && !a.reads(topic) => Err(IpcError::Undeclared {
+                actor: a.name(),
+                how: "read",
+                topic,
+            }),
+            _ => Ok(()),
+        }
     }
 
     /// The run id.
@@ -215,6 +254,7 @@ impl Endpoint {
     pub fn outbox<T: Message + ZeroCopySend + std::fmt::Debug>(
         &self,
     ) -> Result<Outbox<T>, IpcError> {
+        self.declared::<T>(true)?;
         let (service, f) = self.service::<T>()?;
         let strategy = match self.delivery {
             Delivery::Lossless => {
@@ -243,6 +283,7 @@ impl Endpoint {
 
     /// A subscriber of `T`.
     pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(&self) -> Result<Inbox<T>, IpcError> {
+        self.declared::<T>(false)?;
         let (service, f) = self.service::<T>()?;
         let subscriber = f
             .subscriber_builder()

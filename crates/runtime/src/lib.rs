@@ -1,16 +1,24 @@
 //! marta's codelet layer: the fixed-layout messages that actors exchange, the
-//! [`Codelet`] interface every actor implements, and the lockstep driver that runs
-//! them with direct calls. (The iceoryx2 transports build on the same two pieces.)
+//! [`Codelet`] interface every actor implements, the actor [`graph`] declared once,
+//! and the lockstep driver that runs the codelets with direct calls. With the `ipc`
+//! feature, the same graph runs over iceoryx2 ([`ipc`], [`node`], [`supervise`]).
 
 pub mod codelet;
+pub mod graph;
 pub mod lockstep;
 pub mod messages;
 
 pub use codelet::{Codelet, CodeletError};
+pub use graph::{Actor, GRAPH, Topic};
 pub use lockstep::{EpisodeSummary, Lockstep};
 pub use messages::{
-    AttentionControl, Command, Frame, Header, Message, MessageError, Salience, StepLog,
+    AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience,
+    StepLog,
 };
 
 #[cfg(feature = "ipc")]
 pub mod ipc;
+#[cfg(feature = "ipc")]
+pub mod node;
+#[cfg(feature = "ipc")]
+pub mod supervise;

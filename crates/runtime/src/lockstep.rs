@@ -1,14 +1,19 @@
-//! The lockstep clock with direct calls (the `inproc` transport): each step waits for
-//! the command, so a run is deterministic. sim → Frame → attention → Salience →
-//! cognition → Command (+ AttentionControl, StepLog) → sim.
+//! The lockstep clock with direct calls (the `inproc` transport): the graph's ring
+//! sim → Frame → attention → Salience (+ Body) → cognition → Command (+
+//! AttentionControl, StepLog) → sim, called in that order, so a run is deterministic.
+//! The codelet shapes here are the graph's edges in types.
 
 use crate::codelet::{Codelet, CodeletError};
 use crate::messages::*;
+use marta_vocab::EpisodeEnd;
 
-/// The sim codelet's shape: a command in, a frame out.
-pub trait SimCodelet: for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = &'a mut Frame> {}
+/// The sim codelet's shape: a command in, a frame and the body out.
+pub trait SimCodelet:
+    for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
+{
+}
 impl<T> SimCodelet for T where
-    T: for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = &'a mut Frame>
+    T: for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
 {
 }
 
@@ -25,17 +30,18 @@ impl<T> AttentionCodelet for T where
 {
 }
 
-/// The cognition codelet's shape: salience in; command, control and log out.
+/// The cognition codelet's shape: salience and the body in; command, control and log
+/// out.
 pub trait CognitionCodelet:
     for<'a> Codelet<
-        Input<'a> = &'a Salience,
+        Input<'a> = (&'a Salience, &'a Body),
         Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
     >
 {
 }
 impl<T> CognitionCodelet for T where
     T: for<'a> Codelet<
-            Input<'a> = &'a Salience,
+            Input<'a> = (&'a Salience, &'a Body),
             Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
         >
 {
@@ -54,8 +60,8 @@ pub struct EpisodeSummary {
     pub new_rows: u32,
     /// Mean ε.
     pub epsilon: f32,
-    /// How it ended (see [`StepLog::end`]).
-    pub end: u32,
+    /// How it ended (`None` while it runs).
+    pub end: Option<EpisodeEnd>,
 }
 
 impl EpisodeSummary {
@@ -67,21 +73,21 @@ impl EpisodeSummary {
             reward: 0.0,
             new_rows: 0,
             epsilon: 0.0,
-            end: 0,
+            end: None,
         }
     }
 
     /// Accounts one step's log; returns whether the episode ended with it.
-    pub fn add(&mut self, log: &StepLog) -> bool {
+    pub fn add(&mut self, log: &StepLog) -> Result<bool, MessageError> {
         self.reward += log.reward.iter().sum::<f32>();
         self.new_rows += log.new_row;
         self.epsilon = log.epsilon;
-        if log.end != 0 {
-            self.end = log.end;
-            return true;
+        if let Some(end) = log.end()? {
+            self.end = Some(end);
+            return Ok(true);
         }
         self.steps += 1;
-        false
+        Ok(false)
     }
 }
 
@@ -93,7 +99,9 @@ pub struct Lockstep<S, A, C> {
     pub attention: A,
     /// The cognition codelet.
     pub cognition: C,
+    goal_distance: f32,
     frame: Box<Frame>,
+    body: Box<Body>,
     salience: Box<Salience>,
     command: Box<Command>,
     control: Box<AttentionControl>,
@@ -101,21 +109,18 @@ pub struct Lockstep<S, A, C> {
 }
 
 impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> {
-    /// Wires the codelets.
-    pub fn new(sim: S, attention: A, cognition: C) -> Self {
-        let mut control = AttentionControl::boxed();
-        control.stamp(0, 0);
-        control.goal_region = 4;
-        control.fovea = 4;
-        control.goal_distance = 1.0;
+    /// Wires the codelets; `goal_distance` goes into the step-0 control.
+    pub fn new(sim: S, attention: A, cognition: C, goal_distance: f32) -> Self {
         Self {
             sim,
             attention,
             cognition,
+            goal_distance,
             frame: Frame::boxed(),
+            body: Body::boxed(),
             salience: Salience::boxed(),
             command: Command::boxed(),
-            control,
+            control: AttentionControl::boxed(),
             log: StepLog::boxed(),
         }
     }
@@ -127,37 +132,24 @@ impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> 
         seed: u64,
         mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<EpisodeSummary, CodeletError> {
-        self.command.stamp(episode, 0);
-        self.command.kind = command_kind::RESET;
-        self.command.seed = seed;
-        self.control.emphasis = 0;
-        self.sim.process(&self.command, &mut self.frame)?;
-        let mut summary = EpisodeSummary {
-            episode,
-            steps: 0,
-            reward: 0.0,
-            new_rows: 0,
-            epsilon: 0.0,
-            end: 0,
-        };
+        *self.command = Command::begin(episode, seed);
+        *self.control = AttentionControl::initial(episode, self.goal_distance);
+        self.sim
+            .process(&self.command, (&mut self.frame, &mut self.body))?;
+        let mut summary = EpisodeSummary::new(episode);
         loop {
             self.attention
                 .process((&self.frame, &self.control), &mut self.salience)?;
             self.cognition.process(
-                &self.salience,
+                (&self.salience, &self.body),
                 (&mut self.command, &mut self.control, &mut self.log),
             )?;
-            let log = &*self.log;
-            on_step(log, &self.frame, &self.salience);
-            summary.reward += log.reward.iter().sum::<f32>();
-            summary.new_rows += log.new_row;
-            summary.epsilon = log.epsilon;
-            if log.end != 0 {
-                summary.end = log.end;
+            on_step(&self.log, &self.frame, &self.salience);
+            if summary.add(&self.log)? {
                 return Ok(summary);
             }
-            summary.steps += 1;
-            self.sim.process(&self.command, &mut self.frame)?;
+            self.sim
+                .process(&self.command, (&mut self.frame, &mut self.body))?;
         }
     }
 }

@@ -1,14 +1,15 @@
 //! The messages codelets exchange: fixed-layout (`#[repr(C)]`, no padding, no
 //! pointers) so they can live in shared memory, sized for the largest stage (256²).
 //! Every message starts with a [`Header`] whose version and size are checked on
-//! receipt.
+//! receipt. Domain codes (stage, emphasis, region, choice, episode end, action) travel
+//! as `u32` and are read back through `TryFrom`, so a bad code is an error.
 
 use bytemuck::{Pod, Zeroable};
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The message layout version; bump it whenever a message changes.
-pub const MESSAGE_VERSION: u32 = 1;
+pub const MESSAGE_VERSION: u32 = 2;
 /// The largest image side.
 pub const MAX_SIDE: usize = 256;
 /// The largest number of pixels.
@@ -39,6 +40,41 @@ pub enum MessageError {
         /// `size_of` here.
         expected: u32,
     },
+    /// A field holds a code its concept does not have.
+    #[error("{message}.{field}: {code}")]
+    Code {
+        /// Message type.
+        message: &'static str,
+        /// The field.
+        field: &'static str,
+        /// What was wrong with it.
+        code: marta_vocab::CodeError,
+    },
+    /// The frame's dimensions do not fit its buffers.
+    #[error("{message}: {width}×{height} pixels do not fit a {max}-pixel buffer")]
+    Dimensions {
+        /// Message type.
+        message: &'static str,
+        /// Width in the message.
+        width: u32,
+        /// Height in the message.
+        height: u32,
+        /// Pixels the buffers hold.
+        max: usize,
+    },
+}
+
+/// Reads a code field of a message through `TryFrom`, naming the field on error.
+pub fn code<T: TryFrom<u32, Error = marta_vocab::CodeError>>(
+    message: &'static str,
+    field: &'static str,
+    value: u32,
+) -> Result<T, MessageError> {
+    T::try_from(value).map_err(|code| MessageError::Code {
+        message,
+        field,
+        code,
+    })
 }
 
 /// The first 16 bytes of every message.
@@ -55,6 +91,42 @@ pub struct Header {
     pub episode: u32,
     /// Step within the episode, 0-based.
     pub step: u32,
+    /// [`Phase`] code: whether this message begins its episode.
+    pub phase: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+
+/// Where a message stands in its episode: the first message of an episode says so
+/// explicitly, and every actor begins its episode on it.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// A step within a running episode.
+    Step = 0,
+    /// The first message of a new episode.
+    Begin = 1,
+}
+
+impl TryFrom<u32> for Phase {
+    type Error = marta_vocab::CodeError;
+    fn try_from(value: u32) -> Result<Self, Self::Error> {
+        match value {
+            0 => Ok(Phase::Step),
+            1 => Ok(Phase::Begin),
+            _ => Err(marta_vocab::CodeError {
+                concept: "Phase",
+                value,
+            }),
+        }
+    }
+}
+
+impl Header {
+    /// Whether this message begins its episode.
+    pub fn begins_episode(&self) -> bool {
+        self.phase == Phase::Begin as u32
+    }
 }
 
 /// A message type with a header.
@@ -66,13 +138,20 @@ pub trait Message: Pod {
     /// The header, mutable.
     fn header_mut(&mut self) -> &mut Header;
 
-    /// Stamps the header with this build's version and size.
+    /// Stamps the header with this build's version and size, as a step message.
     fn stamp(&mut self, episode: u32, step: u32) {
+        self.stamp_phase(episode, step, Phase::Step);
+    }
+
+    /// Stamps the header with this build's version, size and `phase`.
+    fn stamp_phase(&mut self, episode: u32, step: u32, phase: Phase) {
         *self.header_mut() = Header {
             version: MESSAGE_VERSION,
             size: std::mem::size_of::<Self>() as u32,
             episode,
             step,
+            phase: phase as u32,
+            reserved: 0,
         };
     }
 
@@ -93,6 +172,7 @@ pub trait Message: Pod {
                 expected,
             });
         }
+        code::<Phase>(Self::NAME, "header.phase", h.phase)?;
         Ok(())
     }
 
@@ -116,8 +196,8 @@ macro_rules! message {
     };
 }
 
-/// Frame flags.
-pub mod frame_flags {
+/// Body flags.
+pub mod body_flags {
     /// Marta fell.
     pub const FELL: u32 = 1;
     /// The last command asked for a joint beyond its limit.
@@ -136,8 +216,6 @@ pub struct Frame {
     pub width: u32,
     /// Image height, pixels.
     pub height: u32,
-    /// [`frame_flags`].
-    pub flags: u32,
     /// Reserved, 0.
     pub reserved: u32,
     /// Measured neck yaw, radians.
@@ -160,9 +238,42 @@ message!(Frame, "marta::Frame");
 impl Frame {
     /// Pixels in use.
     pub fn pixels(&self) -> usize {
-        (self.width * self.height) as usize
+        self.width as usize * self.height as usize
+    }
+
+    /// Checks the header, then that the dimensions fit the buffers.
+    pub fn check_all(&self) -> Result<(), MessageError> {
+        self.check()?;
+        if self.width == 0 || self.height == 0 || self.pixels() > MAX_PIXELS {
+            return Err(MessageError::Dimensions {
+                message: Self::NAME,
+                width: self.width,
+                height: self.height,
+                max: MAX_PIXELS,
+            });
+        }
+        Ok(())
     }
 }
+
+/// `sim` → cognition: the body's state after the step, straight from the world.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Body"))]
+pub struct Body {
+    /// Header.
+    pub header: Header,
+    /// [`body_flags`].
+    pub flags: u32,
+    /// Measured neck yaw, radians.
+    pub yaw: f32,
+    /// Measured head pitch, radians.
+    pub pitch: f32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+message!(Body, "marta::Body");
 
 /// Salience flags.
 pub mod salience_flags {
@@ -172,10 +283,6 @@ pub mod salience_flags {
     pub const WINNER_TOP_DOWN: u32 = 2;
     /// The winner's block changed since the last frame: a moving stimulus.
     pub const WINNER_MOVING: u32 = 4;
-    /// Copied from the frame: Marta fell.
-    pub const FELL: u32 = 8;
-    /// Copied from the frame: a joint limit was exceeded.
-    pub const LIMIT_EXCEEDED: u32 = 16;
 }
 
 /// attention → cognition (and the recorder): the maps and the winner.
@@ -198,7 +305,7 @@ pub struct Salience {
     pub winner_color: [f32; 3],
     /// Mean depth of the winner's block, metres.
     pub winner_depth: f32,
-    /// The emphasis in force (see [`AttentionControl::emphasis`]).
+    /// The [`Emphasis`](marta_vocab::Emphasis) code in force (0 none).
     pub emphasis: u32,
     /// Reserved, 0.
     pub reserved: u32,
@@ -216,13 +323,28 @@ pub struct Salience {
 message!(Salience, "marta::Salience");
 
 /// What a command asks of `sim`.
-pub mod command_kind {
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandKind {
     /// Apply the action and step the world.
-    pub const STEP: u32 = 0;
-    /// Reset the world for a new episode with `seed`.
-    pub const RESET: u32 = 1;
+    Step = 0,
+    /// Begin a new episode: reset the world with `seed`.
+    Begin = 1,
     /// Stop.
-    pub const SHUTDOWN: u32 = 2;
+    Shutdown = 2,
+}
+
+impl TryFrom<u32> for CommandKind {
+    type Error = marta_vocab::CodeError;
+    fn try_from(value: u32) -> Result<Self, Self::Error> {
+        [CommandKind::Step, CommandKind::Begin, CommandKind::Shutdown]
+            .into_iter()
+            .find(|k| *k as u32 == value)
+            .ok_or(marta_vocab::CodeError {
+                concept: "CommandKind",
+                value,
+            })
+    }
 }
 
 /// cognition (or the launcher) → `sim`.
@@ -233,18 +355,42 @@ pub mod command_kind {
 pub struct Command {
     /// Header.
     pub header: Header,
-    /// [`command_kind`].
+    /// [`CommandKind`] code.
     pub kind: u32,
-    /// Action id, 1–17 (0 for none).
+    /// [`ActionId`](marta_vocab::ActionId), 1–17 (0 for none).
     pub action: u32,
     /// Change of the yaw target, radians.
     pub yaw_delta: f32,
     /// Change of the pitch target, radians.
     pub pitch_delta: f32,
-    /// The episode's seed, for `RESET`.
+    /// The world's seed, for `Begin`.
     pub seed: u64,
 }
 message!(Command, "marta::Command");
+
+impl Command {
+    /// The command that begins `episode` with the world seed `seed`.
+    pub fn begin(episode: u32, seed: u64) -> Self {
+        let mut c = Self::zeroed();
+        c.kind = CommandKind::Begin as u32;
+        c.seed = seed;
+        c.stamp_phase(episode, 0, Phase::Begin);
+        c
+    }
+
+    /// The command that stops the actors.
+    pub fn shutdown() -> Self {
+        let mut c = Self::zeroed();
+        c.kind = CommandKind::Shutdown as u32;
+        c.stamp(0, 0);
+        c
+    }
+
+    /// Its kind, checked.
+    pub fn kind(&self) -> Result<CommandKind, MessageError> {
+        code(Self::NAME, "kind", self.kind)
+    }
+}
 
 /// cognition → attention: fovea, emphasis and goals.
 #[repr(C)]
@@ -254,20 +400,29 @@ message!(Command, "marta::Command");
 pub struct AttentionControl {
     /// Header.
     pub header: Header,
-    /// 0 none, 1 colour, 2 distance, 3 region.
+    /// [`Emphasis`](marta_vocab::Emphasis) code, 0 for none.
     pub emphasis: u32,
-    /// Goal region 0–4 (4 = centre).
+    /// [`Region`](marta_vocab::Region) code of the goal region.
     pub goal_region: u32,
     /// Goal colour, 0–255.
     pub goal_color: [f32; 3],
     /// Goal distance, metres.
     pub goal_distance: f32,
-    /// Fovea region 0–4.
-    pub fovea: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
 }
 message!(AttentionControl, "marta::AttentionControl");
+
+impl AttentionControl {
+    /// What attention works with before cognition's first command of an episode: no
+    /// emphasis, the centre and `goal_distance` as goals (the goal colour is unused
+    /// without emphasis).
+    pub fn initial(episode: u32, goal_distance: f32) -> Self {
+        let mut c = Self::zeroed();
+        c.goal_region = marta_vocab::Region::Centre as u32;
+        c.goal_distance = goal_distance;
+        c.stamp_phase(episode, 0, Phase::Begin);
+        c
+    }
+}
 
 /// cognition → the recorder and the launcher: one step's learning record.
 #[repr(C)]
@@ -281,7 +436,7 @@ pub struct StepLog {
     pub state: u32,
     /// The chosen action id (0 when the episode ended).
     pub action: u32,
-    /// 0 explore, 1 exploit, 2 curious, 3 none.
+    /// [`Choice`](marta_vocab::Choice) code (3 for none).
     pub choice: u32,
     /// 1 when the state had no row yet.
     pub new_row: u32,
@@ -291,7 +446,7 @@ pub struct StepLog {
     pub epsilon: f32,
     /// Curiosity activation.
     pub curiosity: f32,
-    /// 0 running, 1 fell, 2 joint limit, 3 no salience, 4 max steps.
+    /// [`EpisodeEnd`](marta_vocab::EpisodeEnd) code, 0 while running.
     pub end: u32,
     /// Actions in this stage.
     pub actions: u32,
@@ -299,6 +454,17 @@ pub struct StepLog {
     pub q_values: [f32; MAX_ACTIONS],
 }
 message!(StepLog, "marta::StepLog");
+
+impl StepLog {
+    /// How the episode ended with this step, checked.
+    pub fn end(&self) -> Result<Option<marta_vocab::EpisodeEnd>, MessageError> {
+        marta_vocab::EpisodeEnd::from_code(self.end).map_err(|code| MessageError::Code {
+            message: Self::NAME,
+            field: "end",
+            code,
+        })
+    }
+}
 
 /// Actor → launcher: "my ports are up" (sent once, after every port is created).
 #[repr(C)]
@@ -308,7 +474,7 @@ message!(StepLog, "marta::StepLog");
 pub struct Hello {
     /// Header.
     pub header: Header,
-    /// 0 sim, 1 attention, 2 cognition, 3 recorder.
+    /// The [`Actor`](crate::graph::Actor) code.
     pub actor: u32,
     /// The actor's process id.
     pub pid: u32,

@@ -1,10 +1,11 @@
-//! The sim actor's adapter: a [`Command`] in, a rendered [`Frame`] out.
+//! The sim actor's adapter: a [`Command`] in, a rendered [`Frame`] and the [`Body`]
+//! out. A `Begin` command resets the world; its frame begins the episode.
 
 use crate::config::SimConfig;
-use crate::render::{RenderError, Renderer};
+use crate::render::{FrameMut, RenderError, Renderer};
 use crate::scene::SceneBox;
 use crate::world::{JointTargets, World};
-use marta_runtime::messages::{Command, Frame, Message, command_kind, frame_flags};
+use marta_runtime::messages::{Body, Command, CommandKind, Frame, Message, Phase, body_flags};
 use marta_runtime::{Codelet, CodeletError};
 
 /// The world, its renderer and the joint targets the commands move.
@@ -16,7 +17,7 @@ pub struct SimCodelet {
 }
 
 impl SimCodelet {
-    /// Builds the world and the renderer (the first episode starts with a `RESET`).
+    /// Builds the world and the renderer (the first episode starts with a `Begin`).
     pub fn new(config: &SimConfig) -> Result<Self, RenderError> {
         let renderer = Renderer::new(&config.camera, &config.render)?;
         let world = World::new(config, 0);
@@ -37,48 +38,41 @@ impl SimCodelet {
     pub fn renderer(&self) -> &Renderer {
         &self.renderer
     }
-}
 
-impl Codelet for SimCodelet {
-    const NAME: &'static str = "sim";
-    type Input<'a> = &'a Command;
-    type Output<'a> = &'a mut Frame;
-
-    fn process(&mut self, cmd: &Command, frame: &mut Frame) -> Result<(), CodeletError> {
-        cmd.check()?;
-        match cmd.kind {
-            command_kind::RESET => {
+    /// Applies the command to the world; returns the phase of the frame it makes.
+    fn apply(&mut self, cmd: &Command) -> Result<Phase, CodeletError> {
+        match cmd.kind()? {
+            CommandKind::Begin => {
                 let info = self.world.reset(cmd.seed);
                 self.targets = JointTargets {
                     yaw: info.yaw,
                     pitch: info.pitch,
                 };
+                Ok(Phase::Begin)
             }
-            command_kind::STEP => {
+            CommandKind::Step => {
                 let t = JointTargets {
                     yaw: self.targets.yaw + cmd.yaw_delta,
                     pitch: self.targets.pitch + cmd.pitch_delta,
                 };
                 // The motors hold the clamped target.
                 self.targets = self.world.step(t).targets;
+                Ok(Phase::Step)
             }
-            other => {
-                return Err(CodeletError::failed(
-                    Self::NAME,
-                    format!("unexpected command kind {other}"),
-                ));
-            }
+            CommandKind::Shutdown => Err(CodeletError::failed(
+                Self::NAME,
+                "a shutdown command cannot be processed",
+            )),
         }
+    }
+
+    /// Writes the body's state and the camera's view into the messages.
+    fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Result<(), CodeletError> {
         let info = self.world.info();
-        let mut flags = 0;
-        if info.fell {
-            flags |= frame_flags::FELL;
-        }
-        if info.limit_exceeded {
-            flags |= frame_flags::LIMIT_EXCEEDED;
-        }
+        body.flags = u32::from(info.fell) * body_flags::FELL
+            | u32::from(info.limit_exceeded) * body_flags::LIMIT_EXCEEDED;
+        (body.yaw, body.pitch) = (info.yaw, info.pitch);
         let c = info.camera;
-        frame.flags = flags;
         frame.yaw = info.yaw;
         frame.pitch = info.pitch;
         frame.camera = [
@@ -92,25 +86,39 @@ impl Codelet for SimCodelet {
         ];
         frame.pioneer = [info.pioneer.x, info.pioneer.y, info.pioneer.heading];
         self.world.scene(&mut self.scene);
-        let camera = info.camera;
-        let f = self
-            .renderer
-            .render(&self.scene, &camera)
-            .map_err(|e| CodeletError::failed(Self::NAME, e))?;
-        let n = (f.width * f.height) as usize;
-        frame.width = f.width;
-        frame.height = f.height;
-        frame.rgb[..3 * n].copy_from_slice(&f.rgb);
-        frame.depth[..n].copy_from_slice(&f.depth);
-        frame.ids[..n].copy_from_slice(&f.ids);
-        frame.stamp(
-            cmd.header.episode,
-            if cmd.kind == command_kind::RESET {
-                0
-            } else {
-                cmd.header.step + 1
-            },
-        );
+        let (w, h) = self.renderer.frame().width_height();
+        frame.width = w;
+        frame.height = h;
+        let out = FrameMut {
+            rgb: &mut frame.rgb,
+            depth: &mut frame.depth,
+            ids: &mut frame.ids,
+        };
+        self.renderer
+            .render_into(&self.scene, &c, out)
+            .map_err(|e| CodeletError::failed(Self::NAME, e))
+    }
+}
+
+impl Codelet for SimCodelet {
+    const NAME: &'static str = "sim";
+    type Input<'a> = &'a Command;
+    type Output<'a> = (&'a mut Frame, &'a mut Body);
+
+    fn process(
+        &mut self,
+        cmd: &Command,
+        (frame, body): (&mut Frame, &mut Body),
+    ) -> Result<(), CodeletError> {
+        cmd.check()?;
+        let phase = self.apply(cmd)?;
+        self.observe(frame, body)?;
+        let (episode, step) = match phase {
+            Phase::Begin => (cmd.header.episode, 0),
+            Phase::Step => (cmd.header.episode, cmd.header.step + 1),
+        };
+        frame.stamp_phase(episode, step, phase);
+        body.stamp_phase(episode, step, phase);
         Ok(())
     }
 }

@@ -64,7 +64,38 @@ pub struct Frame {
     pub ids: Vec<u16>,
 }
 
+/// Caller-owned buffers a frame is rendered into (at least width × height pixels).
+#[derive(Debug)]
+pub struct FrameMut<'a> {
+    /// Colour, 3 bytes per pixel.
+    pub rgb: &'a mut [u8],
+    /// Linear depth, metres.
+    pub depth: &'a mut [f32],
+    /// Object ids.
+    pub ids: &'a mut [u16],
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Self::new(0, 0)
+    }
+}
+
 impl Frame {
+    /// (width, height).
+    pub fn width_height(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Its buffers, to render into.
+    pub fn view_mut(&mut self) -> FrameMut<'_> {
+        FrameMut {
+            rgb: &mut self.rgb,
+            depth: &mut self.depth,
+            ids: &mut self.ids,
+        }
+    }
+
     /// A black frame of the given size with infinite depth.
     pub fn new(width: u32, height: u32) -> Self {
         let n = (width * height) as usize;
@@ -123,6 +154,7 @@ pub struct Renderer {
     aux_offset: u64,
     instances: Vec<Instance>,
     map_state: Arc<AtomicU8>,
+    frame_size: (u32, u32),
     frame: Frame,
 }
 
@@ -363,6 +395,7 @@ impl Renderer {
             aux_offset,
             instances: Vec::with_capacity(MAX_BOXES),
             map_state: Arc::new(AtomicU8::new(0)),
+            frame_size: (w, h),
             frame: Frame::new(w, h),
         })
     }
@@ -382,9 +415,41 @@ impl Renderer {
         &self.intrinsics
     }
 
-    /// Renders `scene` from `camera` (looking along its local +x, up +z) and reads the
-    /// result back into the frame this renderer owns.
+    /// Renders the scene from `camera` into the renderer's own frame.
     pub fn render(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<&Frame, RenderError> {
+        let mut f = std::mem::take(&mut self.frame);
+        let r = self.render_into(scene, camera, f.view_mut());
+        self.frame = f;
+        r.map(|()| &self.frame)
+    }
+
+    /// Renders the scene from `camera` straight into caller-owned buffers (for
+    /// example a shared-memory message), with one readback.
+    pub fn render_into(
+        &mut self,
+        scene: &[SceneBox],
+        camera: &Pose,
+        out: FrameMut<'_>,
+    ) -> Result<(), RenderError> {
+        let n = (self.frame_size.0 * self.frame_size.1) as usize;
+        if out.rgb.len() < 3 * n || out.depth.len() < n || out.ids.len() < n {
+            return Err(RenderError::Readback(format!(
+                "the output buffers hold fewer than {n} pixels"
+            )));
+        }
+        self.upload(scene, camera)?;
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        self.encode_pass(&mut enc);
+        self.encode_copies(&mut enc);
+        self.queue.submit(Some(enc.finish()));
+        self.map_readback()?;
+        let r = self.unpack(out);
+        self.readback.unmap();
+        r
+    }
+
+    /// Writes the instances and the camera uniform.
+    fn upload(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<(), RenderError> {
         if scene.len() > MAX_BOXES {
             return Err(RenderError::TooManyBoxes(scene.len()));
         }
@@ -409,55 +474,53 @@ impl Renderer {
             .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
         self.queue
             .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
+        Ok(())
+    }
 
-        let mut enc = self.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("camera"),
-                color_attachments: &[
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &self.color_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(SKY),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &self.aux_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            // +inf depth where nothing is hit.
-                            load: wgpu::LoadOp::Clear(wgpu::Color {
-                                r: f64::from(f32::INFINITY.to_bits()),
-                                g: 0.0,
-                                b: 0.0,
-                                a: 0.0,
-                            }),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                ],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+    /// The one render pass: colour (id in alpha) and linear depth.
+    fn encode_pass(&self, enc: &mut wgpu::CommandEncoder) {
+        let target = |view, clear| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        // +inf depth where nothing is hit.
+        let no_hit = wgpu::Color {
+            r: f64::from(f32::INFINITY.to_bits()),
+            g: 0.0,
+            b: 0.0,
+            a: 0.0,
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("camera"),
+            color_attachments: &[target(&self.color_view, SKY), target(&self.aux_view, no_hit)],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_vertex_buffer(0, self.instance_buf.slice(..));
-            pass.draw(0..36, 0..self.instances.len() as u32);
-        }
-        let (w, h) = (self.frame.width, self.frame.height);
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, self.instance_buf.slice(..));
+        pass.draw(0..36, 0..self.instances.len() as u32);
+    }
+
+    /// Copies both targets into the one readback buffer.
+    fn encode_copies(&self, enc: &mut wgpu::CommandEncoder) {
+        let (w, h) = self.frame_size;
         let size = wgpu::Extent3d {
             width: w,
             height: h,
@@ -480,8 +543,10 @@ impl Renderer {
                 size,
             );
         }
-        self.queue.submit(Some(enc.finish()));
+    }
 
+    /// Maps the readback buffer and waits for it.
+    fn map_readback(&self) -> Result<(), RenderError> {
         self.map_state.store(0, Ordering::SeqCst);
         let state = Arc::clone(&self.map_state);
         self.readback
@@ -497,45 +562,47 @@ impl Renderer {
                 "the buffer could not be mapped".into(),
             ));
         }
-        {
-            let data = self
-                .readback
-                .get_mapped_range(..)
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            let f = &mut self.frame;
-            let (cr, ar) = (self.color_row as usize, self.aux_row as usize);
-            let aux0 = self.aux_offset as usize;
-            let w = w as usize;
-            for y in 0..h as usize {
-                let crow = &data[y * cr..y * cr + 4 * w];
-                let rgb = &mut f.rgb[3 * w * y..3 * w * (y + 1)];
-                let ids = &mut f.ids[y * w..(y + 1) * w];
-                for ((dst, id), src) in rgb
-                    .chunks_exact_mut(3)
-                    .zip(ids.iter_mut())
-                    .zip(crow.chunks_exact(4))
-                {
-                    dst.copy_from_slice(&src[..3]);
-                    *id = u16::from(src[3]);
-                }
-                let arow = &data[aux0 + y * ar..aux0 + y * ar + 4 * w];
-                let depth = &mut f.depth[y * w..(y + 1) * w];
-                match bytemuck::try_cast_slice::<u8, u32>(arow) {
-                    Ok(px) => {
-                        for (d, p) in depth.iter_mut().zip(px) {
-                            *d = f32::from_bits(*p);
-                        }
-                    }
-                    Err(_) => {
-                        for (d, p) in depth.iter_mut().zip(arow.chunks_exact(4)) {
-                            *d = f32::from_bits(u32::from_le_bytes([p[0], p[1], p[2], p[3]]));
-                        }
-                    }
-                }
+        Ok(())
+    }
+
+    /// Unpacks the mapped rows into the output: rgb and id from the colour target,
+    /// depth bits from the auxiliary one.
+    fn unpack(&self, out: FrameMut<'_>) -> Result<(), RenderError> {
+        let data = self
+            .readback
+            .get_mapped_range(..)
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let (cr, ar) = (self.color_row as usize, self.aux_row as usize);
+        let aux0 = self.aux_offset as usize;
+        let (w, h) = (self.frame_size.0 as usize, self.frame_size.1 as usize);
+        for y in 0..h {
+            let crow = &data[y * cr..y * cr + 4 * w];
+            let rgb = &mut out.rgb[3 * w * y..3 * w * (y + 1)];
+            let ids = &mut out.ids[y * w..(y + 1) * w];
+            for ((dst, id), src) in rgb
+                .chunks_exact_mut(3)
+                .zip(ids.iter_mut())
+                .zip(crow.chunks_exact(4))
+            {
+                dst.copy_from_slice(&src[..3]);
+                *id = u16::from(src[3]);
+            }
+            let arow = &data[aux0 + y * ar..aux0 + y * ar + 4 * w];
+            let depth = &mut out.depth[y * w..(y + 1) * w];
+            match bytemuck::try_cast_slice::<u8, u32>(arow) {
+                Ok(px) => depth
+                    .iter_mut()
+                    .zip(px)
+                    .for_each(|(d, p)| *d = f32::from_bits(*p)),
+                Err(_) => depth
+                    .iter_mut()
+                    .zip(arow.chunks_exact(4))
+                    .for_each(|(d, p)| {
+                        *d = f32::from_bits(u32::from_le_bytes([p[0], p[1], p[2], p[3]]))
+                    }),
             }
         }
-        self.readback.unmap();
-        Ok(&self.frame)
+        Ok(())
     }
 
     /// The last rendered frame.

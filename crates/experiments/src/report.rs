@@ -6,13 +6,9 @@ use crate::InputError;
 use crate::config::StageConfig;
 use crate::viz;
 use anyhow::{Context, Result};
-use marta_attention::codelet::AttentionCodelet;
-use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::memory::ProceduralMemory;
-use marta_cognition::{Cognition, Mode};
-use marta_runtime::Lockstep;
+use marta_cognition::Mode;
 use marta_runtime::messages::{Frame, Message, Salience, salience_flags};
-use marta_sim::codelet::SimCodelet;
 use marta_sim::math::{Pose, Rot3, Vec3};
 use marta_sim::world::pioneer_half_extents;
 use plotters::prelude::*;
@@ -32,31 +28,16 @@ pub struct Curve {
     pub steps: Vec<f64>,
 }
 
-/// Reads `metrics.csv`.
-pub fn read_metrics(path: &Path) -> Result<Curve> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    if !header.starts_with("stage,episode,steps,reward") {
-        return Err(InputError(format!("{}: not a marta metrics file", path.display())).into());
+impl Curve {
+    /// Reads a stage's `metrics.csv`.
+    pub fn read(path: &Path) -> Result<Curve> {
+        let rows = crate::metrics::read(path)?;
+        Ok(Curve {
+            stage: rows.first().map_or(0, |r| r.stage.number()),
+            reward: rows.iter().map(|r| f64::from(r.reward)).collect(),
+            steps: rows.iter().map(|r| f64::from(r.steps)).collect(),
+        })
     }
-    let mut c = Curve {
-        stage: 0,
-        reward: Vec::new(),
-        steps: Vec::new(),
-    };
-    for (i, l) in lines.enumerate() {
-        let f: Vec<&str> = l.split(',').collect();
-        let bad = || InputError(format!("{}: line {} is malformed", path.display(), i + 2));
-        if f.len() < 4 {
-            return Err(bad().into());
-        }
-        c.stage = f[0].parse().map_err(|_| bad())?;
-        c.steps.push(f[2].parse().map_err(|_| bad())?);
-        c.reward.push(f[3].parse().map_err(|_| bad())?);
-    }
-    Ok(c)
 }
 
 /// The moving average over `w` episodes (shorter at the start).
@@ -120,7 +101,7 @@ fn chart(
         let len = averaged.iter().map(Vec::len).min().unwrap_or(0);
         let xs = |i: usize| i as f64 + 1.0;
         let (mean, sd): (Vec<f64>, Vec<f64>) = (0..len)
-            .map(|i| crate::curriculum::mean_sd(&averaged.iter().map(|a| a[i]).collect::<Vec<_>>()))
+            .map(|i| crate::metrics::mean_sd(&averaged.iter().map(|a| a[i]).collect::<Vec<_>>()))
             .unzip();
         if seeds.len() == 1 {
             c.draw_series(LineSeries::new(
@@ -175,7 +156,7 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
     let runs = seed_runs(run);
     let load = |d: &str| -> Result<Vec<Curve>> {
         runs.iter()
-            .map(|r| read_metrics(&r.join(d).join("metrics.csv")))
+            .map(|r| Curve::read(&r.join(d).join("metrics.csv")))
             .collect()
     };
     let s1 = load("stage1").context("a curriculum run folder holds stage1/metrics.csv")?;
@@ -244,12 +225,7 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
         .ok_or_else(|| InputError(format!("{}: no stage-{} memory", run.display(), cfg.stage)))?;
     let m = ProceduralMemory::load_for_stage(&memory, cfg.stage)
         .map_err(|e| InputError(e.to_string()))?;
-    let cognition = Cognition::new(&cfg.cognition, cfg.stage, m, Mode::Test)?;
-    let mut lockstep = Lockstep::new(
-        SimCodelet::new(&cfg.sim())?,
-        AttentionCodelet::new(&cfg.attention)?,
-        CognitionCodelet::new(cognition, 1, cfg.training.seed),
-    );
+    let mut lockstep = crate::train::inproc_agent(cfg, m, Mode::Test)?;
     let mut frame = Frame::boxed();
     let mut salience = Salience::boxed();
     let mut path = Vec::new();
@@ -339,4 +315,31 @@ fn decode_png(path: &Path) -> Result<Vec<u8>> {
     let info = r.next_frame(&mut buf)?;
     buf.truncate(info.buffer_size());
     Ok(buf)
+}
+
+/// `marta report`: the results figure, the validation table (when the run has none)
+/// and the panel of `stage` at `step`; returns the files written.
+pub fn write_all(
+    run: &Path,
+    stage: marta_vocab::Stage,
+    step: u32,
+    scenarios: &Path,
+    validation_episodes: Option<u32>,
+) -> Result<Vec<PathBuf>> {
+    let mut files = vec![results_figure(run)?];
+    let table = run.join("validation.md");
+    let first = seed_runs(run).remove(0);
+    if !table.exists() {
+        let verdicts = crate::validate::run(&first, scenarios, "all", validation_episodes)?;
+        crate::validate::write_table(&table, &verdicts)?;
+    }
+    files.push(table);
+    let dir = match stage {
+        marta_vocab::Stage::One => "stage1",
+        marta_vocab::Stage::Two => "reuse-stage2",
+        marta_vocab::Stage::Three => "reuse-stage3",
+    };
+    let cfg = StageConfig::load(&first.join(dir).join("config.toml"))?;
+    files.push(panel(run, &cfg, step)?);
+    Ok(files)
 }

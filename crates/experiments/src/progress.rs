@@ -4,7 +4,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use marta_runtime::EpisodeSummary;
 
 /// A bar over a stage's episodes, starting at `done`.
-pub fn bar(stage: u8, episodes: u32, done: u32) -> ProgressBar {
+pub fn bar(stage: marta_vocab::Stage, episodes: u32, done: u32) -> ProgressBar {
     let pb = ProgressBar::new(u64::from(episodes));
     let style = ProgressStyle::with_template(
         "stage {prefix} [{bar:30}] {pos}/{len} episodes  {msg}  ETA {eta}",

@@ -5,7 +5,7 @@
 use crate::config::StageConfig;
 use crate::viz;
 use anyhow::{Context, Result};
-use marta_attention::{Attention, AttentionControl, FrameView, Region, TopDown};
+use marta_attention::{Attention, AttentionControl, FrameView, Region, Emphasis};
 use marta_sim::{JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};
 
@@ -32,7 +32,7 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
         });
         world.scene(&mut scene);
         let f = renderer.render(&scene, &world.info().camera)?;
-        let view = FrameView {
+        let view = FrameView { head: None, 
             width: f.width,
             height: f.height,
             rgb: &f.rgb,
@@ -41,7 +41,7 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
         attention.step(view, &control)?;
     }
     let frame = renderer.frame().clone();
-    let view = FrameView {
+    let view = FrameView { head: None, 
         width: frame.width,
         height: frame.height,
         rgb: &frame.rgb,
@@ -56,7 +56,7 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
         goal_region: Region::Centre,
     };
     let mut top_down = Vec::new();
-    for td in [TopDown::Color, TopDown::Distance, TopDown::Region] {
+    for td in [Emphasis::Color, Emphasis::Distance, Emphasis::Region] {
         let mut a = Attention::new(&cfg.attention)?;
         let o = a.step(
             view,

@@ -6,6 +6,8 @@ use crate::config::{ConfigError, StageConfig};
 use crate::train::{TrainOutcome, Transport};
 use crate::viz::write_atomic;
 use anyhow::{Context, Result};
+use crate::metrics::mean_sd;
+use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -60,7 +62,7 @@ impl CurriculumConfig {
         let mut stages = Vec::with_capacity(3);
         for (i, rel) in cfg.stages.iter().enumerate() {
             let mut s = StageConfig::load(&base.join(rel))?;
-            if usize::from(s.stage) != i + 1 {
+            if usize::from(s.stage.number()) != i + 1 {
                 return Err(ConfigError::Invalid {
                     path: path.to_path_buf(),
                     reason: marta_sim::InvalidValue::new(
@@ -95,8 +97,8 @@ impl CurriculumConfig {
 pub struct StageResult {
     /// `reuse` or `scratch`.
     pub arm: &'static str,
-    /// Stage 1–3.
-    pub stage: u8,
+    /// The stage.
+    pub stage: Stage,
     /// What training produced.
     pub outcome: TrainOutcome,
     /// Its folder.
@@ -126,12 +128,12 @@ fn train_stage(
     resume: bool,
 ) -> Result<StageResult> {
     let t = Instant::now();
-    let memory = dir.join(format!("stage{}.qmem", cfg.stage));
+    let memory = crate::run::memory_path(dir, cfg.stage);
     let started = dir.join("config.toml").exists();
     if resume && started && memory.exists() {
-        let done = crate::train::RunDir::open(cfg, dir, from, true)?.done;
+        let done = crate::run::RunDir::open(cfg, dir, from, true)?.done;
         if done.len() == cfg.training.episodes as usize {
-            tracing::info!(stage = cfg.stage, arm, "already complete");
+            tracing::info!(stage = cfg.stage.number(), arm, "already complete");
             let outcome = TrainOutcome {
                 episodes: done,
                 memory,
@@ -148,10 +150,7 @@ fn train_stage(
         }
     }
     let resume = resume && started;
-    let outcome = match transport {
-        Transport::Inproc => crate::train::run_resumable(cfg, dir, from, resume)?,
-        t => crate::launcher::run_resumable(cfg, dir, from, t, None, resume)?,
-    };
+    let outcome = crate::train::run_on(cfg, dir, from, transport, resume)?;
     Ok(StageResult {
         arm,
         stage: cfg.stage,
@@ -261,7 +260,7 @@ pub fn summary(results: &[StageResult], seconds: f64) -> String {
         let (reward, steps) = r.last_means(20);
         s += &format!(
             "| {} | {} | {} | {:.1} | {:.1} | {:.0} | {:.1} |\n",
-            if r.stage == 1 { "both" } else { r.arm },
+            if r.stage == Stage::One { "both" } else { r.arm },
             r.stage,
             r.outcome.episodes.len(),
             reward,
@@ -331,7 +330,7 @@ pub fn run_seeds(
         let mut rewards = Vec::new();
         let mut steps = Vec::new();
         for k in 0..u64::from(seeds) {
-            let c = crate::report::read_metrics(
+            let c = crate::report::Curve::read(
                 &out.join(format!("seed-{}", first + k))
                     .join(dir)
                     .join("metrics.csv"),
@@ -350,14 +349,3 @@ pub fn run_seeds(
     Ok(text)
 }
 
-/// Mean and (sample) standard deviation.
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
-}

@@ -17,13 +17,10 @@ use crate::InputError;
 use crate::config::{ConfigError, StageConfig};
 use crate::viz::write_atomic;
 use anyhow::{Context, Result};
-use marta_attention::codelet::AttentionCodelet;
-use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::memory::ProceduralMemory;
-use marta_cognition::{Cognition, Mode};
-use marta_runtime::Lockstep;
+use marta_cognition::Mode;
+use marta_vocab::Stage;
 use marta_runtime::messages::salience_flags;
-use marta_sim::codelet::SimCodelet;
 use marta_sim::object_id;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -142,7 +139,7 @@ fn load_scenario(path: &Path) -> Result<(Scenario, StageConfig), ConfigError> {
 
 /// The memory to test for `stage`, from a run folder (a curriculum's or a stage's) or
 /// a memory file.
-pub fn memory_for(source: &Path, stage: u8) -> Result<Option<PathBuf>> {
+pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
     if source.is_file() {
         let m = ProceduralMemory::load(source).map_err(|e| InputError(e.to_string()))?;
         return Ok((m.stage() == stage).then(|| source.to_path_buf()));
@@ -157,7 +154,7 @@ pub fn memory_for(source: &Path, stage: u8) -> Result<Option<PathBuf>> {
     let name = format!("stage{stage}.qmem");
     let candidates = [
         source
-            .join(if stage == 1 {
+            .join(if stage == Stage::One {
                 "stage1".into()
             } else {
                 format!("reuse-stage{stage}")
@@ -172,14 +169,7 @@ pub fn memory_for(source: &Path, stage: u8) -> Result<Option<PathBuf>> {
 pub fn run_experiment(scenario: &Scenario, stage: &StageConfig, memory: &Path) -> Result<Metrics> {
     let m = ProceduralMemory::load_for_stage(memory, stage.stage)
         .map_err(|e| InputError(e.to_string()))?;
-    let cognition = Cognition::new(&stage.cognition, stage.stage, m, Mode::Test)?;
-    let sim = SimCodelet::new(&stage.sim())?;
-    let attention = AttentionCodelet::new(&stage.attention)?;
-    let mut lockstep = Lockstep::new(
-        sim,
-        attention,
-        CognitionCodelet::new(cognition, scenario.episodes, stage.training.seed),
-    );
+    let mut lockstep = crate::train::inproc_agent(stage, m, Mode::Test)?;
     let (mut steps, mut on, mut visible, mut on_visible) = (0u64, 0u64, 0u64, 0u64);
     let (mut after_left, mut visible_after_left) = (0u64, 0u64);
     for episode in 1..=scenario.episodes {
@@ -250,7 +240,7 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
             stage.training.episodes = e;
         }
         let Some(memory) = memory_for(source, stage.stage)? else {
-            tracing::warn!(experiment = %scenario.experiment, stage = stage.stage, "no memory for this stage; skipped");
+            tracing::warn!(experiment = %scenario.experiment, stage = stage.stage.number(), "no memory for this stage; skipped");
             continue;
         };
         let metrics = run_experiment(&scenario, &stage, &memory)?;

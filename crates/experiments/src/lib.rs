@@ -1,5 +1,7 @@
-//! The `marta` command line as a library: configuration files, pictures, and the
-//! commands themselves, so that tests and the Python module can call them.
+//! marta's experiments as a library: stage configurations, run folders, metrics and
+//! checkpoints, training on every transport, the curriculum, validation, reports and
+//! benchmarks. The command line and the Python module only parse arguments and call
+//! these.
 
 pub mod actors;
 pub mod attention_view;
@@ -8,9 +10,11 @@ pub mod config;
 pub mod curriculum;
 pub mod free;
 pub mod launcher;
+pub mod metrics;
 pub mod progress;
 pub mod render;
 pub mod report;
+pub mod run;
 pub mod train;
 pub mod validate;
 pub mod viz;

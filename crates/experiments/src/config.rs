@@ -6,6 +6,7 @@ use marta_cognition::CognitionConfig;
 use marta_sim::config::{
     CameraConfig, InvalidValue, PhysicsConfig, RenderConfig, SimConfig, WorldConfig,
 };
+use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -43,7 +44,7 @@ pub enum ConfigError {
 #[serde(deny_unknown_fields, default)]
 pub struct StageConfig {
     /// Piaget substage, 1 to 3.
-    pub stage: u8,
+    pub stage: Stage,
     /// Arena, blocks, Pioneer and Marta.
     pub world: WorldConfig,
     /// Time step and sub-steps.
@@ -83,7 +84,7 @@ impl Default for StageConfig {
     fn default() -> Self {
         let sim = SimConfig::default();
         Self {
-            stage: 1,
+            stage: Stage::One,
             world: sim.world,
             physics: sim.physics,
             camera: sim.camera,
@@ -108,12 +109,6 @@ impl StageConfig {
 
     /// Range-checks every value.
     pub fn validate(&self) -> Result<(), InvalidValue> {
-        if !(1..=3).contains(&self.stage) {
-            return Err(InvalidValue::new(
-                "stage",
-                format!("{} must be 1, 2 or 3", self.stage),
-            ));
-        }
         if self.training.episodes == 0 || self.training.episodes > 1_000_000 {
             return Err(InvalidValue::new(
                 "training.episodes",
@@ -150,4 +145,14 @@ impl StageConfig {
         })?;
         Self::from_toml(&text, path)
     }
+}
+
+/// `marta config check`: the file with every value resolved, after a header line.
+pub fn check(path: &Path) -> Result<String, ConfigError> {
+    let cfg = StageConfig::load(path)?;
+    let text = toml::to_string_pretty(&cfg).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    Ok(format!("# {}: valid\n{text}", path.display()))
 }

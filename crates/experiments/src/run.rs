@@ -1,0 +1,152 @@
+//! A stage's run folder: the resolved `config.toml`, `metrics.csv` (one row per
+//! episode, appended and flushed as each episode ends), one checkpoint per episode
+//! and, at the end, `stage<N>.qmem`.
+
+use crate::InputError;
+use crate::config::StageConfig;
+use crate::metrics::{self, MetricsRow, MetricsWriter};
+use crate::viz::write_atomic;
+use anyhow::{Context, Result};
+use marta_cognition::memory::ProceduralMemory;
+use marta_runtime::EpisodeSummary;
+use marta_vocab::Stage;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+/// The checkpoint written when `episode` ended: one file per episode, so that the
+/// checkpoint matching the episodes in `metrics.csv` always exists, whenever a run
+/// stops (the one before is removed only after the newer row is written).
+pub fn checkpoint_path(dir: &Path, episode: u32) -> PathBuf {
+    dir.join(format!("checkpoint-{episode}.qmem"))
+}
+
+/// The final memory of a stage's run.
+pub fn memory_path(dir: &Path, stage: Stage) -> PathBuf {
+    dir.join(format!("stage{stage}.qmem"))
+}
+
+/// Removes every `checkpoint-*.qmem` in `dir`.
+fn remove_checkpoints(dir: &Path) {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with("checkpoint-") && name.ends_with(".qmem") {
+                // A leftover that cannot be removed is overwritten in its turn.
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// A run folder opened for training.
+pub struct RunDir {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The stage.
+    pub stage: Stage,
+    /// `metrics.csv`, positioned at its end.
+    pub metrics: MetricsWriter<File>,
+    /// Episodes already in `metrics.csv`.
+    pub done: Vec<EpisodeSummary>,
+    /// The memory the first episode to run starts from.
+    pub start_memory: Option<PathBuf>,
+}
+
+impl RunDir {
+    /// Creates the run folder (or, with `resume`, reopens it after checking that it is
+    /// a run of this very configuration).
+    pub fn open(cfg: &StageConfig, out: &Path, from: Option<&Path>, resume: bool) -> Result<Self> {
+        if let Some(p) = from {
+            // Fail early, naming the file, before anything is written.
+            ProceduralMemory::load_for_stage(p, cfg.stage)
+                .map_err(|e| InputError(e.to_string()))?;
+        }
+        if resume {
+            return Self::reopen(cfg, out, from);
+        }
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+        write_atomic(&out.join("config.toml"), toml::to_string_pretty(cfg)?.as_bytes())?;
+        remove_checkpoints(out);
+        let path = out.join("metrics.csv");
+        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut metrics = MetricsWriter::new(file);
+        metrics.write_header()?;
+        Ok(Self {
+            dir: out.to_path_buf(),
+            stage: cfg.stage,
+            metrics,
+            done: Vec::new(),
+            start_memory: from.map(Path::to_path_buf),
+        })
+    }
+
+    fn reopen(cfg: &StageConfig, out: &Path, from: Option<&Path>) -> Result<Self> {
+        let not_a_run =
+            |why: &str| InputError(format!("{}: not a run to resume ({why})", out.display()));
+        let stored = StageConfig::load(&out.join("config.toml"))
+            .map_err(|_| not_a_run("no readable config.toml"))?;
+        if toml::to_string_pretty(&stored)? != toml::to_string_pretty(cfg)? {
+            return Err(InputError(format!(
+                "{}: the run was made with another configuration; resume it with its own config.toml",
+                out.display()
+            ))
+            .into());
+        }
+        let path = out.join("metrics.csv");
+        if !path.exists() {
+            return Err(not_a_run("no metrics.csv").into());
+        }
+        let done: Vec<EpisodeSummary> = metrics::read(&path)?
+            .iter()
+            .map(MetricsRow::summary)
+            .collect();
+        let start_memory = if done.is_empty() {
+            from.map(Path::to_path_buf)
+        } else {
+            let last = checkpoint_path(out, done.len() as u32);
+            ProceduralMemory::load_for_stage(&last, cfg.stage)
+                .map_err(|e| InputError(e.to_string()))?;
+            Some(last)
+        };
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("cannot append to {}", path.display()))?;
+        tracing::info!(done = done.len(), "resuming");
+        Ok(Self {
+            dir: out.to_path_buf(),
+            stage: cfg.stage,
+            metrics: MetricsWriter::new(file),
+            done,
+            start_memory,
+        })
+    }
+
+    /// The checkpoint of the last finished episode (the memory a restart loads).
+    pub fn last_checkpoint(&self) -> Option<PathBuf> {
+        match self.done.len() {
+            0 => self.start_memory.clone(),
+            n => Some(checkpoint_path(&self.dir, n as u32)),
+        }
+    }
+
+    /// Records a finished episode whose checkpoint is written: its row, then the
+    /// previous checkpoint retired.
+    pub fn finish_episode(&mut self, s: EpisodeSummary, rows_total: usize) -> Result<()> {
+        self.metrics
+            .write(&MetricsRow::new(self.stage, &s, rows_total)?)
+            .with_context(|| format!("cannot write {}", self.dir.join("metrics.csv").display()))?;
+        if s.episode > 1 {
+            // Already gone after a restart is fine.
+            let _ = std::fs::remove_file(checkpoint_path(&self.dir, s.episode - 1));
+        }
+        self.done.push(s);
+        Ok(())
+    }
+
+    /// Syncs `metrics.csv` to disk.
+    pub fn sync(&self) -> Result<()> {
+        Ok(self.metrics.get_ref().sync_all()?)
+    }
+}

@@ -1,0 +1,450 @@
+//! One node per actor of the [graph](crate::graph) over iceoryx2, on either clock:
+//!
+//! - **lockstep**: each actor waits for its trigger, pairs it with the other inputs
+//!   of the same step, processes and publishes; nothing is lost, so a run is
+//!   deterministic;
+//! - **free-running**: each actor ticks at its own period, takes the latest message
+//!   of each input (older ones are dropped and counted), and publishes.
+//!
+//! The ports of every node come from the graph ([`Endpoint::for_actor`] refuses an
+//! undeclared one); the codelets are the domain crates' adapters.
+
+use crate::codelet::CodeletError;
+use crate::graph::Actor;
+use crate::ipc::{Endpoint, Inbox, IpcError, Outbox};
+use crate::lockstep::{AttentionCodelet, CognitionCodelet, SimCodelet};
+use crate::messages::{
+    AttentionControl, Body, Command, CommandKind, Frame, Hello, Message, MessageError, Salience,
+    StepLog,
+};
+use iceoryx2::prelude::ZeroCopySend;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// How long an idle lockstep actor waits for its next input before it gives up.
+const IDLE: Duration = Duration::from_secs(3600);
+/// How long a lockstep actor waits for the partner of an input it has.
+const PARTNER: Duration = Duration::from_secs(30);
+
+/// Which clock drives the nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Clock {
+    /// Every step waits for its input.
+    Lockstep,
+    /// Every actor ticks with this period.
+    Free(Duration),
+}
+
+/// Why a node stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The transport failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// A codelet failed.
+    #[error(transparent)]
+    Codelet(#[from] CodeletError),
+    /// A message was not what this build expects.
+    #[error(transparent)]
+    Message(#[from] MessageError),
+    /// The episode-end hook failed (cognition's checkpoint).
+    #[error("{0}")]
+    Hook(String),
+}
+
+/// What one node did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct NodeStats {
+    /// Ticks (free-running) or inputs received (lockstep).
+    pub ticks: u64,
+    /// Ticks that had new input and published.
+    pub processed: u64,
+    /// Ticks without new input.
+    pub stale: u64,
+    /// Messages skipped because a newer one had arrived.
+    pub dropped: u64,
+    /// Episodes begun (sim and cognition).
+    pub episodes: u64,
+    /// Seconds it ran.
+    pub seconds: f64,
+}
+
+impl NodeStats {
+    /// One line of `key=value` pairs.
+    pub fn to_line(&self) -> String {
+        format!(
+            "ticks={} processed={} stale={} dropped={} episodes={} seconds={:.3}\n",
+            self.ticks, self.processed, self.stale, self.dropped, self.episodes, self.seconds
+        )
+    }
+
+    /// Reads [`to_line`](Self::to_line)'s output back.
+    pub fn parse(text: &str) -> Option<Self> {
+        let mut s = Self::default();
+        for kv in text.split_whitespace() {
+            let (k, v) = kv.split_once('=')?;
+            match k {
+                "ticks" => s.ticks = v.parse().ok()?,
+                "processed" => s.processed = v.parse().ok()?,
+                "stale" => s.stale = v.parse().ok()?,
+                "dropped" => s.dropped = v.parse().ok()?,
+                "episodes" => s.episodes = v.parse().ok()?,
+                "seconds" => s.seconds = v.parse().ok()?,
+                _ => return None,
+            }
+        }
+        Some(s)
+    }
+}
+
+/// A running node: its endpoint, clock, stop flag and counts.
+pub struct Node<'a> {
+    ep: &'a Endpoint,
+    clock: Clock,
+    stop: Option<&'a AtomicBool>,
+    next: Instant,
+    /// What it did so far.
+    pub stats: NodeStats,
+    _hello: Option<Outbox<Hello>>,
+}
+
+impl<'a> Node<'a> {
+    /// A node on `ep` (made with [`Endpoint::for_actor`]); `stop` ends it from another
+    /// thread.
+    pub fn new(ep: &'a Endpoint, clock: Clock, stop: Option<&'a AtomicBool>) -> Self {
+        Self {
+            ep,
+            clock,
+            stop,
+            next: Instant::now(),
+            stats: NodeStats::default(),
+            _hello: None,
+        }
+    }
+
+    /// Tells the launcher that `actor`'s ports are up (after they are all created).
+    pub fn hello(&mut self, actor: Actor) -> Result<(), IpcError> {
+        let out = self.ep.outbox::<Hello>()?;
+        let mut h = Hello::boxed();
+        h.actor = actor as u32;
+        h.pid = std::process::id();
+        h.stamp(0, 0);
+        out.send_copy(&h)?;
+        self._hello = Some(out);
+        Ok(())
+    }
+
+    /// Lockstep: the next message of `inbox`.
+    fn receive<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &mut self,
+        inbox: &Inbox<T>,
+        timeout: Duration,
+    ) -> Result<T, NodeError> {
+        let m = inbox.receive_timeout(self.ep, timeout, self.stop)?;
+        m.check()?;
+        self.stats.ticks += 1;
+        Ok(*m)
+    }
+
+    /// Lockstep: the message of `inbox` stamped (episode, step), skipping older ones.
+    fn receive_at<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &mut self,
+        inbox: &Inbox<T>,
+        at: (u32, u32),
+    ) -> Result<T, NodeError> {
+        loop {
+            let m = inbox.receive_timeout(self.ep, PARTNER, self.stop)?;
+            m.check()?;
+            let h = Message::header(&*m);
+            if (h.episode, h.step) == at {
+                return Ok(*m);
+            }
+        }
+    }
+
+    /// Free-running: sleeps until the next tick.
+    fn tick(&mut self, period: Duration) -> Result<(), IpcError> {
+        self.next += period;
+        let now = Instant::now();
+        if self.next > now {
+            self.ep.sleep(self.next - now)?;
+        } else {
+            self.next = now;
+        }
+        self.stats.ticks += 1;
+        if self.stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Err(IpcError::Interrupted);
+        }
+        Ok(())
+    }
+
+    /// Free-running: the newest message of `inbox`, counting the skipped ones.
+    fn latest<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &mut self,
+        inbox: &mut Inbox<T>,
+    ) -> Result<Option<T>, NodeError> {
+        let before = inbox.dropped();
+        let m = inbox.latest()?;
+        self.stats.dropped += inbox.dropped() - before;
+        match m {
+            Some(m) => {
+                m.check()?;
+                Ok(Some(*m))
+            }
+            None => Ok(None),
+        }
+    }
+}
+
+/// Ends a node's loop: an interruption (Ctrl-C, SIGTERM, the stop flag) is a clean end.
+fn finish(r: Result<(), NodeError>, node: Node<'_>, started: Instant) -> Result<NodeStats, NodeError> {
+    let mut stats = node.stats;
+    stats.seconds = started.elapsed().as_secs_f64();
+    match r {
+        Ok(()) | Err(NodeError::Ipc(IpcError::Interrupted)) => Ok(stats),
+        Err(e) => Err(e),
+    }
+}
+
+/// Runs the sim node. Free-running, it begins episode 1 itself with `world_seed(1)`
+/// and holds the head when no command came.
+pub fn run_sim<S: SimCodelet>(
+    mut node: Node<'_>,
+    sim: &mut S,
+    world_seed: &dyn Fn(u32) -> u64,
+) -> Result<NodeStats, NodeError> {
+    let started = Instant::now();
+    let commands = node.ep.inbox::<Command>()?;
+    let frames = node.ep.outbox::<Frame>()?;
+    let bodies = node.ep.outbox::<Body>()?;
+    node.hello(Actor::Sim)?;
+    let mut body = Body::boxed();
+    let mut step = |cmd: &Command, body: &mut Body| -> Result<(), NodeError> {
+        frames.send_with(|f| sim.process(cmd, (f, body)))??;
+        bodies.send_copy(body)?;
+        Ok(())
+    };
+    let r = match node.clock {
+        Clock::Lockstep => loop {
+            let cmd = match node.receive(&commands, IDLE) {
+                Ok(c) => c,
+                Err(e) => break Err(e),
+            };
+            if cmd.kind()? == CommandKind::Shutdown {
+                break Ok(());
+            }
+            if let Err(e) = step(&cmd, &mut body) {
+                break Err(e);
+            }
+            node.stats.processed += 1;
+        },
+        Clock::Free(period) => {
+            let mut commands = commands;
+            (|| -> Result<(), NodeError> {
+                let mut cmd = Command::begin(1, world_seed(1));
+                node.stats.episodes = 1;
+                let (mut episode, mut at) = (1u32, 0u32);
+                loop {
+                    step(&cmd, &mut body)?;
+                    node.tick(period)?;
+                    match node.latest(&mut commands)? {
+                        Some(c) if c.kind()? == CommandKind::Begin => {
+                            (episode, at) = (c.header.episode, 0);
+                            cmd = c;
+                            node.stats.episodes += 1;
+                            node.stats.processed += 1;
+                        }
+                        Some(c) => {
+                            cmd = c;
+                            cmd.stamp(episode, at);
+                            at += 1;
+                            node.stats.processed += 1;
+                        }
+                        None => {
+                            // No command this tick: hold the head, the world moves on.
+                            cmd.kind = CommandKind::Step as u32;
+                            (cmd.yaw_delta, cmd.pitch_delta) = (0.0, 0.0);
+                            cmd.stamp(episode, at);
+                            at += 1;
+                            node.stats.stale += 1;
+                        }
+                    }
+                }
+            })()
+        }
+    };
+    finish(r, node, started)
+}
+
+/// Runs the attention node; at an episode's first frame its control is
+/// [`AttentionControl::initial`] with `goal_distance`.
+pub fn run_attention<A: AttentionCodelet>(
+    mut node: Node<'_>,
+    attention: &mut A,
+    goal_distance: f32,
+) -> Result<NodeStats, NodeError> {
+    let started = Instant::now();
+    let mut frames = node.ep.inbox::<Frame>()?;
+    let mut controls = node.ep.inbox::<AttentionControl>()?;
+    let salience = node.ep.outbox::<Salience>()?;
+    node.hello(Actor::Attention)?;
+    let r = (|| -> Result<(), NodeError> {
+        let mut control = Box::new(AttentionControl::initial(0, goal_distance));
+        let mut frame = Frame::boxed();
+        loop {
+            match node.clock {
+                Clock::Lockstep => {
+                    let f = frames.receive_timeout(node.ep, IDLE, node.stop)?;
+                    f.check()?;
+                    let (e, k) = (f.header.episode, f.header.step);
+                    *control = if f.header.begins_episode() {
+                        AttentionControl::initial(e, goal_distance)
+                    } else {
+                        // The control cognition sent with the command that made this frame.
+                        node.receive_at(&controls, (e, k - 1))?
+                    };
+                    salience.send_with(|s| attention.process((&f, &control), s))??;
+                }
+                Clock::Free(period) => {
+                    node.tick(period)?;
+                    if let Some(c) = node.latest(&mut controls)? {
+                        *control = c;
+                    }
+                    let before = frames.dropped();
+                    let Some(f) = frames.latest()? else {
+                        node.stats.stale += 1;
+                        continue;
+                    };
+                    node.stats.dropped += frames.dropped() - before;
+                    *frame = *f;
+                    drop(f);
+                    salience.send_with(|s| attention.process((&frame, &control), s))??;
+                }
+            }
+            node.stats.processed += 1;
+        }
+    })();
+    finish(r, node, started)
+}
+
+/// What cognition's node does at an episode's end, before the episode's last log is
+/// sent (the launcher moves on when it sees that log): write the checkpoint.
+pub type EpisodeEndHook<'a, C> = &'a mut dyn FnMut(&C, &StepLog) -> Result<(), String>;
+
+/// Runs the cognition node. Free-running, it begins the next episode itself (with
+/// `world_seed`) when one ends.
+pub fn run_cognition<C: CognitionCodelet>(
+    mut node: Node<'_>,
+    cognition: &mut C,
+    on_end: EpisodeEndHook<'_, C>,
+    world_seed: &dyn Fn(u32) -> u64,
+) -> Result<NodeStats, NodeError> {
+    let started = Instant::now();
+    let mut inbox = node.ep.inbox::<Salience>()?;
+    let mut bodies = node.ep.inbox::<Body>()?;
+    let commands = node.ep.outbox::<Command>()?;
+    let controls = node.ep.outbox::<AttentionControl>()?;
+    let logs = node.ep.outbox::<StepLog>()?;
+    node.hello(Actor::Cognition)?;
+    let r = (|| -> Result<(), NodeError> {
+        let (mut command, mut control, mut log) = (
+            Command::boxed(),
+            AttentionControl::boxed(),
+            StepLog::boxed(),
+        );
+        let (mut salience, mut body) = (Salience::boxed(), Body::boxed());
+        let mut ended_episode = 0u32;
+        loop {
+            match node.clock {
+                Clock::Lockstep => {
+                    *salience = node.receive(&inbox, IDLE)?;
+                    let at = (salience.header.episode, salience.header.step);
+                    *body = node.receive_at(&bodies, at)?;
+                }
+                Clock::Free(period) => {
+                    node.tick(period)?;
+                    if let Some(b) = node.latest(&mut bodies)? {
+                        *body = b;
+                    }
+                    match node.latest(&mut inbox)? {
+                        Some(s) if s.header.episode != ended_episode => *salience = s,
+                        _ => {
+                            node.stats.stale += 1;
+                            continue;
+                        }
+                    }
+                }
+            }
+            cognition.process((&salience, &body), (&mut command, &mut control, &mut log))?;
+            node.stats.processed += 1;
+            if log.end == 0 {
+                controls.send_copy(&control)?;
+                commands.send_copy(&command)?;
+            } else {
+                on_end(cognition, &log).map_err(NodeError::Hook)?;
+            }
+            logs.send_copy(&log)?;
+            if log.end != 0 && matches!(node.clock, Clock::Free(_)) {
+                // Free-running has no launcher in the loop: ask for the next episode.
+                ended_episode = log.header.episode;
+                let next = ended_episode + 1;
+                commands.send_copy(&Command::begin(next, world_seed(next)))?;
+                node.stats.episodes += 1;
+            }
+        }
+    })();
+    finish(r, node, started)
+}
+
+/// Counts of what the recorder received.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RecorderCounts {
+    /// Frames.
+    pub frames: u64,
+    /// Salience messages.
+    pub salience: u64,
+    /// Step logs.
+    pub logs: u64,
+}
+
+/// Runs the recorder node: it wakes on every step log and takes the frames and maps
+/// that came with it.
+pub fn run_recorder(
+    mut node: Node<'_>,
+    counts: &mut RecorderCounts,
+) -> Result<NodeStats, NodeError> {
+    let started = Instant::now();
+    let frames = node.ep.inbox::<Frame>()?;
+    let salience = node.ep.inbox::<Salience>()?;
+    let mut logs = node.ep.inbox::<StepLog>()?;
+    logs.set_spin(Duration::ZERO);
+    node.hello(Actor::Recorder)?;
+    let r = (|| -> Result<(), NodeError> {
+        loop {
+            let n0 = counts.frames + counts.salience + counts.logs;
+            match node.clock {
+                Clock::Lockstep => {
+                    node.receive(&logs, IDLE)?;
+                    counts.logs += 1;
+                }
+                Clock::Free(period) => {
+                    node.tick(period)?;
+                    while logs.try_receive()?.is_some() {
+                        counts.logs += 1;
+                    }
+                }
+            }
+            while frames.try_receive()?.is_some() {
+                counts.frames += 1;
+            }
+            while salience.try_receive()?.is_some() {
+                counts.salience += 1;
+            }
+            match counts.frames + counts.salience + counts.logs - n0 {
+                0 => node.stats.stale += 1,
+                n => node.stats.processed += n,
+            }
+        }
+    })();
+    finish(r, node, started)
+}

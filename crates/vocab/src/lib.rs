@@ -1,0 +1,265 @@
+//! marta's shared vocabulary: the concepts that sim, attention and cognition all
+//! speak of, defined once. Each becomes a `u32` code at the message boundary through
+//! `TryFrom<u32>`; a bad code is a [`CodeError`] naming the concept and the value,
+//! never a silent default.
+
+mod action;
+mod region;
+
+pub use action::{ActionGroup, ActionId};
+pub use region::Region;
+
+use serde::{Deserialize, Serialize};
+
+/// A code that names no value of its concept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{concept}: no such code {value}")]
+pub struct CodeError {
+    /// Which concept (`Stage`, `Region`, …).
+    pub concept: &'static str,
+    /// The code received.
+    pub value: u32,
+}
+
+/// Defines `TryFrom<u32>` and `From<T> for u32` for a fieldless `#[repr(u32)]` enum.
+macro_rules! codes {
+    ($t:ident { $($v:ident),+ $(,)? }) => {
+        impl TryFrom<u32> for $t {
+            type Error = CodeError;
+            fn try_from(value: u32) -> Result<Self, CodeError> {
+                $(if value == $t::$v as u32 { return Ok($t::$v); })+
+                Err(CodeError { concept: stringify!($t), value })
+            }
+        }
+        impl From<$t> for u32 {
+            fn from(v: $t) -> u32 {
+                v as u32
+            }
+        }
+    };
+}
+pub(crate) use codes;
+
+/// One of Piaget's first three sensorimotor substages, as the curriculum's stages.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(try_from = "u8", into = "u8")]
+pub enum Stage {
+    /// Use of reflexes: motor and virtual actions, 10 of them.
+    One = 1,
+    /// Primary circular reactions: the same actions on a moving stimulus.
+    Two = 2,
+    /// Secondary circular reactions: attention-guided and top-down actions, 17 in all.
+    Three = 3,
+}
+codes!(Stage { One, Two, Three });
+
+impl Stage {
+    /// The three stages in curriculum order.
+    pub const ALL: [Stage; 3] = [Stage::One, Stage::Two, Stage::Three];
+
+    /// The stage number, 1–3.
+    pub fn number(self) -> u8 {
+        self as u8
+    }
+
+    /// How many actions the stage has: 10 in stages 1–2, 17 in stage 3.
+    pub fn actions(self) -> usize {
+        match self {
+            Stage::One | Stage::Two => 10,
+            Stage::Three => ActionId::MAX as usize,
+        }
+    }
+
+    /// The action ids of the stage, in Q-row order (id k is column k − 1).
+    pub fn action_ids(self) -> impl Iterator<Item = ActionId> {
+        (0..self.actions()).filter_map(ActionId::from_index)
+    }
+}
+
+impl TryFrom<u8> for Stage {
+    type Error = CodeError;
+    fn try_from(v: u8) -> Result<Self, CodeError> {
+        Stage::try_from(u32::from(v))
+    }
+}
+
+impl From<Stage> for u8 {
+    fn from(s: Stage) -> u8 {
+        s.number()
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.number())
+    }
+}
+
+/// The top-down feature map an action emphasises (actions 15–17).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Emphasis {
+    /// The goal colour.
+    Color = 1,
+    /// The goal distance.
+    Distance = 2,
+    /// The goal region.
+    Region = 3,
+}
+codes!(Emphasis { Color, Distance, Region });
+
+impl Emphasis {
+    /// The message code of an optional emphasis: 0 for none.
+    pub fn code(e: Option<Emphasis>) -> u32 {
+        e.map_or(0, u32::from)
+    }
+
+    /// The optional emphasis of a message code: 0 is none.
+    pub fn from_code(code: u32) -> Result<Option<Emphasis>, CodeError> {
+        (code != 0).then(|| Emphasis::try_from(code)).transpose()
+    }
+}
+
+/// Why an episode ended.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EpisodeEnd {
+    /// Marta fell (camera below 0.35 m or torso tilt above 45°).
+    Fell = 1,
+    /// An action would have driven a joint beyond its limit.
+    JointLimit = 2,
+    /// No salience for too many steps in a row.
+    NoSalience = 3,
+    /// The step limit was reached; not a failure.
+    MaxSteps = 4,
+}
+codes!(EpisodeEnd { Fell, JointLimit, NoSalience, MaxSteps });
+
+impl EpisodeEnd {
+    /// All four, in code order.
+    pub const ALL: [EpisodeEnd; 4] = [
+        EpisodeEnd::Fell,
+        EpisodeEnd::JointLimit,
+        EpisodeEnd::NoSalience,
+        EpisodeEnd::MaxSteps,
+    ];
+
+    /// A failure: penalised, and terminal for learning.
+    pub fn is_failure(self) -> bool {
+        !matches!(self, EpisodeEnd::MaxSteps)
+    }
+
+    /// Its name in logs and in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EpisodeEnd::Fell => "fell",
+            EpisodeEnd::JointLimit => "joint-limit",
+            EpisodeEnd::NoSalience => "no-salience",
+            EpisodeEnd::MaxSteps => "max-steps",
+        }
+    }
+
+    /// The end with this name.
+    pub fn from_name(name: &str) -> Option<EpisodeEnd> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+
+    /// The message code of an optional end: 0 while the episode runs.
+    pub fn code(e: Option<EpisodeEnd>) -> u32 {
+        e.map_or(0, u32::from)
+    }
+
+    /// The optional end of a message code: 0 is still running.
+    pub fn from_code(code: u32) -> Result<Option<EpisodeEnd>, CodeError> {
+        (code != 0).then(|| EpisodeEnd::try_from(code)).transpose()
+    }
+}
+
+impl std::fmt::Display for EpisodeEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How the decision maker chose an action.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Choice {
+    /// A uniformly random action (exploration, probability ε).
+    Explore = 0,
+    /// The greedy action.
+    Exploit = 1,
+    /// A random untried action, picked by curiosity while exploiting.
+    Curious = 2,
+}
+codes!(Choice { Explore, Exploit, Curious });
+
+impl Choice {
+    /// The code of "no choice" (the episode ended).
+    pub const NONE_CODE: u32 = 3;
+
+    /// The message code of an optional choice.
+    pub fn code(c: Option<Choice>) -> u32 {
+        c.map_or(Self::NONE_CODE, u32::from)
+    }
+
+    /// The optional choice of a message code.
+    pub fn from_code(code: u32) -> Result<Option<Choice>, CodeError> {
+        (code != Self::NONE_CODE)
+            .then(|| Choice::try_from(code))
+            .transpose()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_code_round_trips() {
+        for s in Stage::ALL {
+            assert_eq!(Stage::try_from(u32::from(s)), Ok(s));
+        }
+        for e in [Emphasis::Color, Emphasis::Distance, Emphasis::Region] {
+            assert_eq!(Emphasis::from_code(Emphasis::code(Some(e))), Ok(Some(e)));
+        }
+        assert_eq!(Emphasis::from_code(0), Ok(None));
+        for e in EpisodeEnd::ALL {
+            assert_eq!(EpisodeEnd::from_code(EpisodeEnd::code(Some(e))), Ok(Some(e)));
+            assert_eq!(EpisodeEnd::from_name(e.name()), Some(e));
+        }
+        for c in [Choice::Explore, Choice::Exploit, Choice::Curious] {
+            assert_eq!(Choice::from_code(Choice::code(Some(c))), Ok(Some(c)));
+        }
+        assert_eq!(Choice::from_code(3), Ok(None));
+    }
+
+    #[test]
+    fn a_bad_code_is_an_error_naming_the_concept_and_value() {
+        let e = Emphasis::from_code(9).unwrap_err();
+        assert_eq!(e.to_string(), "Emphasis: no such code 9");
+        assert!(Stage::try_from(0u32).is_err());
+        assert!(Stage::try_from(4u8).is_err());
+        assert_eq!(
+            Region::try_from(5u32).unwrap_err().to_string(),
+            "Region: no such code 5"
+        );
+        assert!(EpisodeEnd::from_code(5).is_err());
+        assert!(Choice::from_code(4).is_err());
+    }
+
+    #[test]
+    fn stages_read_from_toml_as_numbers() {
+        #[derive(Deserialize)]
+        struct S {
+            stage: Stage,
+        }
+        let s: S = toml::from_str("stage = 2").unwrap();
+        assert_eq!(s.stage, Stage::Two);
+        assert!(toml::from_str::<S>("stage = 4").is_err());
+        assert_eq!(Stage::Three.actions(), 17);
+        assert_eq!(Stage::One.action_ids().count(), 10);
+    }
+}
