@@ -6,14 +6,14 @@ use marta_cognition::{Cognition, CognitionConfig, Mode, Observation, WinnerInfo}
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    for stage in [1u8, 3] {
+    for stage in [marta_cognition::Stage::One, marta_cognition::Stage::Three] {
         let cfg = CognitionConfig {
-            curiosity: stage > 1,
-            volition: stage == 3,
+            curiosity: stage > marta_cognition::Stage::One,
+            volition: stage == marta_cognition::Stage::Three,
             max_steps: 1_000_000,
             ..Default::default()
         };
-        let actions = marta_cognition::actions::count(stage);
+        let actions = stage.actions();
         let mut cog = Cognition::new(
             &cfg,
             stage,

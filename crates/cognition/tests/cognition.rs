@@ -3,12 +3,14 @@
 
 #![allow(clippy::unwrap_used)]
 
-use marta_cognition::actions::{self, ActionGroup};
-use marta_cognition::decision::{self, Choice};
+use marta_cognition::{ActionGroup, ActionId, Stage};
+use marta_cognition::Choice;
+use marta_cognition::decision;
 use marta_cognition::learning::q_update;
 use marta_cognition::memory::{self, MemoryError, ProceduralMemory};
 use marta_cognition::reward::{actuator_on_winner, motor_on_winner};
-use marta_cognition::state::{Region, encode};
+use marta_cognition::Region;
+use marta_cognition::state::encode;
 use marta_cognition::*;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -101,29 +103,25 @@ fn greedy_ties_go_to_the_lowest_index() {
 
 #[test]
 fn action_ids_and_groups_per_stage() {
-    assert_eq!(
-        actions::ids(1).collect::<Vec<_>>(),
-        (1..=10).collect::<Vec<_>>()
-    );
-    assert_eq!(actions::ids(2).count(), 10);
-    assert_eq!(
-        actions::ids(3).collect::<Vec<_>>(),
-        (1..=17).collect::<Vec<_>>()
-    );
+    let ids = |st: Stage| st.action_ids().map(ActionId::get).collect::<Vec<_>>();
+    assert_eq!(ids(Stage::One), (1..=10).collect::<Vec<_>>());
+    assert_eq!(ids(Stage::Two).len(), 10);
+    assert_eq!(ids(Stage::Three), (1..=17).collect::<Vec<_>>());
+    let group = |id: u8| ActionId::new(id).map(ActionId::group);
     for id in 1..=5 {
-        assert_eq!(actions::group(id), Some(ActionGroup::Motor));
+        assert_eq!(group(id), Some(ActionGroup::Motor));
     }
     for id in 6..=10 {
-        assert_eq!(actions::group(id), Some(ActionGroup::Virtual));
+        assert_eq!(group(id), Some(ActionGroup::Virtual));
     }
     for id in 11..=14 {
-        assert_eq!(actions::group(id), Some(ActionGroup::Attentional));
+        assert_eq!(group(id), Some(ActionGroup::Attentional));
     }
     for id in 15..=17 {
-        assert_eq!(actions::group(id), Some(ActionGroup::TopDown));
+        assert_eq!(group(id), Some(ActionGroup::TopDown));
     }
-    assert_eq!(actions::group(0), None);
-    assert_eq!(actions::group(18), None);
+    assert_eq!(group(0), None);
+    assert_eq!(group(18), None);
 }
 
 #[test]
@@ -135,7 +133,7 @@ fn fovea_regions_match_the_state_grid() {
         for cell in 0..256 {
             let k = (cell / 16 / 4) * 4 + (cell % 16) / 4;
             assert_eq!(
-                r.contains(cell),
+                r.contains_cell(cell),
                 r.state_cells().contains(&k),
                 "{r:?} {cell}"
             );
@@ -167,7 +165,7 @@ fn motor_reward_triggers_and_non_triggers() {
 #[test]
 fn virtual_reward_triggers_and_non_triggers() {
     assert!(actuator_on_winner(
-        6,
+        id(6),
         None,
         Some(LEFT_TOP),
         0.0,
@@ -175,7 +173,7 @@ fn virtual_reward_triggers_and_non_triggers() {
         Region::TopLeft
     ));
     assert!(!actuator_on_winner(
-        6,
+        id(6),
         None,
         Some(RIGHT_BOTTOM),
         0.0,
@@ -183,7 +181,7 @@ fn virtual_reward_triggers_and_non_triggers() {
         Region::TopLeft
     ));
     assert!(actuator_on_winner(
-        10,
+        id(10),
         None,
         Some(CENTRE),
         0.0,
@@ -191,7 +189,7 @@ fn virtual_reward_triggers_and_non_triggers() {
         Region::Centre
     ));
     assert!(!actuator_on_winner(
-        9,
+        id(9),
         None,
         None,
         0.0,
@@ -200,7 +198,7 @@ fn virtual_reward_triggers_and_non_triggers() {
     ));
     // Top-down actions have no actuator rule.
     assert!(!actuator_on_winner(
-        15,
+        id(15),
         Some(CENTRE),
         Some(CENTRE),
         0.0,
@@ -238,11 +236,21 @@ fn obs(l: &[f32; 256], cell: Option<usize>) -> Observation<'_> {
     }
 }
 
+/// Stage `n`.
+fn st(n: u8) -> Stage {
+    Stage::try_from(n).unwrap()
+}
+
+/// Action id `n`.
+fn id(n: u8) -> ActionId {
+    ActionId::new(n).unwrap()
+}
+
 fn cognition(stage: u8, cfg: CognitionConfig) -> Cognition {
     let mut c = Cognition::new(
         &cfg,
-        stage,
-        ProceduralMemory::new(stage, actions::count(stage)),
+        st(stage),
+        ProceduralMemory::new(st(stage), st(stage).actions()),
         Mode::Train,
     )
     .unwrap();
@@ -252,7 +260,7 @@ fn cognition(stage: u8, cfg: CognitionConfig) -> Cognition {
 
 /// A memory whose greedy action in `state` is `action`.
 fn forcing(stage: u8, state: u16, action: u8) -> ProceduralMemory {
-    let mut m = ProceduralMemory::new(stage, actions::count(stage));
+    let mut m = ProceduralMemory::new(st(stage), st(stage).actions());
     m.recall_or_create(state, 0.0, &mut StdRng::seed_from_u64(0));
     m.row_mut(state).unwrap()[action as usize - 1] = 1.0;
     m
@@ -264,7 +272,7 @@ fn forced(stage: u8, state: u16, action: u8, cfg: CognitionConfig) -> Cognition 
         epsilon_end: 0.0,
         ..cfg
     };
-    let mut c = Cognition::new(&cfg, stage, forcing(stage, state, action), Mode::Train).unwrap();
+    let mut c = Cognition::new(&cfg, st(stage), forcing(stage, state, action), Mode::Train).unwrap();
     c.begin_episode(1, 10, 1);
     c
 }
@@ -291,7 +299,7 @@ fn actuator_reward_is_credited_to_the_previous_action() {
     let s = encode(&l);
     let mut c = forced(1, s, 3, CognitionConfig::default());
     let first = c.step(&obs(&l, Some(LEFT_TOP))).clone();
-    assert_eq!(first.command.unwrap().action, 3);
+    assert_eq!(first.command.unwrap().action, id(3));
     assert_eq!(first.command.unwrap().yaw_delta, 0.1);
     let second = c.step(&obs(&l, Some(LEFT_TOP))).clone();
     assert_eq!(second.reward.actuator, 1.0);
@@ -443,14 +451,14 @@ fn attentional_actions_move_toward_the_winner_and_the_fovea() {
 
 #[test]
 fn growth_from_10_to_17_actions_keeps_the_old_values() {
-    let mut m = ProceduralMemory::new(2, 10);
+    let mut m = ProceduralMemory::new(st(2), 10);
     let mut rng = StdRng::seed_from_u64(5);
     for s in [3u16, 77, 4000] {
         m.recall_or_create(s, 0.01, &mut rng);
     }
     m.row_mut(77).unwrap()[9] = 4.5;
     let before = m.clone();
-    m.grow(3, 17);
+    m.grow(st(3), 17);
     assert_eq!(m.actions(), 17);
     for s in [3u16, 77, 4000] {
         assert_eq!(&m.row(s).unwrap()[..10], before.row(s).unwrap());
@@ -467,7 +475,7 @@ fn temp(name: &str) -> std::path::PathBuf {
 }
 
 fn sample_memory() -> ProceduralMemory {
-    let mut m = ProceduralMemory::new(1, 10);
+    let mut m = ProceduralMemory::new(st(1), 10);
     let mut rng = StdRng::seed_from_u64(9);
     for s in [0u16, 65535, 12, 999] {
         m.recall_or_create(s, 0.01, &mut rng);
@@ -487,11 +495,11 @@ fn save_then_load_gives_bit_identical_memory() {
     assert_eq!(back, m);
     // Into stage 3 it grows; into stage 2 it stays at 10.
     assert_eq!(
-        ProceduralMemory::load_for_stage(&p, 3).unwrap().actions(),
+        ProceduralMemory::load_for_stage(&p, st(3)).unwrap().actions(),
         17
     );
     assert_eq!(
-        ProceduralMemory::load_for_stage(&p, 2).unwrap().actions(),
+        ProceduralMemory::load_for_stage(&p, st(2)).unwrap().actions(),
         10
     );
 }
@@ -531,10 +539,10 @@ fn bad_files_get_clear_errors_naming_the_file() {
     }
     // A stage-3 memory cannot go back to stage 2.
     let mut m = sample_memory();
-    m.grow(3, 17);
+    m.grow(st(3), 17);
     let p = d.join("s3.qmem");
     m.save(&p).unwrap();
-    let err = ProceduralMemory::load_for_stage(&p, 2).unwrap_err();
+    let err = ProceduralMemory::load_for_stage(&p, st(2)).unwrap_err();
     assert!(matches!(err, MemoryError::WrongStage { .. }) && err.to_string().contains("s3.qmem"));
     let missing = ProceduralMemory::load(&d.join("missing.qmem")).unwrap_err();
     assert!(missing.to_string().contains("missing.qmem"));
@@ -561,10 +569,10 @@ fn cognition_is_deterministic_for_a_seed() {
             curiosity: true,
             ..Default::default()
         };
-        let mut c = Cognition::new(&cfg, 2, ProceduralMemory::new(2, 10), Mode::Train).unwrap();
+        let mut c = Cognition::new(&cfg, st(2), ProceduralMemory::new(st(2), 10), Mode::Train).unwrap();
         let mut trace = Vec::new();
         for ep in 1..=3 {
-            c.begin_episode(ep, 3, episode_seed(seed, 2, ep));
+            c.begin_episode(ep, 3, episode_seed(seed, st(2), ep));
             for k in 0..60usize {
                 let cell = (k * 37) % 256;
                 let l = salience(Some(cell));
@@ -590,12 +598,12 @@ fn test_mode_is_greedy_and_does_not_learn() {
     let l = salience(Some(CENTRE));
     let s = encode(&l);
     let m = forcing(1, s, 4);
-    let mut c = Cognition::new(&CognitionConfig::default(), 1, m.clone(), Mode::Test).unwrap();
+    let mut c = Cognition::new(&CognitionConfig::default(), st(1), m.clone(), Mode::Test).unwrap();
     c.begin_episode(1, 200, 3);
     for _ in 0..20 {
         let r = c.step(&obs(&l, Some(CENTRE))).clone();
         assert_eq!(r.epsilon, 0.0);
-        assert_eq!(r.command.unwrap().action, 4);
+        assert_eq!(r.command.unwrap().action, id(4));
     }
     // An unseen state is not added in test mode.
     let other = salience(Some(LEFT_TOP));

@@ -26,7 +26,7 @@ fn step(s: u16, a: usize) -> (u16, f32, bool) {
 }
 
 fn train(curious: bool, seed: u64) -> ProceduralMemory {
-    let mut m = ProceduralMemory::new(1, 10);
+    let mut m = ProceduralMemory::new(marta_cognition::Stage::One, 10);
     let episodes = 300;
     for ep in 1..=episodes {
         let mut rng = StdRng::seed_from_u64(seed + u64::from(ep));

@@ -203,7 +203,7 @@ mod tests {
             assert_eq!(Actor::from_name(s.name), Some(s.actor));
         }
         assert_eq!(Topic::of::<Salience>(), Topic::Salience);
-        assert_eq!(Topic::of::<Hello>(), Topic::Hello);
+        assert_eq!(Topic::of::<crate::messages::Hello>(), Topic::Hello);
     }
 
     #[test]

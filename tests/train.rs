@@ -2,21 +2,20 @@
 
 #![allow(clippy::unwrap_used)]
 
-mod common;
-use common::repo;
+use marta_e2e::repo;
 
 use marta_attention::codelet::AttentionCodelet;
-use marta_cli::config::StageConfig;
-use marta_cli::train;
+use marta_experiments::config::StageConfig;
+use marta_experiments::train;
 use marta_cognition::memory::ProceduralMemory;
-use marta_runtime::messages::{AttentionControl, Command, Frame, Message, Salience, command_kind};
+use marta_runtime::messages::{AttentionControl, Body, Command, CommandKind, Frame, Message, Salience};
 use marta_runtime::{Codelet, CodeletError, MessageError};
 use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 fn temp(name: &str) -> PathBuf {
-    common::temp("train", name)
+    marta_e2e::temp("train", name)
 }
 
 fn stage(n: u8, episodes: u32) -> StageConfig {
@@ -48,7 +47,7 @@ fn a_repeated_run_gives_the_same_metrics_and_memory() {
         std::fs::read(&ob.memory).unwrap()
     );
     let m = ProceduralMemory::load(&oa.memory).unwrap();
-    assert!(m.len() > 5 && m.actions() == 10 && m.stage() == 1);
+    assert!(m.len() > 5 && m.actions() == 10 && m.stage() == marta_vocab::Stage::One);
     // Another seed gives another run.
     let mut other = cfg.clone();
     other.training.seed = 2;
@@ -72,7 +71,7 @@ fn stage_3_starts_from_a_stage_2_memory_and_grows_it() {
 
 #[test]
 fn train_cli_writes_the_run_folder_and_rejects_bad_memory_files() {
-    let exe = env!("CARGO_BIN_EXE_marta");
+    let exe = marta_e2e::marta();
     let out = temp("cli");
     let st = Process::new(exe)
         .args([
@@ -108,7 +107,7 @@ fn train_cli_writes_the_run_folder_and_rejects_bad_memory_files() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/m.qmem"));
     let mut m = ProceduralMemory::load(&out.join("stage1.qmem")).unwrap();
-    m.grow(3, 17);
+    m.grow(marta_vocab::Stage::Three, 17);
     let s3 = out.join("s3.qmem");
     m.save(&s3).unwrap();
     let wrong = Process::new(exe)
@@ -130,19 +129,24 @@ fn train_cli_writes_the_run_folder_and_rejects_bad_memory_files() {
 fn the_sim_codelet_resets_and_steps() {
     let cfg = stage(1, 1).sim();
     let mut sim = SimCodelet::new(&cfg).unwrap();
-    let mut cmd = Command::boxed();
-    cmd.stamp(1, 0);
-    cmd.kind = command_kind::RESET;
-    cmd.seed = 4;
+    let mut cmd = Box::new(Command::begin(1, 4));
     let mut frame = Frame::boxed();
-    sim.process(&cmd, &mut frame).unwrap();
+    let mut body = Body::boxed();
+    sim.process(&cmd, (&mut frame, &mut body)).unwrap();
     assert_eq!((frame.width, frame.height, frame.header.step), (64, 64, 0));
-    assert_eq!(frame.check(), Ok(()));
+    assert!(frame.header.begins_episode() && body.header.begins_episode());
+    assert_eq!(frame.check_all(), Ok(()));
     let yaw0 = frame.yaw;
-    cmd.kind = command_kind::STEP;
+    cmd.kind = CommandKind::Step as u32;
+    cmd.stamp(1, 0);
     cmd.yaw_delta = 0.1;
-    sim.process(&cmd, &mut frame).unwrap();
+    sim.process(&cmd, (&mut frame, &mut body)).unwrap();
     assert_eq!(frame.header.step, 1);
+    assert!(!frame.header.begins_episode());
+    assert_eq!(body.yaw, frame.yaw);
+    cmd.kind = 7;
+    let err = sim.process(&cmd, (&mut frame, &mut body)).unwrap_err();
+    assert!(err.to_string().contains("CommandKind: no such code 7"), "{err}");
     assert!(
         (frame.yaw - (yaw0 + 0.1)).abs() < 0.02,
         "{} vs {}",
@@ -177,9 +181,34 @@ fn a_message_with_the_wrong_version_is_rejected_by_the_codelet() {
 }
 
 #[test]
+fn a_bad_code_in_a_message_is_an_error_not_a_default() {
+    let mut att = AttentionCodelet::new(&Default::default()).unwrap();
+    let mut frame = Frame::boxed();
+    (frame.width, frame.height) = (64, 64);
+    frame.stamp(1, 0);
+    let mut out = Salience::boxed();
+    let mut control = Box::new(AttentionControl::initial(1, 1.0));
+    control.emphasis = 9;
+    let err = att.process((&frame, &control), &mut out).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "marta::AttentionControl.emphasis: Emphasis: no such code 9"
+    );
+    control.emphasis = 0;
+    control.goal_region = 5;
+    let err = att.process((&frame, &control), &mut out).unwrap_err();
+    assert!(err.to_string().contains("goal_region: Region: no such code 5"), "{err}");
+    // A frame whose dimensions do not fit its buffers is refused, not sliced.
+    control.goal_region = 4;
+    (frame.width, frame.height) = (1024, 1024);
+    let err = att.process((&frame, &control), &mut out).unwrap_err();
+    assert!(matches!(err, CodeletError::Message(MessageError::Dimensions { .. })), "{err}");
+}
+
+#[test]
 fn a_shortened_curriculum_runs_end_to_end_through_the_cli() {
     let out = temp("curriculum");
-    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let st = Process::new(marta_e2e::marta())
         .args([
             "curriculum",
             repo("configs/curriculum.toml").to_str().unwrap(),
@@ -234,14 +263,14 @@ fn a_curriculum_with_a_missing_stage_file_is_exit_2() {
         "stages = [\"nope1.toml\", \"stage2.toml\", \"stage3.toml\"]\n",
     )
     .unwrap();
-    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let st = Process::new(marta_e2e::marta())
         .args(["curriculum", cur.to_str().unwrap()])
         .output()
         .unwrap();
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("nope1.toml"));
     std::fs::write(&cur, "stagez = []\n").unwrap();
-    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let st = Process::new(marta_e2e::marta())
         .args(["curriculum", cur.to_str().unwrap()])
         .output()
         .unwrap();
@@ -252,7 +281,7 @@ fn a_curriculum_with_a_missing_stage_file_is_exit_2() {
 #[test]
 fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
     let out = temp("validate");
-    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let st = Process::new(marta_e2e::marta())
         .args([
             "curriculum",
             repo("configs/curriculum.toml").to_str().unwrap(),
@@ -264,7 +293,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         .output()
         .unwrap();
     assert!(st.status.success());
-    let v = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let v = Process::new(marta_e2e::marta())
         .args([
             "validate",
             out.to_str().unwrap(),
@@ -292,7 +321,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         let mut a = args.clone();
         let scen = repo("configs/validate");
         a.extend(["--scenarios", scen.to_str().unwrap()]);
-        let bad = Process::new(env!("CARGO_BIN_EXE_marta"))
+        let bad = Process::new(marta_e2e::marta())
             .args(&a)
             .output()
             .unwrap();
@@ -308,7 +337,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
 #[test]
 fn several_seeds_run_in_parallel_and_are_summarised_together() {
     let out = temp("seeds");
-    let st = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let st = Process::new(marta_e2e::marta())
         .args([
             "curriculum",
             repo("configs/curriculum.toml").to_str().unwrap(),
@@ -342,7 +371,7 @@ fn several_seeds_run_in_parallel_and_are_summarised_together() {
         "{summary}"
     );
     let scen = repo("configs/validate");
-    let r = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let r = Process::new(marta_e2e::marta())
         .args([
             "report",
             out.to_str().unwrap(),
@@ -365,7 +394,7 @@ fn several_seeds_run_in_parallel_and_are_summarised_together() {
 #[test]
 fn a_stopped_curriculum_resumes_to_the_same_result() {
     let reference = temp("cur-ref");
-    let full = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let full = Process::new(marta_e2e::marta())
         .args([
             "curriculum",
             repo("configs/curriculum.toml").to_str().unwrap(),
@@ -382,15 +411,15 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     // Ctrl-C would leave it): rebuild that state by training those parts on their own.
     let out = temp("cur-resume");
     let (cur, stages) =
-        marta_cli::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml")).unwrap();
+        marta_experiments::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml")).unwrap();
     let mut stages = stages;
     for s in &mut stages {
         s.training.episodes = 3;
     }
     // In-process here (the test binary is not marta); every transport gives the same bits.
-    let cur = marta_cli::curriculum::CurriculumConfig {
+    let cur = marta_experiments::curriculum::CurriculumConfig {
         out: out.clone(),
-        transport: marta_cli::train::Transport::Inproc,
+        transport: marta_experiments::train::Transport::Inproc,
         ..cur
     };
     std::fs::create_dir_all(&out).unwrap();
@@ -420,7 +449,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     .unwrap();
     std::fs::copy(&first.memory, out.join("reuse-stage2/checkpoint-1.qmem")).unwrap();
     std::fs::remove_file(out.join("reuse-stage2/stage2.qmem")).unwrap();
-    let (results, _) = marta_cli::curriculum::run(&cur, &stages, true).unwrap();
+    let (results, _) = marta_experiments::curriculum::run(&cur, &stages, true).unwrap();
     assert_eq!(results.len(), 5);
     for dir in [
         "stage1",
@@ -441,7 +470,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     );
     // --resume of something that is not a curriculum run: exit 2, nothing written.
     let empty = temp("cur-empty");
-    let bad = Process::new(env!("CARGO_BIN_EXE_marta"))
+    let bad = Process::new(marta_e2e::marta())
         .args([
             "curriculum",
             repo("configs/curriculum.toml").to_str().unwrap(),

@@ -3,13 +3,12 @@
 
 #![allow(clippy::unwrap_used)]
 
-mod common;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_marta"));
+    let mut c = Command::new(marta_e2e::marta());
     c.args(args)
         .env_remove("MARTA_BACKEND")
         .env("RUST_LOG", "warn");
@@ -20,13 +19,13 @@ fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = common::temp("cli", name);
+    let d = marta_e2e::temp("cli", name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
 fn repo_file(rel: &str) -> String {
-    common::repo(rel).to_string_lossy().into_owned()
+    marta_e2e::repo(rel).to_string_lossy().into_owned()
 }
 
 /// Writes stage1.toml with `edit` applied and runs `config check` on it.

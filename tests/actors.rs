@@ -4,19 +4,18 @@
 
 #![allow(clippy::unwrap_used)]
 
-mod common;
-use common::repo;
+use marta_e2e::repo;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn temp(name: &str) -> PathBuf {
-    common::temp("actors", name)
+    marta_e2e::temp("actors", name)
 }
 
 fn train(out: &Path, transport: &str, episodes: u32) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_marta"))
+    Command::new(marta_e2e::marta())
         .args([
             "train",
             repo("configs/stage1.toml").to_str().unwrap(),
@@ -212,7 +211,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
             .unwrap();
     assert!(!m.is_empty());
     // --resume finishes it, and the result is the uninterrupted run's.
-    let resumed = Command::new(env!("CARGO_BIN_EXE_marta"))
+    let resumed = Command::new(marta_e2e::marta())
         .args([
             "train",
             repo("configs/stage1.toml").to_str().unwrap(),
@@ -235,7 +234,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
 fn resume_of_something_that_is_not_a_run_is_exit_2() {
     let empty = temp("not-a-run");
     std::fs::create_dir_all(&empty).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+    let o = Command::new(marta_e2e::marta())
         .args([
             "train",
             repo("configs/stage1.toml").to_str().unwrap(),
@@ -251,7 +250,7 @@ fn resume_of_something_that_is_not_a_run_is_exit_2() {
     let run = temp("other-config");
     finish(train(&run, "inproc", 2));
     let before = files(&run);
-    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+    let o = Command::new(marta_e2e::marta())
         .args([
             "train",
             repo("configs/stage1.toml").to_str().unwrap(),
@@ -275,7 +274,7 @@ fn a_from_file_of_another_format_version_is_exit_2() {
     bytes[8] = 9;
     let bad = run.join("v9.qmem");
     std::fs::write(&bad, bytes).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+    let o = Command::new(marta_e2e::marta())
         .args([
             "train",
             repo("configs/stage2.toml").to_str().unwrap(),
@@ -298,7 +297,7 @@ fn a_from_file_of_another_format_version_is_exit_2() {
 fn free_running_reports_tick_rates_and_message_counts() {
     let out = temp("free");
     for transport in ["processes", "threads"] {
-        let o = Command::new(env!("CARGO_BIN_EXE_marta"))
+        let o = Command::new(marta_e2e::marta())
             .args([
                 "free",
                 repo("configs/stage1.toml").to_str().unwrap(),

@@ -1,0 +1,55 @@
+//! Helpers shared by the end-to-end tests: repository paths, temporary folders, the
+//! `marta` binary and file hashes.
+
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// A path in the repository.
+pub fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
+}
+
+/// A fresh (removed) temporary folder for `suite`'s test `name`.
+pub fn temp(suite: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marta-{suite}-{name}-{}", std::process::id()));
+    // Absent is the usual case.
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The `marta` binary of this build profile, built first if needed (this package
+/// only tests it, so cargo does not build it for us).
+pub fn marta() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().expect("the test executable has a path");
+        // target/<profile>/deps/<test>
+        let profile_dir = exe
+            .parent()
+            .and_then(Path::parent)
+            .expect("tests run from target/<profile>/deps");
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut build = std::process::Command::new(cargo);
+        build.args(["build", "-q", "-p", "marta-cli", "--bin", "marta"]);
+        if release {
+            build.arg("--release");
+        }
+        let st = build
+            .current_dir(repo(""))
+            .status()
+            .expect("cargo runs");
+        assert!(st.success(), "building the marta binary failed");
+        profile_dir.join("marta")
+    })
+}
+
+/// The SHA-256 of a file, in hex.
+pub fn sha256(path: &Path) -> String {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

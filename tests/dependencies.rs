@@ -1,0 +1,98 @@
+//! The crate graph's rules, read from `cargo metadata`: the domain crates never depend
+//! on each other, only `runtime` (with its `ipc` feature) knows iceoryx2, and no
+//! library depends on the command line or the Python module.
+
+#![allow(clippy::unwrap_used)]
+
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Every workspace package's normal (non-dev) dependencies, by name.
+fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(marta_e2e::repo(""))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut g = BTreeMap::new();
+    for p in v["packages"].as_array().unwrap() {
+        let deps = p["dependencies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|d| d["kind"].is_null())
+            .map(|d| (d["name"].as_str().unwrap().to_string(), d["optional"].as_bool().unwrap()))
+            .collect();
+        g.insert(p["name"].as_str().unwrap().to_string(), deps);
+    }
+    g
+}
+
+fn deps(g: &BTreeMap<String, Vec<(String, bool)>>, p: &str) -> BTreeSet<String> {
+    g[p].iter().map(|(n, _)| n.clone()).collect()
+}
+
+#[test]
+fn sim_attention_and_cognition_never_depend_on_each_other() {
+    let g = graph();
+    let domain = ["marta-sim", "marta-attention", "marta-cognition"];
+    for a in domain {
+        for b in domain {
+            assert!(!deps(&g, a).contains(b), "{a} depends on {b}");
+        }
+    }
+}
+
+#[test]
+fn only_runtime_depends_on_iceoryx2_and_only_through_its_ipc_feature() {
+    let g = graph();
+    for (p, ds) in &g {
+        for (d, optional) in ds {
+            if d.starts_with("iceoryx2") {
+                assert_eq!(p, "marta-runtime", "{p} depends on {d}");
+                assert!(optional, "runtime's iceoryx2 is not behind a feature");
+            }
+        }
+    }
+    let meta = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(marta_e2e::repo(""))
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&meta.stdout).unwrap();
+    let runtime = v["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "marta-runtime")
+        .unwrap();
+    let ipc: Vec<&str> = runtime["features"]["ipc"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert!(ipc.contains(&"dep:iceoryx2"), "{ipc:?}");
+}
+
+#[test]
+fn no_library_depends_on_the_cli_or_the_python_module() {
+    let g = graph();
+    for (p, ds) in &g {
+        for (d, _) in ds {
+            assert!(
+                d != "marta-cli" && d != "marta-py",
+                "{p} depends on {d}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_vocabulary_depends_on_no_marta_crate() {
+    let g = graph();
+    assert!(deps(&g, "marta-vocab").iter().all(|d| !d.starts_with("marta-")));
+}

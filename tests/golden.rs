@@ -1,0 +1,140 @@
+//! Golden bits: the default curriculum (seed 1) and a 20-episode stage-1 run give these
+//! very `metrics.csv` and memory files, on every transport. The hashes were recorded
+//! with the build before the actor graph and the shared vocabulary were introduced;
+//! a change that moves them changes what a run computes.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_e2e::{marta, repo, sha256, temp};
+use std::path::Path;
+
+/// `metrics.csv` and `stage1.qmem` of `train configs/stage1.toml --episodes 20`.
+const STAGE1_20: [(&str, &str); 2] = [
+    (
+        "metrics.csv",
+        "ea799d844752b1ef3a739fff5b2f1edaaf7f359b354debe3cea4f0d4aed0b6a3",
+    ),
+    (
+        "stage1.qmem",
+        "e5857a3adf8d8f1184d318acbdf8f5cbb0578cb038def4d3322fd356d106064e",
+    ),
+];
+
+/// Every stage folder's files of the default curriculum, seed 1.
+const CURRICULUM: [(&str, &str); 10] = [
+    (
+        "stage1/metrics.csv",
+        "afa91eb4f19b4e7adb4f7d87e7b3aaf836905bd064ab73728723c0f5bbdd11fe",
+    ),
+    (
+        "stage1/stage1.qmem",
+        "f7d1aaed68ba26ec73940637ad335456560bc7a829ac557c43ad19cae69608bf",
+    ),
+    (
+        "reuse-stage2/metrics.csv",
+        "c723a48454828129a349fa55251791aeb7c4a5c4228565b9343078367aa75bda",
+    ),
+    (
+        "reuse-stage2/stage2.qmem",
+        "05c71c21ff3735aaac01451c6e47a227ee06cbdf83c6cc4dc4ef9a8234515719",
+    ),
+    (
+        "reuse-stage3/metrics.csv",
+        "42bd9a24057bd4e374849fcae9d1a7fe1f0a63fd3d7e9b6a199b769b87bcc215",
+    ),
+    (
+        "reuse-stage3/stage3.qmem",
+        "fbd36071c1b7d5b0821321693852b9a62c7f2d0af03b3ef3b2db8226edccbd4b",
+    ),
+    (
+        "scratch-stage2/metrics.csv",
+        "1742a875218952d694e404b09b80fa96d5b01d2d5e7a0a8ad7e209ce3adfb205",
+    ),
+    (
+        "scratch-stage2/stage2.qmem",
+        "955c5b7bbd8c4a18f8f16fc2ede4064743429191bab4ec2af080bf1d11abe216",
+    ),
+    (
+        "scratch-stage3/metrics.csv",
+        "8418d2d111568d07ba40c65626a1e7c3fbe2c1fbf116d6c8c962a5d2fcb8de76",
+    ),
+    (
+        "scratch-stage3/stage3.qmem",
+        "82f12709f8a47c80763224aca0084ff3312fd44a607bc13b756a581485483944",
+    ),
+];
+
+fn assert_hashes(dir: &Path, expected: &[(&str, &str)]) {
+    for (file, hash) in expected {
+        assert_eq!(&sha256(&dir.join(file)), hash, "{} changed", dir.join(file).display());
+    }
+}
+
+fn stage1_on(transport: &str) {
+    let out = temp("golden", &format!("s1-{transport}"));
+    let st = std::process::Command::new(marta())
+        .args(["train"])
+        .arg(repo("configs/stage1.toml"))
+        .args(["--episodes", "20", "--transport", transport, "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_hashes(&out, &STAGE1_20);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn stage1_20_episodes_inproc() {
+    stage1_on("inproc");
+}
+
+#[test]
+fn stage1_20_episodes_threads() {
+    stage1_on("threads");
+}
+
+#[test]
+fn stage1_20_episodes_processes() {
+    stage1_on("processes");
+}
+
+/// The default curriculum with its stage files, on `transport`.
+fn curriculum_on(transport: &str) {
+    let out = temp("golden", &format!("curriculum-{transport}"));
+    std::fs::create_dir_all(&out).unwrap();
+    let text = std::fs::read_to_string(repo("configs/curriculum.toml")).unwrap();
+    let mut cfg: toml_edit::DocumentMut = text.parse().unwrap();
+    cfg["transport"] = toml_edit::value(transport);
+    let stages: toml_edit::Array = (1..=3)
+        .map(|k| repo(&format!("configs/stage{k}.toml")).display().to_string())
+        .collect();
+    cfg["stages"] = toml_edit::value(stages);
+    let file = out.join("curriculum.toml");
+    std::fs::write(&file, cfg.to_string()).unwrap();
+    let st = std::process::Command::new(marta())
+        .arg("curriculum")
+        .arg(&file)
+        .arg("--out")
+        .arg(out.join("run"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_hashes(&out.join("run"), &CURRICULUM);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn default_curriculum_inproc() {
+    curriculum_on("inproc");
+}
+
+#[test]
+fn default_curriculum_processes() {
+    curriculum_on("processes");
+}
+
+#[test]
+fn default_curriculum_threads() {
+    curriculum_on("threads");
+}
