@@ -1,5 +1,6 @@
-# `make test` runs every test (Rust, and Python once crates/py has tests) and installs
-# what the tests need, idempotently, on a fresh machine.
+# `make test` runs every test, Rust (unit, property and the end-to-end suite in tests/)
+# and Python, and installs what the tests need, idempotently, on a fresh machine: the
+# Vulkan driver through apt, and the Python packages into the project's .venv.
 
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -22,6 +23,7 @@ deps:
 
 # Vulkan is required by the tests whenever lavapipe is installed.
 rust-test:
+	$(CARGO) build --release -p marta-cli
 	@if dpkg -s mesa-vulkan-drivers >/dev/null 2>&1; then export MARTA_REQUIRE_VULKAN=1; fi; \
 	if cargo nextest --version >/dev/null 2>&1; then \
 	  $(CARGO) nextest run --workspace --exclude marta-py --release --no-fail-fast; \
@@ -29,17 +31,20 @@ rust-test:
 	  $(CARGO) test --workspace --exclude marta-py --release --no-fail-fast; \
 	fi
 
-PYTHON ?= python3
+VENV := $(CURDIR)/.venv
+PYTHON := $(VENV)/bin/python
 WHEELS := $(CURDIR)/target/wheels
 
+# The project's virtualenv, never the system Python.
 py-deps:
-	@$(PYTHON) -c "import numpy, pytest" 2>/dev/null || $(PYTHON) -m pip install -q numpy pytest
-	@command -v maturin >/dev/null || $(PYTHON) -m pip install -q maturin
+	@test -x $(PYTHON) || python3 -m venv $(VENV)
+	@$(PYTHON) -c "import numpy, pytest, maturin" 2>/dev/null || $(PYTHON) -m pip install -q numpy pytest maturin
 
-# Builds the wheel with maturin, installs it, and runs pytest from outside the tree.
+# Builds the wheel with maturin, installs it into .venv, and runs pytest from outside
+# the tree.
 py-test: py-deps
 	rm -rf $(WHEELS)
-	cd crates/py && maturin build --release -o $(WHEELS)
+	cd crates/py && $(VENV)/bin/maturin build --release -o $(WHEELS)
 	$(PYTHON) -m pip install -q --force-reinstall --no-deps $(WHEELS)/marta-*.whl
 	cd /tmp && $(PYTHON) -m pytest -q $(CURDIR)/crates/py/tests
 

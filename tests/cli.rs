@@ -3,7 +3,6 @@
 
 #![allow(clippy::unwrap_used)]
 
-
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -18,6 +17,10 @@ fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
     c.output().expect("marta runs")
 }
 
+fn temp_dir_path(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("marta-cli-{name}-{}", std::process::id()))
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let d = marta_e2e::temp("cli", name);
     std::fs::create_dir_all(&d).unwrap();
@@ -26,6 +29,22 @@ fn temp_dir(name: &str) -> PathBuf {
 
 fn repo_file(rel: &str) -> String {
     marta_e2e::repo(rel).to_string_lossy().into_owned()
+}
+
+/// `marta render <stage file> --out <test folder> --steps <steps>` with `envs`.
+fn render(test: &str, stage: u8, steps: &str, envs: &[(&str, &str)]) -> Output {
+    let dir = temp_dir(test);
+    marta(
+        &[
+            "render",
+            &repo_file(&format!("configs/stage{stage}.toml")),
+            "--out",
+            dir.to_str().unwrap(),
+            "--steps",
+            steps,
+        ],
+        envs,
+    )
 }
 
 /// Writes stage1.toml with `edit` applied and runs `config check` on it.
@@ -121,34 +140,17 @@ fn wrong_type_and_missing_file_are_exit_2() {
 
 #[test]
 fn bad_backend_variable_is_exit_2() {
-    let dir = temp_dir("badenv");
-    let out = marta(
-        &[
-            "render",
-            &repo_file("configs/stage1.toml"),
-            "--out",
-            dir.to_str().unwrap(),
-            "--steps",
-            "1",
-        ],
-        &[("MARTA_BACKEND", "metal2")],
-    );
+    let out = render("badenv", 1, "1", &[("MARTA_BACKEND", "metal2")]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("MARTA_BACKEND"));
 }
 
 #[test]
 fn no_adapter_is_a_clear_error_listing_the_backends_tried() {
-    let dir = temp_dir("noadapter");
-    let out = marta(
-        &[
-            "render",
-            &repo_file("configs/stage1.toml"),
-            "--out",
-            dir.to_str().unwrap(),
-            "--steps",
-            "1",
-        ],
+    let out = render(
+        "noadapter",
+        1,
+        "1",
         &[
             ("MARTA_BACKEND", "vulkan"),
             ("VK_ICD_FILENAMES", "/nonexistent.json"),
@@ -166,18 +168,8 @@ fn no_adapter_is_a_clear_error_listing_the_backends_tried() {
 
 #[test]
 fn render_writes_four_pngs_that_decode() {
-    let dir = temp_dir("render");
-    let out = marta(
-        &[
-            "render",
-            &repo_file("configs/stage2.toml"),
-            "--out",
-            dir.to_str().unwrap(),
-            "--steps",
-            "20",
-        ],
-        &[],
-    );
+    let out = render("render", 2, "20", &[]);
+    let dir = temp_dir_path("render");
     assert!(
         out.status.success(),
         "{}",

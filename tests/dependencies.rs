@@ -11,11 +11,21 @@ use std::collections::{BTreeMap, BTreeSet};
 fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
         .current_dir(marta_e2e::repo(""))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let mut g = BTreeMap::new();
     for p in v["packages"].as_array().unwrap() {
@@ -24,7 +34,12 @@ fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
             .unwrap()
             .iter()
             .filter(|d| d["kind"].is_null())
-            .map(|d| (d["name"].as_str().unwrap().to_string(), d["optional"].as_bool().unwrap()))
+            .map(|d| {
+                (
+                    d["name"].as_str().unwrap().to_string(),
+                    d["optional"].as_bool().unwrap(),
+                )
+            })
             .collect();
         g.insert(p["name"].as_str().unwrap().to_string(), deps);
     }
@@ -57,11 +72,18 @@ fn only_runtime_depends_on_iceoryx2_and_only_through_its_ipc_feature() {
             }
         }
     }
-    let meta = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
-        .current_dir(marta_e2e::repo(""))
-        .output()
-        .unwrap();
+    let meta =
+        std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+            .args([
+                "metadata",
+                "--format-version",
+                "1",
+                "--no-deps",
+                "--offline",
+            ])
+            .current_dir(marta_e2e::repo(""))
+            .output()
+            .unwrap();
     let v: Value = serde_json::from_slice(&meta.stdout).unwrap();
     let runtime = v["packages"]
         .as_array()
@@ -83,10 +105,7 @@ fn no_library_depends_on_the_cli_or_the_python_module() {
     let g = graph();
     for (p, ds) in &g {
         for (d, _) in ds {
-            assert!(
-                d != "marta-cli" && d != "marta-py",
-                "{p} depends on {d}"
-            );
+            assert!(d != "marta-cli" && d != "marta-py", "{p} depends on {d}");
         }
     }
 }
@@ -94,5 +113,9 @@ fn no_library_depends_on_the_cli_or_the_python_module() {
 #[test]
 fn the_vocabulary_depends_on_no_marta_crate() {
     let g = graph();
-    assert!(deps(&g, "marta-vocab").iter().all(|d| !d.starts_with("marta-")));
+    assert!(
+        deps(&g, "marta-vocab")
+            .iter()
+            .all(|d| !d.starts_with("marta-"))
+    );
 }

@@ -2,6 +2,10 @@
 //! very `metrics.csv` and memory files, on every transport. The hashes were recorded
 //! with the build before the actor graph and the shared vocabulary were introduced;
 //! a change that moves them changes what a run computes.
+//!
+//! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
+//! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
+//! themselves, have other bits.
 
 #![allow(clippy::unwrap_used)]
 
@@ -66,13 +70,19 @@ const CURRICULUM: [(&str, &str); 10] = [
 
 fn assert_hashes(dir: &Path, expected: &[(&str, &str)]) {
     for (file, hash) in expected {
-        assert_eq!(&sha256(&dir.join(file)), hash, "{} changed", dir.join(file).display());
+        assert_eq!(
+            &sha256(&dir.join(file)),
+            hash,
+            "{} changed",
+            dir.join(file).display()
+        );
     }
 }
 
 fn stage1_on(transport: &str) {
     let out = temp("golden", &format!("s1-{transport}"));
     let st = std::process::Command::new(marta())
+        .env("MARTA_BACKEND", "gl")
         .args(["train"])
         .arg(repo("configs/stage1.toml"))
         .args(["--episodes", "20", "--transport", transport, "--out"])
@@ -107,12 +117,17 @@ fn curriculum_on(transport: &str) {
     let mut cfg: toml_edit::DocumentMut = text.parse().unwrap();
     cfg["transport"] = toml_edit::value(transport);
     let stages: toml_edit::Array = (1..=3)
-        .map(|k| repo(&format!("configs/stage{k}.toml")).display().to_string())
+        .map(|k| {
+            repo(&format!("configs/stage{k}.toml"))
+                .display()
+                .to_string()
+        })
         .collect();
     cfg["stages"] = toml_edit::value(stages);
     let file = out.join("curriculum.toml");
     std::fs::write(&file, cfg.to_string()).unwrap();
     let st = std::process::Command::new(marta())
+        .env("MARTA_BACKEND", "gl")
         .arg("curriculum")
         .arg(&file)
         .arg("--out")

@@ -5,10 +5,12 @@
 use marta_e2e::repo;
 
 use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::memory::ProceduralMemory;
 use marta_experiments::config::StageConfig;
 use marta_experiments::train;
-use marta_cognition::memory::ProceduralMemory;
-use marta_runtime::messages::{AttentionControl, Body, Command, CommandKind, Frame, Message, Salience};
+use marta_runtime::messages::{
+    AttentionControl, Body, Command, CommandKind, Frame, Message, Salience,
+};
 use marta_runtime::{Codelet, CodeletError, MessageError};
 use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
@@ -22,6 +24,19 @@ fn stage(n: u8, episodes: u32) -> StageConfig {
     let mut c = StageConfig::load(&repo(&format!("configs/stage{n}.toml"))).unwrap();
     c.training.episodes = episodes;
     c
+}
+
+/// `marta curriculum configs/curriculum.toml --out <out>` with `extra` arguments.
+fn curriculum(out: &Path, extra: &[&str]) -> std::process::Output {
+    Process::new(marta_e2e::marta())
+        .arg("curriculum")
+        .arg(repo("configs/curriculum.toml"))
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap()
 }
 
 /// The lines of metrics.csv.
@@ -146,7 +161,10 @@ fn the_sim_codelet_resets_and_steps() {
     assert_eq!(body.yaw, frame.yaw);
     cmd.kind = 7;
     let err = sim.process(&cmd, (&mut frame, &mut body)).unwrap_err();
-    assert!(err.to_string().contains("CommandKind: no such code 7"), "{err}");
+    assert!(
+        err.to_string().contains("CommandKind: no such code 7"),
+        "{err}"
+    );
     assert!(
         (frame.yaw - (yaw0 + 0.1)).abs() < 0.02,
         "{} vs {}",
@@ -197,28 +215,25 @@ fn a_bad_code_in_a_message_is_an_error_not_a_default() {
     control.emphasis = 0;
     control.goal_region = 5;
     let err = att.process((&frame, &control), &mut out).unwrap_err();
-    assert!(err.to_string().contains("goal_region: Region: no such code 5"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("goal_region: Region: no such code 5"),
+        "{err}"
+    );
     // A frame whose dimensions do not fit its buffers is refused, not sliced.
     control.goal_region = 4;
     (frame.width, frame.height) = (1024, 1024);
     let err = att.process((&frame, &control), &mut out).unwrap_err();
-    assert!(matches!(err, CodeletError::Message(MessageError::Dimensions { .. })), "{err}");
+    assert!(
+        matches!(err, CodeletError::Message(MessageError::Dimensions { .. })),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_shortened_curriculum_runs_end_to_end_through_the_cli() {
     let out = temp("curriculum");
-    let st = Process::new(marta_e2e::marta())
-        .args([
-            "curriculum",
-            repo("configs/curriculum.toml").to_str().unwrap(),
-            "--episodes",
-            "2",
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let st = curriculum(&out, &["--episodes", "2"]);
     assert!(
         st.status.success(),
         "{}",
@@ -281,17 +296,7 @@ fn a_curriculum_with_a_missing_stage_file_is_exit_2() {
 #[test]
 fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
     let out = temp("validate");
-    let st = Process::new(marta_e2e::marta())
-        .args([
-            "curriculum",
-            repo("configs/curriculum.toml").to_str().unwrap(),
-            "--episodes",
-            "2",
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let st = curriculum(&out, &["--episodes", "2"]);
     assert!(st.status.success());
     let v = Process::new(marta_e2e::marta())
         .args([
@@ -321,10 +326,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         let mut a = args.clone();
         let scen = repo("configs/validate");
         a.extend(["--scenarios", scen.to_str().unwrap()]);
-        let bad = Process::new(marta_e2e::marta())
-            .args(&a)
-            .output()
-            .unwrap();
+        let bad = Process::new(marta_e2e::marta()).args(&a).output().unwrap();
         assert_eq!(
             bad.status.code(),
             Some(2),
@@ -337,21 +339,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
 #[test]
 fn several_seeds_run_in_parallel_and_are_summarised_together() {
     let out = temp("seeds");
-    let st = Process::new(marta_e2e::marta())
-        .args([
-            "curriculum",
-            repo("configs/curriculum.toml").to_str().unwrap(),
-            "--episodes",
-            "2",
-            "--seeds",
-            "2",
-            "--seed",
-            "5",
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let st = curriculum(&out, &["--episodes", "2", "--seeds", "2", "--seed", "5"]);
     assert!(
         st.status.success(),
         "{}",
@@ -394,24 +382,14 @@ fn several_seeds_run_in_parallel_and_are_summarised_together() {
 #[test]
 fn a_stopped_curriculum_resumes_to_the_same_result() {
     let reference = temp("cur-ref");
-    let full = Process::new(marta_e2e::marta())
-        .args([
-            "curriculum",
-            repo("configs/curriculum.toml").to_str().unwrap(),
-            "--episodes",
-            "3",
-            "--out",
-            reference.to_str().unwrap(),
-        ])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let full = curriculum(&reference, &["--episodes", "3"]);
     assert!(full.status.success());
     // The same curriculum, stopped after stage 1 and one episode of reuse stage 2 (as
     // Ctrl-C would leave it): rebuild that state by training those parts on their own.
     let out = temp("cur-resume");
     let (cur, stages) =
-        marta_experiments::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml")).unwrap();
+        marta_experiments::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml"))
+            .unwrap();
     let mut stages = stages;
     for s in &mut stages {
         s.training.episodes = 3;
@@ -470,16 +448,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     );
     // --resume of something that is not a curriculum run: exit 2, nothing written.
     let empty = temp("cur-empty");
-    let bad = Process::new(marta_e2e::marta())
-        .args([
-            "curriculum",
-            repo("configs/curriculum.toml").to_str().unwrap(),
-            "--resume",
-            "--out",
-            empty.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let bad = curriculum(&empty, &["--resume"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(!empty.exists());
 }

@@ -37,7 +37,7 @@ def attention(
     goal_distance: float = 1.5,
     goal_region: str = "centre",
 ) -> AttentionResult:
-    """One CONAIM attention step (SPEC section 3) on numpy arrays.
+    """One CONAIM attention step (see docs/design.md) on numpy arrays.
 
     `emphasis` is None, "color", "distance" or "region"; H and W must be multiples of 16.
     """

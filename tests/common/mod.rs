@@ -36,10 +36,7 @@ pub fn marta() -> &'static Path {
         if release {
             build.arg("--release");
         }
-        let st = build
-            .current_dir(repo(""))
-            .status()
-            .expect("cargo runs");
+        let st = build.current_dir(repo("")).status().expect("cargo runs");
         assert!(st.success(), "building the marta binary failed");
         profile_dir.join("marta")
     })

@@ -1,7 +1,7 @@
 //! One full attention step at 64², 128² and 256² on a rendered-like frame.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Emphasis};
+use marta_attention::{Attention, AttentionConfig, AttentionControl, Emphasis, FrameView};
 use std::hint::black_box;
 
 fn frame(side: u32) -> (Vec<u8>, Vec<f32>) {
@@ -27,7 +27,8 @@ fn bench(c: &mut Criterion) {
     for side in [64u32, 128, 256] {
         let (rgb, depth) = frame(side);
         let mut a = Attention::new(&AttentionConfig::default()).expect("defaults are valid");
-        let view = FrameView { head: None, 
+        let view = FrameView {
+            head: None,
             width: side,
             height: side,
             rgb: &rgb,

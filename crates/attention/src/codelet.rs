@@ -1,7 +1,9 @@
 //! The attention actor's adapter: a [`Frame`] and the [`AttentionControl`] in,
 //! [`Salience`] out. A frame that begins an episode resets inhibition of return.
 
-use crate::{Attention, AttentionConfig, AttentionControl, ConfigError, Emphasis, FrameView, Region};
+use crate::{
+    Attention, AttentionConfig, AttentionControl, ConfigError, Emphasis, FrameView, Region,
+};
 use marta_runtime::messages::{self as msg, Frame, Message, Phase, Salience, code, salience_flags};
 use marta_runtime::{Codelet, CodeletError, MessageError};
 
@@ -71,10 +73,11 @@ impl Codelet for AttentionCodelet {
         out.salience = o.salience.0;
         out.emphasis = control.emphasis;
         let w = o.winner;
+        let bit = |on: bool, b: u32| if on { b } else { 0 };
         out.flags = w.map_or(0, |w| {
             salience_flags::WINNER
-                | u32::from(w.top_down) * salience_flags::WINNER_TOP_DOWN
-                | u32::from(w.moving) * salience_flags::WINNER_MOVING
+                | bit(w.top_down, salience_flags::WINNER_TOP_DOWN)
+                | bit(w.moving, salience_flags::WINNER_MOVING)
         });
         out.winner_cell = w.map_or(0, |w| w.cell as u32);
         out.winner_salience = w.map_or(0.0, |w| w.salience);

@@ -1,4 +1,4 @@
-//! The attention parameters (the `[attention]` section), with SPEC §3 defaults.
+//! The attention parameters (the `[attention]` section), with the defaults of docs/attention.md.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! CONAIM attention, as SPEC §3 specifies it: bottom-up feature maps (colour and
+//! CONAIM attention, as docs/design.md describes it: bottom-up feature maps (colour and
 //! depth contrast), top-down feature maps (goal colour, distance and region), their
 //! weighted mean, an attentional map with inhibition of return, and the salience map
 //! with its winner.
@@ -13,7 +13,6 @@ pub mod map;
 pub use config::{AttentionConfig, ConfigError, IorConfig};
 pub use map::{AttentionalMap, CELLS, CombinedMap, FeatureMap, Map16, SIDE, SalienceMap};
 pub use marta_vocab::{Emphasis, Region};
-
 
 use std::collections::VecDeque;
 
@@ -547,8 +546,8 @@ impl Attention {
                 (Some([y0, p0]), Some([y, p])) => (y0 - y).abs() + (p0 - p).abs() < HEAD_STILL,
                 _ => false,
             };
-            w.moving = still
-                && (prox[w.cell] - self.previous_proximity[w.cell]).abs() > MOTION_THRESHOLD;
+            w.moving =
+                still && (prox[w.cell] - self.previous_proximity[w.cell]).abs() > MOTION_THRESHOLD;
             w.color = self.pooled.rgb[w.cell];
             w.depth = block_depth(frame, w.cell, self.config.d_max);
         }

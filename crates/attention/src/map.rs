@@ -1,7 +1,5 @@
 //! The 16×16 grid every attention map lives on.
 
-
-
 /// Cells per side of every map.
 pub const SIDE: usize = 16;
 /// Cells per map.
@@ -52,4 +50,3 @@ pub type CombinedMap = Map16;
 pub type AttentionalMap = Map16;
 /// The salience map L = M ⊙ C.
 pub type SalienceMap = Map16;
-

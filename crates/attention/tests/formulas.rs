@@ -1,4 +1,4 @@
-//! Hand-computed checks of every formula of SPEC §3.
+//! Hand-computed checks of every attention formula (docs/attention.md).
 
 #![allow(clippy::unwrap_used)]
 
@@ -33,7 +33,8 @@ impl Img {
         self
     }
     fn view(&self) -> FrameView<'_> {
-        FrameView { head: None, 
+        FrameView {
+            head: None,
             width: self.w,
             height: self.w,
             rgb: &self.rgb,
@@ -435,7 +436,8 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
 fn bad_frames_and_goals_are_errors_not_panics() {
     let img = Img::new(64, GREY, 5.0);
     let mut a = attention();
-    let short = FrameView { head: None, 
+    let short = FrameView {
+        head: None,
         width: 64,
         height: 64,
         rgb: &img.rgb[..100],
@@ -445,7 +447,8 @@ fn bad_frames_and_goals_are_errors_not_panics() {
         a.step(short, &AttentionControl::default()),
         Err(AttentionError::Frame { .. })
     ));
-    let odd = FrameView { head: None, 
+    let odd = FrameView {
+        head: None,
         width: 60,
         height: 64,
         rgb: &img.rgb,
@@ -478,7 +481,8 @@ fn non_square_frames_work() {
     let mut a = attention();
     let out = a
         .step(
-            FrameView { head: None, 
+            FrameView {
+                head: None,
                 width: w,
                 height: h,
                 rgb: &rgb,

@@ -31,171 +31,204 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Train stage 1 → 2 → 3 with reuse, and stages 2 and 3 from scratch.
-    Curriculum {
-        /// The curriculum file.
-        #[arg(default_value = "configs/curriculum.toml")]
-        config: PathBuf,
-        /// Override every stage's episodes.
-        #[arg(long)]
-        episodes: Option<u32>,
-        /// Override the run folder.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override every stage's seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Run this many seeds (seed, seed + 1, …) in parallel processes, into
-        /// `<out>/seed-<k>/`, and summarise them together.
-        #[arg(long, default_value_t = 1)]
-        seeds: u32,
-        /// Continue a stopped curriculum in its run folder (completed stages are kept).
-        #[arg(long)]
-        resume: bool,
-    },
+    Curriculum(CurriculumArgs),
     /// Run the paper's validation experiments on a trained run or memory file.
-    Validate {
-        /// A run folder (a curriculum's or a stage's) or a procedural-memory file.
-        source: PathBuf,
-        /// Which experiment: 1A … 3B, or all.
-        #[arg(long, default_value = "all")]
-        experiment: String,
-        /// The scenario folder.
-        #[arg(long, default_value = "configs/validate")]
-        scenarios: PathBuf,
-        /// Override the episodes per experiment (100 in the paper).
-        #[arg(long)]
-        episodes: Option<u32>,
-    },
+    Validate(ValidateArgs),
     /// Write a curriculum run's plots: the results figure and a paper-style panel.
-    Report {
-        /// The curriculum run folder.
-        run: PathBuf,
-        /// The stage of the panel.
-        #[arg(long, default_value = "3", value_parser = parse_stage)]
-        stage: Stage,
-        /// The step of the panel.
-        #[arg(long, default_value_t = 60)]
-        step: u32,
-        /// Scenario folder for the validation table, written when the run has none yet.
-        #[arg(long, default_value = "configs/validate")]
-        scenarios: PathBuf,
-        /// Episodes per validation experiment, when the table is written here.
-        #[arg(long)]
-        validation_episodes: Option<u32>,
-    },
+    Report(ReportArgs),
     /// Run the world for some steps and write PNGs of what Marta sees.
-    Render {
-        /// Stage configuration file, e.g. configs/stage1.toml.
-        config: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "out/render")]
-        out: PathBuf,
-        /// Episode seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Agent steps to run before the picture (the overview shows the Pioneer's path).
-        #[arg(long, default_value_t = 150)]
-        steps: u32,
-    },
+    Render(RenderArgs),
     /// Run attention on rendered frames and write PNGs of every map of the last step.
-    Attention {
-        /// Stage configuration file, e.g. configs/stage3.toml.
-        config: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "out/attention")]
-        out: PathBuf,
-        /// Episode seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Steps of world and attention before the picture.
-        #[arg(long, default_value_t = 30)]
-        steps: u32,
-    },
+    Attention(AttentionArgs),
     /// Train one stage, in lockstep (every actor its own process by default).
-    Train {
-        /// Stage configuration file, e.g. configs/stage1.toml.
-        config: PathBuf,
-        /// Start from this procedural-memory file (a previous stage's) instead of scratch.
-        #[arg(long)]
-        from: Option<PathBuf>,
-        /// Override `training.seed`.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Override `training.episodes`.
-        #[arg(long)]
-        episodes: Option<u32>,
-        /// Run folder.
-        #[arg(long, default_value = "runs/train")]
-        out: PathBuf,
-        /// How the actors talk: processes or threads over iceoryx2, or inproc (direct
-        /// calls).
-        #[arg(long, default_value = "processes", value_parser = parse_transport)]
-        transport: Transport,
-        /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
-        #[arg(long)]
-        resume: bool,
-    },
+    Train(TrainArgs),
     /// Run one actor of a run (the launcher of `train --transport processes` starts these).
-    Actor {
-        /// Which actor: sim, attention, cognition or recorder.
-        #[arg(value_parser = parse_actor)]
-        kind: Actor,
-        /// The run id that names the services.
-        #[arg(long)]
-        run: String,
-        /// Stage configuration file.
-        #[arg(long)]
-        config: PathBuf,
-        /// Cognition: start from this procedural memory.
-        #[arg(long)]
-        memory: Option<PathBuf>,
-        /// Cognition: the folder of the checkpoints written at every episode end.
-        #[arg(long)]
-        checkpoints: Option<PathBuf>,
-        /// Lockstep (wait for every input) or free-running (tick at a period).
-        #[arg(long, value_enum, default_value = "lockstep")]
-        clock: ClockArg,
-        /// Free-running: the tick period, µs.
-        #[arg(long, default_value_t = 200_000)]
-        period_us: u64,
-        /// Free-running: where to write the actor's tick and message counts.
-        #[arg(long)]
-        stats: Option<PathBuf>,
-    },
+    Actor(ActorCmd),
     /// Run the actors free-running for a while and report tick rates and message counts.
-    Free {
-        /// Stage configuration file.
-        config: PathBuf,
-        /// How long to run, seconds.
-        #[arg(long, default_value_t = 3.0)]
-        seconds: f64,
-        /// Tick period of every actor, ms (CST codelets ran every 200 ms).
-        #[arg(long, default_value_t = 200.0)]
-        period_ms: f64,
-        /// Run this many times faster than real time.
-        #[arg(long, default_value_t = 1.0)]
-        speed: f64,
-        /// Threads or processes over iceoryx2.
-        #[arg(long, default_value = "processes", value_parser = parse_transport)]
-        transport: Transport,
-        /// Output folder.
-        #[arg(long, default_value = "runs/free")]
-        out: PathBuf,
-    },
+    Free(FreeArgs),
     /// Print benchmark figures.
-    Bench {
-        /// What to measure.
-        #[arg(value_enum, default_value = "all")]
-        what: BenchWhat,
-        /// Number of timed batches (the median is reported).
-        #[arg(long, default_value_t = 7)]
-        batches: usize,
-    },
+    Bench(BenchArgs),
     /// Configuration files.
     Config {
         #[command(subcommand)]
         command: ConfigCommand,
     },
+}
+
+#[derive(clap::Args)]
+struct CurriculumArgs {
+    /// The curriculum file.
+    #[arg(default_value = "configs/curriculum.toml")]
+    config: PathBuf,
+    /// Override every stage's episodes.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Override the run folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override every stage's seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run this many seeds (seed, seed + 1, …) in parallel processes, into
+    /// `<out>/seed-<k>/`, and summarise them together.
+    #[arg(long, default_value_t = 1)]
+    seeds: u32,
+    /// Continue a stopped curriculum in its run folder (completed stages are kept).
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(clap::Args)]
+struct ValidateArgs {
+    /// A run folder (a curriculum's or a stage's) or a procedural-memory file.
+    source: PathBuf,
+    /// Which experiment: 1A … 3B, or all.
+    #[arg(long, default_value = "all")]
+    experiment: String,
+    /// The scenario folder.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Override the episodes per experiment (100 in the paper).
+    #[arg(long)]
+    episodes: Option<u32>,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// The curriculum run folder.
+    run: PathBuf,
+    /// The stage of the panel.
+    #[arg(long, default_value = "3", value_parser = parse_stage)]
+    stage: Stage,
+    /// The step of the panel.
+    #[arg(long, default_value_t = 60)]
+    step: u32,
+    /// Scenario folder for the validation table, written when the run has none yet.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Episodes per validation experiment, when the table is written here.
+    #[arg(long)]
+    validation_episodes: Option<u32>,
+    /// Also write the results page (for example docs/results.md) from the run.
+    #[arg(long)]
+    results: Option<PathBuf>,
+    /// The command that made the run, for the results page.
+    #[arg(long, default_value = "cargo run --release")]
+    made_by: String,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Stage configuration file, e.g. configs/stage1.toml.
+    config: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/render")]
+    out: PathBuf,
+    /// Episode seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Agent steps to run before the picture (the overview shows the Pioneer's path).
+    #[arg(long, default_value_t = 150)]
+    steps: u32,
+}
+
+#[derive(clap::Args)]
+struct AttentionArgs {
+    /// Stage configuration file, e.g. configs/stage3.toml.
+    config: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/attention")]
+    out: PathBuf,
+    /// Episode seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Steps of world and attention before the picture.
+    #[arg(long, default_value_t = 30)]
+    steps: u32,
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// Stage configuration file, e.g. configs/stage1.toml.
+    config: PathBuf,
+    /// Start from this procedural-memory file (a previous stage's) instead of scratch.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Override `training.seed`.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Override `training.episodes`.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Run folder.
+    #[arg(long, default_value = "runs/train")]
+    out: PathBuf,
+    /// How the actors talk: processes or threads over iceoryx2, or inproc (direct
+    /// calls).
+    #[arg(long, default_value = "processes", value_parser = parse_transport)]
+    transport: Transport,
+    /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(clap::Args)]
+struct ActorCmd {
+    /// Which actor: sim, attention, cognition or recorder.
+    #[arg(value_parser = parse_actor)]
+    kind: Actor,
+    /// The run id that names the services.
+    #[arg(long)]
+    run: String,
+    /// Stage configuration file.
+    #[arg(long)]
+    config: PathBuf,
+    /// Cognition: start from this procedural memory.
+    #[arg(long)]
+    memory: Option<PathBuf>,
+    /// Cognition: the folder of the checkpoints written at every episode end.
+    #[arg(long)]
+    checkpoints: Option<PathBuf>,
+    /// Lockstep (wait for every input) or free-running (tick at a period).
+    #[arg(long, value_enum, default_value = "lockstep")]
+    clock: ClockArg,
+    /// Free-running: the tick period, µs.
+    #[arg(long, default_value_t = 200_000)]
+    period_us: u64,
+    /// Free-running: where to write the actor's tick and message counts.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct FreeArgs {
+    /// Stage configuration file.
+    config: PathBuf,
+    /// How long to run, seconds.
+    #[arg(long, default_value_t = 3.0)]
+    seconds: f64,
+    /// Tick period of every actor, ms (CST codelets ran every 200 ms).
+    #[arg(long, default_value_t = 200.0)]
+    period_ms: f64,
+    /// Run this many times faster than real time.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Threads or processes over iceoryx2.
+    #[arg(long, default_value = "processes", value_parser = parse_transport)]
+    transport: Transport,
+    /// Output folder.
+    #[arg(long, default_value = "runs/free")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// What to measure.
+    #[arg(value_enum, default_value = "all")]
+    what: BenchWhat,
+    /// Number of timed batches (the median is reported).
+    #[arg(long, default_value_t = 7)]
+    batches: usize,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -240,200 +273,146 @@ fn parse_stage(s: &str) -> Result<Stage, String> {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let command = cli.command.unwrap_or(Command::Curriculum {
+    let command = cli.command.unwrap_or(Command::Curriculum(CurriculumArgs {
         config: "configs/curriculum.toml".into(),
         episodes: None,
         out: None,
         seed: None,
         seeds: 1,
         resume: false,
-    });
+    }));
     match command {
-        Command::Report {
-            run,
-            stage,
-            step,
-            scenarios,
-            validation_episodes,
-        } => {
-            for f in report::write_all(&run, stage, step, &scenarios, validation_episodes)? {
-                println!("  {}", f.display());
-            }
-        }
-        Command::Validate {
-            source,
-            experiment,
-            scenarios,
-            episodes,
-        } => validate_cmd(&source, &scenarios, &experiment, episodes)?,
-        Command::Curriculum {
-            config,
-            episodes,
-            out,
-            seed,
-            seeds,
-            resume,
-        } => curriculum_cmd(&config, episodes, out, seed, seeds, resume)?,
-        Command::Render {
-            config,
-            out,
-            seed,
-            steps,
-        } => {
-            let r = render::run(&StageConfig::load(&config)?, &out, seed, steps)?;
+        Command::Curriculum(a) => curriculum_cmd(a),
+        Command::Validate(a) => validate_cmd(a),
+        Command::Report(a) => report_cmd(a),
+        Command::Render(a) => {
+            let r = render::run(&StageConfig::load(&a.config)?, &a.out, a.seed, a.steps)?;
             println!("rendered with {} backend:", r.backend);
-            for f in r.files {
-                println!("  {}", f.display());
-            }
+            print_files(&r.files);
+            Ok(())
         }
-        Command::Attention {
-            config,
-            out,
-            seed,
-            steps,
-        } => {
-            for f in attention_view::run(&StageConfig::load(&config)?, &out, seed, steps)? {
-                println!("  {}", f.display());
-            }
+        Command::Attention(a) => {
+            let cfg = StageConfig::load(&a.config)?;
+            print_files(&attention_view::run(&cfg, &a.out, a.seed, a.steps)?);
+            Ok(())
         }
-        Command::Actor {
-            kind,
-            run,
-            config,
-            memory,
-            checkpoints,
-            clock,
-            period_us,
-            stats,
-        } => {
-            actors::check_run_id(&run)?;
-            let args = ActorArgs {
-                run,
-                config: StageConfig::load(&config)?,
-                memory,
-                checkpoints,
-            };
-            actor_cmd(kind, &args, clock, period_us, stats)?;
-        }
-        Command::Free {
-            config,
-            seconds,
-            period_ms,
-            speed,
-            transport,
-            out,
-        } => free_cmd(&config, seconds, period_ms, speed, transport, &out)?,
-        Command::Train {
-            config,
-            from,
-            seed,
-            episodes,
-            out,
-            transport,
-            resume,
-        } => {
-            let mut cfg = StageConfig::load(&config)?;
-            cfg.training.seed = seed.unwrap_or(cfg.training.seed);
-            cfg.training.episodes = episodes.unwrap_or(cfg.training.episodes);
-            cfg.validate()
-                .map_err(|e| InputError(format!("{}: {e}", config.display())))?;
-            let o = train::run_on(&cfg, &out, from.as_deref(), transport, resume)?;
-            println!("{}", train::describe(cfg.stage, &o));
-        }
-        Command::Bench { what, batches } => bench_cmd(what, batches)?,
+        Command::Train(a) => train_cmd(a),
+        Command::Actor(a) => actor_cmd(a),
+        Command::Free(a) => free_cmd(a),
+        Command::Bench(a) => bench_cmd(a.what, a.batches),
         Command::Config {
             command: ConfigCommand::Check { config },
-        } => print!("{}", marta_experiments::config::check(&config)?),
+        } => {
+            print!("{}", marta_experiments::config::check(&config)?);
+            Ok(())
+        }
+    }
+}
+
+fn print_files(files: &[PathBuf]) {
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
+
+fn report_cmd(a: ReportArgs) -> Result<()> {
+    print_files(&report::write_all(
+        &a.run,
+        a.stage,
+        a.step,
+        &a.scenarios,
+        a.validation_episodes,
+    )?);
+    if let Some(page) = a.results {
+        marta_experiments::results::write_page(&a.run, &page, &a.made_by)?;
+        println!("  {}", page.display());
     }
     Ok(())
 }
 
-fn validate_cmd(
-    source: &std::path::Path,
-    scenarios: &std::path::Path,
-    experiment: &str,
-    episodes: Option<u32>,
-) -> Result<()> {
-    let verdicts = validate::run(source, scenarios, experiment, episodes)?;
+fn validate_cmd(a: ValidateArgs) -> Result<()> {
+    let verdicts = validate::run(&a.source, &a.scenarios, &a.experiment, a.episodes)?;
     print!("{}", validate::table(&verdicts));
-    let target = if source.is_dir() {
-        source.join("validation.md")
+    let target = if a.source.is_dir() {
+        a.source.join("validation.md")
     } else {
-        source.with_extension("validation.md")
+        a.source.with_extension("validation.md")
     };
     validate::write_table(&target, &verdicts)?;
     println!("written to {}", target.display());
     Ok(())
 }
 
-fn curriculum_cmd(
-    config: &std::path::Path,
-    episodes: Option<u32>,
-    out: Option<PathBuf>,
-    seed: Option<u64>,
-    seeds: u32,
-    resume: bool,
-) -> Result<()> {
-    let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(config)?;
+fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
+    let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(&a.config)?;
     for s in &mut stages {
-        s.training.episodes = episodes.unwrap_or(s.training.episodes);
-        s.training.seed = seed.unwrap_or(s.training.seed);
+        s.training.episodes = a.episodes.unwrap_or(s.training.episodes);
+        s.training.seed = a.seed.unwrap_or(s.training.seed);
     }
-    if let Some(o) = out {
+    if let Some(o) = a.out {
         cfg.out = o;
     }
-    if !(1..=64).contains(&seeds) {
-        return Err(InputError(format!("--seeds {seeds}: use 1 to 64")).into());
+    if !(1..=64).contains(&a.seeds) {
+        return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
     }
-    if seeds > 1 {
+    if a.seeds > 1 {
         let first = stages[0].training.seed;
-        let text = curriculum::run_seeds(config, &cfg.out, first, seeds, episodes, resume)?;
+        let text =
+            curriculum::run_seeds(&a.config, &cfg.out, first, a.seeds, a.episodes, a.resume)?;
         print!("{text}");
     } else {
-        let (results, seconds) = curriculum::run(&cfg, &stages, resume)?;
+        let (results, seconds) = curriculum::run(&cfg, &stages, a.resume)?;
         print!("{}", curriculum::summary(&results, seconds));
     }
     println!("run folder: {}", cfg.out.display());
     Ok(())
 }
 
-fn actor_cmd(
-    actor: Actor,
-    args: &ActorArgs,
-    clock: ClockArg,
-    period_us: u64,
-    stats: Option<PathBuf>,
-) -> Result<()> {
-    match clock {
+fn train_cmd(a: TrainArgs) -> Result<()> {
+    let mut cfg = StageConfig::load(&a.config)?;
+    cfg.training.seed = a.seed.unwrap_or(cfg.training.seed);
+    cfg.training.episodes = a.episodes.unwrap_or(cfg.training.episodes);
+    cfg.validate()
+        .map_err(|e| InputError(format!("{}: {e}", a.config.display())))?;
+    let o = train::run_on(&cfg, &a.out, a.from.as_deref(), a.transport, a.resume)?;
+    println!("{}", train::describe(cfg.stage, &o));
+    Ok(())
+}
+
+fn actor_cmd(a: ActorCmd) -> Result<()> {
+    actors::check_run_id(&a.run)?;
+    let args = ActorArgs {
+        run: a.run,
+        config: StageConfig::load(&a.config)?,
+        memory: a.memory,
+        checkpoints: a.checkpoints,
+    };
+    match a.clock {
         ClockArg::Lockstep => {
-            actors::run(actor, args, Clock::Lockstep, None)?;
+            actors::run(a.kind, &args, Clock::Lockstep, None)?;
         }
         ClockArg::Free => {
-            let file =
-                stats.ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
-            let period = Duration::from_micros(period_us.max(1));
-            let s = actors::run(actor, args, Clock::Free(period), None)?;
+            let file = a
+                .stats
+                .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
+            let period = Duration::from_micros(a.period_us.max(1));
+            let s = actors::run(a.kind, &args, Clock::Free(period), None)?;
             free::write_stats(&file, &s)?;
         }
     }
     Ok(())
 }
 
-fn free_cmd(
-    config: &std::path::Path,
-    seconds: f64,
-    period_ms: f64,
-    speed: f64,
-    transport: Transport,
-    out: &std::path::Path,
-) -> Result<()> {
-    let cfg = StageConfig::load(config)?;
-    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite())
-    {
-        return Err(InputError("--seconds, --period-ms and --speed must be positive".into()).into());
+fn free_cmd(a: FreeArgs) -> Result<()> {
+    let cfg = StageConfig::load(&a.config)?;
+    let (seconds, period_ms, speed) = (a.seconds, a.period_ms, a.speed);
+    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite()) {
+        return Err(
+            InputError("--seconds, --period-ms and --speed must be positive".into()).into(),
+        );
     }
     let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
-    let threads = match transport {
+    let threads = match a.transport {
         Transport::Threads => true,
         Transport::Processes => false,
         Transport::Inproc => {
@@ -442,7 +421,7 @@ fn free_cmd(
             );
         }
     };
-    let stats = free::run(&cfg, out, seconds, period, threads)?;
+    let stats = free::run(&cfg, &a.out, seconds, period, threads)?;
     println!(
         "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
         period.as_secs_f64() * 1000.0
@@ -468,6 +447,7 @@ fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    marta_sim::prepare_headless_process();
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

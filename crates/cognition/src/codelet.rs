@@ -2,7 +2,9 @@
 //! [`AttentionControl`] and [`StepLog`] out. A salience message that begins an
 //! episode begins cognition's episode, seeded from the run's seed and its number.
 
-use crate::{Choice, Cognition, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed};
+use crate::{
+    Choice, Cognition, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed,
+};
 use marta_runtime::messages::{
     AttentionControl, Body, Command, CommandKind, Message, Salience, StepLog, body_flags,
     salience_flags,

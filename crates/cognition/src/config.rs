@@ -1,4 +1,4 @@
-//! The cognition parameters (the `[cognition]` section), with SPEC §4 defaults.
+//! The cognition parameters (the `[cognition]` section), with the defaults of docs/cognition.md.
 
 use serde::{Deserialize, Serialize};
 

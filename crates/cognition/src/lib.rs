@@ -1,4 +1,4 @@
-//! Marta's cognitive system, as SPEC §4 specifies it: working memory (the state from
+//! Marta's cognitive system, as docs/design.md describes it: working memory (the state from
 //! the salience map), procedural memory (Q-rows), the ε-greedy decision maker, the
 //! curiosity drive, volition, Q-learning and the reward function.
 //!
@@ -14,8 +14,8 @@ pub mod reward;
 pub mod state;
 
 pub use config::{CognitionConfig, ConfigError};
-pub use memory::{MemoryError, ProceduralMemory};
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
+pub use memory::{MemoryError, ProceduralMemory};
 pub use reward::RewardTerms;
 
 use rand::SeedableRng;
@@ -280,93 +280,20 @@ impl Cognition {
                 .recall_or_create(s, self.cfg.init_max, &mut self.rng),
             Mode::Test => self.memory.row(s).is_none(),
         };
-        let mut row = [0.0f32; MAX_ACTIONS];
-        if let Some(r) = self.memory.row(s) {
-            row[..self.actions].copy_from_slice(r);
-        }
+        let mut row = self.recall(s);
         if obs.winner.is_none() {
             self.no_salience_run += 1;
         } else {
             self.no_salience_run = 0;
         }
-        let end = if obs.fell {
-            Some(EpisodeEnd::Fell)
-        } else if obs.limit_exceeded && self.previous.is_some() {
-            Some(EpisodeEnd::JointLimit)
-        } else if self.no_salience_run >= self.cfg.no_salience_limit {
-            Some(EpisodeEnd::NoSalience)
-        } else if self.t >= self.cfg.max_steps {
-            Some(EpisodeEnd::MaxSteps)
-        } else {
-            None
-        };
-
-        let mut terms = RewardTerms::default();
-        if let Some(p) = self.previous {
-            let winner = obs.winner.map(|w| w.cell);
-            let action = ActionId::from_index(p.action_index);
-            terms.new_row = if new_row { 1.0 } else { 0.0 };
-            if action.is_some_and(|a| {
-                reward::actuator_on_winner(a, p.winner, winner, p.yaw, p.pitch, self.fovea)
-            }) {
-                terms.actuator = 1.0;
-            }
-            if self.cfg.volition
-                && self.emphasis.is_some()
-                && obs
-                    .top_down_at_winner
-                    .is_some_and(|v| v >= self.cfg.top_down_threshold)
-            {
-                terms.top_down = 1.0;
-            }
-            if end.is_some_and(EpisodeEnd::is_failure) {
-                terms.penalty = self.cfg.penalty;
-            }
-            if self.mode == Mode::Train {
-                let next =
-                    (!end.is_some_and(EpisodeEnd::is_failure)).then_some(&row[..self.actions]);
-                let (alpha, gamma) = (self.cfg.alpha, self.cfg.gamma);
-                if let Some(q) = self.memory.row_mut(p.state) {
-                    learning::q_update(&mut q[p.action_index], terms.total(), next, alpha, gamma);
-                }
-                // The update may have changed this state's own row (s = s').
-                if let Some(r) = self.memory.row(s) {
-                    row[..self.actions].copy_from_slice(r);
-                }
-            }
-        }
-
-        let tried = match self.tried[s as usize] {
-            (g, mask) if g == self.generation => mask,
-            _ => 0,
-        };
-        let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
-        let curiosity = if self.cfg.curiosity {
-            decision::curiosity(untried, self.actions)
-        } else {
-            0.0
-        };
-
+        let end = self.end(obs);
+        let terms = self.credit(obs, new_row, end, s, &mut row);
+        let (tried, curiosity) = self.curiosity(s);
         let (choice, command) = if end.is_some() {
             self.ended = true;
             (None, None)
         } else {
-            let (index, choice) = decision::decide(
-                &row[..self.actions],
-                self.epsilon,
-                tried,
-                self.cfg.curiosity,
-                &mut self.rng,
-            );
-            self.tried[s as usize] = (self.generation, tried | (1 << index));
-            let command = self.apply(index, obs.winner);
-            self.previous = Some(Previous {
-                state: s,
-                action_index: index,
-                winner: obs.winner.map(|w| w.cell),
-                yaw: command.yaw_delta,
-                pitch: command.pitch_delta,
-            });
+            let (choice, command) = self.choose(obs, s, &row, tried);
             (Some(choice), Some(command))
         };
         self.report = StepReport {
@@ -383,6 +310,118 @@ impl Cognition {
         };
         self.t += 1;
         &self.report
+    }
+
+    /// The state's Q-row, padded to the largest action count (zeros when unseen).
+    fn recall(&self, s: u16) -> [f32; MAX_ACTIONS] {
+        let mut row = [0.0f32; MAX_ACTIONS];
+        if let Some(r) = self.memory.row(s) {
+            row[..self.actions].copy_from_slice(r);
+        }
+        row
+    }
+
+    /// Whether, and why, the episode ends at this step.
+    fn end(&self, obs: &Observation<'_>) -> Option<EpisodeEnd> {
+        if obs.fell {
+            Some(EpisodeEnd::Fell)
+        } else if obs.limit_exceeded && self.previous.is_some() {
+            Some(EpisodeEnd::JointLimit)
+        } else if self.no_salience_run >= self.cfg.no_salience_limit {
+            Some(EpisodeEnd::NoSalience)
+        } else if self.t >= self.cfg.max_steps {
+            Some(EpisodeEnd::MaxSteps)
+        } else {
+            None
+        }
+    }
+
+    /// The reward of the previous action, and (training) its Q update; `row` is
+    /// re-read when the update changed this very state.
+    fn credit(
+        &mut self,
+        obs: &Observation<'_>,
+        new_row: bool,
+        end: Option<EpisodeEnd>,
+        s: u16,
+        row: &mut [f32; MAX_ACTIONS],
+    ) -> RewardTerms {
+        let mut terms = RewardTerms::default();
+        let Some(p) = self.previous else {
+            return terms;
+        };
+        let winner = obs.winner.map(|w| w.cell);
+        let action = ActionId::from_index(p.action_index);
+        terms.new_row = if new_row { 1.0 } else { 0.0 };
+        if action.is_some_and(|a| {
+            reward::actuator_on_winner(a, p.winner, winner, p.yaw, p.pitch, self.fovea)
+        }) {
+            terms.actuator = 1.0;
+        }
+        if self.cfg.volition
+            && self.emphasis.is_some()
+            && obs
+                .top_down_at_winner
+                .is_some_and(|v| v >= self.cfg.top_down_threshold)
+        {
+            terms.top_down = 1.0;
+        }
+        let failure = end.is_some_and(EpisodeEnd::is_failure);
+        if failure {
+            terms.penalty = self.cfg.penalty;
+        }
+        if self.mode == Mode::Train {
+            let next = (!failure).then_some(&row[..self.actions]);
+            let (alpha, gamma) = (self.cfg.alpha, self.cfg.gamma);
+            if let Some(q) = self.memory.row_mut(p.state) {
+                learning::q_update(&mut q[p.action_index], terms.total(), next, alpha, gamma);
+            }
+            // The update may have changed this state's own row (s = s').
+            *row = self.recall(s);
+        }
+        terms
+    }
+
+    /// The actions tried in `s` this episode, and the curiosity drive's activation.
+    fn curiosity(&self, s: u16) -> (u32, f32) {
+        let tried = match self.tried[s as usize] {
+            (g, mask) if g == self.generation => mask,
+            _ => 0,
+        };
+        let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
+        let c = if self.cfg.curiosity {
+            decision::curiosity(untried, self.actions)
+        } else {
+            0.0
+        };
+        (tried, c)
+    }
+
+    /// Decides the next action and applies it.
+    fn choose(
+        &mut self,
+        obs: &Observation<'_>,
+        s: u16,
+        row: &[f32; MAX_ACTIONS],
+        tried: u32,
+    ) -> (Choice, Command) {
+        let (index, choice) = decision::decide(
+            &row[..self.actions],
+            self.epsilon,
+            tried,
+            self.cfg.curiosity,
+            &mut self.rng,
+        );
+        self.tried[s as usize] = (self.generation, tried | (1 << index));
+        let command = self.apply(index, obs.winner);
+        self.previous = Some(Previous {
+            state: s,
+            action_index: index,
+            winner: obs.winner.map(|w| w.cell),
+            yaw: command.yaw_delta,
+            pitch: command.pitch_delta,
+        });
+        (choice, command)
     }
 
     /// The effect of an action, and volition's new goals.

@@ -1,7 +1,7 @@
 //! The reward function and the episode's end, each term reported on its own.
 
-use marta_vocab::{ActionGroup, ActionId};
 use marta_vocab::Region;
+use marta_vocab::{ActionGroup, ActionId};
 
 /// The reward of one step, term by term.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -22,7 +22,6 @@ impl RewardTerms {
         self.new_row + self.actuator + self.top_down + self.penalty
     }
 }
-
 
 /// The motor rule: the winner is in the centre after the action, or the action moved
 /// the head toward the side where the winner was. `yaw` > 0 turns left (toward columns

@@ -1,17 +1,17 @@
-//! Hand-computed checks of SPEC §4: state encoding, Q updates, the ε schedule,
+//! Hand-computed checks of the cognitive system (docs/cognition.md): state encoding, Q updates, the ε schedule,
 //! curiosity, every reward term, the episode's end, the action sets and the memory file.
 
 #![allow(clippy::unwrap_used)]
 
-use marta_cognition::{ActionGroup, ActionId, Stage};
 use marta_cognition::Choice;
+use marta_cognition::Region;
 use marta_cognition::decision;
 use marta_cognition::learning::q_update;
 use marta_cognition::memory::{self, MemoryError, ProceduralMemory};
 use marta_cognition::reward::{actuator_on_winner, motor_on_winner};
-use marta_cognition::Region;
 use marta_cognition::state::encode;
 use marta_cognition::*;
+use marta_cognition::{ActionGroup, ActionId, Stage};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -272,7 +272,8 @@ fn forced(stage: u8, state: u16, action: u8, cfg: CognitionConfig) -> Cognition 
         epsilon_end: 0.0,
         ..cfg
     };
-    let mut c = Cognition::new(&cfg, st(stage), forcing(stage, state, action), Mode::Train).unwrap();
+    let mut c =
+        Cognition::new(&cfg, st(stage), forcing(stage, state, action), Mode::Train).unwrap();
     c.begin_episode(1, 10, 1);
     c
 }
@@ -495,11 +496,15 @@ fn save_then_load_gives_bit_identical_memory() {
     assert_eq!(back, m);
     // Into stage 3 it grows; into stage 2 it stays at 10.
     assert_eq!(
-        ProceduralMemory::load_for_stage(&p, st(3)).unwrap().actions(),
+        ProceduralMemory::load_for_stage(&p, st(3))
+            .unwrap()
+            .actions(),
         17
     );
     assert_eq!(
-        ProceduralMemory::load_for_stage(&p, st(2)).unwrap().actions(),
+        ProceduralMemory::load_for_stage(&p, st(2))
+            .unwrap()
+            .actions(),
         10
     );
 }
@@ -569,7 +574,8 @@ fn cognition_is_deterministic_for_a_seed() {
             curiosity: true,
             ..Default::default()
         };
-        let mut c = Cognition::new(&cfg, st(2), ProceduralMemory::new(st(2), 10), Mode::Train).unwrap();
+        let mut c =
+            Cognition::new(&cfg, st(2), ProceduralMemory::new(st(2), 10), Mode::Train).unwrap();
         let mut trace = Vec::new();
         for ep in 1..=3 {
             c.begin_episode(ep, 3, episode_seed(seed, st(2), ep));

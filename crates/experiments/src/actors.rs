@@ -31,7 +31,12 @@ pub struct ActorArgs {
 
 /// Runs one actor on `clock` until the launcher stops it; `stop` ends it from another
 /// thread.
-pub fn run(actor: Actor, args: &ActorArgs, clock: Clock, stop: Option<&AtomicBool>) -> Result<NodeStats> {
+pub fn run(
+    actor: Actor,
+    args: &ActorArgs,
+    clock: Clock,
+    stop: Option<&AtomicBool>,
+) -> Result<NodeStats> {
     let delivery = match clock {
         Clock::Lockstep => Delivery::Lossless,
         Clock::Free(_) => Delivery::LatestWins,

@@ -53,9 +53,9 @@ pub struct StageConfig {
     pub camera: CameraConfig,
     /// Renderer backend.
     pub render: RenderConfig,
-    /// The attentional system (SPEC §3).
+    /// The attentional system.
     pub attention: AttentionConfig,
-    /// The cognitive system (SPEC §4).
+    /// The cognitive system.
     pub cognition: CognitionConfig,
     /// Episodes and seed of a training run.
     pub training: TrainingConfig,

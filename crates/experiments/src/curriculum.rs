@@ -3,10 +3,10 @@
 //! ablation of stages 2 and 3.
 
 use crate::config::{ConfigError, StageConfig};
+use crate::metrics::mean_sd;
 use crate::train::{TrainOutcome, Transport};
 use crate::viz::write_atomic;
 use anyhow::{Context, Result};
-use crate::metrics::mean_sd;
 use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -160,6 +160,28 @@ fn train_stage(
     })
 }
 
+/// Stages 2 and 3 of one arm, in `<out>/<arm>-stage<k>`: with reuse each starts from
+/// the memory of the stage before (`memory1` for stage 2), from scratch from nothing.
+fn arm(
+    cfg: &CurriculumConfig,
+    stages: &[StageConfig; 3],
+    arm: &'static str,
+    memory1: Option<&Path>,
+    resume: bool,
+) -> Result<Vec<StageResult>> {
+    let mut from = memory1.map(Path::to_path_buf);
+    let mut done = Vec::new();
+    for stage in &stages[1..] {
+        let dir = cfg.out.join(format!("{arm}-stage{}", stage.stage));
+        let r = train_stage(stage, &dir, from.as_deref(), cfg.transport, arm, resume)?;
+        if memory1.is_some() {
+            from = Some(r.outcome.memory.clone());
+        }
+        done.push(r);
+    }
+    Ok(done)
+}
+
 /// Runs the curriculum; returns every stage of both arms and the total wall time.
 /// With `resume`, completed stages are kept and a stopped one continues from its
 /// checkpoint.
@@ -191,45 +213,8 @@ pub fn run(
         resume,
     )?;
     let memory1 = first.outcome.memory.clone();
-    let reuse = || -> Result<Vec<StageResult>> {
-        let s2 = train_stage(
-            &stages[1],
-            &out.join("reuse-stage2"),
-            Some(&memory1),
-            cfg.transport,
-            "reuse",
-            resume,
-        )?;
-        let m2 = s2.outcome.memory.clone();
-        let s3 = train_stage(
-            &stages[2],
-            &out.join("reuse-stage3"),
-            Some(&m2),
-            cfg.transport,
-            "reuse",
-            resume,
-        )?;
-        Ok(vec![s2, s3])
-    };
-    let scratch = || -> Result<Vec<StageResult>> {
-        let s2 = train_stage(
-            &stages[1],
-            &out.join("scratch-stage2"),
-            None,
-            cfg.transport,
-            "scratch",
-            resume,
-        )?;
-        let s3 = train_stage(
-            &stages[2],
-            &out.join("scratch-stage3"),
-            None,
-            cfg.transport,
-            "scratch",
-            resume,
-        )?;
-        Ok(vec![s2, s3])
-    };
+    let reuse = || arm(cfg, stages, "reuse", Some(&memory1), resume);
+    let scratch = || arm(cfg, stages, "scratch", None, resume);
     let mut results = vec![first];
     if cfg.scratch {
         // The arms are independent after stage 1; there are two cores.
@@ -348,4 +333,3 @@ pub fn run_seeds(
     write_atomic(&out.join("summary.md"), text.as_bytes())?;
     Ok(text)
 }
-

@@ -56,7 +56,13 @@ pub fn run(
     } else {
         Transport::Processes
     };
-    let mut actors = start(transport, &args, &config_file, Clock::Free(period), Some(out))?;
+    let mut actors = start(
+        transport,
+        &args,
+        &config_file,
+        Clock::Free(period),
+        Some(out),
+    )?;
     if let Err(e) = actors.wait_until_up(&launcher, &hellos, &Actor::CODELETS, STARTUP) {
         actors.stop();
         return Err(e.into());

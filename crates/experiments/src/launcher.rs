@@ -11,12 +11,12 @@ use crate::run::{RunDir, checkpoint_path, memory_path};
 use crate::train::{TrainOutcome, Transport, rate, world_seed};
 use anyhow::{Context, Result, bail};
 use marta_cognition::memory::ProceduralMemory;
+use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{Delivery, Endpoint, Inbox, IpcError, Outbox, clean_dead_nodes};
 use marta_runtime::messages::{Command, Hello, Message, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
-use marta_runtime::EpisodeSummary;
 use std::path::Path;
 use std::process::Stdio;
 use std::sync::Arc;
@@ -50,7 +50,12 @@ pub fn actor_command(
         }
     }
     if let Clock::Free(period) = clock {
-        c.args(["--clock", "free", "--period-us", &period.as_micros().to_string()]);
+        c.args([
+            "--clock",
+            "free",
+            "--period-us",
+            &period.as_micros().to_string(),
+        ]);
         if let Some(dir) = stats {
             c.arg("--stats").arg(crate::free::stats_file(dir, actor));
         }
@@ -70,14 +75,18 @@ pub fn start(
         Transport::Processes => {
             let exe = std::env::current_exe().context("cannot find the marta executable")?;
             let command = |a: Actor| actor_command(&exe, a, args, config_file, clock, stats);
-            Ok(Actors::spawn(&Spawn::Processes(&command), &Actor::CODELETS)?)
+            Ok(Actors::spawn(
+                &Spawn::Processes(&command),
+                &Actor::CODELETS,
+            )?)
         }
         Transport::Threads => {
             let (a, dir) = (args.clone(), stats.map(Path::to_path_buf));
             let body: ThreadBody = Arc::new(move |actor, stop| {
                 let r = actors::run(actor, &a, clock, Some(stop)).map_err(|e| format!("{e:#}"))?;
                 if let Some(d) = &dir {
-                    crate::free::write_stats(&crate::free::stats_file(d, actor), &r).map_err(|e| format!("{e:#}"))?;
+                    crate::free::write_stats(&crate::free::stats_file(d, actor), &r)
+                        .map_err(|e| format!("{e:#}"))?;
                 }
                 Ok(())
             });
@@ -161,6 +170,28 @@ fn episode(
     }
 }
 
+/// Starts the lockstep actors and waits until they are all up.
+fn start_lockstep(
+    transport: Transport,
+    args: &ActorArgs,
+    out: &Path,
+    ports: &Ports,
+) -> Result<Actors> {
+    let mut actors = start(
+        transport,
+        args,
+        &out.join("config.toml"),
+        Clock::Lockstep,
+        None,
+    )?;
+    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, &Actor::CODELETS, STARTUP) {
+        actors.stop();
+        return Err(e.into());
+    }
+    while ports.logs.try_receive()?.is_some() {}
+    Ok(actors)
+}
+
 /// Like [`run`]; with `resume`, continues a stopped run from its checkpoint.
 pub fn run_resumable(
     cfg: &StageConfig,
@@ -187,18 +218,16 @@ pub fn run_resumable(
             memory: dir.last_checkpoint(),
             checkpoints: Some(out.to_path_buf()),
         };
-        let mut actors = start(transport, &args, &out.join("config.toml"), Clock::Lockstep, None)?;
-        if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, &Actor::CODELETS, STARTUP) {
-            actors.stop();
-            return Err(e.into());
-        }
-        while ports.logs.try_receive()?.is_some() {}
+        let mut actors = start_lockstep(transport, &args, out, &ports)?;
         for k in dir.done.len() as u32 + 1..=episodes {
             let t = Instant::now();
             let s = match episode(cfg, &ports, &mut actors, k, &mut hook) {
                 Ok(Episode::Done(s)) => s,
                 Ok(Episode::ActorDied) => {
-                    tracing::warn!(episode = k, "an actor died; restarting from the last checkpoint");
+                    tracing::warn!(
+                        episode = k,
+                        "an actor died; restarting from the last checkpoint"
+                    );
                     actors.stop();
                     clean_dead_nodes();
                     restarts += 1;

@@ -14,6 +14,7 @@ pub mod metrics;
 pub mod progress;
 pub mod render;
 pub mod report;
+pub mod results;
 pub mod run;
 pub mod train;
 pub mod validate;

@@ -58,7 +58,10 @@ impl MetricsRow {
     /// The row of a finished episode.
     pub fn new(stage: Stage, s: &EpisodeSummary, rows_total: usize) -> Result<Self, InputError> {
         let end = s.end.ok_or_else(|| {
-            InputError(format!("episode {} has not ended; it has no row", s.episode))
+            InputError(format!(
+                "episode {} has not ended; it has no row",
+                s.episode
+            ))
         })?;
         Ok(Self {
             stage,
@@ -132,8 +135,11 @@ impl<W: Write> MetricsWriter<W> {
 /// Reads every row of a `metrics.csv`; a wrong header or a malformed line is an
 /// error naming the file and the line.
 pub fn read(path: &Path) -> Result<Vec<MetricsRow>, InputError> {
-    let file = std::fs::File::open(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    let mut r = csv::ReaderBuilder::new().has_headers(true).from_reader(file);
+    let file =
+        std::fs::File::open(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(file);
     let header = r
         .headers()
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
@@ -147,7 +153,11 @@ pub fn read(path: &Path) -> Result<Vec<MetricsRow>, InputError> {
         .enumerate()
         .map(|(i, row)| {
             row.map_err(|e| {
-                InputError(format!("{}: line {} is malformed: {e}", path.display(), i + 2))
+                InputError(format!(
+                    "{}: line {} is malformed: {e}",
+                    path.display(),
+                    i + 2
+                ))
             })
         })
         .collect()
@@ -185,7 +195,10 @@ mod tests {
         w.write_header().unwrap();
         w.write(&row).unwrap();
         let text = String::from_utf8(w.get_ref().clone()).unwrap();
-        assert_eq!(text, format!("{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99\n"));
+        assert_eq!(
+            text,
+            format!("{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99\n")
+        );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("metrics.csv");
@@ -197,7 +210,12 @@ mod tests {
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2 is malformed"), "{e}");
         std::fs::write(&p, "a,b\n").unwrap();
-        assert!(read(&p).unwrap_err().to_string().contains("not a marta metrics file"));
+        assert!(
+            read(&p)
+                .unwrap_err()
+                .to_string()
+                .contains("not a marta metrics file")
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -6,8 +6,8 @@ use crate::InputError;
 use crate::config::StageConfig;
 use crate::viz;
 use anyhow::{Context, Result};
-use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::Mode;
+use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::messages::{Frame, Message, Salience, salience_flags};
 use marta_sim::math::{Pose, Rot3, Vec3};
 use marta_sim::world::pioneer_half_extents;
@@ -216,6 +216,39 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// The camera view, the salience over it and the salience map, winner outlined.
+fn camera_tiles(frame: &Frame, salience: &Salience, side: u32) -> [Vec<u8>; 3] {
+    let n = frame.pixels();
+    let camera = viz::resize(&frame.rgb[..3 * n], frame.width, frame.height, side);
+    let mut overlay = viz::salience_overlay(&camera, side, &salience.salience);
+    let mut map = viz::resize(
+        &viz::map_rgb(
+            &salience.salience,
+            salience.salience.iter().copied().fold(1e-6, f32::max),
+        ),
+        16,
+        16,
+        side,
+    );
+    if salience.flags & salience_flags::WINNER != 0 {
+        viz::outline_cell(
+            &mut overlay,
+            side,
+            salience.winner_cell as usize,
+            [0, 255, 255],
+            3,
+        );
+        viz::outline_cell(
+            &mut map,
+            side,
+            salience.winner_cell as usize,
+            [255, 255, 255],
+            3,
+        );
+    }
+    [camera, overlay, map]
+}
+
 /// Writes `plots/panel.png`: stage `stage`'s memory, frozen, run for `step` steps of
 /// one episode; then the camera view, the salience map with the winner, and a
 /// top-down view of the positions.
@@ -245,34 +278,7 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
         },
     )?;
     let side = 320u32;
-    let n = frame.pixels();
-    let camera = viz::resize(&frame.rgb[..3 * n], frame.width, frame.height, side);
-    let mut overlay = viz::salience_overlay(&camera, side, &salience.salience);
-    let mut map = viz::resize(
-        &viz::map_rgb(
-            &salience.salience,
-            salience.salience.iter().copied().fold(1e-6, f32::max),
-        ),
-        16,
-        16,
-        side,
-    );
-    if salience.flags & salience_flags::WINNER != 0 {
-        viz::outline_cell(
-            &mut overlay,
-            side,
-            salience.winner_cell as usize,
-            [0, 255, 255],
-            3,
-        );
-        viz::outline_cell(
-            &mut map,
-            side,
-            salience.winner_cell as usize,
-            [255, 255, 255],
-            3,
-        );
-    }
+    let [camera, overlay, map] = camera_tiles(&frame, &salience, side);
     let tmp = std::env::temp_dir().join(format!("marta-overview-{}.png", std::process::id()));
     let c = frame.camera;
     let pioneer = Pose::from_parts(

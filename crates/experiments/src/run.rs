@@ -66,10 +66,14 @@ impl RunDir {
         }
         std::fs::create_dir_all(out)
             .with_context(|| format!("cannot create the run folder {}", out.display()))?;
-        write_atomic(&out.join("config.toml"), toml::to_string_pretty(cfg)?.as_bytes())?;
+        write_atomic(
+            &out.join("config.toml"),
+            toml::to_string_pretty(cfg)?.as_bytes(),
+        )?;
         remove_checkpoints(out);
         let path = out.join("metrics.csv");
-        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let file =
+            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
         let mut metrics = MetricsWriter::new(file);
         metrics.write_header()?;
         Ok(Self {

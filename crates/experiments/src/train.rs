@@ -62,8 +62,9 @@ pub fn world_seed(cfg: &StageConfig, episode: u32) -> u64 {
 /// The memory a run starts from: a file, or an empty memory of the stage.
 pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<ProceduralMemory> {
     Ok(match from {
-        Some(p) => ProceduralMemory::load_for_stage(p, cfg.stage)
-            .map_err(|e| InputError(e.to_string()))?,
+        Some(p) => {
+            ProceduralMemory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?
+        }
         None => ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
     })
 }
@@ -72,7 +73,11 @@ pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<Procedural
 pub type InprocAgent = Lockstep<SimCodelet, AttentionCodelet, CognitionCodelet>;
 
 /// Builds the codelets of `cfg` with `memory`, in `mode`.
-pub fn inproc_agent(cfg: &StageConfig, memory: ProceduralMemory, mode: Mode) -> Result<InprocAgent> {
+pub fn inproc_agent(
+    cfg: &StageConfig,
+    memory: ProceduralMemory,
+    mode: Mode,
+) -> Result<InprocAgent> {
     let sim = SimCodelet::new(&cfg.sim())?;
     let attention = AttentionCodelet::new(&cfg.attention)?;
     let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, mode)?;

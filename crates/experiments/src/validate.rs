@@ -17,11 +17,11 @@ use crate::InputError;
 use crate::config::{ConfigError, StageConfig};
 use crate::viz::write_atomic;
 use anyhow::{Context, Result};
-use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::Mode;
-use marta_vocab::Stage;
+use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::messages::salience_flags;
 use marta_sim::object_id;
+use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

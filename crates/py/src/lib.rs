@@ -1,7 +1,7 @@
 //! Python bindings (`import marta`): render Marta's camera view and run the attention
 //! pipeline on numpy arrays.
 
-use marta_attention::{Attention, AttentionConfig, AttentionControl, FrameView, Region, Emphasis};
+use marta_attention::{Attention, AttentionConfig, AttentionControl, Emphasis, FrameView, Region};
 use marta_experiments::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
@@ -78,7 +78,7 @@ fn parse_region(s: &str) -> PyResult<Region> {
     }
 }
 
-/// One attention step (SPEC §3, default parameters, no earlier winners) on an
+/// One attention step (docs/design.md, default parameters, no earlier winners) on an
 /// (H, W, 3) uint8 image and an (H, W) float32 depth map, H and W multiples of 16.
 /// Returns a dict with `bottom_up` (4, 16, 16: F_R, F_G, F_B, F_D), `top_down`,
 /// `combined`, `attentional`, `salience` (16, 16 each), `winner` (cell index or
@@ -119,7 +119,8 @@ fn attention<'py>(
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let out = a
         .step(
-            FrameView { head: None, 
+            FrameView {
+                head: None,
                 width: w,
                 height: h,
                 rgb: rgb_s,
@@ -152,6 +153,8 @@ fn version() -> &'static str {
 /// The `marta` Python module.
 #[pymodule]
 fn marta(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // At import, before the module can start a renderer in any thread.
+    marta_sim::prepare_headless_process();
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;

@@ -86,12 +86,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         name: "cognition",
         trigger: Topic::Salience,
         inputs: &[Topic::Salience, Topic::Body],
-        outputs: &[
-            Topic::Command,
-            Topic::Control,
-            Topic::StepLog,
-            Topic::Hello,
-        ],
+        outputs: &[Topic::Command, Topic::Control, Topic::StepLog, Topic::Hello],
     },
     ActorSpec {
         actor: Actor::Recorder,
@@ -111,7 +106,12 @@ pub const GRAPH: [ActorSpec; 5] = [
 
 impl Actor {
     /// The actors that are codelets, in `Hello::actor` order (the launcher is not).
-    pub const CODELETS: [Actor; 4] = [Actor::Sim, Actor::Attention, Actor::Cognition, Actor::Recorder];
+    pub const CODELETS: [Actor; 4] = [
+        Actor::Sim,
+        Actor::Attention,
+        Actor::Cognition,
+        Actor::Recorder,
+    ];
 
     /// Its entry in [`GRAPH`].
     pub fn spec(self) -> &'static ActorSpec {

@@ -250,12 +250,37 @@ impl Endpoint {
         self.node.wait(Duration::ZERO).is_err()
     }
 
+    /// The data and event services of `T`, after checking the port against the graph.
+    #[allow(clippy::type_complexity)]
+    fn ports<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &self,
+        write: bool,
+    ) -> Result<
+        (
+            (
+                String,
+                iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+                    ipc::Service,
+                    T,
+                    (),
+                >,
+            ),
+            (
+                String,
+                iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+            ),
+        ),
+        IpcError,
+    > {
+        self.declared::<T>(write)?;
+        Ok((self.service::<T>()?, self.event::<T>()?))
+    }
+
     /// A publisher of `T`.
     pub fn outbox<T: Message + ZeroCopySend + std::fmt::Debug>(
         &self,
     ) -> Result<Outbox<T>, IpcError> {
-        self.declared::<T>(true)?;
-        let (service, f) = self.service::<T>()?;
+        let ((service, f), (event, ef)) = self.ports::<T>(true)?;
         let strategy = match self.delivery {
             Delivery::Lossless => {
                 iceoryx2::port::backpressure_strategy::BackpressureStrategy::RetryUntilDelivered
@@ -269,7 +294,6 @@ impl Endpoint {
             .backpressure_strategy(strategy)
             .create()
             .map_err(port_error("publisher", &service))?;
-        let (event, ef) = self.event::<T>()?;
         let notifier = ef
             .notifier_builder()
             .create()
@@ -283,14 +307,12 @@ impl Endpoint {
 
     /// A subscriber of `T`.
     pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(&self) -> Result<Inbox<T>, IpcError> {
-        self.declared::<T>(false)?;
-        let (service, f) = self.service::<T>()?;
+        let ((service, f), (event, ef)) = self.ports::<T>(false)?;
         let subscriber = f
             .subscriber_builder()
             .buffer_size(BUFFER)
             .create()
             .map_err(port_error("subscriber", &service))?;
-        let (event, ef) = self.event::<T>()?;
         let listener = ef
             .listener_builder()
             .create()

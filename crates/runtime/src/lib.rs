@@ -12,8 +12,7 @@ pub use codelet::{Codelet, CodeletError};
 pub use graph::{Actor, GRAPH, Topic};
 pub use lockstep::{EpisodeSummary, Lockstep};
 pub use messages::{
-    AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience,
-    StepLog,
+    AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience, StepLog,
 };
 
 #[cfg(feature = "ipc")]

@@ -197,7 +197,11 @@ impl<'a> Node<'a> {
 }
 
 /// Ends a node's loop: an interruption (Ctrl-C, SIGTERM, the stop flag) is a clean end.
-fn finish(r: Result<(), NodeError>, node: Node<'_>, started: Instant) -> Result<NodeStats, NodeError> {
+fn finish(
+    r: Result<(), NodeError>,
+    node: Node<'_>,
+    started: Instant,
+) -> Result<NodeStats, NodeError> {
     let mut stats = node.stats;
     stats.seconds = started.elapsed().as_secs_f64();
     match r {

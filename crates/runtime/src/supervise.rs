@@ -61,7 +61,10 @@ pub enum Actors {
     /// OS processes.
     Processes(Vec<Child>),
     /// Threads, and the flag that stops them.
-    Threads(Vec<std::thread::JoinHandle<Result<(), String>>>, Arc<AtomicBool>),
+    Threads(
+        Vec<std::thread::JoinHandle<Result<(), String>>>,
+        Arc<AtomicBool>,
+    ),
 }
 
 /// How long processes get between SIGTERM and SIGKILL.

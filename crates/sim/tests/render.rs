@@ -45,21 +45,29 @@ fn renderer(cfg: &SimConfig, b: Backend) -> Renderer {
     Renderer::new(&cfg.camera, &RenderConfig { backend: b }).expect("renderer")
 }
 
+/// A world whose head was driven toward (yaw, pitch) for 5 steps, and its scene.
+fn looking(
+    cfg: &marta_sim::SimConfig,
+    seed: u64,
+    yaw: f32,
+    pitch: f32,
+) -> (World, Vec<marta_sim::SceneBox>) {
+    let mut world = World::new(cfg, seed);
+    for _ in 0..5 {
+        world.step(JointTargets { yaw, pitch });
+    }
+    let mut scene = Vec::new();
+    world.scene(&mut scene);
+    (world, scene)
+}
+
 #[test]
 fn floor_depth_matches_the_analytic_ray_plane_distance() {
     for b in backends() {
         for res in [64, 256] {
             let cfg = config(res);
-            let mut world = World::new(&cfg, 2);
             // Look down at the floor in front.
-            for _ in 0..5 {
-                world.step(JointTargets {
-                    yaw: 0.3,
-                    pitch: 0.6,
-                });
-            }
-            let mut scene = Vec::new();
-            world.scene(&mut scene);
+            let (world, scene) = looking(&cfg, 2, 0.3, 0.6);
             let cam = world.info().camera;
             let mut r = renderer(&cfg, b);
             let intr = *r.intrinsics();
@@ -183,15 +191,7 @@ fn the_same_seed_renders_identical_bytes_twice() {
 #[test]
 fn marta_sees_her_own_body_when_looking_down() {
     let cfg = config(64);
-    let mut world = World::new(&cfg, 1);
-    for _ in 0..5 {
-        world.step(JointTargets {
-            yaw: 0.0,
-            pitch: 0.6,
-        });
-    }
-    let mut scene = Vec::new();
-    world.scene(&mut scene);
+    let (world, scene) = looking(&cfg, 1, 0.0, 0.6);
     let mut r = renderer(&cfg, Backend::Gl);
     let f = r.render(&scene, &world.info().camera).unwrap();
     let body = f

@@ -161,26 +161,16 @@ fn physics_is_bit_identical_across_runs_with_the_same_seed() {
 #[test]
 fn reset_with_a_seed_replays_the_episode() {
     let mut w = World::new(&config(), 8);
-    let first: Vec<_> = (0..50)
-        .map(|_| {
-            w.step(JointTargets {
-                yaw: 0.2,
-                pitch: 0.1,
-            })
-            .pioneer
-        })
-        .collect();
+    let path = |w: &mut World| -> Vec<_> {
+        let t = JointTargets {
+            yaw: 0.2,
+            pitch: 0.1,
+        };
+        (0..50).map(|_| w.step(t).pioneer).collect()
+    };
+    let first = path(&mut w);
     w.reset(8);
-    let again: Vec<_> = (0..50)
-        .map(|_| {
-            w.step(JointTargets {
-                yaw: 0.2,
-                pitch: 0.1,
-            })
-            .pioneer
-        })
-        .collect();
-    assert_eq!(first, again);
+    assert_eq!(first, path(&mut w));
 }
 
 #[test]

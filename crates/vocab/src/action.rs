@@ -127,6 +127,9 @@ mod tests {
         assert_eq!(group(14), Some(ActionGroup::Attentional));
         assert_eq!(group(17), Some(ActionGroup::TopDown));
         assert!(ActionId::try_from(0u32).is_err());
-        assert_eq!(ActionId::new(17).map(ActionId::name), Some("emphasise-region"));
+        assert_eq!(
+            ActionId::new(17).map(ActionId::name),
+            Some("emphasise-region")
+        );
     }
 }

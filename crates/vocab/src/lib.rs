@@ -108,7 +108,11 @@ pub enum Emphasis {
     /// The goal region.
     Region = 3,
 }
-codes!(Emphasis { Color, Distance, Region });
+codes!(Emphasis {
+    Color,
+    Distance,
+    Region
+});
 
 impl Emphasis {
     /// The message code of an optional emphasis: 0 for none.
@@ -135,7 +139,12 @@ pub enum EpisodeEnd {
     /// The step limit was reached; not a failure.
     MaxSteps = 4,
 }
-codes!(EpisodeEnd { Fell, JointLimit, NoSalience, MaxSteps });
+codes!(EpisodeEnd {
+    Fell,
+    JointLimit,
+    NoSalience,
+    MaxSteps
+});
 
 impl EpisodeEnd {
     /// All four, in code order.
@@ -194,7 +203,11 @@ pub enum Choice {
     /// A random untried action, picked by curiosity while exploiting.
     Curious = 2,
 }
-codes!(Choice { Explore, Exploit, Curious });
+codes!(Choice {
+    Explore,
+    Exploit,
+    Curious
+});
 
 impl Choice {
     /// The code of "no choice" (the episode ended).
@@ -227,7 +240,10 @@ mod tests {
         }
         assert_eq!(Emphasis::from_code(0), Ok(None));
         for e in EpisodeEnd::ALL {
-            assert_eq!(EpisodeEnd::from_code(EpisodeEnd::code(Some(e))), Ok(Some(e)));
+            assert_eq!(
+                EpisodeEnd::from_code(EpisodeEnd::code(Some(e))),
+                Ok(Some(e))
+            );
             assert_eq!(EpisodeEnd::from_name(e.name()), Some(e));
         }
         for c in [Choice::Explore, Choice::Exploit, Choice::Curious] {

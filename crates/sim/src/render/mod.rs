@@ -229,170 +229,51 @@ fn pick_adapter(backend: Backend) -> Result<wgpu::Adapter, RenderError> {
 impl Renderer {
     /// Creates the device, the pipeline and every buffer for `camera`'s resolution.
     pub fn new(camera: &CameraConfig, render: &RenderConfig) -> Result<Self, RenderError> {
-        let backend = resolve_backend(render)?;
-        let adapter = pick_adapter(backend)?;
-        let info = adapter.get_info();
-        tracing::info!(
-            backend = ?info.backend,
-            adapter = %info.name,
-            driver = %info.driver,
-            "renderer adapter"
-        );
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("marta"),
-            required_features: wgpu::Features::empty(),
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))
-        .map_err(|source| RenderError::Device {
-            backend: format!("{:?}", info.backend),
-            source,
-        })?;
-
+        let (device, queue, info) = open_device(render)?;
         let (w, h) = (camera.width, camera.height);
-        let intrinsics = Intrinsics::new(camera);
-        let texture = |format, label, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
+        let targets = Targets::new(&device, w, h);
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
+                size,
                 usage,
-                view_formats: &[],
+                mapped_at_creation: false,
             })
         };
-        let readable = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-        let color_tex = texture(wgpu::TextureFormat::Rgba8Unorm, "color", readable);
-        let aux_tex = texture(wgpu::TextureFormat::R32Uint, "linear depth", readable);
-        let depth_tex = texture(
-            wgpu::TextureFormat::Depth32Float,
-            "z-buffer",
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        let readback = buffer(
+            "readback",
+            targets.aux_offset + u64::from(targets.aux_row) * u64::from(h),
+            wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         );
-        let color_view = color_tex.create_view(&Default::default());
-        let aux_view = aux_tex.create_view(&Default::default());
-        let depth_view = depth_tex.create_view(&Default::default());
-
-        let color_row = padded(4 * w);
-        let aux_row = padded(4 * w);
-        let aux_offset = u64::from(color_row) * u64::from(h);
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: aux_offset + u64::from(aux_row) * u64::from(h),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let camera_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("camera"),
-            size: std::mem::size_of::<CameraUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let instance_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("instances"),
-            size: (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("boxes"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
-        });
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("camera"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("camera"),
-            layout: &bgl,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: camera_buf.as_entire_binding(),
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("boxes"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![
-            0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x4,
-            4 => Float32x4, 5 => Uint32
-        ];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("boxes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Instance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Faces wind counter-clockwise seen from outside (u × v = n in the shader).
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[
-                    Some(wgpu::TextureFormat::Rgba8Unorm.into()),
-                    Some(wgpu::TextureFormat::R32Uint.into()),
-                ],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
+        let camera_buf = buffer(
+            "camera",
+            std::mem::size_of::<CameraUniform>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let instance_buf = buffer(
+            "instances",
+            (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
+            wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        );
+        let (pipeline, bind_group) = box_pipeline(&device, &camera_buf);
         Ok(Self {
             device,
             queue,
             info,
-            intrinsics,
+            intrinsics: Intrinsics::new(camera),
             pipeline,
             bind_group,
             camera_buf,
             instance_buf,
-            color_view,
-            color_tex,
-            aux_view,
-            aux_tex,
-            depth_view,
+            color_view: targets.color_view,
+            color_tex: targets.color_tex,
+            aux_view: targets.aux_view,
+            aux_tex: targets.aux_tex,
+            depth_view: targets.depth_view,
             readback,
-            color_row,
-            aux_row,
-            aux_offset,
+            color_row: targets.color_row,
+            aux_row: targets.aux_row,
+            aux_offset: targets.aux_offset,
             instances: Vec::with_capacity(MAX_BOXES),
             map_state: Arc::new(AtomicU8::new(0)),
             frame_size: (w, h),
@@ -499,7 +380,10 @@ impl Renderer {
         };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("camera"),
-            color_attachments: &[target(&self.color_view, SKY), target(&self.aux_view, no_hit)],
+            color_attachments: &[
+                target(&self.color_view, SKY),
+                target(&self.aux_view, no_hit),
+            ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.depth_view,
                 depth_ops: Some(wgpu::Operations {
@@ -611,6 +495,175 @@ impl Renderer {
     }
 }
 
+/// The adapter the setting picks, and its device.
+fn open_device(
+    render: &RenderConfig,
+) -> Result<(wgpu::Device, wgpu::Queue, wgpu::AdapterInfo), RenderError> {
+    let backend = resolve_backend(render)?;
+    let adapter = pick_adapter(backend)?;
+    let info = adapter.get_info();
+    tracing::info!(
+        backend = ?info.backend,
+        adapter = %info.name,
+        driver = %info.driver,
+        "renderer adapter"
+    );
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("marta"),
+        required_features: wgpu::Features::empty(),
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .map_err(|source| RenderError::Device {
+        backend: format!("{:?}", info.backend),
+        source,
+    })?;
+    Ok((device, queue, info))
+}
+
+/// The render targets: colour with the id in alpha, linear depth bits, the z-buffer,
+/// and where each lands in the readback buffer.
+struct Targets {
+    color_tex: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    aux_tex: wgpu::Texture,
+    aux_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    color_row: u32,
+    aux_row: u32,
+    aux_offset: u64,
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, w: u32, h: u32) -> Self {
+        let texture = |format, label, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let readable = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let color_tex = texture(wgpu::TextureFormat::Rgba8Unorm, "color", readable);
+        let aux_tex = texture(wgpu::TextureFormat::R32Uint, "linear depth", readable);
+        let depth_tex = texture(
+            wgpu::TextureFormat::Depth32Float,
+            "z-buffer",
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let color_row = padded(4 * w);
+        Self {
+            color_view: color_tex.create_view(&Default::default()),
+            aux_view: aux_tex.create_view(&Default::default()),
+            depth_view: depth_tex.create_view(&Default::default()),
+            color_tex,
+            aux_tex,
+            color_row,
+            aux_row: padded(4 * w),
+            aux_offset: u64::from(color_row) * u64::from(h),
+        }
+    }
+}
+
+/// The camera uniform's bind group and its layout.
+fn camera_binding(
+    device: &wgpu::Device,
+    camera_buf: &wgpu::Buffer,
+) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("camera"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("camera"),
+        layout: &bgl,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: camera_buf.as_entire_binding(),
+        }],
+    });
+    (bgl, bind_group)
+}
+
+/// The instanced-box pipeline and its camera bind group.
+fn box_pipeline(
+    device: &wgpu::Device,
+    camera_buf: &wgpu::Buffer,
+) -> (wgpu::RenderPipeline, wgpu::BindGroup) {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("boxes"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+    });
+    let (bgl, bind_group) = camera_binding(device, camera_buf);
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("boxes"),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let attributes = wgpu::vertex_attr_array![
+        0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x4,
+        4 => Float32x4, 5 => Uint32
+    ];
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("boxes"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            // Faces wind counter-clockwise seen from outside (u × v = n in the shader).
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &shader,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[
+                Some(wgpu::TextureFormat::Rgba8Unorm.into()),
+                Some(wgpu::TextureFormat::R32Uint.into()),
+            ],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    (pipeline, bind_group)
+}
+
 /// Sky colour, seen above the walls; its alpha 0 is the id of nothing.
 const SKY: wgpu::Color = wgpu::Color {
     r: 0.62,
@@ -624,3 +677,20 @@ const _: () = assert!(
     (crate::scene::object_id::BLOCK_BASE as u32 + crate::config::MAX_BLOCKS) < 256,
     "object ids must fit in 8 bits"
 );
+
+/// Prepares the process for headless rendering; call it first thing in `main`, before
+/// any other thread exists. Mesa's Vulkan device-selection layer picks the GPU that
+/// drives the desktop by connecting to Wayland, which prints "XDG_RUNTIME_DIR is
+/// invalid or not set" on a machine without a session. marta picks its adapter itself
+/// (see [`resolve_backend`]), so it turns that layer off (`NODEVICE_SELECT=1`, the
+/// layer's own switch) unless the user has set the variable.
+pub fn prepare_headless_process() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: setting a variable races with other threads reading the environment;
+        // callers run this before they start any thread.
+        #[allow(unsafe_code)]
+        unsafe {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    }
+}

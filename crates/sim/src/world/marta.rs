@@ -73,104 +73,10 @@ impl Marta {
         );
         let no_contacts =
             InteractionGroups::new(MARTA_GROUP, Group::NONE, InteractionTestMode::And);
-        let (bodies, colliders) = (&mut physics.bodies, &mut physics.colliders);
-        let mut parts = Vec::new();
-
-        // The seat is part of the fixed environment.
-        let seat_half = Vec3::new(0.16, 0.16, SEAT_TOP / 2.0);
-        let seat = colliders.insert(
-            ColliderBuilder::cuboid(seat_half.x, seat_half.y, seat_half.z)
-                .translation(Vec3::new(-0.05, 0.0, SEAT_TOP / 2.0))
-                .collision_groups(env)
-                .user_data(object_id::MARTA_BODY as u128),
-        );
-        parts.push(Part {
-            collider: seat,
-            half_extents: seat_half,
-            color: SEAT,
-        });
-
-        let torso_half = TORSO_HALF;
-        let torso = bodies.insert(RigidBodyBuilder::dynamic().translation(Vec3::new(
-            -0.05,
-            0.0,
-            SEAT_TOP + torso_half.z,
-        )));
-        // Torso, thighs, shins and arms, in the torso frame (its centre).
-        let tz = -torso_half.z; // the seat top in the torso frame
-        let shapes: [(Vec3, Vec3, [f32; 3]); 7] = [
-            (Vec3::ZERO, torso_half, CLOTH),
-            (
-                Vec3::new(0.17, 0.065, tz + 0.04),
-                Vec3::new(0.13, 0.05, 0.04),
-                CLOTH,
-            ),
-            (
-                Vec3::new(0.17, -0.065, tz + 0.04),
-                Vec3::new(0.13, 0.05, 0.04),
-                CLOTH,
-            ),
-            (
-                Vec3::new(0.32, 0.065, tz - 0.08),
-                Vec3::new(0.035, 0.04, 0.11),
-                SKIN,
-            ),
-            (
-                Vec3::new(0.32, -0.065, tz - 0.08),
-                Vec3::new(0.035, 0.04, 0.11),
-                SKIN,
-            ),
-            (
-                Vec3::new(0.05, 0.16, 0.0),
-                Vec3::new(0.11, 0.035, 0.035),
-                SKIN,
-            ),
-            (
-                Vec3::new(0.05, -0.16, 0.0),
-                Vec3::new(0.11, 0.035, 0.035),
-                SKIN,
-            ),
-        ];
-        for (offset, half, color) in shapes {
-            let c = colliders.insert_with_parent(
-                ColliderBuilder::cuboid(half.x, half.y, half.z)
-                    .translation(offset)
-                    .density(1000.0)
-                    .friction(1.0)
-                    .collision_groups(body_groups)
-                    .user_data(object_id::MARTA_BODY as u128),
-                torso,
-                bodies,
-            );
-            parts.push(Part {
-                collider: c,
-                half_extents: half,
-                color,
-            });
-        }
-
-        let torso_pose = Pose::from_translation(Vec3::new(-0.05, 0.0, SEAT_TOP + torso_half.z));
-        let (neck_pose, head_pose) = head_poses(&torso_pose, yaw0, pitch0);
-        let neck = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(neck_pose));
-        colliders.insert_with_parent(
-            ColliderBuilder::ball(0.04)
-                .translation(Vec3::new(0.0, 0.0, 0.02))
-                .density(1000.0)
-                .collision_groups(no_contacts),
-            neck,
-            bodies,
-        );
-        // The head's mass is centred on the pitch axis, so gravity puts no load on
-        // the pitch motor. The head is not rendered: the camera is inside it.
-        let head = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(head_pose));
-        colliders.insert_with_parent(
-            ColliderBuilder::cuboid(0.07, 0.07, 0.08)
-                .density(300.0)
-                .collision_groups(no_contacts),
-            head,
-            bodies,
-        );
-
+        let mut parts = vec![seat(physics, env)];
+        let torso = torso(physics, body_groups, &mut parts);
+        let torso_pose = Pose::from_translation(Vec3::new(-0.05, 0.0, SEAT_TOP + TORSO_HALF.z));
+        let (neck, head) = neck_and_head(physics, &torso_pose, yaw0, pitch0, no_contacts);
         Self {
             torso,
             neck,
@@ -254,4 +160,120 @@ pub(crate) fn wrap_angle(a: f32) -> f32 {
     let tau = std::f32::consts::TAU;
     let w = a.rem_euclid(tau);
     if w > std::f32::consts::PI { w - tau } else { w }
+}
+
+/// The seat, part of the fixed environment (inserted first, so handles never move).
+fn seat(physics: &mut Physics, env: InteractionGroups) -> Part {
+    let seat_half = Vec3::new(0.16, 0.16, SEAT_TOP / 2.0);
+    let collider = physics.colliders.insert(
+        ColliderBuilder::cuboid(seat_half.x, seat_half.y, seat_half.z)
+            .translation(Vec3::new(-0.05, 0.0, SEAT_TOP / 2.0))
+            .collision_groups(env)
+            .user_data(object_id::MARTA_BODY as u128),
+    );
+    Part {
+        collider,
+        half_extents: seat_half,
+        color: SEAT,
+    }
+}
+
+/// The dynamic torso with thighs, shins and arms, resting on the seat.
+fn torso(
+    physics: &mut Physics,
+    groups: InteractionGroups,
+    parts: &mut Vec<Part>,
+) -> RigidBodyHandle {
+    let (bodies, colliders) = (&mut physics.bodies, &mut physics.colliders);
+    let torso_half = TORSO_HALF;
+    let torso = bodies.insert(RigidBodyBuilder::dynamic().translation(Vec3::new(
+        -0.05,
+        0.0,
+        SEAT_TOP + torso_half.z,
+    )));
+    // Torso, thighs, shins and arms, in the torso frame (its centre).
+    let tz = -torso_half.z; // the seat top in the torso frame
+    let shapes: [(Vec3, Vec3, [f32; 3]); 7] = [
+        (Vec3::ZERO, torso_half, CLOTH),
+        (
+            Vec3::new(0.17, 0.065, tz + 0.04),
+            Vec3::new(0.13, 0.05, 0.04),
+            CLOTH,
+        ),
+        (
+            Vec3::new(0.17, -0.065, tz + 0.04),
+            Vec3::new(0.13, 0.05, 0.04),
+            CLOTH,
+        ),
+        (
+            Vec3::new(0.32, 0.065, tz - 0.08),
+            Vec3::new(0.035, 0.04, 0.11),
+            SKIN,
+        ),
+        (
+            Vec3::new(0.32, -0.065, tz - 0.08),
+            Vec3::new(0.035, 0.04, 0.11),
+            SKIN,
+        ),
+        (
+            Vec3::new(0.05, 0.16, 0.0),
+            Vec3::new(0.11, 0.035, 0.035),
+            SKIN,
+        ),
+        (
+            Vec3::new(0.05, -0.16, 0.0),
+            Vec3::new(0.11, 0.035, 0.035),
+            SKIN,
+        ),
+    ];
+    for (offset, half, color) in shapes {
+        let c = colliders.insert_with_parent(
+            ColliderBuilder::cuboid(half.x, half.y, half.z)
+                .translation(offset)
+                .density(1000.0)
+                .friction(1.0)
+                .collision_groups(groups)
+                .user_data(object_id::MARTA_BODY as u128),
+            torso,
+            bodies,
+        );
+        parts.push(Part {
+            collider: c,
+            half_extents: half,
+            color,
+        });
+    }
+    torso
+}
+
+/// The kinematic neck (yaw) and head (pitch) bodies at the start angles.
+fn neck_and_head(
+    physics: &mut Physics,
+    torso_pose: &Pose,
+    yaw0: f32,
+    pitch0: f32,
+    no_contacts: InteractionGroups,
+) -> (RigidBodyHandle, RigidBodyHandle) {
+    let (bodies, colliders) = (&mut physics.bodies, &mut physics.colliders);
+    let (neck_pose, head_pose) = head_poses(torso_pose, yaw0, pitch0);
+    let neck = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(neck_pose));
+    colliders.insert_with_parent(
+        ColliderBuilder::ball(0.04)
+            .translation(Vec3::new(0.0, 0.0, 0.02))
+            .density(1000.0)
+            .collision_groups(no_contacts),
+        neck,
+        bodies,
+    );
+    // The head's mass is centred on the pitch axis, so gravity puts no load on
+    // the pitch motor. The head is not rendered: the camera is inside it.
+    let head = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(head_pose));
+    colliders.insert_with_parent(
+        ColliderBuilder::cuboid(0.07, 0.07, 0.08)
+            .density(300.0)
+            .collision_groups(no_contacts),
+        head,
+        bodies,
+    );
+    (neck, head)
 }
