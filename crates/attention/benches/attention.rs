@@ -27,13 +27,7 @@ fn bench(c: &mut Criterion) {
     for side in [64u32, 128, 256] {
         let (rgb, depth) = frame(side);
         let mut a = Attention::new(&AttentionConfig::default()).expect("defaults are valid");
-        let view = FrameView {
-            head: None,
-            width: side,
-            height: side,
-            rgb: &rgb,
-            depth: &depth,
-        };
+        let view = FrameView::new(side, side, &rgb, &depth);
         let bottom_up = AttentionControl::default();
         c.bench_function(&format!("attention step {side}x{side} bottom-up"), |b| {
             b.iter(|| black_box(a.step(black_box(view), &bottom_up).map(|o| o.winner)))

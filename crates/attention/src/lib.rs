@@ -32,6 +32,19 @@ pub struct FrameView<'a> {
     pub head: Option<[f32; 2]>,
 }
 
+impl<'a> FrameView<'a> {
+    /// A frame without a head pose (nothing counts as moving).
+    pub fn new(width: u32, height: u32, rgb: &'a [u8], depth: &'a [f32]) -> Self {
+        Self {
+            width,
+            height,
+            rgb,
+            depth,
+            head: None,
+        }
+    }
+}
+
 /// A winner's block counts as moving when its mean proximity changed by more than
 /// this (metres) between two frames taken with the head still.
 pub const MOTION_THRESHOLD: f32 = 0.05;

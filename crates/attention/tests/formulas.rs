@@ -33,13 +33,7 @@ impl Img {
         self
     }
     fn view(&self) -> FrameView<'_> {
-        FrameView {
-            head: None,
-            width: self.w,
-            height: self.w,
-            rgb: &self.rgb,
-            depth: &self.depth,
-        }
+        FrameView::new(self.w, self.w, &self.rgb, &self.depth)
     }
 }
 
@@ -436,24 +430,12 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
 fn bad_frames_and_goals_are_errors_not_panics() {
     let img = Img::new(64, GREY, 5.0);
     let mut a = attention();
-    let short = FrameView {
-        head: None,
-        width: 64,
-        height: 64,
-        rgb: &img.rgb[..100],
-        depth: &img.depth,
-    };
+    let short = FrameView::new(64, 64, &img.rgb[..100], &img.depth);
     assert!(matches!(
         a.step(short, &AttentionControl::default()),
         Err(AttentionError::Frame { .. })
     ));
-    let odd = FrameView {
-        head: None,
-        width: 60,
-        height: 64,
-        rgb: &img.rgb,
-        depth: &img.depth,
-    };
+    let odd = FrameView::new(60, 64, &img.rgb, &img.depth);
     assert!(a.step(odd, &AttentionControl::default()).is_err());
     let control = AttentionControl {
         emphasis: Some(Emphasis::Distance),
@@ -481,13 +463,7 @@ fn non_square_frames_work() {
     let mut a = attention();
     let out = a
         .step(
-            FrameView {
-                head: None,
-                width: w,
-                height: h,
-                rgb: &rgb,
-                depth: &depth,
-            },
+            FrameView::new(w, h, &rgb, &depth),
             &AttentionControl::default(),
         )
         .unwrap();

@@ -43,7 +43,7 @@ proptest! {
         let mut a = Attention::new(&AttentionConfig::default()).unwrap();
         for k in 0..12 {
             let (rgb, depth) = &frames[k % frames.len()];
-            let out = a.step(FrameView { head: None,  width: 64, height: 64, rgb, depth }, &controls[k]).unwrap();
+            let out = a.step(FrameView::new(64, 64, rgb, depth), &controls[k]).unwrap();
             for m in out.bottom_up.iter().chain([&out.top_down_map, &out.combined]) {
                 prop_assert!(m.0.iter().all(|v| (0.0..=1.0).contains(v)));
             }
@@ -71,7 +71,7 @@ proptest! {
             let mut a = Attention::new(&AttentionConfig::default()).unwrap();
             (0..8).map(|k| {
                 let (rgb, depth) = &frames[k % frames.len()];
-                a.step(FrameView { head: None,  width: 32, height: 32, rgb, depth }, &controls[k]).unwrap().clone()
+                a.step(FrameView::new(32, 32, rgb, depth), &controls[k]).unwrap().clone()
             }).collect::<Vec<_>>()
         };
         let (x, y) = (run(), run());

@@ -20,13 +20,7 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let (frame, output) = simulate(cfg, seed, steps)?;
-    let view = FrameView {
-        head: None,
-        width: frame.width,
-        height: frame.height,
-        rgb: &frame.rgb,
-        depth: &frame.depth,
-    };
+    let view = FrameView::new(frame.width, frame.height, &frame.rgb, &frame.depth);
     let top_down = top_down_maps(cfg, view)?;
     let named = pictures(&frame, &output, &top_down);
     let mut files = Vec::new();
@@ -70,13 +64,7 @@ fn simulate(cfg: &StageConfig, seed: u64, steps: u32) -> Result<(Frame, Output)>
         });
         world.scene(&mut scene);
         let f = renderer.render(&scene, &world.info().camera)?;
-        let view = FrameView {
-            head: None,
-            width: f.width,
-            height: f.height,
-            rgb: &f.rgb,
-            depth: &f.depth,
-        };
+        let view = FrameView::new(f.width, f.height, &f.rgb, &f.depth);
         attention.step(view, &control)?;
     }
     Ok((renderer.frame().clone(), attention.output().clone()))

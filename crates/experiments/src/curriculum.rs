@@ -259,12 +259,12 @@ pub fn summary(results: &[StageResult], seconds: f64) -> String {
 }
 
 /// The stage folders of a curriculum run, in table order, with their arm and stage.
-pub const STAGE_DIRS: [(&str, &str, u8); 5] = [
-    ("stage1", "both", 1),
-    ("reuse-stage2", "reuse", 2),
-    ("reuse-stage3", "reuse", 3),
-    ("scratch-stage2", "scratch", 2),
-    ("scratch-stage3", "scratch", 3),
+pub const STAGE_DIRS: [(&str, &str, Stage); 5] = [
+    ("stage1", "both", Stage::One),
+    ("reuse-stage2", "reuse", Stage::Two),
+    ("reuse-stage3", "reuse", Stage::Three),
+    ("scratch-stage2", "scratch", Stage::Two),
+    ("scratch-stage3", "scratch", Stage::Three),
 ];
 
 /// Runs `seeds` curricula in parallel processes (`<out>/seed-<k>/`) and returns the

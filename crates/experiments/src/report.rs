@@ -20,8 +20,8 @@ pub const WINDOW: usize = 10;
 /// One stage's per-episode reward and steps.
 #[derive(Debug, Clone)]
 pub struct Curve {
-    /// Stage 1–3.
-    pub stage: u8,
+    /// The stage (none for an empty file).
+    pub stage: Option<marta_vocab::Stage>,
     /// Reward per episode.
     pub reward: Vec<f64>,
     /// Steps per episode.
@@ -33,7 +33,7 @@ impl Curve {
     pub fn read(path: &Path) -> Result<Curve> {
         let rows = crate::metrics::read(path)?;
         Ok(Curve {
-            stage: rows.first().map_or(0, |r| r.stage.number()),
+            stage: rows.first().map(|r| r.stage),
             reward: rows.iter().map(|r| f64::from(r.reward)).collect(),
             steps: rows.iter().map(|r| f64::from(r.steps)).collect(),
         })
@@ -71,7 +71,7 @@ fn chart(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
-    curves: &[(u8, Vec<Vec<f64>>)],
+    curves: &[(Option<marta_vocab::Stage>, Vec<Vec<f64>>)],
 ) -> Result<()> {
     let n = curves
         .iter()
@@ -96,7 +96,7 @@ fn chart(
         .label_style(("sans-serif", 13))
         .draw()?;
     for (stage, seeds) in curves {
-        let color = STAGE_COLORS[(*stage as usize).saturating_sub(1).min(2)];
+        let color = STAGE_COLORS[stage.map_or(0, |s| usize::from(s.number()) - 1)];
         let averaged: Vec<Vec<f64>> = seeds.iter().map(|v| moving_average(v, WINDOW)).collect();
         let len = averaged.iter().map(Vec::len).min().unwrap_or(0);
         let xs = |i: usize| i as f64 + 1.0;
@@ -117,7 +117,7 @@ fn chart(
             mean.iter().enumerate().map(|(i, y)| (xs(i), *y)),
             color.stroke_width(2),
         ))?
-        .label(format!("stage {stage}"))
+        .label(stage.map_or("no episodes".into(), |s| format!("stage {s}")))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
     }
     c.configure_series_labels()
@@ -173,7 +173,9 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         let panes = root.split_evenly((2, 2));
-        let pick = |arm: &[Vec<Curve>], f: fn(&Curve) -> Vec<f64>| -> Vec<(u8, Vec<Vec<f64>>)> {
+        let pick = |arm: &[Vec<Curve>],
+                    f: fn(&Curve) -> Vec<f64>|
+         -> Vec<(Option<marta_vocab::Stage>, Vec<Vec<f64>>)> {
             arm.iter()
                 .map(|seeds| (seeds[0].stage, seeds.iter().map(f).collect()))
                 .collect()

@@ -118,16 +118,7 @@ fn attention<'py>(
     let mut a = Attention::new(&AttentionConfig::default())
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let out = a
-        .step(
-            FrameView {
-                head: None,
-                width: w,
-                height: h,
-                rgb: rgb_s,
-                depth: depth_s,
-            },
-            &control,
-        )
+        .step(FrameView::new(w, h, rgb_s, depth_s), &control)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let d = PyDict::new(py);
     let bu: Vec<f32> = out.bottom_up.iter().flat_map(|m| m.0).collect();
