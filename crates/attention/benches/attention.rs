@@ -1,7 +1,7 @@
 //! One full attention step at 64², 128² and 256² on a rendered-like frame.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use marta_attention::{Attention, AttentionConfig, AttentionControl, Emphasis, FrameView};
+use marta_attention::{Attention, AttentionConfig, Emphasis, FrameView, TopDown};
 use std::hint::black_box;
 
 fn frame(side: u32) -> (Vec<u8>, Vec<f32>) {
@@ -28,11 +28,11 @@ fn bench(c: &mut Criterion) {
         let (rgb, depth) = frame(side);
         let mut a = Attention::new(&AttentionConfig::default()).expect("defaults are valid");
         let view = FrameView::new(side, side, &rgb, &depth);
-        let bottom_up = AttentionControl::default();
+        let bottom_up = TopDown::default();
         c.bench_function(&format!("attention step {side}x{side} bottom-up"), |b| {
             b.iter(|| black_box(a.step(black_box(view), &bottom_up).map(|o| o.winner)))
         });
-        let color = AttentionControl {
+        let color = TopDown {
             emphasis: Some(Emphasis::Color),
             ..Default::default()
         };

@@ -1,9 +1,7 @@
-//! The attention actor's adapter: a [`Frame`] and the [`AttentionControl`] in,
+//! The attention actor's adapter: a [`Frame`] and the [`AttentionControl`](msg::AttentionControl) in,
 //! [`Salience`] out. A frame that begins an episode resets inhibition of return.
 
-use crate::{
-    Attention, AttentionConfig, AttentionControl, ConfigError, Emphasis, FrameView, Region,
-};
+use crate::{Attention, AttentionConfig, ConfigError, Emphasis, FrameView, Region, TopDown};
 use marta_runtime::messages::{self as msg, Frame, Message, Phase, Salience, code, salience_flags};
 use marta_runtime::{Codelet, CodeletError, MessageError};
 
@@ -22,9 +20,9 @@ impl AttentionCodelet {
 }
 
 /// The domain control from the message; a bad emphasis or region code is an error.
-pub fn control_from_message(c: &msg::AttentionControl) -> Result<AttentionControl, MessageError> {
+pub fn control_from_message(c: &msg::AttentionControl) -> Result<TopDown, MessageError> {
     const NAME: &str = "marta::AttentionControl";
-    Ok(AttentionControl {
+    Ok(TopDown {
         emphasis: Emphasis::from_code(c.emphasis).map_err(|code| MessageError::Code {
             message: NAME,
             field: "emphasis",

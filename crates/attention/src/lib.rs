@@ -53,7 +53,7 @@ pub const HEAD_STILL: f32 = 1e-4;
 
 /// What cognition asks of attention this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AttentionControl {
+pub struct TopDown {
     /// The emphasised top-down map, if any.
     pub emphasis: Option<Emphasis>,
     /// Goal colour, RGB in 0..=255.
@@ -64,7 +64,7 @@ pub struct AttentionControl {
     pub goal_region: Region,
 }
 
-impl Default for AttentionControl {
+impl Default for TopDown {
     fn default() -> Self {
         Self {
             emphasis: None,
@@ -301,7 +301,7 @@ impl Attention {
     pub fn step(
         &mut self,
         frame: FrameView<'_>,
-        control: &AttentionControl,
+        control: &TopDown,
     ) -> Result<&Output, AttentionError> {
         check_frame(&frame)?;
         if control.emphasis == Some(Emphasis::Distance)
@@ -412,7 +412,7 @@ impl Attention {
         0.0
     }
 
-    fn top_down(&mut self, control: &AttentionControl) {
+    fn top_down(&mut self, control: &TopDown) {
         self.out.top_down = control.emphasis;
         let min = self.config.min_value;
         let map = match control.emphasis {

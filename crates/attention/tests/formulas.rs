@@ -51,7 +51,7 @@ fn a_red_square_on_grey_peaks_f_r_at_exactly_its_blocks() {
         img.cell(r, c, [255, 0, 0], 5.0);
     }
     let mut a = attention();
-    let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+    let out = a.step(img.view(), &TopDown::default()).unwrap();
     let fr = &out.bottom_up[0];
     // Image mean of R: 4 of 256 cells are 255, the rest 128.
     let mean = (252.0 * 128.0 + 4.0 * 255.0) / 256.0;
@@ -79,7 +79,7 @@ fn a_near_box_peaks_f_d_and_far_things_are_zero() {
     let mut img = Img::new(64, GREY, 5.0);
     img.cell(10, 3, GREY, 1.0);
     let mut a = attention();
-    let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+    let out = a.step(img.view(), &TopDown::default()).unwrap();
     let fd = &out.bottom_up[3];
     // Proximity p = 10 − d: 5 everywhere, 9 in the box.
     let mean = (255.0 * 5.0 + 9.0) / 256.0;
@@ -95,7 +95,7 @@ fn no_hit_and_far_pixels_have_zero_proximity() {
         .cell(0, 1, GREY, f32::NAN)
         .cell(0, 2, GREY, 9.0);
     let mut a = attention();
-    let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+    let out = a.step(img.view(), &TopDown::default()).unwrap();
     let fd = &out.bottom_up[3];
     let mean = 1.0 / 256.0; // only cell 2 has p = 1
     assert!((fd.0[2] - (1.0 - mean) / 10.0).abs() < 1e-6);
@@ -109,14 +109,14 @@ fn values_below_0_001_are_set_to_zero() {
     let mut img = Img::new(64, GREY, 5.0);
     img.cell(7, 7, [129, 129, 129], 5.0);
     let mut a = attention();
-    let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+    let out = a.step(img.view(), &TopDown::default()).unwrap();
     let fr = &out.bottom_up[0];
     assert!(fr.0[7 * 16 + 7] > 0.003);
     assert_eq!(fr.0.iter().filter(|&&v| v > 0.0).count(), 1);
 }
 
 /// The top-down map of a frame whose cell 0 holds `color` and `depth`.
-fn top_down_at_cell0(color: [u8; 3], depth: f32, control: AttentionControl) -> f32 {
+fn top_down_at_cell0(color: [u8; 3], depth: f32, control: TopDown) -> f32 {
     let mut img = Img::new(64, GREY, 5.0);
     img.cell(0, 0, color, depth);
     let mut a = attention();
@@ -126,7 +126,7 @@ fn top_down_at_cell0(color: [u8; 3], depth: f32, control: AttentionControl) -> f
 #[test]
 fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
     // e = |mean − goal| / 255 with goal 0: k/255 for k = 51, 102, 153, 204 is exactly the edge.
-    let control = AttentionControl {
+    let control = TopDown {
         emphasis: Some(Emphasis::Color),
         goal_color: [0.0, 0.0, 0.0],
         ..Default::default()
@@ -152,7 +152,7 @@ fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
 
 #[test]
 fn distance_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
-    let control = AttentionControl {
+    let control = TopDown {
         emphasis: Some(Emphasis::Distance),
         goal_distance: 5.0,
         ..Default::default()
@@ -181,7 +181,7 @@ fn region_rings_have_the_right_values() {
     let mut a = attention();
     let img = Img::new(64, GREY, 5.0);
     let mut map = |region| {
-        let control = AttentionControl {
+        let control = TopDown {
             emphasis: Some(Emphasis::Region),
             goal_region: region,
             ..Default::default()
@@ -236,7 +236,7 @@ fn the_combined_map_is_the_weighted_mean_of_the_enabled_maps() {
     img.cell(3, 3, [200, 40, 90], 2.0)
         .cell(9, 12, [20, 200, 90], 8.0);
     for emphasis in [None, Some(Emphasis::Color), Some(Emphasis::Region)] {
-        let control = AttentionControl {
+        let control = TopDown {
             emphasis,
             goal_color: [200.0, 40.0, 90.0],
             goal_region: Region::BottomRight,
@@ -261,7 +261,7 @@ fn the_combined_map_is_the_weighted_mean_of_the_enabled_maps() {
 fn a_uniform_frame_has_no_salience() {
     let img = Img::new(128, GREY, 3.0);
     let mut a = attention();
-    let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+    let out = a.step(img.view(), &TopDown::default()).unwrap();
     assert!(out.no_salience());
     assert!(out.combined.0.iter().all(|&v| v == 0.0));
 }
@@ -273,14 +273,14 @@ fn the_winner_is_top_down_when_the_emphasised_map_dominates() {
         .cell(12, 12, [140, 120, 128], 5.0);
     let mut a = attention();
     let bottom_up = a
-        .step(img.view(), &AttentionControl::default())
+        .step(img.view(), &TopDown::default())
         .unwrap()
         .winner
         .unwrap();
     assert_eq!(bottom_up.cell, 2 * 16 + 2);
     assert!(!bottom_up.top_down);
     a.reset();
-    let control = AttentionControl {
+    let control = TopDown {
         emphasis: Some(Emphasis::Color),
         goal_color: [140.0, 120.0, 128.0],
         ..Default::default()
@@ -305,7 +305,7 @@ fn each_ior_phase_happens_at_its_step() {
     let spot = 8 * 16 + 8;
     let neighbour = 8 * 16 + 9;
     for t in 0..60u32 {
-        let out = a.step(img.view(), &AttentionControl::default()).unwrap();
+        let out = a.step(img.view(), &TopDown::default()).unwrap();
         assert_eq!(out.winner.unwrap().cell, spot);
         let m = out.attentional.0[spot];
         let mn = out.attentional.0[neighbour];
@@ -340,7 +340,7 @@ fn top_down_winners_excite_but_do_not_inhibit() {
     let mut img = Img::new(64, GREY, 5.0);
     img.cell(8, 8, [200, 30, 30], 5.0);
     let mut a = attention();
-    let control = AttentionControl {
+    let control = TopDown {
         emphasis: Some(Emphasis::Color),
         goal_color: [200.0, 30.0, 30.0],
         ..Default::default()
@@ -365,7 +365,7 @@ fn in_a_static_scene_with_two_spots_the_winner_alternates_because_of_ior() {
     let mut a = attention();
     let winners: Vec<usize> = (0..200)
         .map(|_| {
-            a.step(img.view(), &AttentionControl::default())
+            a.step(img.view(), &TopDown::default())
                 .unwrap()
                 .winner
                 .unwrap()
@@ -389,7 +389,7 @@ fn in_a_static_scene_with_two_spots_the_winner_alternates_because_of_ior() {
     let mut no_ior = Attention::new(&cfg).unwrap();
     assert!((0..200).all(|_| {
         no_ior
-            .step(img.view(), &AttentionControl::default())
+            .step(img.view(), &TopDown::default())
             .unwrap()
             .winner
             .unwrap()
@@ -408,7 +408,7 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
             .cell(13, 5, [20, 20, 240], f32::INFINITY)
             .cell(9, 9, [129, 128, 128], 4.0);
         let mut a = attention();
-        let control = AttentionControl {
+        let control = TopDown {
             emphasis: Some(Emphasis::Distance),
             goal_distance: 2.0,
             ..Default::default()
@@ -432,12 +432,12 @@ fn bad_frames_and_goals_are_errors_not_panics() {
     let mut a = attention();
     let short = FrameView::new(64, 64, &img.rgb[..100], &img.depth);
     assert!(matches!(
-        a.step(short, &AttentionControl::default()),
+        a.step(short, &TopDown::default()),
         Err(AttentionError::Frame { .. })
     ));
     let odd = FrameView::new(60, 64, &img.rgb, &img.depth);
-    assert!(a.step(odd, &AttentionControl::default()).is_err());
-    let control = AttentionControl {
+    assert!(a.step(odd, &TopDown::default()).is_err());
+    let control = TopDown {
         emphasis: Some(Emphasis::Distance),
         goal_distance: 0.0,
         ..Default::default()
@@ -462,10 +462,7 @@ fn non_square_frames_work() {
     }
     let mut a = attention();
     let out = a
-        .step(
-            FrameView::new(w, h, &rgb, &depth),
-            &AttentionControl::default(),
-        )
+        .step(FrameView::new(w, h, &rgb, &depth), &TopDown::default())
         .unwrap();
     assert_eq!(out.winner.unwrap().cell, 15);
 }

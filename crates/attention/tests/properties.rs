@@ -16,19 +16,17 @@ fn frame(side: u32) -> impl Strategy<Value = (Vec<u8>, Vec<f32>)> {
     )
 }
 
-fn control() -> impl Strategy<Value = AttentionControl> {
-    (0usize..4, any::<[u8; 3]>(), 0.1f32..12.0, 0usize..5).prop_map(|(e, c, d, r)| {
-        AttentionControl {
-            emphasis: [
-                None,
-                Some(Emphasis::Color),
-                Some(Emphasis::Distance),
-                Some(Emphasis::Region),
-            ][e],
-            goal_color: c.map(f32::from),
-            goal_distance: d,
-            goal_region: Region::from_index(r).unwrap(),
-        }
+fn control() -> impl Strategy<Value = TopDown> {
+    (0usize..4, any::<[u8; 3]>(), 0.1f32..12.0, 0usize..5).prop_map(|(e, c, d, r)| TopDown {
+        emphasis: [
+            None,
+            Some(Emphasis::Color),
+            Some(Emphasis::Distance),
+            Some(Emphasis::Region),
+        ][e],
+        goal_color: c.map(f32::from),
+        goal_distance: d,
+        goal_region: Region::from_index(r).unwrap(),
     })
 }
 

@@ -3,7 +3,7 @@
 //! curiosity drive, volition, Q-learning and the reward function.
 //!
 //! A pure library: it consumes the 16×16 salience map, the winner and the top-down
-//! flags ([`Observation`]) and emits an action with its effects ([`Command`]).
+//! flags ([`Observation`]) and emits an action with its effects ([`Decision`]).
 
 pub mod codelet;
 pub mod config;
@@ -69,7 +69,7 @@ pub struct Observation<'a> {
 
 /// The chosen action and its effect on the actuators and on attention.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Command {
+pub struct Decision {
     /// Action id, 1–17.
     pub action: ActionId,
     /// Change of the neck yaw target, radians.
@@ -113,7 +113,7 @@ pub struct StepReport {
     /// The recalled Q-row (the first `actions` entries).
     pub q_values: [f32; MAX_ACTIONS],
     /// The command, or `None` once the episode has ended.
-    pub command: Option<Command>,
+    pub command: Option<Decision>,
     /// Why the episode ended, at its last step.
     pub end: Option<EpisodeEnd>,
 }
@@ -404,7 +404,7 @@ impl Cognition {
         s: u16,
         row: &[f32; MAX_ACTIONS],
         tried: u32,
-    ) -> (Choice, Command) {
+    ) -> (Choice, Decision) {
         let (index, choice) = decision::decide(
             &row[..self.actions],
             self.epsilon,
@@ -425,7 +425,7 @@ impl Cognition {
     }
 
     /// The effect of an action, and volition's new goals.
-    fn apply(&mut self, index: usize, winner: Option<WinnerInfo>) -> Command {
+    fn apply(&mut self, index: usize, winner: Option<WinnerInfo>) -> Decision {
         let action = ActionId::from_index(index).unwrap_or(ActionId::STAY);
         let step = self.cfg.neck_step;
         let (mut yaw, mut pitch) = (0.0, 0.0);
@@ -473,7 +473,7 @@ impl Cognition {
                 self.goals.color = w.color;
             }
         }
-        Command {
+        Decision {
             action,
             yaw_delta: yaw,
             pitch_delta: pitch,

@@ -5,10 +5,8 @@
 use crate::config::StageConfig;
 use crate::viz;
 use anyhow::{Context, Result};
-use marta_attention::{
-    Attention, AttentionControl, Emphasis, FeatureMap, FrameView, Output, Region,
-};
-use marta_sim::{Frame, JointTargets, Renderer, World};
+use marta_attention::{Attention, Emphasis, FeatureMap, FrameView, Output, Region, TopDown};
+use marta_sim::{Image, JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};
 
 /// Tile side of every picture, pixels.
@@ -48,12 +46,12 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<P
 }
 
 /// Sweeps the head for `steps` steps with attention running; the last frame and output.
-fn simulate(cfg: &StageConfig, seed: u64, steps: u32) -> Result<(Frame, Output)> {
+fn simulate(cfg: &StageConfig, seed: u64, steps: u32) -> Result<(Image, Output)> {
     let sim = cfg.sim();
     let mut world = World::new(&sim, seed);
     let mut renderer = Renderer::new(&sim.camera, &sim.render)?;
     let mut attention = Attention::new(&cfg.attention)?;
-    let control = AttentionControl::default();
+    let control = TopDown::default();
     let mut scene = Vec::new();
     let m = &sim.world.marta;
     for k in 0..steps.max(1) {
@@ -72,7 +70,7 @@ fn simulate(cfg: &StageConfig, seed: u64, steps: u32) -> Result<(Frame, Output)>
 
 /// The top-down maps of one frame, each on its own (they do not depend on IOR).
 fn top_down_maps(cfg: &StageConfig, view: FrameView<'_>) -> Result<Vec<FeatureMap>> {
-    let goals = AttentionControl {
+    let goals = TopDown {
         emphasis: None,
         goal_color: cfg.cognition.goal_color,
         goal_distance: cfg.cognition.goal_distance,
@@ -81,7 +79,7 @@ fn top_down_maps(cfg: &StageConfig, view: FrameView<'_>) -> Result<Vec<FeatureMa
     let mut top_down = Vec::new();
     for td in [Emphasis::Color, Emphasis::Distance, Emphasis::Region] {
         let mut a = Attention::new(&cfg.attention)?;
-        let control = AttentionControl {
+        let control = TopDown {
             emphasis: Some(td),
             ..goals
         };
@@ -92,7 +90,7 @@ fn top_down_maps(cfg: &StageConfig, view: FrameView<'_>) -> Result<Vec<FeatureMa
 
 /// Every picture of the panel, by file name, `SIDE` pixels square.
 fn pictures(
-    frame: &Frame,
+    frame: &Image,
     output: &Output,
     top_down: &[FeatureMap],
 ) -> Vec<(&'static str, Vec<u8>)> {

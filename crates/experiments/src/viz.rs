@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use marta_sim::math::{Pose, Vec3};
-use marta_sim::{BlockInfo, Frame, Intrinsics, object_id};
+use marta_sim::{BlockInfo, Image, Intrinsics, object_id};
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
@@ -57,7 +57,7 @@ pub fn display_scale(width: u32) -> u32 {
 }
 
 /// Depth in false colour (viridis, near is dark), black where nothing was hit.
-pub fn depth_rgb(frame: &Frame, max_depth: f32) -> Vec<u8> {
+pub fn depth_rgb(frame: &Image, max_depth: f32) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.depth.len() * 3);
     for &d in &frame.depth {
         if d.is_finite() {
@@ -89,7 +89,7 @@ pub fn id_color(id: u16) -> [u8; 3] {
 }
 
 /// The id mask in fixed colours.
-pub fn ids_rgb(frame: &Frame) -> Vec<u8> {
+pub fn ids_rgb(frame: &Image) -> Vec<u8> {
     frame.ids.iter().flat_map(|&i| id_color(i)).collect()
 }
 

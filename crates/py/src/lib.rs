@@ -1,7 +1,7 @@
 //! Python bindings (`import marta`): render Marta's camera view and run the attention
 //! pipeline on numpy arrays.
 
-use marta_attention::{Attention, AttentionConfig, AttentionControl, Emphasis, FrameView, Region};
+use marta_attention::{Attention, AttentionConfig, Emphasis, FrameView, Region, TopDown};
 use marta_experiments::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
@@ -109,7 +109,7 @@ fn attention<'py>(
     let depth_s = depth
         .as_slice()
         .map_err(|e| PyValueError::new_err(format!("depth: {e}")))?;
-    let control = AttentionControl {
+    let control = TopDown {
         emphasis: parse_emphasis(emphasis)?,
         goal_color: [goal_color.0, goal_color.1, goal_color.2],
         goal_distance,

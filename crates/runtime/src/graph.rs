@@ -207,6 +207,19 @@ mod tests {
     }
 
     #[test]
+    fn the_codelets_are_every_actor_but_the_launcher() {
+        let from_graph: Vec<Actor> = GRAPH
+            .iter()
+            .map(|s| s.actor)
+            .filter(|a| *a != Actor::Launcher)
+            .collect();
+        assert_eq!(from_graph, Actor::CODELETS);
+        for a in Actor::CODELETS {
+            assert!(a.writes(Topic::Hello), "{a:?} must say hello");
+        }
+    }
+
+    #[test]
     fn the_lockstep_loop_closes_sim_attention_cognition_sim() {
         // Each codelet's trigger is written by the one before it.
         let ring = [Actor::Sim, Actor::Attention, Actor::Cognition];

@@ -2,7 +2,7 @@
 //! out. A `Begin` command resets the world; its frame begins the episode.
 
 use crate::config::SimConfig;
-use crate::render::{FrameMut, RenderError, Renderer};
+use crate::render::{ImageMut, RenderError, Renderer};
 use crate::scene::SceneBox;
 use crate::world::{JointTargets, World};
 use marta_runtime::messages::{Body, Command, CommandKind, Frame, Message, Phase, body_flags};
@@ -90,7 +90,7 @@ impl SimCodelet {
         let (w, h) = self.renderer.frame().width_height();
         frame.width = w;
         frame.height = h;
-        let out = FrameMut {
+        let out = ImageMut {
             rgb: &mut frame.rgb,
             depth: &mut frame.depth,
             ids: &mut frame.ids,

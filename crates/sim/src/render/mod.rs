@@ -2,7 +2,7 @@
 //! the optical axis, `+inf` where nothing is hit) and an object-id mask `u16`.
 //!
 //! Everything the renderer needs per frame (textures, the readback buffer, the
-//! instance buffer and the output [`Frame`]) is allocated once, in [`Renderer::new`].
+//! instance buffer and the output [`Image`]) is allocated once, in [`Renderer::new`].
 
 mod camera;
 
@@ -51,7 +51,7 @@ pub enum RenderError {
 
 /// One rendered frame, row-major with row 0 at the top.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
+pub struct Image {
     /// Image width, pixels.
     pub width: u32,
     /// Image height, pixels.
@@ -66,7 +66,7 @@ pub struct Frame {
 
 /// Caller-owned buffers a frame is rendered into (at least width × height pixels).
 #[derive(Debug)]
-pub struct FrameMut<'a> {
+pub struct ImageMut<'a> {
     /// Colour, 3 bytes per pixel.
     pub rgb: &'a mut [u8],
     /// Linear depth, metres.
@@ -75,21 +75,21 @@ pub struct FrameMut<'a> {
     pub ids: &'a mut [u16],
 }
 
-impl Default for Frame {
+impl Default for Image {
     fn default() -> Self {
         Self::new(0, 0)
     }
 }
 
-impl Frame {
+impl Image {
     /// (width, height).
     pub fn width_height(&self) -> (u32, u32) {
         (self.width, self.height)
     }
 
     /// Its buffers, to render into.
-    pub fn view_mut(&mut self) -> FrameMut<'_> {
-        FrameMut {
+    pub fn view_mut(&mut self) -> ImageMut<'_> {
+        ImageMut {
             rgb: &mut self.rgb,
             depth: &mut self.depth,
             ids: &mut self.ids,
@@ -155,7 +155,7 @@ pub struct Renderer {
     instances: Vec<Instance>,
     map_state: Arc<AtomicU8>,
     frame_size: (u32, u32),
-    frame: Frame,
+    frame: Image,
 }
 
 /// The backends to try for a setting, in order of preference.
@@ -277,7 +277,7 @@ impl Renderer {
             instances: Vec::with_capacity(MAX_BOXES),
             map_state: Arc::new(AtomicU8::new(0)),
             frame_size: (w, h),
-            frame: Frame::new(w, h),
+            frame: Image::new(w, h),
         })
     }
 
@@ -297,7 +297,7 @@ impl Renderer {
     }
 
     /// Renders the scene from `camera` into the renderer's own frame.
-    pub fn render(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<&Frame, RenderError> {
+    pub fn render(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<&Image, RenderError> {
         let mut f = std::mem::take(&mut self.frame);
         let r = self.render_into(scene, camera, f.view_mut());
         self.frame = f;
@@ -310,7 +310,7 @@ impl Renderer {
         &mut self,
         scene: &[SceneBox],
         camera: &Pose,
-        out: FrameMut<'_>,
+        out: ImageMut<'_>,
     ) -> Result<(), RenderError> {
         let n = (self.frame_size.0 * self.frame_size.1) as usize;
         if out.rgb.len() < 3 * n || out.depth.len() < n || out.ids.len() < n {
@@ -451,7 +451,7 @@ impl Renderer {
 
     /// Unpacks the mapped rows into the output: rgb and id from the colour target,
     /// depth bits from the auxiliary one.
-    fn unpack(&self, out: FrameMut<'_>) -> Result<(), RenderError> {
+    fn unpack(&self, out: ImageMut<'_>) -> Result<(), RenderError> {
         let data = self
             .readback
             .get_mapped_range(..)
@@ -490,7 +490,7 @@ impl Renderer {
     }
 
     /// The last rendered frame.
-    pub fn frame(&self) -> &Frame {
+    pub fn frame(&self) -> &Image {
         &self.frame
     }
 }
