@@ -52,6 +52,13 @@ fn table(runs: &[std::path::PathBuf]) -> Result<String> {
     Ok(t)
 }
 
+/// The backend and adapter that the run's stage-1 config resolves to on this machine.
+fn backend(run: &Path) -> Result<String> {
+    let cfg = crate::config::StageConfig::load(&run.join("stage1").join("config.toml"))?;
+    let r = marta_sim::Renderer::new(&cfg.camera, &cfg.render)?;
+    Ok(format!("{} ({})", r.backend_name(), r.adapter_info().name))
+}
+
 /// Writes the results page of `run` to `page`, copying the figures beside it into
 /// `img/`; `command` is the command line that made the run.
 pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
@@ -77,9 +84,10 @@ pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
     )?;
     writeln!(
         p,
-        "{} seed(s), {} as the run folder.\n",
+        "{} seed(s), {} as the run folder, rendered with {}. The bits of a run depend on the\nrenderer backend: Vulkan (lavapipe) and GL (llvmpipe) rasterise some edge pixels\ndifferently.\n",
         runs.len(),
-        run.display()
+        run.display(),
+        backend(&runs[0])?
     )?;
     writeln!(p, "## Learning\n")?;
     writeln!(
