@@ -192,3 +192,29 @@ fn render_writes_four_pngs_that_decode() {
         assert!(buf.chunks(3).any(|p| p != &buf[..3]), "{name} is uniform");
     }
 }
+
+#[test]
+fn a_headless_run_prints_no_wayland_error_and_no_colour_codes_into_a_pipe() {
+    // Without a desktop session (no XDG_RUNTIME_DIR), on every backend.
+    for backend in ["gl", "auto"] {
+        let mut c = Command::new(marta_e2e::marta());
+        c.args([
+            "render",
+            &repo_file("configs/stage1.toml"),
+            "--steps",
+            "1",
+            "--out",
+        ])
+        .arg(temp_dir(&format!("quiet-{backend}")))
+        .env("MARTA_BACKEND", backend)
+        .env("RUST_LOG", "info")
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT");
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains("renderer adapter"), "{err}");
+        assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+        assert!(!err.contains('\u{1b}'), "colour codes in a pipe: {err}");
+    }
+}

@@ -392,7 +392,7 @@ impl Command {
     }
 }
 
-/// cognition → attention: fovea, emphasis and goals.
+/// cognition → attention: the emphasis and the goals.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
