@@ -6,7 +6,8 @@ use marta_experiments::actors::{self, ActorArgs};
 use marta_experiments::config::StageConfig;
 use marta_experiments::train::{self, Transport};
 use marta_experiments::{
-    InputError, attention_view, bench, curriculum, exit_code, free, render, report, validate,
+    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, report,
+    validate,
 };
 use marta_runtime::graph::Actor;
 use marta_runtime::node::Clock;
@@ -48,6 +49,8 @@ enum Command {
     Free(FreeArgs),
     /// Print benchmark figures.
     Bench(BenchArgs),
+    /// Measure the paper's eight claims over seeds; exit 0 only when all hold.
+    Claims(ClaimsArgs),
     /// Configuration files.
     Config {
         #[command(subcommand)]
@@ -222,6 +225,13 @@ struct FreeArgs {
 }
 
 #[derive(clap::Args)]
+struct ClaimsArgs {
+    /// Curriculum run folders, one per seed (a folder of `seed-*` runs counts as all).
+    #[arg(required = true)]
+    runs: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
 struct BenchArgs {
     /// What to measure.
     #[arg(value_enum, default_value = "all")]
@@ -300,6 +310,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Actor(a) => actor_cmd(a),
         Command::Free(a) => free_cmd(a),
         Command::Bench(a) => bench_cmd(a.what, a.batches),
+        Command::Claims(a) => claims_cmd(&a.runs),
         Command::Config {
             command: ConfigCommand::Check { config },
         } => {
@@ -307,6 +318,35 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn claims_cmd(runs: &[PathBuf]) -> Result<()> {
+    let outcomes = claims::measure(&claims::seed_folders(runs)?)?;
+    print!("{}", claims::table(&outcomes));
+    let failing = outcomes.iter().filter(|o| !o.holds).count();
+    if failing > 0 {
+        anyhow::bail!("{failing} of {} claims fail", outcomes.len());
+    }
+    println!("all {} claims hold", outcomes.len());
+    Ok(())
+}
+
+/// The end of the main job: the figures and the claims of the run, and where they are.
+fn finish_curriculum(out: &std::path::Path) -> Result<()> {
+    println!("results:");
+    print_files(&report::figures(out, Stage::Three, 60)?);
+    let (path, text, all) = claims::write(out)?;
+    print!("{text}");
+    println!(
+        "  {} ({})",
+        path.display(),
+        if all {
+            "all claims hold"
+        } else {
+            "not every claim holds"
+        }
+    );
+    Ok(())
 }
 
 fn print_files(files: &[PathBuf]) {
@@ -365,7 +405,7 @@ fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
         print!("{}", curriculum::summary(&results, seconds));
     }
     println!("run folder: {}", cfg.out.display());
-    Ok(())
+    finish_curriculum(&cfg.out)
 }
 
 fn train_cmd(a: TrainArgs) -> Result<()> {

@@ -6,6 +6,7 @@
 pub mod actors;
 pub mod attention_view;
 pub mod bench;
+pub mod claims;
 pub mod config;
 pub mod curriculum;
 pub mod free;

@@ -325,6 +325,23 @@ fn decode_png(path: &Path) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
+/// The stage folder whose config and memory the panel of `stage` shows.
+fn panel_dir(stage: marta_vocab::Stage) -> &'static str {
+    match stage {
+        marta_vocab::Stage::One => "stage1",
+        marta_vocab::Stage::Two => "reuse-stage2",
+        marta_vocab::Stage::Three => "reuse-stage3",
+    }
+}
+
+/// The figures of a curriculum run: `plots/results.png` and the panel of `stage` at
+/// `step`.
+pub fn figures(run: &Path, stage: marta_vocab::Stage, step: u32) -> Result<Vec<PathBuf>> {
+    let first = seed_runs(run).remove(0);
+    let cfg = StageConfig::load(&first.join(panel_dir(stage)).join("config.toml"))?;
+    Ok(vec![results_figure(run)?, panel(run, &cfg, step)?])
+}
+
 /// `marta report`: the results figure, the validation table (when the run has none)
 /// and the panel of `stage` at `step`; returns the files written.
 pub fn write_all(
@@ -334,20 +351,13 @@ pub fn write_all(
     scenarios: &Path,
     validation_episodes: Option<u32>,
 ) -> Result<Vec<PathBuf>> {
-    let mut files = vec![results_figure(run)?];
     let table = run.join("validation.md");
     let first = seed_runs(run).remove(0);
     if !table.exists() {
         let verdicts = crate::validate::run(&first, scenarios, "all", validation_episodes)?;
         crate::validate::write_table(&table, &verdicts)?;
     }
-    files.push(table);
-    let dir = match stage {
-        marta_vocab::Stage::One => "stage1",
-        marta_vocab::Stage::Two => "reuse-stage2",
-        marta_vocab::Stage::Three => "reuse-stage3",
-    };
-    let cfg = StageConfig::load(&first.join(dir).join("config.toml"))?;
-    files.push(panel(run, &cfg, step)?);
+    let mut files = figures(run, stage, step)?;
+    files.insert(1, table);
     Ok(files)
 }

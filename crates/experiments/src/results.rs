@@ -104,7 +104,15 @@ pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
         p,
         "![a step of stage 3 with the learned memory](img/panel.png)\n"
     )?;
-    writeln!(p, "## Validation\n")?;
+    writeln!(p, "## The paper's claims\n")?;
+    writeln!(
+        p,
+        "Means of the last {} episodes; a claim holds when the mean over seeds is ordered as\nclaimed and at least 4 of every 5 seeds agree, over at least {} seeds.\n",
+        crate::claims::LAST,
+        crate::claims::MIN_SEEDS
+    )?;
+    p += &crate::claims::table(&crate::claims::measure(&runs)?);
+    writeln!(p, "\n## Validation\n")?;
     p += validation.trim_start_matches(|c| c != '|');
     write_atomic(page, p.as_bytes())
 }

@@ -1,0 +1,158 @@
+//! `marta claims` on small synthetic runs: "holds" and "fails" by the per-seed rule,
+//! and bad input.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_e2e::{marta, temp};
+use marta_experiments::metrics::{MetricsRow, MetricsWriter};
+use marta_vocab::{EpisodeEnd, Stage};
+use std::path::Path;
+use std::process::Command;
+
+/// Writes `dir/<stage folder>/metrics.csv` with 20 episodes of `steps` steps and
+/// `reward` reward each.
+fn stage(dir: &Path, folder: &str, st: Stage, reward: f32, steps: u32) {
+    let d = dir.join(folder);
+    std::fs::create_dir_all(&d).unwrap();
+    let mut w = MetricsWriter::new(std::fs::File::create(d.join("metrics.csv")).unwrap());
+    w.write_header().unwrap();
+    for episode in 1..=20 {
+        let row = MetricsRow {
+            stage: st,
+            episode,
+            steps,
+            reward,
+            new_rows: 0,
+            epsilon: 0.0,
+            end: EpisodeEnd::MaxSteps,
+            rows_total: 1,
+        };
+        w.write(&row).unwrap();
+    }
+}
+
+/// A synthetic curriculum of one seed: (reward, steps) of stage 1, reuse 2 and 3,
+/// scratch 2 and 3.
+fn seed(dir: &Path, figures: [(f32, u32); 5]) {
+    let folders = [
+        ("stage1", Stage::One),
+        ("reuse-stage2", Stage::Two),
+        ("reuse-stage3", Stage::Three),
+        ("scratch-stage2", Stage::Two),
+        ("scratch-stage3", Stage::Three),
+    ];
+    for ((folder, st), (reward, steps)) in folders.into_iter().zip(figures) {
+        stage(dir, folder, st, reward, steps);
+    }
+}
+
+fn claims(args: &[&Path]) -> (Option<i32>, String) {
+    let out = Command::new(marta())
+        .arg("claims")
+        .args(args)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.code(), text)
+}
+
+/// The verdict column of claim `n`.
+fn verdict(text: &str, n: u8) -> String {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("| {n} |")))
+        .unwrap();
+    line.rsplit('|').nth(1).unwrap().trim().to_string()
+}
+
+const PAPER: [(f32, u32); 5] = [
+    (100.0, 200),
+    (150.0, 300),
+    (200.0, 400),
+    (50.0, 100),
+    (60.0, 150),
+];
+
+#[test]
+fn five_seeds_that_all_agree_make_every_claim_hold() {
+    let root = temp("claims", "all");
+    for k in 0..5 {
+        seed(&root.join(format!("seed-{k}")), PAPER);
+    }
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(0), "{text}");
+    for n in 1..=8 {
+        assert_eq!(verdict(&text, n), "**holds**", "{text}");
+    }
+    assert!(text.contains("5/5"), "{text}");
+}
+
+#[test]
+fn one_disagreeing_seed_of_five_still_holds_two_do_not() {
+    let root = temp("claims", "split");
+    // Seed 0 and 1 have reuse stage 3 shorter than reuse stage 2 (claim 4 against),
+    // seed 0 alone has scratch stage 2 above reuse stage 2 in steps (claim 6 against).
+    let mut against4 = PAPER;
+    against4[2].1 = 250;
+    let mut against46 = against4;
+    against46[3].1 = 350;
+    let runs: Vec<_> = (0..5).map(|k| root.join(format!("s{k}"))).collect();
+    seed(&runs[0], against46);
+    seed(&runs[1], against4);
+    for r in &runs[2..] {
+        seed(r, PAPER);
+    }
+    let refs: Vec<&Path> = runs.iter().map(|p| p.as_path()).collect();
+    let (code, text) = claims(&refs);
+    assert_eq!(code, Some(1), "{text}");
+    assert_eq!(verdict(&text, 4), "fails", "{text}");
+    assert!(text.contains("| 4 |") && text.contains("3/5"), "{text}");
+    assert_eq!(verdict(&text, 6), "**holds**", "{text}");
+    assert_eq!(verdict(&text, 3), "**holds**", "{text}");
+    assert!(text.contains("1 of 8 claims fail"), "{text}");
+}
+
+#[test]
+fn a_mean_in_the_wrong_order_fails_even_when_most_seeds_agree() {
+    let root = temp("claims", "mean");
+    // Four seeds barely agree on claim 8; one disagrees by far, so the mean is reversed.
+    let mut far = PAPER;
+    far[4].1 = 4000;
+    let runs: Vec<_> = (0..5).map(|k| root.join(format!("s{k}"))).collect();
+    seed(&runs[0], far);
+    for r in &runs[1..] {
+        seed(r, PAPER);
+    }
+    let refs: Vec<&Path> = runs.iter().map(|p| p.as_path()).collect();
+    let (code, text) = claims(&refs);
+    assert_eq!(code, Some(1));
+    assert!(text.contains("4/5"), "{text}");
+    assert_eq!(verdict(&text, 8), "fails", "{text}");
+}
+
+#[test]
+fn fewer_than_five_seeds_cannot_make_a_claim_hold() {
+    let root = temp("claims", "few");
+    seed(&root, PAPER);
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(1));
+    assert_eq!(verdict(&text, 1), "fails (fewer than 5 seeds)", "{text}");
+}
+
+#[test]
+fn a_folder_that_is_not_a_run_or_a_bad_metrics_file_is_exit_2() {
+    let root = temp("claims", "bad");
+    std::fs::create_dir_all(&root).unwrap();
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("not a curriculum run"), "{text}");
+    seed(&root, PAPER);
+    std::fs::write(root.join("reuse-stage2/metrics.csv"), "garbage\n").unwrap();
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("reuse-stage2/metrics.csv"), "{text}");
+}
