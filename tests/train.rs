@@ -257,7 +257,10 @@ fn a_shortened_curriculum_runs_end_to_end_through_the_cli() {
         assert!(out.join(f).is_file(), "{f}");
     }
     let stdout = String::from_utf8_lossy(&st.stdout);
-    assert!(stdout.contains("claims.md") && stdout.contains("| 8 |"), "{stdout}");
+    assert!(
+        stdout.contains("claims.md") && stdout.contains("| 8 |"),
+        "{stdout}"
+    );
     // Reuse carries the rows forward; scratch starts empty.
     let s1 = ProceduralMemory::load(&out.join("stage1/stage1.qmem")).unwrap();
     let r2 = ProceduralMemory::load(&out.join("reuse-stage2/stage2.qmem")).unwrap();

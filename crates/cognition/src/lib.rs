@@ -84,13 +84,23 @@ pub struct Decision {
     pub goals: Goals,
 }
 
-/// Training learns and explores; test mode is ε = 0 with frozen memory.
+/// Training learns and explores; test mode is greedy with frozen memory; the random
+/// policy is validation's baseline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
-    /// ε-greedy with learning.
+    /// ε-greedy with curiosity where the stage has it, with learning.
     Train,
-    /// Greedy (plus curiosity where the stage has it), no learning.
+    /// Greedy and frozen: ε = 0, curiosity off, no learning, no stored rows.
     Test,
+    /// Uniformly random actions (ε = 1), curiosity off, no learning, no stored rows.
+    Random,
+}
+
+impl Mode {
+    /// Whether the memory learns (and stores new rows).
+    pub fn learns(self) -> bool {
+        self == Mode::Train
+    }
 }
 
 /// Everything one step decided, for logging.
@@ -250,6 +260,7 @@ impl Cognition {
                 self.cfg.epsilon_end,
             ),
             Mode::Test => 0.0,
+            Mode::Random => 1.0,
         };
         self.t = 0;
         self.previous = None;
@@ -278,7 +289,7 @@ impl Cognition {
             Mode::Train => self
                 .memory
                 .recall_or_create(s, self.cfg.init_max, &mut self.rng),
-            Mode::Test => self.memory.row(s).is_none(),
+            Mode::Test | Mode::Random => self.memory.row(s).is_none(),
         };
         let mut row = self.recall(s);
         if obs.winner.is_none() {
@@ -310,6 +321,11 @@ impl Cognition {
         };
         self.t += 1;
         &self.report
+    }
+
+    /// Whether the curiosity drive acts: in training, in the stages that have it.
+    fn curious(&self) -> bool {
+        self.cfg.curiosity && self.mode.learns()
     }
 
     /// The state's Q-row, padded to the largest action count (zeros when unseen).
@@ -370,7 +386,7 @@ impl Cognition {
         if failure {
             terms.penalty = self.cfg.penalty;
         }
-        if self.mode == Mode::Train {
+        if self.mode.learns() {
             let next = (!failure).then_some(&row[..self.actions]);
             let (alpha, gamma) = (self.cfg.alpha, self.cfg.gamma);
             if let Some(q) = self.memory.row_mut(p.state) {
@@ -389,7 +405,7 @@ impl Cognition {
             _ => 0,
         };
         let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
-        let c = if self.cfg.curiosity {
+        let c = if self.curious() {
             decision::curiosity(untried, self.actions)
         } else {
             0.0
@@ -409,7 +425,7 @@ impl Cognition {
             &row[..self.actions],
             self.epsilon,
             tried,
-            self.cfg.curiosity,
+            self.curious(),
             &mut self.rng,
         );
         self.tried[s as usize] = (self.generation, tried | (1 << index));

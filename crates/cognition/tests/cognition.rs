@@ -616,3 +616,46 @@ fn test_mode_is_greedy_and_does_not_learn() {
     assert!(c.step(&obs(&other, Some(LEFT_TOP))).new_row);
     assert_eq!(c.into_memory(), m);
 }
+
+#[test]
+fn test_mode_has_no_curiosity_even_in_a_stage_with_it() {
+    let cfg = CognitionConfig {
+        curiosity: true,
+        ..CognitionConfig::default()
+    };
+    // Every action is untried, so curiosity would be at its maximum; greedy is 4.
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let mut c = Cognition::new(&cfg, st(2), forcing(2, s, 4), Mode::Test).unwrap();
+    c.begin_episode(1, 200, 3);
+    for _ in 0..50 {
+        let r = c.step(&obs(&l, Some(CENTRE))).clone();
+        assert_eq!(r.choice, Some(Choice::Exploit));
+        assert_eq!(r.curiosity, 0.0);
+        assert_eq!(r.command.unwrap().action, id(4));
+    }
+}
+
+#[test]
+fn the_random_policy_explores_uniformly_and_stores_nothing() {
+    let cfg = CognitionConfig {
+        curiosity: true,
+        ..CognitionConfig::default()
+    };
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let m = forcing(1, s, 4);
+    let mut c = Cognition::new(&cfg, st(1), m.clone(), Mode::Random).unwrap();
+    c.begin_episode(1, 200, 5);
+    let mut seen = std::collections::BTreeSet::new();
+    for _ in 0..300 {
+        let r = c.step(&obs(&l, Some(CENTRE))).clone();
+        assert_eq!(r.epsilon, 1.0);
+        assert_eq!(r.choice, Some(Choice::Explore));
+        seen.insert(r.command.unwrap().action.get());
+    }
+    assert_eq!(seen.len(), 10, "{seen:?}");
+    let other = salience(Some(LEFT_TOP));
+    assert!(c.step(&obs(&other, Some(LEFT_TOP))).new_row);
+    assert_eq!(c.into_memory(), m);
+}

@@ -11,7 +11,10 @@
 //!   step at which it had left the field of view (NaN when it never left).
 //!
 //! Each scenario file (`configs/validate/*.toml`) names the metric its expected
-//! behaviour is judged on and the threshold, chosen before any run.
+//! behaviour is judged on and the threshold, chosen before any run. Every experiment
+//! also runs two baselines on the same scenario and seeds, a uniformly random policy
+//! and an empty memory (greedy on fresh rows); "as expected" needs the threshold and a
+//! margin (`expect.margin`, 0.05 unless the file says otherwise) over both.
 
 use crate::InputError;
 use crate::config::{ConfigError, StageConfig};
@@ -59,6 +62,24 @@ pub struct Expectation {
     pub at_least: Option<f64>,
     /// Pass when the metric is at most this.
     pub at_most: Option<f64>,
+    /// How far the learned memory must beat both baselines on the metric.
+    #[serde(default = "default_margin")]
+    pub margin: f64,
+}
+
+fn default_margin() -> f64 {
+    0.05
+}
+
+/// Who acts in a validation experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Policy {
+    /// The trained memory, frozen and greedy.
+    Learned,
+    /// Uniformly random actions (a baseline).
+    Random,
+    /// An empty memory, greedy on fresh rows (a baseline).
+    Empty,
 }
 
 /// One scenario file.
@@ -110,10 +131,45 @@ impl Metrics {
 pub struct Verdict {
     /// The scenario.
     pub scenario: Scenario,
-    /// What was measured.
+    /// What was measured with the learned memory.
     pub metrics: Metrics,
-    /// Whether the expectation holds.
+    /// The same with the random policy.
+    pub random: Metrics,
+    /// The same with an empty memory.
+    pub empty: Metrics,
+    /// Whether the expectation holds, by threshold and margin over both baselines.
     pub pass: bool,
+}
+
+impl Verdict {
+    /// Judges the learned memory's metrics against the threshold and the baselines.
+    pub fn judge(scenario: Scenario, metrics: Metrics, random: Metrics, empty: Metrics) -> Self {
+        let e = &scenario.expect;
+        let (v, r, m) = (
+            metrics.get(e.metric),
+            random.get(e.metric),
+            empty.get(e.metric),
+        );
+        // A baseline without a value (NaN) sets no bar.
+        let beats = |b: f64, better: &dyn Fn(f64, f64) -> bool| b.is_nan() || better(v, b);
+        let pass = !v.is_nan()
+            && e.at_least.is_none_or(|t| v >= t)
+            && e.at_most.is_none_or(|t| v <= t)
+            && if e.at_most.is_some() {
+                let lower = |a: f64, b: f64| a <= b - e.margin;
+                beats(r, &lower) && beats(m, &lower)
+            } else {
+                let higher = |a: f64, b: f64| a >= b + e.margin;
+                beats(r, &higher) && beats(m, &higher)
+            };
+        Self {
+            scenario,
+            metrics,
+            random,
+            empty,
+            pass,
+        }
+    }
 }
 
 fn load_scenario(path: &Path) -> Result<(Scenario, StageConfig), ConfigError> {
@@ -165,11 +221,29 @@ pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
     Ok(candidates.into_iter().find(|p| p.exists()))
 }
 
-/// Runs one experiment with `memory` frozen.
-pub fn run_experiment(scenario: &Scenario, stage: &StageConfig, memory: &Path) -> Result<Metrics> {
-    let m = ProceduralMemory::load_for_stage(memory, stage.stage)
-        .map_err(|e| InputError(e.to_string()))?;
-    let mut lockstep = crate::train::inproc_agent(stage, m, Mode::Test)?;
+/// Runs one experiment with `policy` (for `Learned`, `memory` frozen).
+pub fn run_experiment(
+    scenario: &Scenario,
+    stage: &StageConfig,
+    memory: &Path,
+    policy: Policy,
+) -> Result<Metrics> {
+    let (m, mode) = match policy {
+        Policy::Learned => (
+            ProceduralMemory::load_for_stage(memory, stage.stage)
+                .map_err(|e| InputError(e.to_string()))?,
+            Mode::Test,
+        ),
+        Policy::Empty => (
+            ProceduralMemory::new(stage.stage, stage.stage.actions()),
+            Mode::Test,
+        ),
+        Policy::Random => (
+            ProceduralMemory::new(stage.stage, stage.stage.actions()),
+            Mode::Random,
+        ),
+    };
+    let mut lockstep = crate::train::inproc_agent(stage, m, mode)?;
     let (mut steps, mut on, mut visible, mut on_visible) = (0u64, 0u64, 0u64, 0u64);
     let (mut after_left, mut visible_after_left) = (0u64, 0u64);
     for episode in 1..=scenario.episodes {
@@ -243,17 +317,16 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
             tracing::warn!(experiment = %scenario.experiment, stage = stage.stage.number(), "no memory for this stage; skipped");
             continue;
         };
-        let metrics = run_experiment(&scenario, &stage, &memory)?;
-        let v = metrics.get(scenario.expect.metric);
-        let pass = !v.is_nan()
-            && scenario.expect.at_least.is_none_or(|t| v >= t)
-            && scenario.expect.at_most.is_none_or(|t| v <= t);
-        tracing::info!(experiment = %scenario.experiment, pass, value = v, "validated");
-        verdicts.push(Verdict {
-            scenario,
-            metrics,
-            pass,
-        });
+        let measure = |p| run_experiment(&scenario, &stage, &memory, p);
+        let (metrics, random, empty) = (
+            measure(Policy::Learned)?,
+            measure(Policy::Random)?,
+            measure(Policy::Empty)?,
+        );
+        let v = Verdict::judge(scenario, metrics, random, empty);
+        let value = v.metrics.get(v.scenario.expect.metric);
+        tracing::info!(experiment = %v.scenario.experiment, pass = v.pass, value, "validated");
+        verdicts.push(v);
     }
     if !matched {
         return Err(InputError(format!("no experiment `{which}` in {}", dir.display())).into());
@@ -261,35 +334,40 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
     Ok(verdicts)
 }
 
-/// The verdicts as a Markdown table.
+/// A share with three decimals, or a dash when it has no value.
+fn share(x: f64) -> String {
+    if x.is_nan() {
+        "—".to_string()
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+/// The verdicts as a Markdown table: the learned memory's metrics, then the judged
+/// metric of the two baselines beside it.
 pub fn table(verdicts: &[Verdict]) -> String {
     let mut s = String::from(
-        "| exp | on-target | on-target in view | in-view | follow | mean steps | judged on | threshold | verdict |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| exp | on-target | on-target in view | in-view | follow | mean steps | judged on | threshold | random | empty memory | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for v in verdicts {
         let e = &v.scenario.expect;
         let threshold = match (e.at_least, e.at_most) {
-            (Some(a), _) => format!("≥ {a}"),
-            (None, Some(b)) => format!("≤ {b}"),
+            (Some(a), _) => format!("≥ {a}, +{} over both", e.margin),
+            (None, Some(b)) => format!("≤ {b}, −{} under both", e.margin),
             _ => "—".into(),
         };
-        let f = |x: f64| {
-            if x.is_nan() {
-                "—".to_string()
-            } else {
-                format!("{x:.3}")
-            }
-        };
         s += &format!(
-            "| {} | {} | {} | {} | {} | {:.1} | {:?} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.1} | {:?} | {} | {} | {} | {} |\n",
             v.scenario.experiment,
-            f(v.metrics.on_target),
-            f(v.metrics.on_target_in_view),
-            f(v.metrics.in_view),
-            f(v.metrics.follow),
+            share(v.metrics.on_target),
+            share(v.metrics.on_target_in_view),
+            share(v.metrics.in_view),
+            share(v.metrics.follow),
             v.metrics.mean_steps,
             e.metric,
             threshold,
+            share(v.random.get(e.metric)),
+            share(v.empty.get(e.metric)),
             if v.pass {
                 "**as expected**"
             } else {
@@ -306,4 +384,60 @@ pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
         path,
         format!("# Validation\n\n{}", table(verdicts)).as_bytes(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(at_least: Option<f64>, at_most: Option<f64>) -> Scenario {
+        Scenario {
+            experiment: "X".into(),
+            stage: "s.toml".into(),
+            episodes: 1,
+            max_steps: 10,
+            pioneer: ScenarioPioneer {
+                start: [0.0; 3],
+                speed: 0.0,
+            },
+            expect: Expectation {
+                metric: Metric::OnTarget,
+                at_least,
+                at_most,
+                margin: 0.05,
+            },
+        }
+    }
+
+    fn on(v: f64) -> Metrics {
+        Metrics {
+            on_target: v,
+            ..Metrics::default()
+        }
+    }
+
+    #[test]
+    fn as_expected_needs_the_threshold_and_a_margin_over_both_baselines() {
+        let judge = |v, r, e| Verdict::judge(scenario(Some(0.3), None), on(v), on(r), on(e)).pass;
+        assert!(judge(0.5, 0.2, 0.44));
+        assert!(!judge(0.5, 0.2, 0.46), "too close to the empty memory");
+        assert!(!judge(0.5, 0.47, 0.1), "too close to the random policy");
+        assert!(!judge(0.25, 0.0, 0.0), "under the threshold");
+        assert!(
+            judge(0.5, f64::NAN, 0.1),
+            "a baseline without a value sets no bar"
+        );
+        assert!(!judge(f64::NAN, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_does_not_follow_experiment_must_stay_below_both_baselines() {
+        let judge = |v, r, e| Verdict::judge(scenario(None, Some(0.3)), on(v), on(r), on(e)).pass;
+        assert!(judge(0.1, 0.4, 0.2));
+        assert!(
+            !judge(0.1, 0.12, 0.4),
+            "the random policy follows as little"
+        );
+        assert!(!judge(0.35, 0.9, 0.9), "over the threshold");
+    }
 }
