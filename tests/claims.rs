@@ -5,6 +5,7 @@
 
 use marta_e2e::{marta, temp};
 use marta_experiments::metrics::{MetricsRow, MetricsWriter};
+use marta_runtime::EpisodeSummary;
 use marta_vocab::{EpisodeEnd, Stage};
 use std::path::Path;
 use std::process::Command;
@@ -17,16 +18,9 @@ fn stage(dir: &Path, folder: &str, st: Stage, reward: f32, steps: u32) {
     let mut w = MetricsWriter::new(std::fs::File::create(d.join("metrics.csv")).unwrap());
     w.write_header().unwrap();
     for episode in 1..=20 {
-        let row = MetricsRow {
-            stage: st,
-            episode,
-            steps,
-            reward,
-            new_rows: 0,
-            epsilon: 0.0,
-            end: EpisodeEnd::MaxSteps,
-            rows_total: 1,
-        };
+        let mut e = EpisodeSummary::new(episode);
+        (e.steps, e.reward, e.end) = (steps, reward, Some(EpisodeEnd::MaxSteps));
+        let row = MetricsRow::new(st, &e, 1).unwrap();
         w.write(&row).unwrap();
     }
 }

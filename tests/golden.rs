@@ -1,7 +1,10 @@
 //! Golden bits: the default curriculum (seed 1) and a 20-episode stage-1 run give these
-//! very `metrics.csv` and memory files, on every transport. The hashes were recorded
-//! with the build before the actor graph and the shared vocabulary were introduced;
-//! a change that moves them changes what a run computes.
+//! very `metrics.csv` and memory files, on every transport. The hashes of the memory
+//! files and of the first eight `metrics.csv` columns were recorded with the build
+//! before the actor graph and the shared vocabulary were introduced; the whole-file
+//! hashes of `metrics.csv` were pinned when the diagnostic columns (choice shares,
+//! reward terms, joint limits) were added after those eight. A change that moves any
+//! of them changes what a run computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -9,7 +12,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use marta_e2e::{marta, repo, sha256, temp};
+use marta_e2e::{marta, repo, sha256, sha256_of_columns, temp};
 use std::path::Path;
 
 /// `metrics.csv` and `stage1.qmem` of `train configs/stage1.toml --episodes 20`.
@@ -23,6 +26,12 @@ const STAGE1_20: [(&str, &str); 2] = [
         "e5857a3adf8d8f1184d318acbdf8f5cbb0578cb038def4d3322fd356d106064e",
     ),
 ];
+
+/// The whole `metrics.csv` of the stage-1 run, diagnostic columns included.
+const STAGE1_20_METRICS: [(&str, &str); 1] = [(
+    "metrics.csv",
+    "0d4a651938b9f3341b96501de8c233d57962294e19b36312b6cd9cc55224e252",
+)];
 
 /// Every stage folder's files of the default curriculum, seed 1.
 const CURRICULUM: [(&str, &str); 10] = [
@@ -68,14 +77,48 @@ const CURRICULUM: [(&str, &str); 10] = [
     ),
 ];
 
-fn assert_hashes(dir: &Path, expected: &[(&str, &str)]) {
+/// The whole `metrics.csv` of each stage folder of the curriculum.
+const CURRICULUM_METRICS: [(&str, &str); 5] = [
+    (
+        "stage1/metrics.csv",
+        "427998fabb180ce7d021085b2469ed0602864857d2b48618d28b5792ebcf7c3a",
+    ),
+    (
+        "reuse-stage2/metrics.csv",
+        "97ec7e667ecb00491a8f8d775f88f6ef5759ab012b8c452701095704e6777702",
+    ),
+    (
+        "reuse-stage3/metrics.csv",
+        "0cdb39ad7db75fe4bd2dcfe6b5eafbd033f2af1c2da6a01cc17618cbbd2d01cd",
+    ),
+    (
+        "scratch-stage2/metrics.csv",
+        "cde30b4f397dcb8c5f978311885531ac7f47d32f66a47047b50889934d5701d0",
+    ),
+    (
+        "scratch-stage3/metrics.csv",
+        "0f3ca6d6eb4cdadbac455a738158a989e3ba6a4f4ab9291c9202cb50f36badd6",
+    ),
+];
+
+/// The columns every build since the first golden run has written.
+const FIRST_COLUMNS: usize = 8;
+
+/// Memory files by whole-file hash, `metrics.csv` by the hash of its first eight
+/// columns; and each `metrics.csv` in `metrics` by its whole-file hash.
+fn assert_hashes(dir: &Path, expected: &[(&str, &str)], metrics: &[(&str, &str)]) {
     for (file, hash) in expected {
-        assert_eq!(
-            &sha256(&dir.join(file)),
-            hash,
-            "{} changed",
-            dir.join(file).display()
-        );
+        let p = dir.join(file);
+        let got = if file.ends_with("metrics.csv") {
+            sha256_of_columns(&p, FIRST_COLUMNS)
+        } else {
+            sha256(&p)
+        };
+        assert_eq!(&got, hash, "{} changed", p.display());
+    }
+    for (file, hash) in metrics {
+        let p = dir.join(file);
+        assert_eq!(&sha256(&p), hash, "{} changed", p.display());
     }
 }
 
@@ -90,7 +133,7 @@ fn stage1_on(transport: &str) {
         .status()
         .unwrap();
     assert!(st.success());
-    assert_hashes(&out, &STAGE1_20);
+    assert_hashes(&out, &STAGE1_20, &STAGE1_20_METRICS);
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -135,7 +178,7 @@ fn curriculum_on(transport: &str) {
         .status()
         .unwrap();
     assert!(st.success());
-    assert_hashes(&out.join("run"), &CURRICULUM);
+    assert_hashes(&out.join("run"), &CURRICULUM, &CURRICULUM_METRICS);
     std::fs::remove_dir_all(&out).unwrap();
 }
 

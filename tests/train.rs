@@ -461,3 +461,39 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(!empty.exists());
 }
+
+#[test]
+fn the_metrics_explain_each_episode_choices_reward_terms_and_limits() {
+    let out = temp("diagnostics");
+    let o = train::run(&stage(1, 8), &out, None).unwrap();
+    let rows = marta_experiments::metrics::read(&out.join("metrics.csv")).unwrap();
+    assert_eq!(rows.len(), o.episodes.len());
+    let mut limits = 0;
+    for r in &rows {
+        let shares = r.explore + r.exploit + r.curious;
+        assert!(
+            (shares - 1.0).abs() < 1e-3,
+            "episode {}: shares {shares}",
+            r.episode
+        );
+        assert_eq!(r.curious, 0.0, "stage 1 has no curiosity");
+        let terms = r.r_new_row + r.r_motor + r.r_virtual + r.r_top_down + r.r_penalty;
+        assert!((terms - r.reward).abs() < 1e-3, "episode {}", r.episode);
+        if r.end == marta_vocab::EpisodeEnd::JointLimit {
+            limits += 1;
+            // In stage 1 only the motor actions move the head, each toward one side.
+            let expected = match r.limit {
+                Some(marta_vocab::JointLimit::YawLow) => 2,
+                Some(marta_vocab::JointLimit::YawHigh) => 3,
+                Some(marta_vocab::JointLimit::PitchLow) => 4,
+                Some(marta_vocab::JointLimit::PitchHigh) => 5,
+                None => panic!("episode {} ended on a limit without naming it", r.episode),
+            };
+            assert_eq!(r.last_action, Some(expected), "episode {}", r.episode);
+            assert_eq!((r.emphasis.as_str(), r.goal.as_str()), ("none", ""));
+        } else {
+            assert_eq!((r.limit, r.last_action), (None, None));
+        }
+    }
+    assert!(limits > 0, "no episode of 8 ended on a limit");
+}

@@ -42,11 +42,26 @@ pub fn marta() -> &'static Path {
     })
 }
 
-/// The SHA-256 of a file, in hex.
-pub fn sha256(path: &Path) -> String {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    Sha256::digest(&bytes)
+/// The SHA-256 of bytes, in hex.
+fn hex_sha256(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// The SHA-256 of a file, in hex.
+pub fn sha256(path: &Path) -> String {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    hex_sha256(&bytes)
+}
+
+/// The SHA-256 of a CSV file cut to its first `n` columns (every line ends in `\n`).
+pub fn sha256_of_columns(path: &Path, n: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let cut: String = text
+        .lines()
+        .map(|l| l.split(',').take(n).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    hex_sha256(cut.as_bytes())
 }

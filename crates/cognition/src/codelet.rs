@@ -10,6 +10,7 @@ use marta_runtime::messages::{
     salience_flags,
 };
 use marta_runtime::{Codelet, CodeletError, MessageError};
+use marta_vocab::JointLimit;
 
 /// The cognitive system and the run it belongs to.
 pub struct CognitionCodelet {
@@ -66,7 +67,13 @@ fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, Mess
         top_down_at_winner: (emphasis.is_some() && winner.is_some())
             .then_some(s.top_down_at_winner),
         fell: body.flags & body_flags::FELL != 0,
-        limit_exceeded: body.flags & body_flags::LIMIT_EXCEEDED != 0,
+        limit_exceeded: JointLimit::from_code(body.limit)
+            .map_err(|code| MessageError::Code {
+                message: Body::NAME,
+                field: "limit",
+                code,
+            })?
+            .is_some(),
     })
 }
 
@@ -127,6 +134,12 @@ impl Codelet for CognitionCodelet {
                 command.pitch_delta = 0.0;
             }
         }
+        log.limit = body.limit;
+        log.emphasis = Emphasis::code(self.cognition.emphasis());
+        let goals = self.cognition.goals();
+        log.goal_region = u32::from(goals.region);
+        log.goal_distance = goals.distance;
+        log.goal_color = goals.color;
         command.stamp(episode, step);
         control.stamp(episode, step);
         log.stamp(episode, step);

@@ -243,6 +243,16 @@ impl Cognition {
         self.stage
     }
 
+    /// The emphasis in force (set by actions 15–17).
+    pub fn emphasis(&self) -> Option<Emphasis> {
+        self.emphasis
+    }
+
+    /// Volition's goals now.
+    pub fn goals(&self) -> Goals {
+        self.goals
+    }
+
     /// Actions in this stage.
     pub fn actions(&self) -> usize {
         self.actions

@@ -4,13 +4,15 @@
 
 use crate::InputError;
 use marta_runtime::EpisodeSummary;
-use marta_vocab::{EpisodeEnd, Stage};
+use marta_vocab::{ActionId, Emphasis, EpisodeEnd, JointLimit, Stage};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::io::Write;
 use std::path::Path;
 
 /// The header of `metrics.csv`.
-pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total";
+pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
+explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_penalty,\
+limit,last_action,emphasis,goal";
 
 /// One episode's row.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,6 +36,71 @@ pub struct MetricsRow {
     pub end: EpisodeEnd,
     /// Rows in the procedural memory after the episode.
     pub rows_total: usize,
+    /// Share of the choices that explored (4 decimals).
+    #[serde(serialize_with = "four_decimals")]
+    pub explore: f32,
+    /// Share that exploited.
+    #[serde(serialize_with = "four_decimals")]
+    pub exploit: f32,
+    /// Share that curiosity picked.
+    #[serde(serialize_with = "four_decimals")]
+    pub curious: f32,
+    /// Reward from new rows.
+    #[serde(serialize_with = "shortest")]
+    pub r_new_row: f32,
+    /// Reward of the motor rule (actions 1–5, 11–14).
+    #[serde(serialize_with = "shortest")]
+    pub r_motor: f32,
+    /// Reward of the fovea rule (actions 6–10).
+    #[serde(serialize_with = "shortest")]
+    pub r_virtual: f32,
+    /// Top-down reward.
+    #[serde(serialize_with = "shortest")]
+    pub r_top_down: f32,
+    /// Penalties.
+    #[serde(serialize_with = "shortest")]
+    pub r_penalty: f32,
+    /// An episode that ended on a joint limit: the joint and side (`yaw-high`, …).
+    #[serde(serialize_with = "limit_name", deserialize_with = "limit_from_name")]
+    pub limit: Option<JointLimit>,
+    /// The same: the last action's id.
+    pub last_action: Option<u8>,
+    /// The same: the emphasis in force (`none`, `color`, `distance`, `region`).
+    pub emphasis: String,
+    /// The same: the emphasised map's goal (`color=r/g/b`, `distance=d`, `region=r`).
+    pub goal: String,
+}
+
+fn limit_name<S: Serializer>(l: &Option<JointLimit>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(l.map_or("", JointLimit::name))
+}
+
+fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>, D::Error> {
+    let name = String::deserialize(d)?;
+    if name.is_empty() {
+        return Ok(None);
+    }
+    [
+        JointLimit::YawLow,
+        JointLimit::YawHigh,
+        JointLimit::PitchLow,
+        JointLimit::PitchHigh,
+    ]
+    .into_iter()
+    .find(|l| l.name() == name)
+    .map(Some)
+    .ok_or_else(|| serde::de::Error::custom(format!("no joint limit named `{name}`")))
+}
+
+/// The goal of the emphasised map, as written in the `goal` column.
+fn goal_text(s: &EpisodeSummary) -> String {
+    let (region, distance, [r, g, b]) = s.goal;
+    match s.emphasis {
+        None => String::new(),
+        Some(Emphasis::Color) => format!("color={r:.1}/{g:.1}/{b:.1}"),
+        Some(Emphasis::Distance) => format!("distance={distance:.3}"),
+        Some(Emphasis::Region) => format!("region={}", region.name()),
+    }
 }
 
 fn shortest<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
@@ -63,6 +130,8 @@ impl MetricsRow {
                 s.episode
             ))
         })?;
+        let share = |n: u32| n as f32 / s.steps.max(1) as f32;
+        let on_limit = end == EpisodeEnd::JointLimit;
         Ok(Self {
             stage,
             episode: s.episode,
@@ -72,11 +141,36 @@ impl MetricsRow {
             epsilon: s.epsilon,
             end,
             rows_total,
+            explore: share(s.choices[0]),
+            exploit: share(s.choices[1]),
+            curious: share(s.choices[2]),
+            r_new_row: s.terms[0],
+            r_motor: s.terms[1],
+            r_virtual: s.terms[2],
+            r_top_down: s.terms[3],
+            r_penalty: s.terms[4],
+            limit: if on_limit { s.limit } else { None },
+            last_action: if on_limit {
+                s.last_action.map(ActionId::get)
+            } else {
+                None
+            },
+            emphasis: if on_limit {
+                s.emphasis.map_or("none", Emphasis::name).into()
+            } else {
+                String::new()
+            },
+            goal: if on_limit {
+                goal_text(s)
+            } else {
+                String::new()
+            },
         })
     }
 
-    /// The episode summary it records.
+    /// The episode summary it records (the end-of-episode goal is not in the row).
     pub fn summary(&self) -> EpisodeSummary {
+        let count = |share: f32| (share * self.steps as f32).round() as u32;
         EpisodeSummary {
             episode: self.episode,
             steps: self.steps,
@@ -84,6 +178,21 @@ impl MetricsRow {
             new_rows: self.new_rows,
             epsilon: self.epsilon,
             end: Some(self.end),
+            choices: [
+                count(self.explore),
+                count(self.exploit),
+                count(self.curious),
+            ],
+            terms: [
+                self.r_new_row,
+                self.r_motor,
+                self.r_virtual,
+                self.r_top_down,
+                self.r_penalty,
+            ],
+            last_action: self.last_action.and_then(ActionId::new),
+            limit: self.limit,
+            ..EpisodeSummary::new(self.episode)
         }
     }
 }
@@ -181,23 +290,25 @@ mod tests {
 
     #[test]
     fn rows_are_written_as_before_and_read_back() {
-        let row = MetricsRow {
-            stage: Stage::Two,
-            episode: 3,
-            steps: 120,
-            reward: 12.0,
-            new_rows: 4,
-            epsilon: 0.123456,
-            end: EpisodeEnd::JointLimit,
-            rows_total: 99,
-        };
+        let mut s = EpisodeSummary::new(3);
+        (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
+        s.end = Some(EpisodeEnd::JointLimit);
+        s.choices = [30, 60, 30];
+        s.terms = [4.0, 10.0, 8.0, 0.0, -10.0];
+        s.last_action = ActionId::new(12);
+        s.limit = Some(JointLimit::PitchHigh);
+        s.emphasis = Some(Emphasis::Distance);
+        s.goal = (marta_vocab::Region::Centre, 1.5, [217.0, 20.0, 15.0]);
+        let row = MetricsRow::new(Stage::Two, &s, 99).unwrap();
         let mut w = MetricsWriter::new(Vec::new());
         w.write_header().unwrap();
         w.write(&row).unwrap();
         let text = String::from_utf8(w.get_ref().clone()).unwrap();
         assert_eq!(
             text,
-            format!("{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99\n")
+            format!(
+                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,-10,pitch-high,12,distance,distance=1.500\n"
+            )
         );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -205,8 +316,20 @@ mod tests {
         std::fs::write(&p, &text).unwrap();
         let back = read(&p).unwrap();
         assert_eq!(back[0].summary().end, Some(EpisodeEnd::JointLimit));
+        assert_eq!(back[0].summary().choices, [30, 60, 30]);
+        assert_eq!(
+            back[0],
+            MetricsRow {
+                epsilon: 0.1235,
+                ..row.clone()
+            }
+        );
         assert_eq!(back[0].reward, 12.0);
-        std::fs::write(&p, format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9\n")).unwrap();
+        std::fs::write(
+            &p,
+            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,,,,\n"),
+        )
+        .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2 is malformed"), "{e}");
         std::fs::write(&p, "a,b\n").unwrap();

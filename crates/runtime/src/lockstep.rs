@@ -5,7 +5,7 @@
 
 use crate::codelet::{Codelet, CodeletError};
 use crate::messages::*;
-use marta_vocab::EpisodeEnd;
+use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, JointLimit, Region};
 
 /// The sim codelet's shape: a command in, a frame and the body out.
 pub trait SimCodelet:
@@ -62,6 +62,18 @@ pub struct EpisodeSummary {
     pub epsilon: f32,
     /// How it ended (`None` while it runs).
     pub end: Option<EpisodeEnd>,
+    /// Choices made: explore, exploit, curious.
+    pub choices: [u32; 3],
+    /// Reward by term: new row, motor, virtual, top-down, penalty.
+    pub terms: [f32; 5],
+    /// The last action taken (none before the first).
+    pub last_action: Option<ActionId>,
+    /// The joint limit the body reported at the end (episodes that ended on a limit).
+    pub limit: Option<JointLimit>,
+    /// The emphasis in force at the end.
+    pub emphasis: Option<Emphasis>,
+    /// Volition's goals at the end: region, distance, colour.
+    pub goal: (Region, f32, [f32; 3]),
 }
 
 impl EpisodeSummary {
@@ -74,18 +86,49 @@ impl EpisodeSummary {
             new_rows: 0,
             epsilon: 0.0,
             end: None,
+            choices: [0; 3],
+            terms: [0.0; 5],
+            last_action: None,
+            limit: None,
+            emphasis: None,
+            goal: (Region::Centre, 0.0, [0.0; 3]),
         }
     }
 
     /// Accounts one step's log; returns whether the episode ended with it.
     pub fn add(&mut self, log: &StepLog) -> Result<bool, MessageError> {
+        let field = |field: &'static str| {
+            move |code| MessageError::Code {
+                message: StepLog::NAME,
+                field,
+                code,
+            }
+        };
         self.reward += log.reward.iter().sum::<f32>();
         self.new_rows += log.new_row;
         self.epsilon = log.epsilon;
+        // The actuator term credits the action before this step's.
+        let virtual_action = self
+            .last_action
+            .is_some_and(|a| a.group() == ActionGroup::Virtual);
+        let [new_row, actuator, top_down, penalty] = log.reward;
+        let actuator_term = if virtual_action { 2 } else { 1 };
+        self.terms[0] += new_row;
+        self.terms[actuator_term] += actuator;
+        self.terms[3] += top_down;
+        self.terms[4] += penalty;
+        self.limit = JointLimit::from_code(log.limit).map_err(field("limit"))?;
+        self.emphasis = Emphasis::from_code(log.emphasis).map_err(field("emphasis"))?;
+        let region = Region::try_from(log.goal_region).map_err(field("goal_region"))?;
+        self.goal = (region, log.goal_distance, log.goal_color);
         if let Some(end) = log.end()? {
             self.end = Some(end);
             return Ok(true);
         }
+        if let Some(c) = Choice::from_code(log.choice).map_err(field("choice"))? {
+            self.choices[c as usize] += 1;
+        }
+        self.last_action = Some(ActionId::try_from(log.action).map_err(field("action"))?);
         self.steps += 1;
         Ok(false)
     }

@@ -9,7 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The message layout version; bump it whenever a message changes.
-pub const MESSAGE_VERSION: u32 = 2;
+pub const MESSAGE_VERSION: u32 = 3;
 /// The largest image side.
 pub const MAX_SIDE: usize = 256;
 /// The largest number of pixels.
@@ -200,8 +200,6 @@ macro_rules! message {
 pub mod body_flags {
     /// Marta fell.
     pub const FELL: u32 = 1;
-    /// The last command asked for a joint beyond its limit.
-    pub const LIMIT_EXCEEDED: u32 = 2;
 }
 
 /// `sim` → attention (and the recorder): what the camera saw and the world's state.
@@ -270,8 +268,9 @@ pub struct Body {
     pub yaw: f32,
     /// Measured head pitch, radians.
     pub pitch: f32,
-    /// Reserved, 0.
-    pub reserved: u32,
+    /// [`JointLimit`](marta_vocab::JointLimit) code of the limit the last command asked
+    /// to pass (0 none).
+    pub limit: u32,
 }
 message!(Body, "marta::Body");
 
@@ -452,6 +451,16 @@ pub struct StepLog {
     pub actions: u32,
     /// The recalled Q-row.
     pub q_values: [f32; MAX_ACTIONS],
+    /// [`JointLimit`](marta_vocab::JointLimit) code the body reported this step (0 none).
+    pub limit: u32,
+    /// [`Emphasis`](marta_vocab::Emphasis) code in force after this step's action.
+    pub emphasis: u32,
+    /// [`Region`](marta_vocab::Region) code of volition's region goal.
+    pub goal_region: u32,
+    /// Volition's distance goal, metres.
+    pub goal_distance: f32,
+    /// Volition's colour goal, 0–255.
+    pub goal_color: [f32; 3],
 }
 message!(StepLog, "marta::StepLog");
 

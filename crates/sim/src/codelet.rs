@@ -69,9 +69,8 @@ impl SimCodelet {
     /// Writes the body's state and the camera's view into the messages.
     fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Result<(), CodeletError> {
         let info = self.world.info();
-        let bit = |on: bool, b: u32| if on { b } else { 0 };
-        body.flags =
-            bit(info.fell, body_flags::FELL) | bit(info.limit_exceeded, body_flags::LIMIT_EXCEEDED);
+        body.flags = if info.fell { body_flags::FELL } else { 0 };
+        body.limit = marta_vocab::JointLimit::code(info.limit);
         (body.yaw, body.pitch) = (info.yaw, info.pitch);
         let c = info.camera;
         frame.yaw = info.yaw;

@@ -82,7 +82,7 @@ fn limit_exceeded_is_flagged_and_target_clamped() {
             pitch: 0.0,
         })
         .clone();
-    assert!(i.limit_exceeded);
+    assert_eq!(i.limit, Some(marta_vocab::JointLimit::YawHigh));
     assert_eq!(i.targets.yaw, 1.4);
     let i = w
         .step(JointTargets {
@@ -90,7 +90,7 @@ fn limit_exceeded_is_flagged_and_target_clamped() {
             pitch: -0.41,
         })
         .clone();
-    assert!(i.limit_exceeded);
+    assert_eq!(i.limit, Some(marta_vocab::JointLimit::PitchLow));
     assert_eq!(i.targets.pitch, -0.4);
     let i = w
         .step(JointTargets {
@@ -98,7 +98,7 @@ fn limit_exceeded_is_flagged_and_target_clamped() {
             pitch: 0.6,
         })
         .clone();
-    assert!(!i.limit_exceeded, "the limits themselves are allowed");
+    assert_eq!(i.limit, None, "the limits themselves are allowed");
 }
 
 #[test]

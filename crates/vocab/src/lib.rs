@@ -192,6 +192,72 @@ impl std::fmt::Display for EpisodeEnd {
     }
 }
 
+/// Which joint limit a requested target lay beyond (the target was clamped to it).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JointLimit {
+    /// The neck's yaw below its lower limit (turning right).
+    YawLow = 1,
+    /// The neck's yaw above its upper limit (turning left).
+    YawHigh = 2,
+    /// The head's pitch below its lower limit (looking up).
+    PitchLow = 3,
+    /// The head's pitch above its upper limit (looking down).
+    PitchHigh = 4,
+}
+codes!(JointLimit {
+    YawLow,
+    YawHigh,
+    PitchLow,
+    PitchHigh
+});
+
+impl JointLimit {
+    /// Its name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointLimit::YawLow => "yaw-low",
+            JointLimit::YawHigh => "yaw-high",
+            JointLimit::PitchLow => "pitch-low",
+            JointLimit::PitchHigh => "pitch-high",
+        }
+    }
+
+    /// The message code of an optional limit: 0 for none.
+    pub fn code(l: Option<JointLimit>) -> u32 {
+        l.map_or(0, u32::from)
+    }
+
+    /// The optional limit of a message code: 0 is none.
+    pub fn from_code(code: u32) -> Result<Option<JointLimit>, CodeError> {
+        (code != 0).then(|| JointLimit::try_from(code)).transpose()
+    }
+}
+
+impl Emphasis {
+    /// Its name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Emphasis::Color => "color",
+            Emphasis::Distance => "distance",
+            Emphasis::Region => "region",
+        }
+    }
+}
+
+impl Region {
+    /// Its name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Region::TopLeft => "top-left",
+            Region::TopRight => "top-right",
+            Region::BottomLeft => "bottom-left",
+            Region::BottomRight => "bottom-right",
+            Region::Centre => "centre",
+        }
+    }
+}
+
 /// How the decision maker chose an action.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -250,6 +316,18 @@ mod tests {
             assert_eq!(Choice::from_code(Choice::code(Some(c))), Ok(Some(c)));
         }
         assert_eq!(Choice::from_code(3), Ok(None));
+        for l in [
+            JointLimit::YawLow,
+            JointLimit::YawHigh,
+            JointLimit::PitchLow,
+            JointLimit::PitchHigh,
+        ] {
+            assert_eq!(
+                JointLimit::from_code(JointLimit::code(Some(l))),
+                Ok(Some(l))
+            );
+        }
+        assert!(JointLimit::from_code(5).is_err());
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub use pioneer::{PioneerState, SONAR_ANGLES, SONAR_COUNT};
 
 use crate::config::SimConfig;
 use crate::scene::SceneBox;
+use marta_vocab::JointLimit;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rapier3d::math::{Pose, Vec3};
@@ -43,8 +44,25 @@ pub struct StepInfo {
     pub blocks: Vec<BlockInfo>,
     /// Marta fell: camera below 0.35 m or torso tilted more than 45°.
     pub fell: bool,
-    /// A requested target lay beyond a joint limit (it was clamped).
-    pub limit_exceeded: bool,
+    /// A requested target lay beyond a joint limit (it was clamped): the first of yaw
+    /// and pitch that did.
+    pub limit: Option<JointLimit>,
+}
+
+/// The limit a target lies beyond, if any.
+fn exceeded(
+    target: f32,
+    [lo, hi]: [f32; 2],
+    low: JointLimit,
+    high: JointLimit,
+) -> Option<JointLimit> {
+    if target < lo {
+        Some(low)
+    } else if target > hi {
+        Some(high)
+    } else {
+        None
+    }
 }
 
 /// Camera height below which Marta counts as fallen, metres.
@@ -148,10 +166,10 @@ impl World {
                 pioneer: PioneerState::default(),
                 blocks,
                 fell: false,
-                limit_exceeded: false,
+                limit: None,
             },
         };
-        world.refresh_info(false);
+        world.refresh_info(None);
         world.info.targets = JointTargets {
             yaw: world.info.yaw,
             pitch: world.info.pitch,
@@ -190,7 +208,7 @@ impl World {
         self.pioneer = pioneer;
         self.static_boxes = static_boxes;
         self.info.step = 0;
-        self.refresh_info(false);
+        self.refresh_info(None);
         self.info.targets = JointTargets {
             yaw: self.info.yaw,
             pitch: self.info.pitch,
@@ -199,7 +217,7 @@ impl World {
     }
 
     /// One agent step: drive the neck motors toward `targets` (clamped to the joint
-    /// limits; `limit_exceeded` reports a clamp) and advance the physics and the
+    /// limits; `limit` reports a clamp) and advance the physics and the
     /// Pioneer by `physics.step_seconds`.
     pub fn step(&mut self, targets: JointTargets) -> &StepInfo {
         let m = &self.config.world.marta;
@@ -207,7 +225,18 @@ impl World {
             yaw: targets.yaw.clamp(m.yaw_limits[0], m.yaw_limits[1]),
             pitch: targets.pitch.clamp(m.pitch_limits[0], m.pitch_limits[1]),
         };
-        let limit_exceeded = clamped != targets;
+        let limit = exceeded(
+            targets.yaw,
+            m.yaw_limits,
+            JointLimit::YawLow,
+            JointLimit::YawHigh,
+        )
+        .or(exceeded(
+            targets.pitch,
+            m.pitch_limits,
+            JointLimit::PitchLow,
+            JointLimit::PitchHigh,
+        ));
         let dt = self.physics.params.dt;
         for _ in 0..self.config.physics.substeps {
             self.marta.servo(&mut self.physics, clamped, dt);
@@ -216,11 +245,11 @@ impl World {
         }
         self.info.step += 1;
         self.info.targets = clamped;
-        self.refresh_info(limit_exceeded);
+        self.refresh_info(limit);
         &self.info
     }
 
-    fn refresh_info(&mut self, limit_exceeded: bool) {
+    fn refresh_info(&mut self, limit: Option<JointLimit>) {
         let (yaw, pitch) = self.marta.joint_angles();
         let camera = self.marta.camera(&self.physics);
         let tilt = self.marta.torso_tilt(&self.physics);
@@ -230,7 +259,7 @@ impl World {
         info.camera = camera;
         info.pioneer = self.pioneer.state;
         info.fell = camera.translation.z < FALL_HEIGHT || tilt > FALL_TILT;
-        info.limit_exceeded = limit_exceeded;
+        info.limit = limit;
     }
 
     /// The state after the last reset or step.
