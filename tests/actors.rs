@@ -205,7 +205,9 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let n = metrics.lines().count() - 1;
     assert!((1..episodes as usize).contains(&n));
-    assert!(metrics.lines().skip(1).all(|l| l.split(',').count() == 8));
+    // Every line is a whole row.
+    let rows = marta_experiments::metrics::read(&out.join("metrics.csv")).unwrap();
+    assert_eq!(rows.len(), n);
     let m =
         marta_cognition::memory::ProceduralMemory::load(&out.join(format!("checkpoint-{n}.qmem")))
             .unwrap();
