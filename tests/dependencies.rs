@@ -7,8 +7,8 @@
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 
-/// Every workspace package's normal (non-dev) dependencies, by name.
-fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
+/// `cargo metadata` of the workspace.
+fn metadata() -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .args([
@@ -26,7 +26,12 @@ fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Every workspace package's normal (non-dev) dependencies, by name.
+fn graph() -> BTreeMap<String, Vec<(String, bool)>> {
+    let v = metadata();
     let mut g = BTreeMap::new();
     for p in v["packages"].as_array().unwrap() {
         let deps = p["dependencies"]
@@ -72,19 +77,7 @@ fn only_runtime_depends_on_iceoryx2_and_only_through_its_ipc_feature() {
             }
         }
     }
-    let meta =
-        std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-            .args([
-                "metadata",
-                "--format-version",
-                "1",
-                "--no-deps",
-                "--offline",
-            ])
-            .current_dir(marta_e2e::repo(""))
-            .output()
-            .unwrap();
-    let v: Value = serde_json::from_slice(&meta.stdout).unwrap();
+    let v = metadata();
     let runtime = v["packages"]
         .as_array()
         .unwrap()

@@ -2,7 +2,9 @@
 //! [`Salience`] out. A frame that begins an episode resets inhibition of return.
 
 use crate::{Attention, AttentionConfig, ConfigError, Emphasis, FrameView, Region, TopDown};
-use marta_runtime::messages::{self as msg, Frame, Message, Phase, Salience, code, salience_flags};
+use marta_runtime::messages::{
+    self as msg, Frame, Message, Phase, Salience, code, optional, salience_flags,
+};
 use marta_runtime::{Codelet, CodeletError, MessageError};
 
 /// The attentional system as an actor.
@@ -23,11 +25,7 @@ impl AttentionCodelet {
 pub fn control_from_message(c: &msg::AttentionControl) -> Result<TopDown, MessageError> {
     const NAME: &str = "marta::AttentionControl";
     Ok(TopDown {
-        emphasis: Emphasis::from_code(c.emphasis).map_err(|code| MessageError::Code {
-            message: NAME,
-            field: "emphasis",
-            code,
-        })?,
+        emphasis: optional::<Emphasis>(NAME, "emphasis", c.emphasis)?,
         goal_color: c.goal_color,
         goal_distance: c.goal_distance,
         goal_region: code::<Region>(NAME, "goal_region", c.goal_region)?,

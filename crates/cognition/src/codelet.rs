@@ -5,12 +5,13 @@
 use crate::{
     Choice, Cognition, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed,
 };
+use marta_runtime::messages::optional;
 use marta_runtime::messages::{
     AttentionControl, Body, Command, CommandKind, Message, Salience, StepLog, body_flags,
     salience_flags,
 };
 use marta_runtime::{Codelet, CodeletError, MessageError};
-use marta_vocab::JointLimit;
+use marta_vocab::{JointLimit, OptionalCode};
 
 /// The cognitive system and the run it belongs to.
 pub struct CognitionCodelet {
@@ -56,24 +57,14 @@ fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, Mess
         depth: s.winner_depth,
         moving: s.flags & salience_flags::WINNER_MOVING != 0,
     });
-    let emphasis = Emphasis::from_code(s.emphasis).map_err(|code| MessageError::Code {
-        message: Salience::NAME,
-        field: "emphasis",
-        code,
-    })?;
+    let emphasis = optional::<Emphasis>(Salience::NAME, "emphasis", s.emphasis)?;
     Ok(Observation {
         salience: &s.salience,
         winner,
         top_down_at_winner: (emphasis.is_some() && winner.is_some())
             .then_some(s.top_down_at_winner),
         fell: body.flags & body_flags::FELL != 0,
-        limit_exceeded: JointLimit::from_code(body.limit)
-            .map_err(|code| MessageError::Code {
-                message: Body::NAME,
-                field: "limit",
-                code,
-            })?
-            .is_some(),
+        limit_exceeded: optional::<JointLimit>(Body::NAME, "limit", body.limit)?.is_some(),
     })
 }
 

@@ -80,16 +80,9 @@ fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>
     if name.is_empty() {
         return Ok(None);
     }
-    [
-        JointLimit::YawLow,
-        JointLimit::YawHigh,
-        JointLimit::PitchLow,
-        JointLimit::PitchHigh,
-    ]
-    .into_iter()
-    .find(|l| l.name() == name)
-    .map(Some)
-    .ok_or_else(|| serde::de::Error::custom(format!("no joint limit named `{name}`")))
+    JointLimit::from_name(&name)
+        .map(Some)
+        .ok_or_else(|| serde::de::Error::custom(format!("no joint limit named `{name}`")))
 }
 
 /// The goal of the emphasised map, as written in the `goal` column.

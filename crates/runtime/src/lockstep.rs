@@ -97,13 +97,7 @@ impl EpisodeSummary {
 
     /// Accounts one step's log; returns whether the episode ended with it.
     pub fn add(&mut self, log: &StepLog) -> Result<bool, MessageError> {
-        let field = |field: &'static str| {
-            move |code| MessageError::Code {
-                message: StepLog::NAME,
-                field,
-                code,
-            }
-        };
+        const NAME: &str = StepLog::NAME;
         self.reward += log.reward.iter().sum::<f32>();
         self.new_rows += log.new_row;
         self.epsilon = log.epsilon;
@@ -117,18 +111,18 @@ impl EpisodeSummary {
         self.terms[actuator_term] += actuator;
         self.terms[3] += top_down;
         self.terms[4] += penalty;
-        self.limit = JointLimit::from_code(log.limit).map_err(field("limit"))?;
-        self.emphasis = Emphasis::from_code(log.emphasis).map_err(field("emphasis"))?;
-        let region = Region::try_from(log.goal_region).map_err(field("goal_region"))?;
+        self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
+        self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
+        let region = code::<Region>(NAME, "goal_region", log.goal_region)?;
         self.goal = (region, log.goal_distance, log.goal_color);
         if let Some(end) = log.end()? {
             self.end = Some(end);
             return Ok(true);
         }
-        if let Some(c) = Choice::from_code(log.choice).map_err(field("choice"))? {
+        if let Some(c) = optional::<Choice>(NAME, "choice", log.choice)? {
             self.choices[c as usize] += 1;
         }
-        self.last_action = Some(ActionId::try_from(log.action).map_err(field("action"))?);
+        self.last_action = Some(code::<ActionId>(NAME, "action", log.action)?);
         self.steps += 1;
         Ok(false)
     }

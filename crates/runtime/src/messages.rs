@@ -64,6 +64,20 @@ pub enum MessageError {
     },
 }
 
+/// Reads an optional code field of a message (its "none" code is `None`), naming the
+/// field on error.
+pub fn optional<T: marta_vocab::OptionalCode>(
+    message: &'static str,
+    field: &'static str,
+    value: u32,
+) -> Result<Option<T>, MessageError> {
+    T::from_code(value).map_err(|code| MessageError::Code {
+        message,
+        field,
+        code,
+    })
+}
+
 /// Reads a code field of a message through `TryFrom`, naming the field on error.
 pub fn code<T: TryFrom<u32, Error = marta_vocab::CodeError>>(
     message: &'static str,
@@ -467,11 +481,7 @@ message!(StepLog, "marta::StepLog");
 impl StepLog {
     /// How the episode ended with this step, checked.
     pub fn end(&self) -> Result<Option<marta_vocab::EpisodeEnd>, MessageError> {
-        marta_vocab::EpisodeEnd::from_code(self.end).map_err(|code| MessageError::Code {
-            message: Self::NAME,
-            field: "end",
-            code,
-        })
+        optional(Self::NAME, "end", self.end)
     }
 }
 

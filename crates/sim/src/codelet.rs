@@ -70,7 +70,7 @@ impl SimCodelet {
     fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Result<(), CodeletError> {
         let info = self.world.info();
         body.flags = if info.fell { body_flags::FELL } else { 0 };
-        body.limit = marta_vocab::JointLimit::code(info.limit);
+        body.limit = marta_vocab::OptionalCode::code(info.limit);
         (body.yaw, body.pitch) = (info.yaw, info.pitch);
         let c = info.camera;
         frame.yaw = info.yaw;
@@ -86,7 +86,7 @@ impl SimCodelet {
         ];
         frame.pioneer = [info.pioneer.x, info.pioneer.y, info.pioneer.heading];
         self.world.scene(&mut self.scene);
-        let (w, h) = self.renderer.frame().width_height();
+        let (w, h) = self.renderer.size();
         frame.width = w;
         frame.height = h;
         let out = ImageMut {

@@ -40,6 +40,41 @@ macro_rules! codes {
 }
 pub(crate) use codes;
 
+/// A concept whose message field also has a code for "none" (no emphasis, the episode
+/// still running, no choice, no limit).
+pub trait OptionalCode: TryFrom<u32, Error = CodeError> + Into<u32> + Copy {
+    /// The code of none.
+    const NONE: u32;
+
+    /// The message code of an optional value.
+    fn code(v: Option<Self>) -> u32 {
+        v.map_or(Self::NONE, Into::into)
+    }
+
+    /// The optional value of a message code.
+    fn from_code(code: u32) -> Result<Option<Self>, CodeError> {
+        (code != Self::NONE)
+            .then(|| Self::try_from(code))
+            .transpose()
+    }
+}
+
+impl OptionalCode for Emphasis {
+    const NONE: u32 = 0;
+}
+
+impl OptionalCode for EpisodeEnd {
+    const NONE: u32 = 0;
+}
+
+impl OptionalCode for JointLimit {
+    const NONE: u32 = 0;
+}
+
+impl OptionalCode for Choice {
+    const NONE: u32 = 3;
+}
+
 /// One of Piaget's first three sensorimotor substages, as the curriculum's stages.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -114,18 +149,6 @@ codes!(Emphasis {
     Region
 });
 
-impl Emphasis {
-    /// The message code of an optional emphasis: 0 for none.
-    pub fn code(e: Option<Emphasis>) -> u32 {
-        e.map_or(0, u32::from)
-    }
-
-    /// The optional emphasis of a message code: 0 is none.
-    pub fn from_code(code: u32) -> Result<Option<Emphasis>, CodeError> {
-        (code != 0).then(|| Emphasis::try_from(code)).transpose()
-    }
-}
-
 /// Why an episode ended.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -174,16 +197,6 @@ impl EpisodeEnd {
     pub fn from_name(name: &str) -> Option<EpisodeEnd> {
         Self::ALL.into_iter().find(|e| e.name() == name)
     }
-
-    /// The message code of an optional end: 0 while the episode runs.
-    pub fn code(e: Option<EpisodeEnd>) -> u32 {
-        e.map_or(0, u32::from)
-    }
-
-    /// The optional end of a message code: 0 is still running.
-    pub fn from_code(code: u32) -> Result<Option<EpisodeEnd>, CodeError> {
-        (code != 0).then(|| EpisodeEnd::try_from(code)).transpose()
-    }
 }
 
 impl std::fmt::Display for EpisodeEnd {
@@ -213,6 +226,19 @@ codes!(JointLimit {
 });
 
 impl JointLimit {
+    /// All four, in code order.
+    pub const ALL: [JointLimit; 4] = [
+        JointLimit::YawLow,
+        JointLimit::YawHigh,
+        JointLimit::PitchLow,
+        JointLimit::PitchHigh,
+    ];
+
+    /// The limit with this name.
+    pub fn from_name(name: &str) -> Option<JointLimit> {
+        Self::ALL.into_iter().find(|l| l.name() == name)
+    }
+
     /// Its name in `metrics.csv`.
     pub fn name(self) -> &'static str {
         match self {
@@ -221,16 +247,6 @@ impl JointLimit {
             JointLimit::PitchLow => "pitch-low",
             JointLimit::PitchHigh => "pitch-high",
         }
-    }
-
-    /// The message code of an optional limit: 0 for none.
-    pub fn code(l: Option<JointLimit>) -> u32 {
-        l.map_or(0, u32::from)
-    }
-
-    /// The optional limit of a message code: 0 is none.
-    pub fn from_code(code: u32) -> Result<Option<JointLimit>, CodeError> {
-        (code != 0).then(|| JointLimit::try_from(code)).transpose()
     }
 }
 
@@ -274,23 +290,6 @@ codes!(Choice {
     Exploit,
     Curious
 });
-
-impl Choice {
-    /// The code of "no choice" (the episode ended).
-    pub const NONE_CODE: u32 = 3;
-
-    /// The message code of an optional choice.
-    pub fn code(c: Option<Choice>) -> u32 {
-        c.map_or(Self::NONE_CODE, u32::from)
-    }
-
-    /// The optional choice of a message code.
-    pub fn from_code(code: u32) -> Result<Option<Choice>, CodeError> {
-        (code != Self::NONE_CODE)
-            .then(|| Choice::try_from(code))
-            .transpose()
-    }
-}
 
 #[cfg(test)]
 mod tests {

@@ -82,11 +82,6 @@ impl Default for Image {
 }
 
 impl Image {
-    /// (width, height).
-    pub fn width_height(&self) -> (u32, u32) {
-        (self.width, self.height)
-    }
-
     /// Its buffers, to render into.
     pub fn view_mut(&mut self) -> ImageMut<'_> {
         ImageMut {
@@ -487,6 +482,11 @@ impl Renderer {
             }
         }
         Ok(())
+    }
+
+    /// The image size, (width, height) in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        self.frame_size
     }
 
     /// The last rendered frame.
