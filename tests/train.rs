@@ -396,9 +396,11 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     // The same curriculum, stopped after stage 1 and one episode of reuse stage 2 (as
     // Ctrl-C would leave it): rebuild that state by training those parts on their own.
     let out = temp("cur-resume");
-    let (cur, stages) =
-        marta_experiments::curriculum::CurriculumConfig::load(&repo("configs/curriculum.toml"))
-            .unwrap();
+    let (cur, stages) = marta_experiments::curriculum::CurriculumConfig::load(
+        &repo("configs/curriculum.toml"),
+        &[],
+    )
+    .unwrap();
     let mut stages = stages;
     for s in &mut stages {
         s.training.episodes = 3;
@@ -477,7 +479,8 @@ fn the_metrics_explain_each_episode_choices_reward_terms_and_limits() {
             r.episode
         );
         assert_eq!(r.curious, 0.0, "stage 1 has no curiosity");
-        let terms = r.r_new_row + r.r_motor + r.r_virtual + r.r_top_down + r.r_penalty;
+        let terms =
+            r.r_new_row + r.r_motor + r.r_virtual + r.r_top_down + r.r_curiosity + r.r_penalty;
         assert!((terms - r.reward).abs() < 1e-3, "episode {}", r.episode);
         if r.end == marta_vocab::EpisodeEnd::JointLimit {
             limits += 1;

@@ -33,7 +33,7 @@ def attention(
     rgb: npt.NDArray[np.uint8],
     depth: npt.NDArray[np.float32],
     emphasis: Optional[str] = None,
-    goal_color: Tuple[float, float, float] = (217.0, 20.0, 15.0),
+    goal_color: Tuple[float, float, float] = (125.0, 14.0, 11.0),
     goal_distance: float = 1.5,
     goal_region: str = "centre",
 ) -> AttentionResult:

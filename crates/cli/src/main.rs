@@ -3,10 +3,10 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use marta_experiments::actors::{self, ActorArgs};
-use marta_experiments::config::StageConfig;
+use marta_experiments::config::{Override, StageConfig};
 use marta_experiments::train::{self, Transport};
 use marta_experiments::{
-    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, report,
+    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, report, study,
     validate,
 };
 use marta_runtime::graph::Actor;
@@ -51,6 +51,8 @@ enum Command {
     Bench(BenchArgs),
     /// Measure the paper's eight claims over seeds; exit 0 only when all hold.
     Claims(ClaimsArgs),
+    /// Run the curriculum over seeds for every variant of a study file.
+    Study(StudyArgs),
     /// Configuration files.
     Config {
         #[command(subcommand)]
@@ -79,6 +81,13 @@ struct CurriculumArgs {
     /// Continue a stopped curriculum in its run folder (completed stages are kept).
     #[arg(long)]
     resume: bool,
+    /// Change a key of the stage files: `section.key=value` in every stage,
+    /// `stage<k>.section.key=value` in one (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    set: Vec<Override>,
+    /// Override the curriculum's transport.
+    #[arg(long, value_parser = parse_transport)]
+    transport: Option<Transport>,
 }
 
 #[derive(clap::Args)]
@@ -118,6 +127,9 @@ struct ReportArgs {
     /// The command that made the run, for the results page.
     #[arg(long, default_value = "cargo run --release")]
     made_by: String,
+    /// A finished study folder to add to the results page, with the rule for defaults.
+    #[arg(long)]
+    study: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -173,6 +185,9 @@ struct TrainArgs {
     /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Change a key of the stage file, `section.key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    set: Vec<Override>,
 }
 
 #[derive(clap::Args)]
@@ -222,6 +237,28 @@ struct FreeArgs {
     /// Output folder.
     #[arg(long, default_value = "runs/free")]
     out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// The study file.
+    #[arg(default_value = "configs/study.toml")]
+    config: PathBuf,
+    /// Override the seeds per variant.
+    #[arg(long)]
+    seeds: Option<u32>,
+    /// Override the episodes per stage.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Override the study folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The validation scenarios.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Continue a stopped study in its folder.
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(clap::Args)]
@@ -290,6 +327,8 @@ fn run(cli: Cli) -> Result<()> {
         seed: None,
         seeds: 1,
         resume: false,
+        set: Vec::new(),
+        transport: None,
     }));
     match command {
         Command::Curriculum(a) => curriculum_cmd(a),
@@ -311,6 +350,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Free(a) => free_cmd(a),
         Command::Bench(a) => bench_cmd(a.what, a.batches),
         Command::Claims(a) => claims_cmd(&a.runs),
+        Command::Study(a) => study_cmd(a),
         Command::Config {
             command: ConfigCommand::Check { config },
         } => {
@@ -318,6 +358,24 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn study_cmd(a: StudyArgs) -> Result<()> {
+    let (mut cfg, variants, curriculum) = study::load(&a.config)?;
+    cfg.seeds = a.seeds.unwrap_or(cfg.seeds);
+    cfg.validation_seeds = cfg.validation_seeds.min(cfg.seeds);
+    cfg.episodes = a.episodes.or(cfg.episodes);
+    if let Some(o) = a.out {
+        cfg.out = o;
+    }
+    let (page, seconds) = study::run(&cfg, &variants, &curriculum, &a.scenarios, a.resume)?;
+    print!("{page}");
+    println!(
+        "study of {} runs in {seconds:.0} s:",
+        variants.len() as u32 * cfg.seeds
+    );
+    print_files(&[cfg.out.join("study.md"), cfg.out.join("study.png")]);
+    Ok(())
 }
 
 fn claims_cmd(runs: &[PathBuf]) -> Result<()> {
@@ -364,7 +422,7 @@ fn report_cmd(a: ReportArgs) -> Result<()> {
         a.validation_episodes,
     )?);
     if let Some(page) = a.results {
-        marta_experiments::results::write_page(&a.run, &page, &a.made_by)?;
+        marta_experiments::results::write_page(&a.run, &page, &a.made_by, a.study.as_deref())?;
         println!("  {}", page.display());
     }
     Ok(())
@@ -384,7 +442,7 @@ fn validate_cmd(a: ValidateArgs) -> Result<()> {
 }
 
 fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
-    let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(&a.config)?;
+    let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(&a.config, &a.set)?;
     for s in &mut stages {
         s.training.episodes = a.episodes.unwrap_or(s.training.episodes);
         s.training.seed = a.seed.unwrap_or(s.training.seed);
@@ -392,13 +450,21 @@ fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
     if let Some(o) = a.out {
         cfg.out = o;
     }
+    cfg.transport = a.transport.unwrap_or(cfg.transport);
     if !(1..=64).contains(&a.seeds) {
         return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
     }
     if a.seeds > 1 {
         let first = stages[0].training.seed;
-        let text =
-            curriculum::run_seeds(&a.config, &cfg.out, first, a.seeds, a.episodes, a.resume)?;
+        let base = curriculum::ChildRun {
+            config: a.config.clone(),
+            seed: first,
+            out: cfg.out.clone(),
+            episodes: a.episodes,
+            overrides: a.set.clone(),
+            transport: a.transport,
+        };
+        let text = curriculum::run_seeds(&base, first, a.seeds, a.resume)?;
         print!("{text}");
     } else {
         let (results, seconds) = curriculum::run(&cfg, &stages, a.resume)?;
@@ -409,7 +475,7 @@ fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
 }
 
 fn train_cmd(a: TrainArgs) -> Result<()> {
-    let mut cfg = StageConfig::load(&a.config)?;
+    let mut cfg = StageConfig::load_with(&a.config, &a.set)?;
     cfg.training.seed = a.seed.unwrap_or(cfg.training.seed);
     cfg.training.episodes = a.episodes.unwrap_or(cfg.training.episodes);
     cfg.validate()

@@ -97,6 +97,7 @@ impl Codelet for CognitionCodelet {
             r.reward.new_row,
             r.reward.actuator,
             r.reward.top_down,
+            r.reward.curiosity,
             r.reward.penalty,
         ];
         log.epsilon = r.epsilon;

@@ -44,6 +44,60 @@ pub struct CognitionConfig {
     pub goal_color: [f32; 3],
     /// The default distance goal, metres.
     pub goal_distance: f32,
+    /// How the curiosity drive acts: on the choice, on the reward, or not at all.
+    pub curiosity_mode: CuriosityMode,
+    /// Where an action counts as tried: in this state, or anywhere, this episode.
+    pub curiosity_scope: CuriosityScope,
+    /// Where volition's goals come from.
+    pub goals: GoalSource,
+    /// What an action that would pass a joint limit does to the episode.
+    pub limits: LimitRule,
+}
+
+/// How the curiosity drive acts (the paper's text admits the first two).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CuriosityMode {
+    /// When the decision maker exploits, with probability c it picks an untried action.
+    #[default]
+    Choice,
+    /// An action that was untried when chosen earns +c.
+    Reward,
+    /// No curiosity.
+    Off,
+}
+
+/// Where an action counts as already tried this episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CuriosityScope {
+    /// In the current state (the paper's text).
+    #[default]
+    State,
+    /// Anywhere in the episode (the authors' code).
+    Episode,
+}
+
+/// Where volition's goals come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GoalSource {
+    /// Fixed by the config: `goal_color`, `goal_distance` and the centre region.
+    #[default]
+    Config,
+    /// Copied from the current winner after every action (the earlier reading).
+    Winner,
+}
+
+/// What an action that would drive a joint beyond its limit does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LimitRule {
+    /// The episode ends with the penalty (the paper's text).
+    #[default]
+    End,
+    /// The joint saturates at the limit and the episode goes on (the authors' code).
+    Clamp,
 }
 
 impl Default for CognitionConfig {
@@ -61,8 +115,12 @@ impl Default for CognitionConfig {
             max_steps: 500,
             penalty: -10.0,
             top_down_threshold: 0.5,
-            goal_color: [217.0, 20.0, 15.0],
+            goal_color: [125.0, 14.0, 11.0],
             goal_distance: 1.5,
+            curiosity_mode: CuriosityMode::Choice,
+            curiosity_scope: CuriosityScope::State,
+            goals: GoalSource::Config,
+            limits: LimitRule::End,
         }
     }
 }

@@ -13,7 +13,9 @@ pub mod memory;
 pub mod reward;
 pub mod state;
 
-pub use config::{CognitionConfig, ConfigError};
+pub use config::{
+    CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource, LimitRule,
+};
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use reward::RewardTerms;
@@ -135,6 +137,8 @@ struct Previous {
     winner: Option<usize>,
     yaw: f32,
     pitch: f32,
+    /// The curiosity reward the action earned (`curiosity_mode = reward`).
+    bonus: f32,
 }
 
 /// A seed for one episode from the run's seed: every random draw of an episode comes
@@ -165,6 +169,8 @@ pub struct Cognition {
     goals: Goals,
     /// Per state: (episode generation, bitmask of actions tried).
     tried: Vec<(u32, u32)>,
+    /// The actions tried anywhere this episode (`curiosity_scope = episode`).
+    tried_in_episode: u32,
     generation: u32,
     ended: bool,
     report: StepReport,
@@ -211,6 +217,7 @@ impl Cognition {
             emphasis: None,
             goals,
             tried: vec![(0, 0); 1 << 16],
+            tried_in_episode: 0,
             generation: 0,
             ended: false,
             report: StepReport {
@@ -283,6 +290,7 @@ impl Cognition {
             region: Region::Centre,
         };
         self.generation = self.generation.wrapping_add(1).max(1);
+        self.tried_in_episode = 0;
         self.ended = false;
     }
 
@@ -314,7 +322,7 @@ impl Cognition {
             self.ended = true;
             (None, None)
         } else {
-            let (choice, command) = self.choose(obs, s, &row, tried);
+            let (choice, command) = self.choose(obs, s, &row, tried, curiosity);
             (Some(choice), Some(command))
         };
         self.report = StepReport {
@@ -335,7 +343,7 @@ impl Cognition {
 
     /// Whether the curiosity drive acts: in training, in the stages that have it.
     fn curious(&self) -> bool {
-        self.cfg.curiosity && self.mode.learns()
+        self.cfg.curiosity && self.mode.learns() && self.cfg.curiosity_mode != CuriosityMode::Off
     }
 
     /// The state's Q-row, padded to the largest action count (zeros when unseen).
@@ -351,7 +359,8 @@ impl Cognition {
     fn end(&self, obs: &Observation<'_>) -> Option<EpisodeEnd> {
         if obs.fell {
             Some(EpisodeEnd::Fell)
-        } else if obs.limit_exceeded && self.previous.is_some() {
+        } else if obs.limit_exceeded && self.previous.is_some() && self.cfg.limits == LimitRule::End
+        {
             Some(EpisodeEnd::JointLimit)
         } else if self.no_salience_run >= self.cfg.no_salience_limit {
             Some(EpisodeEnd::NoSalience)
@@ -379,6 +388,7 @@ impl Cognition {
         let winner = obs.winner.map(|w| w.cell);
         let action = ActionId::from_index(p.action_index);
         terms.new_row = if new_row { 1.0 } else { 0.0 };
+        terms.curiosity = p.bonus;
         if action.is_some_and(|a| {
             reward::actuator_on_winner(a, p.winner, winner, p.yaw, p.pitch, self.fovea)
         }) {
@@ -408,11 +418,13 @@ impl Cognition {
         terms
     }
 
-    /// The actions tried in `s` this episode, and the curiosity drive's activation.
+    /// The actions tried this episode (in `s`, or anywhere by the scope), and the
+    /// curiosity drive's activation.
     fn curiosity(&self, s: u16) -> (u32, f32) {
-        let tried = match self.tried[s as usize] {
-            (g, mask) if g == self.generation => mask,
-            _ => 0,
+        let tried = match (self.cfg.curiosity_scope, self.tried[s as usize]) {
+            (CuriosityScope::Episode, _) => self.tried_in_episode,
+            (CuriosityScope::State, (g, mask)) if g == self.generation => mask,
+            (CuriosityScope::State, _) => 0,
         };
         let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
         let c = if self.curious() {
@@ -430,15 +442,23 @@ impl Cognition {
         s: u16,
         row: &[f32; MAX_ACTIONS],
         tried: u32,
+        curiosity: f32,
     ) -> (Choice, Decision) {
+        let mode = self.cfg.curiosity_mode;
         let (index, choice) = decision::decide(
             &row[..self.actions],
             self.epsilon,
             tried,
-            self.curious(),
+            self.curious() && mode == CuriosityMode::Choice,
             &mut self.rng,
         );
-        self.tried[s as usize] = (self.generation, tried | (1 << index));
+        let untried = tried & (1 << index) == 0;
+        let bonus = if mode == CuriosityMode::Reward && untried {
+            curiosity
+        } else {
+            0.0
+        };
+        self.mark_tried(s, index);
         let command = self.apply(index, obs.winner);
         self.previous = Some(Previous {
             state: s,
@@ -446,8 +466,19 @@ impl Cognition {
             winner: obs.winner.map(|w| w.cell),
             yaw: command.yaw_delta,
             pitch: command.pitch_delta,
+            bonus,
         });
         (choice, command)
+    }
+
+    /// Records that action `index` was tried in `s` (and in this episode).
+    fn mark_tried(&mut self, s: u16, index: usize) {
+        let mask = match self.tried[s as usize] {
+            (g, mask) if g == self.generation => mask,
+            _ => 0,
+        };
+        self.tried[s as usize] = (self.generation, mask | (1 << index));
+        self.tried_in_episode |= 1 << index;
     }
 
     /// The effect of an action, and volition's new goals.
@@ -485,6 +516,7 @@ impl Cognition {
             _ => {}
         }
         if self.cfg.volition
+            && self.cfg.goals == GoalSource::Winner
             && let Some(w) = winner
         {
             self.goals.region = if Region::Centre.contains_cell(w.cell) {

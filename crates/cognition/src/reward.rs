@@ -12,6 +12,8 @@ pub struct RewardTerms {
     pub actuator: f32,
     /// +1 (stage 3): the winner lies where the active top-down map is ≥ 0.5.
     pub top_down: f32,
+    /// +c (`curiosity_mode = reward`): the action was untried when chosen.
+    pub curiosity: f32,
     /// −10: a fall, a joint limit or too long without salience ended the episode.
     pub penalty: f32,
 }
@@ -19,7 +21,7 @@ pub struct RewardTerms {
 impl RewardTerms {
     /// The sum of the terms.
     pub fn total(&self) -> f32 {
-        self.new_row + self.actuator + self.top_down + self.penalty
+        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty
     }
 }
 

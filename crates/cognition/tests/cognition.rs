@@ -443,10 +443,10 @@ fn attentional_actions_move_toward_the_winner_and_the_fovea() {
             (yaw, pitch),
             "action {action}"
         );
-        // Volition takes the winner's region and depth as goals.
-        assert_eq!(cmd.goals.region, Region::BottomRight);
-        assert_eq!(cmd.goals.distance, 1.2);
-        assert_eq!(cmd.goals.color, [200.0, 10.0, 10.0]);
+        // The goals stay the configured ones.
+        assert_eq!(cmd.goals.region, Region::Centre);
+        assert_eq!(cmd.goals.distance, cfg.goal_distance);
+        assert_eq!(cmd.goals.color, cfg.goal_color);
     }
 }
 
@@ -658,4 +658,143 @@ fn the_random_policy_explores_uniformly_and_stores_nothing() {
     let other = salience(Some(LEFT_TOP));
     assert!(c.step(&obs(&other, Some(LEFT_TOP))).new_row);
     assert_eq!(c.into_memory(), m);
+}
+
+#[test]
+fn limits_clamp_lets_the_episode_go_on_without_penalty() {
+    let l = salience(Some(CENTRE));
+    let cfg = CognitionConfig {
+        limits: LimitRule::Clamp,
+        ..CognitionConfig::default()
+    };
+    let mut c = cognition(1, cfg);
+    c.step(&obs(&l, Some(CENTRE)));
+    for _ in 0..10 {
+        let r = c
+            .step(&Observation {
+                limit_exceeded: true,
+                ..obs(&l, Some(CENTRE))
+            })
+            .clone();
+        assert_eq!(r.end, None);
+        assert_eq!(r.reward.penalty, 0.0);
+        assert!(r.command.is_some());
+    }
+}
+
+/// Every choice of `steps` steps in one state of stage 2 with curiosity, ε = 0.
+fn choices(cfg: CognitionConfig, steps: usize) -> Vec<StepReport> {
+    let cfg = CognitionConfig {
+        curiosity: true,
+        epsilon_start: 0.0,
+        epsilon_end: 0.0,
+        ..cfg
+    };
+    let l = salience(Some(CENTRE));
+    let mut c = cognition(2, cfg);
+    (0..steps)
+        .map(|_| c.step(&obs(&l, Some(CENTRE))).clone())
+        .collect()
+}
+
+#[test]
+fn curiosity_mode_off_never_makes_a_curious_choice_or_reward() {
+    let off = choices(
+        CognitionConfig {
+            curiosity_mode: CuriosityMode::Off,
+            ..CognitionConfig::default()
+        },
+        200,
+    );
+    assert!(off.iter().all(|r| r.choice == Some(Choice::Exploit)));
+    assert!(
+        off.iter()
+            .all(|r| r.curiosity == 0.0 && r.reward.curiosity == 0.0)
+    );
+    // The default (on the choice) makes curious choices in the same setting.
+    let on = choices(CognitionConfig::default(), 200);
+    assert!(on.iter().any(|r| r.choice == Some(Choice::Curious)));
+    assert!(on.iter().all(|r| r.reward.curiosity == 0.0));
+}
+
+#[test]
+fn curiosity_mode_reward_pays_c_for_an_untried_action_and_never_picks() {
+    let r = choices(
+        CognitionConfig {
+            curiosity_mode: CuriosityMode::Reward,
+            ..CognitionConfig::default()
+        },
+        40,
+    );
+    assert!(r.iter().all(|s| s.choice == Some(Choice::Exploit)));
+    // The first action is untried with every action untried: c = 1, credited next step.
+    assert_eq!(r[0].curiosity, 1.0);
+    assert_eq!(r[1].reward.curiosity, 1.0);
+    // Each greedy action earns its bonus once: after that it has been tried.
+    let paid = r.iter().filter(|s| s.reward.curiosity > 0.0).count();
+    let distinct: std::collections::BTreeSet<u8> = r
+        .iter()
+        .filter_map(|s| s.command.map(|c| c.action.get()))
+        .collect();
+    assert!(paid <= distinct.len(), "{paid} bonuses for {distinct:?}");
+    assert!(r.iter().all(|s| s.reward.total() >= s.reward.curiosity));
+}
+
+#[test]
+fn curiosity_scope_episode_counts_an_action_tried_in_any_state() {
+    let cfg = CognitionConfig {
+        curiosity: true,
+        epsilon_start: 0.0,
+        epsilon_end: 0.0,
+        ..CognitionConfig::default()
+    };
+    let a = salience(Some(CENTRE));
+    let b = salience(Some(LEFT_TOP));
+    for scope in [CuriosityScope::State, CuriosityScope::Episode] {
+        let mut c = cognition(
+            2,
+            CognitionConfig {
+                curiosity_scope: scope,
+                ..cfg.clone()
+            },
+        );
+        // Three actions in state a, then the first visit to state b.
+        let tried: std::collections::BTreeSet<u8> = (0..3)
+            .map(|_| c.step(&obs(&a, Some(CENTRE))).command.unwrap().action.get())
+            .collect();
+        assert!(tried.len() >= 2, "{tried:?}");
+        let r = c.step(&obs(&b, Some(LEFT_TOP))).clone();
+        let untried = match scope {
+            CuriosityScope::State => 10,
+            CuriosityScope::Episode => 10 - tried.len(),
+        };
+        assert_eq!(r.curiosity, decision::curiosity(untried, 10), "{scope:?}");
+    }
+    // Two or more tried actions make the two scopes differ (8 untried: 0.8, not 1).
+    assert_eq!(decision::curiosity(8, 10), 0.8);
+}
+
+#[test]
+fn goals_come_from_the_config_unless_the_winner_variant_is_chosen() {
+    let l = salience(Some(LEFT_TOP));
+    let base = CognitionConfig {
+        volition: true,
+        ..CognitionConfig::default()
+    };
+    let mut c = cognition(3, base.clone());
+    let g = c.step(&obs(&l, Some(LEFT_TOP))).command.unwrap().goals;
+    assert_eq!(g.color, base.goal_color);
+    assert_eq!(g.distance, base.goal_distance);
+    assert_eq!(g.region, Region::Centre);
+    let mut c = cognition(
+        3,
+        CognitionConfig {
+            goals: GoalSource::Winner,
+            ..base
+        },
+    );
+    let g = c.step(&obs(&l, Some(LEFT_TOP))).command.unwrap().goals;
+    assert_eq!(g.color, winner(LEFT_TOP).color);
+    assert_eq!(g.distance, winner(LEFT_TOP).depth);
+    assert_eq!(g.region, Region::TopLeft);
 }

@@ -126,7 +126,28 @@ impl StageConfig {
 
     /// Parses and validates TOML text; `path` only labels the errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        Self::from_toml_with(text, path, &[])
+    }
+
+    /// Parses TOML text, applies the overrides that concern its stage, and validates.
+    pub fn from_toml_with(
+        text: &str,
+        path: &Path,
+        overrides: &[Override],
+    ) -> Result<Self, ConfigError> {
+        let parse = |e: toml::de::Error| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        let mut table: toml::Table = toml::from_str(text).map_err(parse)?;
+        if !overrides.is_empty() {
+            // The stage number decides which `stage<k>.` overrides apply.
+            let stage: Self = toml::from_str(text).map_err(parse)?;
+            for o in overrides {
+                o.apply(&mut table, stage.stage);
+            }
+        }
+        let cfg = Self::deserialize(table).map_err(|e| ConfigError::Parse {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
@@ -139,11 +160,105 @@ impl StageConfig {
 
     /// Reads, parses and validates a stage file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Reads a stage file, applies the overrides and validates.
+    pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.to_path_buf(),
             error,
         })?;
-        Self::from_toml(&text, path)
+        Self::from_toml_with(&text, path, overrides)
+    }
+}
+
+/// One `key = value` change of the stage files: `section.key` sets the key in every
+/// stage, `stage<k>.section.key` in stage k only (for example `stage1.camera.fov_deg`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The dotted key as written.
+    pub key: String,
+    /// The value.
+    pub value: toml::Value,
+}
+
+impl Override {
+    /// Parses `key=value`; the value is read as TOML, or else taken as a string.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let (key, raw) = text
+            .split_once('=')
+            .ok_or_else(|| format!("`{text}`: write KEY=VALUE"))?;
+        let raw = raw.trim();
+        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+        Self::new(key.trim(), value)
+    }
+
+    /// An override of `key`, checked alone against a default stage file: an unknown
+    /// key, a wrong type or a value out of range is an error naming the key.
+    pub fn new(key: &str, value: toml::Value) -> Result<Self, String> {
+        let o = Self {
+            key: key.to_string(),
+            value,
+        };
+        let (stage, path) = o.target();
+        if path.is_empty() || path.iter().any(|p| p.is_empty()) {
+            return Err(format!("`{key}`: not a config key"));
+        }
+        let mut table = toml::Table::new();
+        let stage = stage.unwrap_or(Stage::Three);
+        table.insert("stage".into(), toml::Value::Integer(stage.number().into()));
+        o.apply(&mut table, stage);
+        let cfg = StageConfig::deserialize(table).map_err(|e| format!("`{key}`: {e}"))?;
+        cfg.validate().map_err(|e| format!("`{key}`: {e}"))?;
+        Ok(o)
+    }
+
+    /// The stage it is limited to, and the key path within a stage file.
+    fn target(&self) -> (Option<Stage>, Vec<&str>) {
+        let mut parts: Vec<&str> = self.key.split('.').collect();
+        let stage = parts
+            .first()
+            .and_then(|p| p.strip_prefix("stage"))
+            .and_then(|n| n.parse::<u8>().ok())
+            .and_then(|n| Stage::try_from(n).ok());
+        if stage.is_some() {
+            parts.remove(0);
+        }
+        (stage, parts)
+    }
+
+    /// Sets the key in `table` (creating its sections) when it concerns `stage`.
+    fn apply(&self, table: &mut toml::Table, stage: Stage) {
+        let (only, path) = self.target();
+        if only.is_some_and(|s| s != stage) {
+            return;
+        }
+        let Some((last, sections)) = path.split_last() else {
+            return;
+        };
+        let mut t = table;
+        for s in sections {
+            let entry = t
+                .entry(s.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if !entry.is_table() {
+                *entry = toml::Value::Table(toml::Table::new());
+            }
+            let Some(next) = entry.as_table_mut() else {
+                return;
+            };
+            t = next;
+        }
+        t.insert(last.to_string(), self.value.clone());
+    }
+
+    /// The override as `key=value` for a command line.
+    pub fn to_arg(&self) -> String {
+        format!("{}={}", self.key, self.value)
     }
 }
 

@@ -2,7 +2,8 @@
 //! previous stage's procedural memory) and, in parallel after stage 1, the from-scratch
 //! ablation of stages 2 and 3.
 
-use crate::config::{ConfigError, StageConfig};
+use crate::InputError;
+use crate::config::{ConfigError, Override, StageConfig};
 use crate::metrics::mean_sd;
 use crate::train::{TrainOutcome, Transport};
 use crate::viz::write_atomic;
@@ -48,8 +49,11 @@ impl Default for CurriculumConfig {
 }
 
 impl CurriculumConfig {
-    /// Reads the curriculum file and its three stage files.
-    pub fn load(path: &Path) -> Result<(Self, [StageConfig; 3]), ConfigError> {
+    /// Reads the curriculum file and its three stage files, with `overrides` applied.
+    pub fn load(
+        path: &Path,
+        overrides: &[Override],
+    ) -> Result<(Self, [StageConfig; 3]), ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.to_path_buf(),
             error,
@@ -61,7 +65,7 @@ impl CurriculumConfig {
         let base = path.parent().unwrap_or(Path::new("."));
         let mut stages = Vec::with_capacity(3);
         for (i, rel) in cfg.stages.iter().enumerate() {
-            let mut s = StageConfig::load(&base.join(rel))?;
+            let mut s = StageConfig::load_with(&base.join(rel), overrides)?;
             if usize::from(s.stage.number()) != i + 1 {
                 return Err(ConfigError::Invalid {
                     path: path.to_path_buf(),
@@ -267,37 +271,85 @@ pub const STAGE_DIRS: [(&str, &str, Stage); 5] = [
     ("scratch-stage3", "scratch", Stage::Three),
 ];
 
-/// Runs `seeds` curricula in parallel processes (`<out>/seed-<k>/`) and returns the
-/// summary over seeds (mean ± standard deviation of the last-20 means), also written
-/// to `<out>/summary.md`.
-pub fn run_seeds(
-    config: &Path,
-    out: &Path,
-    first: u64,
-    seeds: u32,
-    episodes: Option<u32>,
-    resume: bool,
-) -> Result<String> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let exe = std::env::current_exe().context("cannot find the marta executable")?;
-    let started = Instant::now();
-    let mut children = Vec::new();
-    for k in 0..u64::from(seeds) {
-        let mut c = std::process::Command::new(&exe);
+/// One curriculum run as a child process of this executable.
+#[derive(Debug, Clone)]
+pub struct ChildRun {
+    /// The curriculum file.
+    pub config: PathBuf,
+    /// The seed of every stage.
+    pub seed: u64,
+    /// The run folder.
+    pub out: PathBuf,
+    /// Episodes per stage, when not the files'.
+    pub episodes: Option<u32>,
+    /// Changes to the stage files.
+    pub overrides: Vec<Override>,
+    /// The transport, when not the file's.
+    pub transport: Option<Transport>,
+}
+
+impl ChildRun {
+    /// The command, continuing the run when its folder holds a started one.
+    pub fn command(&self) -> Result<std::process::Command> {
+        let exe = std::env::current_exe().context("cannot find the marta executable")?;
+        let mut c = std::process::Command::new(exe);
         c.arg("curriculum")
-            .arg(config)
-            .args(["--seed", &(first + k).to_string(), "--out"]);
-        c.arg(out.join(format!("seed-{}", first + k)));
-        if let Some(e) = episodes {
+            .arg(&self.config)
+            .args(["--seed", &self.seed.to_string(), "--out"])
+            .arg(&self.out);
+        if let Some(e) = self.episodes {
             c.args(["--episodes", &e.to_string()]);
         }
-        if resume {
+        for o in &self.overrides {
+            c.args(["--set", &o.to_arg()]);
+        }
+        if let Some(t) = self.transport {
+            c.args(["--transport", t.name()]);
+        }
+        if self.started() {
             c.arg("--resume");
         }
         c.stdout(std::process::Stdio::null());
+        Ok(c)
+    }
+
+    /// Whether its folder holds a started curriculum.
+    pub fn started(&self) -> bool {
+        self.out.join("stage1").join("config.toml").exists()
+    }
+
+    /// Whether its folder holds a finished curriculum (its summary is written last).
+    pub fn finished(&self) -> bool {
+        self.out.join("claims.md").exists()
+    }
+}
+
+/// Runs `seeds` curricula in parallel processes (`<out>/seed-<k>/`) and returns the
+/// summary over seeds (mean ± standard deviation of the last-20 means), also written
+/// to `<out>/summary.md`.
+pub fn run_seeds(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Result<String> {
+    let out = &base.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let started = Instant::now();
+    let mut children = Vec::new();
+    for k in 0..u64::from(seeds) {
+        let run = ChildRun {
+            seed: first + k,
+            out: out.join(format!("seed-{}", first + k)),
+            ..base.clone()
+        };
+        if run.started() && !resume {
+            return Err(InputError(format!(
+                "{}: holds a run; use --resume to continue it",
+                run.out.display()
+            ))
+            .into());
+        }
         children.push((
             first + k,
-            c.spawn().context("cannot start a curriculum process")?,
+            run.command()?
+                .spawn()
+                .context("cannot start a curriculum process")?,
         ));
     }
     for (seed, mut c) in children {

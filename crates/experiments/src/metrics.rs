@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// The header of `metrics.csv`.
 pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
-explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_penalty,\
+explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,r_penalty,\
 limit,last_action,emphasis,goal";
 
 /// One episode's row.
@@ -57,6 +57,9 @@ pub struct MetricsRow {
     /// Top-down reward.
     #[serde(serialize_with = "shortest")]
     pub r_top_down: f32,
+    /// Curiosity reward (`curiosity_mode = reward`).
+    #[serde(serialize_with = "shortest")]
+    pub r_curiosity: f32,
     /// Penalties.
     #[serde(serialize_with = "shortest")]
     pub r_penalty: f32,
@@ -141,7 +144,8 @@ impl MetricsRow {
             r_motor: s.terms[1],
             r_virtual: s.terms[2],
             r_top_down: s.terms[3],
-            r_penalty: s.terms[4],
+            r_curiosity: s.terms[4],
+            r_penalty: s.terms[5],
             limit: if on_limit { s.limit } else { None },
             last_action: if on_limit {
                 s.last_action.map(ActionId::get)
@@ -181,6 +185,7 @@ impl MetricsRow {
                 self.r_motor,
                 self.r_virtual,
                 self.r_top_down,
+                self.r_curiosity,
                 self.r_penalty,
             ],
             last_action: self.last_action.and_then(ActionId::new),
@@ -287,7 +292,7 @@ mod tests {
         (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
         s.end = Some(EpisodeEnd::JointLimit);
         s.choices = [30, 60, 30];
-        s.terms = [4.0, 10.0, 8.0, 0.0, -10.0];
+        s.terms = [4.0, 10.0, 8.0, 0.0, 0.0, -10.0];
         s.last_action = ActionId::new(12);
         s.limit = Some(JointLimit::PitchHigh);
         s.emphasis = Some(Emphasis::Distance);
@@ -300,7 +305,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,-10,pitch-high,12,distance,distance=1.500\n"
+                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500\n"
             )
         );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
@@ -320,7 +325,7 @@ mod tests {
         assert_eq!(back[0].reward, 12.0);
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,,,,\n"),
+            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();

@@ -50,7 +50,8 @@ pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
         .collect()
 }
 
-fn register_font() {
+/// Makes the sans-serif font available to the charts.
+pub fn register_font() {
     let _ = plotters::style::register_font(
         "sans-serif",
         FontStyle::Normal,
@@ -58,30 +59,59 @@ fn register_font() {
     );
 }
 
-const STAGE_COLORS: [RGBColor; 3] = [
+/// One line of a chart: a value per episode for each seed.
+pub struct Series {
+    /// The legend entry.
+    pub label: String,
+    /// Its colour.
+    pub color: RGBColor,
+    /// Per seed, the value per episode.
+    pub seeds: Vec<Vec<f64>>,
+}
+
+/// Colours for series, in order (matplotlib's tab10).
+pub const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
 ];
 
-/// One chart: a value per episode for each stage. With one seed: the raw values
-/// (faint) and their moving average; with several: the mean over seeds of the moving
-/// averages and a band of ± one standard deviation.
-fn chart(
+/// The series of a stage's curves, coloured by stage.
+fn stage_series(curves: &[(Option<marta_vocab::Stage>, Vec<Vec<f64>>)]) -> Vec<Series> {
+    curves
+        .iter()
+        .map(|(stage, seeds)| Series {
+            label: stage.map_or("no episodes".into(), |s| format!("stage {s}")),
+            color: COLORS[stage.map_or(0, |s| usize::from(s.number()) - 1)],
+            seeds: seeds.clone(),
+        })
+        .collect()
+}
+
+/// One chart of series. With one seed: the raw values (faint) and their moving
+/// average; with several: the mean over seeds of the moving averages and, when `band`,
+/// a band of ± one standard deviation.
+pub fn chart(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
-    curves: &[(Option<marta_vocab::Stage>, Vec<Vec<f64>>)],
+    series: &[Series],
+    band: bool,
 ) -> Result<()> {
-    let n = curves
+    let n = series
         .iter()
-        .flat_map(|(_, v)| v.iter().map(Vec::len))
+        .flat_map(|s| s.seeds.iter().map(Vec::len))
         .max()
         .unwrap_or(1)
         .max(2);
-    let ymax = curves
+    let ymax = series
         .iter()
-        .flat_map(|(_, v)| v.iter().flatten().copied())
+        .flat_map(|s| s.seeds.iter().flatten().copied())
         .fold(1.0f64, f64::max)
         * 1.05;
     let mut c = ChartBuilder::on(area)
@@ -95,20 +125,25 @@ fn chart(
         .y_desc(y_label)
         .label_style(("sans-serif", 13))
         .draw()?;
-    for (stage, seeds) in curves {
-        let color = STAGE_COLORS[stage.map_or(0, |s| usize::from(s.number()) - 1)];
+    for Series {
+        label,
+        color,
+        seeds,
+    } in series
+    {
+        let color = *color;
         let averaged: Vec<Vec<f64>> = seeds.iter().map(|v| moving_average(v, WINDOW)).collect();
         let len = averaged.iter().map(Vec::len).min().unwrap_or(0);
         let xs = |i: usize| i as f64 + 1.0;
         let (mean, sd): (Vec<f64>, Vec<f64>) = (0..len)
             .map(|i| crate::metrics::mean_sd(&averaged.iter().map(|a| a[i]).collect::<Vec<_>>()))
             .unzip();
-        if seeds.len() == 1 {
+        if seeds.len() == 1 && band {
             c.draw_series(LineSeries::new(
                 seeds[0].iter().enumerate().map(|(i, y)| (xs(i), *y)),
                 color.mix(0.25),
             ))?;
-        } else {
+        } else if band {
             let mut band: Vec<(f64, f64)> = (0..len).map(|i| (xs(i), mean[i] + sd[i])).collect();
             band.extend((0..len).rev().map(|i| (xs(i), (mean[i] - sd[i]).max(0.0))));
             c.draw_series(std::iter::once(Polygon::new(band, color.mix(0.2).filled())))?;
@@ -117,7 +152,7 @@ fn chart(
             mean.iter().enumerate().map(|(i, y)| (xs(i), *y)),
             color.stroke_width(2),
         ))?
-        .label(stage.map_or("no episodes".into(), |s| format!("stage {s}")))
+        .label(label.as_str())
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
     }
     c.configure_series_labels()
@@ -189,25 +224,29 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
             &panes[0],
             &format!("Reward per episode, reusing the previous stage{suffix}"),
             "reward",
-            &pick(&reuse, |c| c.reward.clone()),
+            &stage_series(&pick(&reuse, |c| c.reward.clone())),
+            true,
         )?;
         chart(
             &panes[1],
             &format!("Actions per episode, reusing the previous stage{suffix}"),
             "steps",
-            &pick(&reuse, |c| c.steps.clone()),
+            &stage_series(&pick(&reuse, |c| c.steps.clone())),
+            true,
         )?;
         chart(
             &panes[2],
             &format!("Reward per episode, from scratch{suffix}"),
             "reward",
-            &pick(&scratch, |c| c.reward.clone()),
+            &stage_series(&pick(&scratch, |c| c.reward.clone())),
+            true,
         )?;
         chart(
             &panes[3],
             &format!("Actions per episode, from scratch{suffix}"),
             "steps",
-            &pick(&scratch, |c| c.steps.clone()),
+            &stage_series(&pick(&scratch, |c| c.steps.clone())),
+            true,
         )?;
         root.present()?;
     }

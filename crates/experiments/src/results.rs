@@ -9,7 +9,7 @@ use crate::viz::write_atomic;
 use anyhow::{Context, Result};
 use marta_vocab::EpisodeEnd;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Episodes at the end of a stage that the table averages.
 const LAST: usize = 20;
@@ -52,6 +52,105 @@ fn table(runs: &[std::path::PathBuf]) -> Result<String> {
     Ok(t)
 }
 
+/// The last episodes of a stage folder over every seed.
+fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
+    let mut all = Vec::new();
+    for r in runs {
+        let rows = metrics::read(&r.join(dir).join("metrics.csv"))?;
+        all.extend(rows.into_iter().rev().take(LAST));
+    }
+    Ok(all)
+}
+
+/// Per stage folder, over the last episodes of every seed: how choices were made, the
+/// reward by term, and for the episodes that ended on a joint limit, which joint and
+/// which last action.
+fn diagnostics(runs: &[PathBuf]) -> Result<String> {
+    let mut t = String::from(
+        "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | curiosity | penalty | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (dir, arm, stage) in STAGE_DIRS {
+        let rows = last_rows(runs, dir)?;
+        let n = rows.len().max(1) as f64;
+        let mean =
+            |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
+        let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| {
+            let mut c = std::collections::BTreeMap::<String, usize>::new();
+            for k in rows.iter().filter_map(key) {
+                *c.entry(k).or_default() += 1;
+            }
+            c.iter()
+                .map(|(k, n)| format!("{n} {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        writeln!(
+            t,
+            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} |",
+            mean(&|r| r.explore),
+            mean(&|r| r.exploit),
+            mean(&|r| r.curious),
+            mean(&|r| r.r_new_row),
+            mean(&|r| r.r_motor),
+            mean(&|r| r.r_virtual),
+            mean(&|r| r.r_top_down),
+            mean(&|r| r.r_curiosity),
+            mean(&|r| r.r_penalty),
+            count(&|r| r.limit.map(|l| l.name().to_string())),
+            count(&|r| r.limit.and(r.last_action).map(|a| format!("a{a}"))),
+        )?;
+    }
+    Ok(t)
+}
+
+/// What each claim found, in words, with how the compared episodes ended.
+fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<String> {
+    let mut t = String::new();
+    let held: Vec<String> = outcomes
+        .iter()
+        .filter(|o| o.holds)
+        .map(|o| o.claim.number.to_string())
+        .collect();
+    writeln!(
+        t,
+        "Claims that hold: {}. Claims that fail: {}.\n",
+        if held.is_empty() {
+            "none".into()
+        } else {
+            held.join(", ")
+        },
+        outcomes.len() - held.len()
+    )?;
+    for o in outcomes.iter().filter(|o| !o.holds) {
+        let (a, b) = o.means();
+        let c = o.claim;
+        let greater = last_rows(runs, c.greater)?;
+        let smaller = last_rows(runs, c.smaller)?;
+        let seeds = o.per_seed.len();
+        let why = if seeds < crate::claims::MIN_SEEDS {
+            format!("fewer than {} seeds", crate::claims::MIN_SEEDS)
+        } else if a <= b {
+            "the means are not ordered as claimed".into()
+        } else {
+            format!("{} seeds must agree", crate::claims::needed(seeds))
+        };
+        writeln!(
+            t,
+            "- Claim {} ({} > {}, {:?}) fails ({why}): {a:.1} against {b:.1}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {}; of {}, {}.",
+            c.number,
+            c.greater,
+            c.smaller,
+            c.measure,
+            o.agreeing(),
+            c.greater,
+            ends(&greater.iter().collect::<Vec<_>>()),
+            c.smaller,
+            ends(&smaller.iter().collect::<Vec<_>>()),
+        )?;
+    }
+    Ok(t)
+}
+
 /// The backend and adapter that the run's stage-1 config resolves to on this machine.
 fn backend(run: &Path) -> Result<String> {
     let cfg = crate::config::StageConfig::load(&run.join("stage1").join("config.toml"))?;
@@ -61,7 +160,7 @@ fn backend(run: &Path) -> Result<String> {
 
 /// Writes the results page of `run` to `page`, copying the figures beside it into
 /// `img/`; `command` is the command line that made the run.
-pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
+pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) -> Result<()> {
     let runs = seed_runs(run);
     let dir = page.parent().unwrap_or(Path::new("."));
     let img = dir.join("img");
@@ -78,9 +177,10 @@ pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
     writeln!(p, "# Results\n")?;
     writeln!(
         p,
-        "Generated by `marta report {} --results {}` from the run made by\n`{command}`. Do not edit it by hand: regenerate it.\n",
+        "Generated by `marta report {} --results {}{}` from the run made by\n`{command}`. Do not edit it by hand: regenerate it.\n",
         run.display(),
-        page.display()
+        page.display(),
+        study.map_or(String::new(), |s| format!(" --study {}", s.display()))
     )?;
     writeln!(
         p,
@@ -98,7 +198,7 @@ pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
     writeln!(p, "\n![reward and steps per episode](img/results.png)\n")?;
     writeln!(
         p,
-        "Faint lines are episodes, bold lines a 10-episode moving average; top: each stage reusing the\nprevious stage's memory, bottom: stages 2 and 3 from scratch.\n"
+        "Bold lines are a 10-episode moving average (with several seeds, their mean, and a band of ± one\nstandard deviation over seeds; with one, faint lines are the episodes); top: each stage reusing\nthe previous stage's memory, bottom: stages 2 and 3 from scratch.\n"
     )?;
     writeln!(
         p,
@@ -111,8 +211,20 @@ pub fn write_page(run: &Path, page: &Path, command: &str) -> Result<()> {
         crate::claims::LAST,
         crate::claims::MIN_SEEDS
     )?;
-    p += &crate::claims::table(&crate::claims::measure(&runs)?);
+    let outcomes = crate::claims::measure(&runs)?;
+    p += &crate::claims::table(&outcomes);
+    writeln!(p)?;
+    p += &verdicts(&runs, &outcomes)?;
+    writeln!(p, "\n## Diagnostics\n")?;
+    writeln!(
+        p,
+        "Means per episode over the last {LAST} episodes of every seed: the share of choices that explored,\nexploited or followed curiosity; the reward by term; and, for the episodes that ended on a\njoint limit, which joint and side, and which action came last.\n"
+    )?;
+    p += &diagnostics(&runs)?;
     writeln!(p, "\n## Validation\n")?;
     p += validation.trim_start_matches(|c| c != '|');
+    if let Some(study) = study {
+        p += &crate::study::results_section(study, &img)?;
+    }
     write_atomic(page, p.as_bytes())
 }

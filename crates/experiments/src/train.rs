@@ -39,6 +39,17 @@ pub enum Transport {
     Processes,
 }
 
+impl Transport {
+    /// The name the command line and the config files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Inproc => "inproc",
+            Transport::Threads => "threads",
+            Transport::Processes => "processes",
+        }
+    }
+}
+
 impl std::str::FromStr for Transport {
     type Err = InputError;
     fn from_str(s: &str) -> Result<Self, InputError> {
@@ -115,7 +126,18 @@ pub fn run_resumable(
     let episodes = cfg.training.episodes;
     let (mut busy, mut total_steps) = (Duration::ZERO, 0u64);
     let progress = crate::progress::bar(cfg.stage, episodes, dir.done.len() as u32);
+    crate::interrupt::catch();
     for episode in dir.done.len() as u32 + 1..=episodes {
+        if crate::interrupt::requested() {
+            progress.abandon();
+            dir.sync()?;
+            return Err(crate::Interrupted(format!(
+                "interrupted before episode {episode}; {} episodes are in {}",
+                episode - 1,
+                out.display()
+            ))
+            .into());
+        }
         let t = Instant::now();
         let s = agent.run_episode(episode, world_seed(cfg, episode), |_, _, _| {})?;
         busy += t.elapsed();

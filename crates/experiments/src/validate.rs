@@ -172,7 +172,9 @@ impl Verdict {
     }
 }
 
-fn load_scenario(path: &Path) -> Result<(Scenario, StageConfig), ConfigError> {
+/// A scenario file and its stage, from `base` (a trained run's own stage file, so that
+/// its settings carry over) or else from the file the scenario names.
+fn load_scenario(path: &Path, base: Option<&Path>) -> Result<(Scenario, StageConfig), ConfigError> {
     let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
         path: path.to_path_buf(),
         error,
@@ -181,7 +183,23 @@ fn load_scenario(path: &Path) -> Result<(Scenario, StageConfig), ConfigError> {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })?;
-    let mut stage = StageConfig::load(&path.parent().unwrap_or(Path::new(".")).join(&s.stage))?;
+    let named = path.parent().unwrap_or(Path::new(".")).join(&s.stage);
+    let mut stage = StageConfig::load(base.unwrap_or(&named))?;
+    if base.is_some() {
+        let wanted = StageConfig::load(&named)?.stage;
+        if stage.stage != wanted {
+            return Err(ConfigError::Invalid {
+                path: path.to_path_buf(),
+                reason: marta_sim::InvalidValue::new(
+                    "stage",
+                    format!(
+                        "the run's file is stage {}, the scenario stage {wanted}",
+                        stage.stage
+                    ),
+                ),
+            });
+        }
+    }
     stage.world.pioneer.start = Some(s.pioneer.start);
     stage.world.pioneer.speed = s.pioneer.speed;
     stage.cognition.max_steps = s.max_steps;
@@ -304,19 +322,25 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
     let mut verdicts = Vec::new();
     let mut matched = false;
     for f in files {
-        let (mut scenario, mut stage) = load_scenario(&f)?;
+        let (scenario, named) = load_scenario(&f, None)?;
         if which != "all" && !scenario.experiment.eq_ignore_ascii_case(which) {
             continue;
         }
         matched = true;
+        let Some(memory) = memory_for(source, named.stage)? else {
+            tracing::warn!(experiment = %scenario.experiment, stage = named.stage.number(), "no memory for this stage; skipped");
+            continue;
+        };
+        // A run folder's memory is tested under the settings it was trained with.
+        let own = memory
+            .parent()
+            .map(|d| d.join("config.toml"))
+            .filter(|p| source.is_dir() && p.exists());
+        let (mut scenario, mut stage) = load_scenario(&f, own.as_deref())?;
         if let Some(e) = episodes {
             scenario.episodes = e;
             stage.training.episodes = e;
         }
-        let Some(memory) = memory_for(source, stage.stage)? else {
-            tracing::warn!(experiment = %scenario.experiment, stage = stage.stage.number(), "no memory for this stage; skipped");
-            continue;
-        };
         let measure = |p| run_experiment(&scenario, &stage, &memory, p);
         let (metrics, random, empty) = (
             measure(Policy::Learned)?,
@@ -378,12 +402,57 @@ pub fn table(verdicts: &[Verdict]) -> String {
     s
 }
 
-/// Writes `validation.md` beside the run (or into `out`).
+/// One verdict as a row of `validation.csv`, for the study to read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerdictRow {
+    /// `1A` … `3B`.
+    pub experiment: String,
+    /// The judged metric.
+    pub metric: Metric,
+    /// Its value with the learned memory.
+    pub learned: f64,
+    /// With the random policy.
+    pub random: f64,
+    /// With an empty memory.
+    pub empty: f64,
+    /// As expected.
+    pub pass: bool,
+}
+
+impl From<&Verdict> for VerdictRow {
+    fn from(v: &Verdict) -> Self {
+        let m = v.scenario.expect.metric;
+        Self {
+            experiment: v.scenario.experiment.clone(),
+            metric: m,
+            learned: v.metrics.get(m),
+            random: v.random.get(m),
+            empty: v.empty.get(m),
+            pass: v.pass,
+        }
+    }
+}
+
+/// Writes `validation.md` at `path` and `validation.csv` beside it.
 pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
     write_atomic(
         path,
         format!("# Validation\n\n{}", table(verdicts)).as_bytes(),
-    )
+    )?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for v in verdicts {
+        w.serialize(VerdictRow::from(v))?;
+    }
+    write_atomic(&path.with_extension("csv"), &w.into_inner()?)
+}
+
+/// Reads a `validation.csv`.
+pub fn read_rows(path: &Path) -> Result<Vec<VerdictRow>> {
+    let mut r =
+        csv::Reader::from_path(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    r.deserialize()
+        .map(|row| row.map_err(|e| InputError(format!("{}: {e}", path.display())).into()))
+        .collect()
 }
 
 #[cfg(test)]

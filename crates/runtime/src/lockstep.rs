@@ -64,8 +64,8 @@ pub struct EpisodeSummary {
     pub end: Option<EpisodeEnd>,
     /// Choices made: explore, exploit, curious.
     pub choices: [u32; 3],
-    /// Reward by term: new row, motor, virtual, top-down, penalty.
-    pub terms: [f32; 5],
+    /// Reward by term: new row, motor, virtual, top-down, curiosity, penalty.
+    pub terms: [f32; 6],
     /// The last action taken (none before the first).
     pub last_action: Option<ActionId>,
     /// The joint limit the body reported at the end (episodes that ended on a limit).
@@ -87,7 +87,7 @@ impl EpisodeSummary {
             epsilon: 0.0,
             end: None,
             choices: [0; 3],
-            terms: [0.0; 5],
+            terms: [0.0; 6],
             last_action: None,
             limit: None,
             emphasis: None,
@@ -105,12 +105,13 @@ impl EpisodeSummary {
         let virtual_action = self
             .last_action
             .is_some_and(|a| a.group() == ActionGroup::Virtual);
-        let [new_row, actuator, top_down, penalty] = log.reward;
+        let [new_row, actuator, top_down, curiosity, penalty] = log.reward;
         let actuator_term = if virtual_action { 2 } else { 1 };
         self.terms[0] += new_row;
         self.terms[actuator_term] += actuator;
         self.terms[3] += top_down;
-        self.terms[4] += penalty;
+        self.terms[4] += curiosity;
+        self.terms[5] += penalty;
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
         self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
         let region = code::<Region>(NAME, "goal_region", log.goal_region)?;

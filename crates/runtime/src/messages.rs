@@ -9,7 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The message layout version; bump it whenever a message changes.
-pub const MESSAGE_VERSION: u32 = 3;
+pub const MESSAGE_VERSION: u32 = 4;
 /// The largest image side.
 pub const MAX_SIDE: usize = 256;
 /// The largest number of pixels.
@@ -453,8 +453,8 @@ pub struct StepLog {
     pub choice: u32,
     /// 1 when the state had no row yet.
     pub new_row: u32,
-    /// Reward terms: new row, actuator, top-down, penalty.
-    pub reward: [f32; 4],
+    /// Reward terms: new row, actuator, top-down, curiosity, penalty.
+    pub reward: [f32; 5],
     /// ε this episode.
     pub epsilon: f32,
     /// Curiosity activation.

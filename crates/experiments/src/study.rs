@@ -1,0 +1,657 @@
+//! `marta study`: the curriculum over S seeds for each variant of the readings the
+//! paper leaves open, each variant a list of config overrides. Every curriculum runs
+//! as its own process, a few at a time, into `<out>/<variant>/seed-<k>/`; validation
+//! runs on the first seeds of each variant. `study.md` tabulates the claims and the
+//! validation verdicts per variant, and `study.png` compares the steps per episode.
+//! A stopped study continues where it was: finished runs are kept, started ones resume.
+
+use crate::InputError;
+use crate::claims;
+use crate::config::{ConfigError, Override};
+use crate::curriculum::ChildRun;
+use crate::report::{COLORS, Curve, Series, chart, register_font};
+use crate::train::Transport;
+use crate::validate::{VerdictRow, read_rows};
+use crate::viz::{write_atomic, write_png};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus};
+use std::time::{Duration, Instant};
+
+/// One variant: a name and the keys it changes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Its folder name: letters, digits, `-` and `_`.
+    pub name: String,
+    /// What it is, for the table.
+    #[serde(default)]
+    pub about: String,
+    /// Dotted stage-file keys and their values (`stage<k>.` limits a key to stage k).
+    #[serde(default)]
+    pub set: toml::Table,
+}
+
+/// The study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StudyConfig {
+    /// The curriculum file, relative to the study file.
+    pub curriculum: PathBuf,
+    /// Seeds per variant.
+    pub seeds: u32,
+    /// The first seed.
+    pub first_seed: u64,
+    /// Episodes per stage, when not the stage files' (200).
+    pub episodes: Option<u32>,
+    /// Curricula at a time (0: one per core).
+    pub jobs: usize,
+    /// The transport of every curriculum.
+    pub transport: Transport,
+    /// Episodes per validation experiment.
+    pub validation_episodes: u32,
+    /// Seeds of each variant that are validated (the first ones).
+    pub validation_seeds: u32,
+    /// The study folder.
+    pub out: PathBuf,
+    /// The variants, the default first.
+    pub variant: Vec<Variant>,
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        Self {
+            curriculum: "curriculum.toml".into(),
+            seeds: 5,
+            first_seed: 1,
+            episodes: None,
+            jobs: 0,
+            transport: Transport::Inproc,
+            validation_episodes: 20,
+            validation_seeds: 1,
+            out: "runs/study".into(),
+            variant: Vec::new(),
+        }
+    }
+}
+
+/// A variant with its overrides checked.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// The variant as written.
+    pub variant: Variant,
+    /// Its overrides.
+    pub overrides: Vec<Override>,
+}
+
+/// A study file, read and checked: every override of every variant is tried on a
+/// stage file, so a bad key stops the study before anything runs.
+pub fn load(path: &Path) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
+    let bad = |message: String| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let cfg: StudyConfig =
+        toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+    if cfg.variant.is_empty() {
+        return Err(bad("no [[variant]]".into()).into());
+    }
+    if !(1..=64).contains(&cfg.seeds) || cfg.validation_seeds > cfg.seeds {
+        return Err(
+            bad("`seeds` must lie in 1..=64 and `validation_seeds` in 0..=seeds".into()).into(),
+        );
+    }
+    let mut checked = Vec::new();
+    for v in &cfg.variant {
+        let ok = !v.name.is_empty()
+            && v.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !ok || cfg.variant.iter().filter(|w| w.name == v.name).count() > 1 {
+            return Err(bad(format!(
+                "variant name `{}`: use a unique name of letters, digits, - and _",
+                v.name
+            ))
+            .into());
+        }
+        let overrides = v
+            .set
+            .iter()
+            .map(|(k, val)| Override::new(k, val.clone()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| bad(format!("variant `{}`: set.{e}", v.name)))?;
+        checked.push(Checked {
+            variant: v.clone(),
+            overrides,
+        });
+    }
+    let curriculum = path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(&cfg.curriculum);
+    crate::curriculum::CurriculumConfig::load(&curriculum, &[])?;
+    for c in &checked {
+        crate::curriculum::CurriculumConfig::load(&curriculum, &c.overrides)
+            .map_err(|e| bad(format!("variant `{}`: {e}", c.variant.name)))?;
+    }
+    Ok((cfg, checked, curriculum))
+}
+
+/// One unit of work.
+#[derive(Debug, Clone)]
+enum Job {
+    /// A curriculum of one variant and seed.
+    Train(ChildRun),
+    /// Validation of a finished curriculum.
+    Validate { run: PathBuf, episodes: u32 },
+}
+
+impl Job {
+    fn done(&self) -> bool {
+        match self {
+            Job::Train(r) => r.finished(),
+            Job::Validate { run, .. } => run.join("validation.csv").exists(),
+        }
+    }
+
+    /// Validation waits for its curriculum.
+    fn ready(&self) -> bool {
+        match self {
+            Job::Train(_) => true,
+            Job::Validate { run, .. } => run.join("claims.md").exists(),
+        }
+    }
+
+    /// Starts the job; its log goes to `<out>/logs/`.
+    fn spawn(&self, scenarios: &Path, logs: &Path) -> Result<Child> {
+        let mut c = match self {
+            Job::Train(r) => r.command()?,
+            Job::Validate { run, episodes } => {
+                let exe = std::env::current_exe().context("cannot find the marta executable")?;
+                let mut c = std::process::Command::new(exe);
+                c.arg("validate")
+                    .arg(run)
+                    .arg("--scenarios")
+                    .arg(scenarios)
+                    .args(["--episodes", &episodes.to_string()]);
+                c.stdout(std::process::Stdio::null());
+                c
+            }
+        };
+        std::fs::create_dir_all(logs)
+            .with_context(|| format!("cannot create {}", logs.display()))?;
+        let log = logs.join(format!("{}.log", self.label().replace(['/', ' '], "-")));
+        let file = std::fs::File::create(&log)
+            .with_context(|| format!("cannot create {}", log.display()))?;
+        c.stderr(file);
+        c.spawn().context("cannot start a study process")
+    }
+
+    /// `train <variant>/seed-<k>` or `validate <variant>/seed-<k>`.
+    fn label(&self) -> String {
+        let (what, dir) = match self {
+            Job::Train(r) => ("train", &r.out),
+            Job::Validate { run, .. } => ("validate", run),
+        };
+        let name = |p: Option<&Path>| {
+            p.and_then(Path::file_name)
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+        };
+        format!("{what} {}/{}", name(dir.parent()), name(Some(dir)))
+    }
+}
+
+/// The run folder of `variant` and `seed`.
+pub fn seed_dir(out: &Path, variant: &str, seed: u64) -> PathBuf {
+    out.join(variant).join(format!("seed-{seed}"))
+}
+
+fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> {
+    let mut train = Vec::new();
+    let mut validate = Vec::new();
+    for v in variants {
+        for k in 0..u64::from(cfg.seeds) {
+            let seed = cfg.first_seed + k;
+            let out = seed_dir(&cfg.out, &v.variant.name, seed);
+            train.push(Job::Train(ChildRun {
+                config: curriculum.to_path_buf(),
+                seed,
+                out: out.clone(),
+                episodes: cfg.episodes,
+                overrides: v.overrides.clone(),
+                transport: Some(cfg.transport),
+            }));
+            if k < u64::from(cfg.validation_seeds) {
+                validate.push(Job::Validate {
+                    run: out,
+                    episodes: cfg.validation_episodes,
+                });
+            }
+        }
+    }
+    train.extend(validate);
+    train
+}
+
+/// Episodes written so far under `out` (the progress of every curriculum).
+fn episodes_done(out: &Path, variants: &[Checked], cfg: &StudyConfig) -> u64 {
+    let mut n = 0;
+    for v in variants {
+        for k in 0..u64::from(cfg.seeds) {
+            let dir = seed_dir(out, &v.variant.name, cfg.first_seed + k);
+            for (d, _, _) in crate::curriculum::STAGE_DIRS {
+                if let Ok(t) = std::fs::read_to_string(dir.join(d).join("metrics.csv")) {
+                    n += t.lines().count().saturating_sub(1) as u64;
+                }
+            }
+        }
+    }
+    n
+}
+
+/// Records the study in its folder; a folder holding another study is refused.
+fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<()> {
+    std::fs::create_dir_all(&cfg.out)
+        .with_context(|| format!("cannot create {}", cfg.out.display()))?;
+    let record = cfg.out.join("study.toml");
+    let mine = toml::to_string_pretty(cfg)?;
+    match std::fs::read_to_string(&record) {
+        Ok(old) if old != mine => Err(InputError(format!(
+            "{}: holds a different study; choose another `out`",
+            cfg.out.display()
+        ))
+        .into()),
+        Ok(_) if !resume => Err(InputError(format!(
+            "{}: holds this study already; use --resume to continue it",
+            cfg.out.display()
+        ))
+        .into()),
+        _ => write_atomic(&record, mine.as_bytes()),
+    }
+}
+
+/// Runs the study (continuing it with `resume`) and writes `study.md` and `study.png`;
+/// returns the page and the wall time in seconds.
+pub fn run(
+    cfg: &StudyConfig,
+    variants: &[Checked],
+    curriculum: &Path,
+    scenarios: &Path,
+    resume: bool,
+) -> Result<(String, f64)> {
+    let started = Instant::now();
+    claim_folder(cfg, resume)?;
+    let mut pending: Vec<Job> = jobs(cfg, variants, curriculum)
+        .into_iter()
+        .filter(|j| !j.done())
+        .collect();
+    let per_run = u64::from(cfg.episodes.unwrap_or(200)) * 5;
+    let total = per_run * variants.len() as u64 * u64::from(cfg.seeds);
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("study [{bar:30}] {pos}/{len} episodes  {msg}  ETA {eta}")
+            .map(|s| s.progress_chars("=> "))
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let parallel = if cfg.jobs == 0 {
+        std::thread::available_parallelism().map_or(2, |n| n.get())
+    } else {
+        cfg.jobs
+    };
+    let mut running: Vec<(Job, Child)> = Vec::new();
+    crate::interrupt::catch();
+    while !pending.is_empty() || !running.is_empty() {
+        if crate::interrupt::requested() {
+            return stop(running);
+        }
+        while running.len() < parallel {
+            let Some(i) = pending.iter().position(Job::ready) else {
+                break;
+            };
+            let job = pending.remove(i);
+            let child = job.spawn(scenarios, &cfg.out.join("logs"))?;
+            running.push((job, child));
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        for k in (0..running.len()).rev() {
+            if let Some(status) = running[k].1.try_wait()? {
+                let (job, _) = running.remove(k);
+                check(&job, status)?;
+            }
+        }
+        if running.is_empty() && !pending.is_empty() && !pending.iter().any(Job::ready) {
+            anyhow::bail!("the study's validation found no finished curriculum");
+        }
+        bar.set_position(episodes_done(&cfg.out, variants, cfg).min(total));
+        bar.set_message(format!(
+            "{} running, {} waiting",
+            running.len(),
+            pending.len()
+        ));
+    }
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    let page = write(cfg, variants, seconds)?;
+    Ok((page, seconds))
+}
+
+/// Passes the stop on to the running jobs, waits for them, and reports what was kept.
+fn stop(running: Vec<(Job, Child)>) -> Result<(String, f64)> {
+    for (_, child) in &running {
+        if let Ok(pid) = i32::try_from(child.id()) {
+            // Gone already is fine: it finished or got the same Ctrl-C.
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(pid),
+                nix::sys::signal::Signal::SIGINT,
+            );
+        }
+    }
+    for (_, mut child) in running {
+        let _ = child.wait();
+    }
+    Err(crate::Interrupted(
+        "the study was stopped; every finished episode is kept; run it again with --resume to continue".into(),
+    )
+    .into())
+}
+
+fn check(job: &Job, status: ExitStatus) -> Result<()> {
+    if status.success() {
+        return Ok(());
+    }
+    if status.code() == Some(130) || status.code().is_none() {
+        return Err(crate::Interrupted(format!(
+            "{} was stopped; run the study again with --resume to continue",
+            job.label()
+        ))
+        .into());
+    }
+    anyhow::bail!("{} failed ({status})", job.label())
+}
+
+/// The claims of one variant over its seeds.
+fn variant_claims(cfg: &StudyConfig, name: &str) -> Result<Vec<claims::Outcome>> {
+    let seeds: Vec<PathBuf> = (0..u64::from(cfg.seeds))
+        .map(|k| seed_dir(&cfg.out, name, cfg.first_seed + k))
+        .collect();
+    claims::measure(&seeds)
+}
+
+/// The validation verdicts of one variant, per validated seed.
+fn variant_verdicts(cfg: &StudyConfig, name: &str) -> Result<Vec<Vec<VerdictRow>>> {
+    (0..u64::from(cfg.validation_seeds))
+        .map(|k| read_rows(&seed_dir(&cfg.out, name, cfg.first_seed + k).join("validation.csv")))
+        .collect()
+}
+
+/// Writes `study.md` and `study.png`; returns the page.
+pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
+    let mut s = format!(
+        "# Study: {} variants × {} seeds\n\n",
+        variants.len(),
+        cfg.seeds
+    );
+    let _ = writeln!(
+        s,
+        "Claims hold when the mean over seeds is ordered as claimed and at least {} of {} seeds agree (means of the last {} episodes). Validation: {} episodes per experiment on the first {} seed(s).\n",
+        claims::needed(cfg.seeds as usize),
+        cfg.seeds,
+        claims::LAST,
+        cfg.validation_episodes,
+        cfg.validation_seeds
+    );
+    s += "| variant | settings | claims held | 1 | 2 | 3 | 4 | 5 | 6 | 7 | 8 | validation as expected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut details = String::new();
+    for v in variants {
+        let name = &v.variant.name;
+        let outcomes = variant_claims(cfg, name)?;
+        let verdicts = variant_verdicts(cfg, name)?;
+        let held = outcomes.iter().filter(|o| o.holds).count();
+        let cells: Vec<String> = outcomes
+            .iter()
+            .map(|o| {
+                let (a, b) = o.means();
+                format!("{} {a:.0}/{b:.0}", if o.holds { "✓" } else { "✗" })
+            })
+            .collect();
+        let settings = if v.overrides.is_empty() {
+            "defaults".to_string()
+        } else {
+            v.overrides
+                .iter()
+                .map(|o| format!("`{}`", o.to_arg()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let passed: Vec<String> = verdicts
+            .iter()
+            .map(|rows| {
+                let ok: Vec<&str> = rows
+                    .iter()
+                    .filter(|r| r.pass)
+                    .map(|r| r.experiment.as_str())
+                    .collect();
+                format!("{}/{} ({})", ok.len(), rows.len(), ok.join(" "))
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {name} | {settings} | {held}/8 | {} | {} |",
+            cells.join(" | "),
+            passed.join("; ")
+        );
+        let _ = writeln!(details, "\n## {name}\n\n{}\n", v.variant.about);
+        details += &claims::table(&outcomes);
+        for (k, rows) in verdicts.iter().enumerate() {
+            let _ = writeln!(
+                details,
+                "\nValidation, seed {}:\n\n| exp | metric | learned | random | empty | verdict |\n|---|---|---|---|---|---|",
+                cfg.first_seed + k as u64
+            );
+            for r in rows {
+                let _ = writeln!(
+                    details,
+                    "| {} | {:?} | {:.3} | {:.3} | {:.3} | {} |",
+                    r.experiment,
+                    r.metric,
+                    r.learned,
+                    r.random,
+                    r.empty,
+                    if r.pass {
+                        "as expected"
+                    } else {
+                        "not as expected"
+                    }
+                );
+            }
+        }
+    }
+    s += "\nEach claim cell: ✓ holds or ✗ fails, then the two means compared (greater side / smaller side).\n";
+    s += &details;
+    let _ = writeln!(s, "\nWall time of this invocation: {seconds:.0} s.");
+    write_atomic(&cfg.out.join("study.md"), s.as_bytes())?;
+    figure(cfg, variants)?;
+    Ok(s)
+}
+
+/// Writes `study.png`: steps per episode of every variant (mean over seeds of the
+/// moving average), one chart per stage folder.
+pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
+    register_font();
+    let (w, h) = (1800u32, 900u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panes = root.split_evenly((2, 3));
+        let layout = [
+            (0, "stage1"),
+            (1, "reuse-stage2"),
+            (2, "reuse-stage3"),
+            (4, "scratch-stage2"),
+            (5, "scratch-stage3"),
+        ];
+        for (pane, dir) in layout {
+            let mut series = Vec::new();
+            for (i, v) in variants.iter().enumerate() {
+                let seeds = (0..u64::from(cfg.seeds))
+                    .map(|k| {
+                        let d = seed_dir(&cfg.out, &v.variant.name, cfg.first_seed + k);
+                        Curve::read(&d.join(dir).join("metrics.csv")).map(|c| c.steps)
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                series.push(Series {
+                    label: v.variant.name.clone(),
+                    color: COLORS[i % COLORS.len()],
+                    seeds,
+                });
+            }
+            chart(
+                &panes[pane],
+                &format!("Steps per episode, {dir}"),
+                "steps",
+                &series,
+                false,
+            )?;
+        }
+        root.present()?;
+    }
+    let path = cfg.out.join("study.png");
+    write_png(&path, w, h, &buf, 1)?;
+    Ok(path)
+}
+
+/// The readings whose default the study chooses (the paper's text admits each), with
+/// their values, the stage files' first.
+pub const OPEN_READINGS: [(&str, [&str; 2]); 2] = [
+    ("cognition.curiosity_mode", ["choice", "reward"]),
+    ("cognition.curiosity_scope", ["state", "episode"]),
+];
+
+/// Reads the study recorded in `dir` (its `study.toml`), with its variants checked.
+pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
+    let path = dir.join("study.toml");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("{}: not a study folder", dir.display()))?;
+    let mut cfg: StudyConfig = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: path.clone(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    cfg.out = dir.to_path_buf();
+    let variants = cfg
+        .variant
+        .iter()
+        .map(|v| {
+            let overrides = v
+                .set
+                .iter()
+                .map(|(k, val)| Override::new(k, val.clone()))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| {
+                    InputError(format!("{}: variant `{}`: {e}", path.display(), v.name))
+                })?;
+            Ok(Checked {
+                variant: v.clone(),
+                overrides,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((cfg, variants))
+}
+
+/// The variant that differs from the defaults in `key = value` alone, or the
+/// defaults' variant when `value` is the default.
+fn variant_for<'a>(
+    variants: &'a [Checked],
+    key: &str,
+    value: &str,
+    default: &str,
+) -> Option<&'a Checked> {
+    variants.iter().find(|v| {
+        if value == default {
+            v.overrides.is_empty()
+        } else {
+            v.overrides.len() == 1
+                && v.overrides[0].key == key
+                && v.overrides[0].value.as_str() == Some(value)
+        }
+    })
+}
+
+/// The rule for defaults applied to the study: for each open reading, the claims each
+/// value holds, and the value the rule picks (more claims; a tie keeps the first).
+pub fn rule_for_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let mut t = String::from(
+        "| setting | value | variant | claims held | picked |\n|---|---|---|---|---|\n",
+    );
+    for (key, values) in OPEN_READINGS {
+        let mut counts: Vec<(&str, Option<&str>, usize)> = Vec::new();
+        for value in values {
+            let Some(v) = variant_for(variants, key, value, values[0]) else {
+                counts.push((value, None, 0));
+                continue;
+            };
+            let held = variant_claims(cfg, &v.variant.name)?
+                .iter()
+                .filter(|o| o.holds)
+                .count();
+            counts.push((value, Some(v.variant.name.as_str()), held));
+        }
+        // The most claims; on a tie the first value (the reverse index is larger).
+        let best = counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.1.is_some())
+            .max_by_key(|(i, c)| (c.2, std::cmp::Reverse(*i)))
+            .map(|(_, c)| c.0);
+        for (value, name, held) in &counts {
+            let _ = writeln!(
+                t,
+                "| `{key}` | `{value}` | {} | {} | {} |",
+                name.unwrap_or("not in the study"),
+                if name.is_some() {
+                    format!("{held}/8")
+                } else {
+                    "—".into()
+                },
+                if best == Some(*value) { "**yes**" } else { "" }
+            );
+        }
+    }
+    Ok(t)
+}
+
+/// The study's part of the results page: its table, its figure (copied into `img`)
+/// and the rule for defaults applied to it.
+pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
+    let (cfg, variants) = open(dir)?;
+    let page = std::fs::read_to_string(dir.join("study.md"))
+        .with_context(|| format!("{}: the study has not finished", dir.display()))?;
+    let bytes = std::fs::read(dir.join("study.png"))
+        .with_context(|| format!("{}: no study.png", dir.display()))?;
+    write_atomic(&img.join("study.png"), &bytes)?;
+    let table_end = page.find("\n## ").unwrap_or(page.len());
+    let body = page[..table_end]
+        .split_once('\n')
+        .map_or("", |(_, rest)| rest)
+        .trim();
+    let mut s = format!("\n## The study: every reading over {} seeds\n\n", cfg.seeds);
+    let _ = writeln!(
+        s,
+        "Made by `marta study` (`configs/study.toml`) into {}.\n",
+        dir.display()
+    );
+    s += body;
+    s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
+    s += "## The rule for defaults\n\nWhere the paper's text is explicit, the default follows it (`limits = end`, a small stage-1\nfield of view). Where the text admits several readings (curiosity mode and scope), the default\nis the value under which more claims hold over the study's seeds; a tie keeps the first value.\n\n";
+    s += &rule_for_defaults(&cfg, &variants)?;
+    Ok(s)
+}
