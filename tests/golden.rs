@@ -1,10 +1,12 @@
 //! Golden bits: the default curriculum (seed 1) and a 20-episode stage-1 run give these
-//! very `metrics.csv` and memory files, on every transport. The hashes of the memory
-//! files and of the first eight `metrics.csv` columns were recorded with the build
-//! before the actor graph and the shared vocabulary were introduced; the whole-file
-//! hashes of `metrics.csv` were pinned when the diagnostic columns (choice shares,
-//! reward terms, joint limits) were added after those eight. A change that moves any
-//! of them changes what a run computes.
+//! very `metrics.csv` and memory files, on every transport. The hashes of the stage-1
+//! and stage-2 memory files and of their first eight `metrics.csv` columns were
+//! recorded with the build before the actor graph and the shared vocabulary were
+//! introduced. Stage 3 was pinned again when volition's goals became fixed by the
+//! config (the Pioneer's red as rendered, 1.5 m, the centre) instead of following the
+//! winner. The whole-file hashes of `metrics.csv` were pinned when the `r_curiosity`
+//! column joined the diagnostics. A change that moves any of them changes what a run
+//! computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -30,10 +32,11 @@ const STAGE1_20: [(&str, &str); 2] = [
 /// The whole `metrics.csv` of the stage-1 run, diagnostic columns included.
 const STAGE1_20_METRICS: [(&str, &str); 1] = [(
     "metrics.csv",
-    "0d4a651938b9f3341b96501de8c233d57962294e19b36312b6cd9cc55224e252",
+    "42dfaffff7d673ab7df2885a030f8a7a16fffba09906efc0782dd8a518a45de2",
 )];
 
-/// Every stage folder's files of the default curriculum, seed 1.
+/// Every stage folder's files of the default curriculum, seed 1 (stage 3 pinned with
+/// the goals from the config).
 const CURRICULUM: [(&str, &str); 10] = [
     (
         "stage1/metrics.csv",
@@ -53,11 +56,11 @@ const CURRICULUM: [(&str, &str); 10] = [
     ),
     (
         "reuse-stage3/metrics.csv",
-        "42bd9a24057bd4e374849fcae9d1a7fe1f0a63fd3d7e9b6a199b769b87bcc215",
+        "bda65e08f89803885a9d5f9635fe285089e6e030eed50e6503ce4aae181f11a0",
     ),
     (
         "reuse-stage3/stage3.qmem",
-        "fbd36071c1b7d5b0821321693852b9a62c7f2d0af03b3ef3b2db8226edccbd4b",
+        "dd8131b787f7d0cb39edf9b706da01f722475b6140546f759360b5449c5da23d",
     ),
     (
         "scratch-stage2/metrics.csv",
@@ -69,11 +72,11 @@ const CURRICULUM: [(&str, &str); 10] = [
     ),
     (
         "scratch-stage3/metrics.csv",
-        "8418d2d111568d07ba40c65626a1e7c3fbe2c1fbf116d6c8c962a5d2fcb8de76",
+        "80b8d7a4c3f70b5fc892b0ec7ffe683693515ab1b00679411a49f82317c3041e",
     ),
     (
         "scratch-stage3/stage3.qmem",
-        "82f12709f8a47c80763224aca0084ff3312fd44a607bc13b756a581485483944",
+        "81436a6ac441b5dc4962e43e91e3df405e145252a81a3fff54ccc22029742ed6",
     ),
 ];
 
@@ -81,23 +84,23 @@ const CURRICULUM: [(&str, &str); 10] = [
 const CURRICULUM_METRICS: [(&str, &str); 5] = [
     (
         "stage1/metrics.csv",
-        "427998fabb180ce7d021085b2469ed0602864857d2b48618d28b5792ebcf7c3a",
+        "98955e63b0e89852a46e35f004e6e004101fada3e17e5e841fc1ad45e71dccbc",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "97ec7e667ecb00491a8f8d775f88f6ef5759ab012b8c452701095704e6777702",
+        "4eb04f5195757b0aa7a1b292756d9e9f9f551141de11e6416a86363c95c360e5",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "0cdb39ad7db75fe4bd2dcfe6b5eafbd033f2af1c2da6a01cc17618cbbd2d01cd",
+        "19db3570d09042d10099340224b5b863cb427e1d928af2e07435adebbbcd044d",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "cde30b4f397dcb8c5f978311885531ac7f47d32f66a47047b50889934d5701d0",
+        "9217b365c01c5d2b0a69f4122ed452a7ab8af2d595967da7131fadcbc1787d92",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "0f3ca6d6eb4cdadbac455a738158a989e3ba6a4f4ab9291c9202cb50f36badd6",
+        "afb2cd2c8dc82ac217e3563a5d8b03fea3e903c2baacd233a19b31fde2ac323c",
     ),
 ];
 

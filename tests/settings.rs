@@ -51,7 +51,7 @@ fn the_colour_goal_lies_within_the_first_band_of_the_pioneer_as_rendered() {
     let band = f64::from(cfg.attention.bands[0]);
     // Straight ahead, near to far, seen from the side, the back and at a slant.
     for x in [0.8, 1.5, 3.0] {
-        for heading in [0.0, 1.5708, 3.0] {
+        for heading in [0.0, std::f32::consts::FRAC_PI_2, 3.0] {
             let mean = pioneer_as_rendered(&cfg, [x, 0.0, heading]);
             let e = (0..3)
                 .map(|k| (mean[k] - f64::from(goal[k])).abs() / 255.0)

@@ -328,6 +328,14 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
             .unwrap_or_else(|| panic!("{exp} missing"));
         assert!(row.contains("expected"), "{row}");
     }
+    // The baselines ran beside the learned memory, on the same scenarios.
+    let rows = marta_experiments::validate::read_rows(&out.join("validation.csv")).unwrap();
+    assert_eq!(rows.len(), 8);
+    assert!(
+        rows.iter()
+            .any(|r| r.learned.is_finite() && r.random.is_finite() && r.empty.is_finite()),
+        "{rows:?}"
+    );
     for args in [
         vec!["validate", "/nonexistent/run"],
         vec!["validate", out.to_str().unwrap(), "--experiment", "9Z"],

@@ -14,7 +14,7 @@ use crate::train::Transport;
 use crate::validate::{VerdictRow, read_rows};
 use crate::viz::{write_atomic, write_png};
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -241,20 +241,36 @@ fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> 
     train
 }
 
+/// Episodes one curriculum folder holds so far.
+fn episodes_in(dir: &Path) -> u64 {
+    crate::curriculum::STAGE_DIRS
+        .iter()
+        .filter_map(|(d, _, _)| std::fs::read_to_string(dir.join(d).join("metrics.csv")).ok())
+        .map(|t| t.lines().count().saturating_sub(1) as u64)
+        .sum()
+}
+
 /// Episodes written so far under `out` (the progress of every curriculum).
 fn episodes_done(out: &Path, variants: &[Checked], cfg: &StudyConfig) -> u64 {
-    let mut n = 0;
-    for v in variants {
-        for k in 0..u64::from(cfg.seeds) {
-            let dir = seed_dir(out, &v.variant.name, cfg.first_seed + k);
-            for (d, _, _) in crate::curriculum::STAGE_DIRS {
-                if let Ok(t) = std::fs::read_to_string(dir.join(d).join("metrics.csv")) {
-                    n += t.lines().count().saturating_sub(1) as u64;
-                }
-            }
-        }
-    }
-    n
+    variants
+        .iter()
+        .flat_map(|v| {
+            (0..u64::from(cfg.seeds))
+                .map(move |k| episodes_in(&seed_dir(out, &v.variant.name, cfg.first_seed + k)))
+        })
+        .sum()
+}
+
+/// A bar in the style of the others, with `template` before the bar.
+fn styled(bar: ProgressBar, template: &str) -> ProgressBar {
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{template} [{{bar:30}}] {{pos}}/{{len}} {{msg}}  ETA {{eta}}"
+        ))
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// Records the study in its folder; a folder holding another study is refused.
@@ -295,18 +311,15 @@ pub fn run(
         .collect();
     let per_run = u64::from(cfg.episodes.unwrap_or(200)) * 5;
     let total = per_run * variants.len() as u64 * u64::from(cfg.seeds);
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("study [{bar:30}] {pos}/{len} episodes  {msg}  ETA {eta}")
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bars = MultiProgress::new();
+    let bar = styled(bars.add(ProgressBar::new(total)), "{prefix:>32}");
+    bar.set_prefix("study");
     let parallel = if cfg.jobs == 0 {
         std::thread::available_parallelism().map_or(2, |n| n.get())
     } else {
         cfg.jobs
     };
-    let mut running: Vec<(Job, Child)> = Vec::new();
+    let mut running: Vec<(Job, Child, ProgressBar)> = Vec::new();
     crate::interrupt::catch();
     while !pending.is_empty() || !running.is_empty() {
         if crate::interrupt::requested() {
@@ -318,13 +331,27 @@ pub fn run(
             };
             let job = pending.remove(i);
             let child = job.spawn(scenarios, &cfg.out.join("logs"))?;
-            running.push((job, child));
+            let len = if matches!(job, Job::Train(_)) {
+                per_run
+            } else {
+                1
+            };
+            let b = styled(bars.add(ProgressBar::new(len)), "{prefix:>32}");
+            b.set_prefix(job.label());
+            running.push((job, child, b));
         }
         std::thread::sleep(Duration::from_millis(500));
         for k in (0..running.len()).rev() {
             if let Some(status) = running[k].1.try_wait()? {
-                let (job, _) = running.remove(k);
+                let (job, _, b) = running.remove(k);
+                b.finish_and_clear();
+                bars.remove(&b);
                 check(&job, status)?;
+            }
+        }
+        for (job, _, b) in &running {
+            if let Job::Train(r) = job {
+                b.set_position(episodes_in(&r.out));
             }
         }
         if running.is_empty() && !pending.is_empty() && !pending.iter().any(Job::ready) {
@@ -332,7 +359,7 @@ pub fn run(
         }
         bar.set_position(episodes_done(&cfg.out, variants, cfg).min(total));
         bar.set_message(format!(
-            "{} running, {} waiting",
+            "episodes, {} running, {} waiting",
             running.len(),
             pending.len()
         ));
@@ -344,8 +371,8 @@ pub fn run(
 }
 
 /// Passes the stop on to the running jobs, waits for them, and reports what was kept.
-fn stop(running: Vec<(Job, Child)>) -> Result<(String, f64)> {
-    for (_, child) in &running {
+fn stop(running: Vec<(Job, Child, ProgressBar)>) -> Result<(String, f64)> {
+    for (_, child, _) in &running {
         if let Ok(pid) = i32::try_from(child.id()) {
             // Gone already is fine: it finished or got the same Ctrl-C.
             let _ = nix::sys::signal::kill(
@@ -354,7 +381,7 @@ fn stop(running: Vec<(Job, Child)>) -> Result<(String, f64)> {
             );
         }
     }
-    for (_, mut child) in running {
+    for (_, mut child, _) in running {
         let _ = child.wait();
     }
     Err(crate::Interrupted(
