@@ -62,6 +62,32 @@ fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
     Ok(all)
 }
 
+/// "62 pitch-high, 10 pitch-low": how often each key occurs in `rows`, most first.
+fn tally(rows: &[MetricsRow], key: &dyn Fn(&MetricsRow) -> Option<String>) -> String {
+    let mut c = std::collections::BTreeMap::<String, usize>::new();
+    for k in rows.iter().filter_map(key) {
+        *c.entry(k).or_default() += 1;
+    }
+    let mut v: Vec<(String, usize)> = c.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    v.iter()
+        .map(|(k, n)| format!("{n} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The joint-limit endings of `rows` by joint and by last action.
+fn limit_causes(rows: &[MetricsRow]) -> String {
+    let joints = tally(rows, &|r| r.limit.map(|l| l.name().to_string()));
+    if joints.is_empty() {
+        return "none ended on a joint limit".into();
+    }
+    let actions = tally(rows, &|r| {
+        r.limit.and(r.last_action).map(|a| format!("a{a}"))
+    });
+    format!("its joint-limit endings were {joints}, after the actions {actions}")
+}
+
 /// Per stage folder, over the last episodes of every seed: how choices were made, the
 /// reward by term, and for the episodes that ended on a joint limit, which joint and
 /// which last action.
@@ -74,16 +100,7 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
         let n = rows.len().max(1) as f64;
         let mean =
             |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
-        let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| {
-            let mut c = std::collections::BTreeMap::<String, usize>::new();
-            for k in rows.iter().filter_map(key) {
-                *c.entry(k).or_default() += 1;
-            }
-            c.iter()
-                .map(|(k, n)| format!("{n} {k}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+        let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| tally(&rows, key);
         writeln!(
             t,
             "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} |",
@@ -136,7 +153,7 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<Str
         };
         writeln!(
             t,
-            "- Claim {} ({} > {}, {:?}) fails ({why}): {a:.1} against {b:.1}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {}; of {}, {}.",
+            "- Claim {} ({} > {}, {:?}) fails ({why}): {a:.1} against {b:.1}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {} ({}); of {}, {}.",
             c.number,
             c.greater,
             c.smaller,
@@ -144,6 +161,7 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<Str
             o.agreeing(),
             c.greater,
             ends(&greater.iter().collect::<Vec<_>>()),
+            limit_causes(&greater),
             c.smaller,
             ends(&smaller.iter().collect::<Vec<_>>()),
         )?;

@@ -680,5 +680,56 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
     s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
     s += "## The rule for defaults\n\nWhere the paper's text is explicit, the default follows it (`limits = end`, a small stage-1\nfield of view). Where the text admits several readings (curiosity mode and scope), the default\nis the value under which more claims hold over the study's seeds; a tie keeps the first value.\n\n";
     s += &rule_for_defaults(&cfg, &variants)?;
+    s += &defaults_in_use(&cfg, &variants)?;
+    s += &unreproduced(&cfg, &variants)?;
     Ok(s)
+}
+
+/// A setting's value as the config files write it.
+fn reading<T: Serialize>(v: &T) -> String {
+    toml::Value::try_from(v)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+/// What the study's default variant ran with, for the open readings.
+fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
+        return Ok(String::new());
+    };
+    let file = seed_dir(&cfg.out, &default.variant.name, cfg.first_seed)
+        .join("reuse-stage2")
+        .join("config.toml");
+    let c = crate::config::StageConfig::load(&file)?.cognition;
+    Ok(format!(
+        "\nThe `{}` variant ran with `curiosity_mode = \"{}\"` and `curiosity_scope = \"{}\"`, the values of the stage files.\n",
+        default.variant.name,
+        reading(&c.curiosity_mode),
+        reading(&c.curiosity_scope)
+    ))
+}
+
+/// The claims that no variant makes hold.
+fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let mut held = [false; claims::CLAIMS.len()];
+    for v in variants {
+        for (i, o) in variant_claims(cfg, &v.variant.name)?.iter().enumerate() {
+            held[i] |= o.holds;
+        }
+    }
+    let none: Vec<String> = claims::CLAIMS
+        .iter()
+        .zip(held)
+        .filter(|(_, h)| !h)
+        .map(|(c, _)| c.number.to_string())
+        .collect();
+    Ok(if none.is_empty() {
+        "\nEvery claim holds under at least one reading.\n".into()
+    } else {
+        format!(
+            "\nNo reading makes claims {} hold; the diagnostics above give the measured cause of each failure.\n",
+            none.join(", ")
+        )
+    })
 }
