@@ -82,6 +82,66 @@ fn the_stage_configs_are_valid() {
 }
 
 #[test]
+fn config_check_knows_every_kind_of_config_file() {
+    let mut files: Vec<(String, &str)> = vec![
+        (repo_file("configs/curriculum.toml"), "curriculum file"),
+        (repo_file("configs/study.toml"), "study file"),
+        (repo_file("configs/stage2.toml"), "stage file"),
+    ];
+    for exp in ["1A", "1B", "1C", "2A", "2B", "2C", "3A", "3B"] {
+        files.push((
+            repo_file(&format!("configs/validate/{exp}.toml")),
+            "validation scenario",
+        ));
+    }
+    for (f, kind) in files {
+        let out = marta(&["config", "check", &f], &[]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains(&format!("a valid {kind}")), "{f}: {text}");
+    }
+    // A scenario with a typo is still told apart as a scenario and its key named.
+    let dir = temp_dir("kinds");
+    let bad = dir.join("1A.toml");
+    let text = std::fs::read_to_string(repo_file("configs/validate/1A.toml")).unwrap();
+    let stage = repo_file("configs/stage1.toml");
+    let text = text
+        .replace("episodes = 100", "episodez = 100")
+        .replace("\"../stage1.toml\"", &format!("{stage:?}"));
+    std::fs::write(&bad, text).unwrap();
+    let out = marta(&["config", "check", bad.to_str().unwrap()], &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("episodez"));
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_exit_2_naming_it() {
+    let stage = repo_file("configs/stage1.toml");
+    for args in [
+        vec![
+            "train",
+            &stage,
+            "--episodes",
+            "1",
+            "--transport",
+            "inproc",
+            "--out",
+            "/dev/null/run",
+        ],
+        vec!["render", &stage, "--out", "/dev/null/run"],
+    ] {
+        let out = marta(&args, &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("/dev/null/run"), "{err}");
+    }
+}
+
+#[test]
 fn unknown_key_is_exit_2_naming_file_and_key() {
     let (code, err, path) = check_edited("unknown", |s| {
         s.replace("[camera]\n", "[camera]\nwidht = 64\n")

@@ -4,7 +4,7 @@
 
 use crate::config::StageConfig;
 use crate::viz;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use marta_attention::{Attention, Emphasis, FeatureMap, FrameView, Output, Region, TopDown};
 use marta_sim::{Image, JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};
@@ -15,8 +15,7 @@ const SIDE: u32 = 256;
 /// Runs `steps` steps (a slow head sweep, attention on every frame) and writes the
 /// maps of the last one. Returns the files written.
 pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    crate::run::create_folder(out)?;
     let (frame, output) = simulate(cfg, seed, steps)?;
     let view = FrameView::new(frame.width, frame.height, &frame.rgb, &frame.depth);
     let top_down = top_down_maps(cfg, view)?;

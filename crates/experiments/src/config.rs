@@ -262,12 +262,67 @@ impl Override {
     }
 }
 
-/// `marta config check`: the file with every value resolved, after a header line.
-pub fn check(path: &Path) -> Result<String, ConfigError> {
-    let cfg = StageConfig::load(path)?;
-    let text = toml::to_string_pretty(&cfg).map_err(|e| ConfigError::Parse {
+/// The kinds of config file, told apart by their keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigKind {
+    /// One stage (`configs/stage<k>.toml`).
+    Stage,
+    /// A curriculum (`stages = […]`).
+    Curriculum,
+    /// A validation scenario (`experiment` and `expect`).
+    Scenario,
+    /// A study (`[[variant]]`).
+    Study,
+}
+
+impl ConfigKind {
+    /// The kind of the parsed file `table`.
+    pub fn of(table: &toml::Table) -> Self {
+        if table.contains_key("variant") {
+            Self::Study
+        } else if table.contains_key("experiment") || table.contains_key("expect") {
+            Self::Scenario
+        } else if table.contains_key("stages") {
+            Self::Curriculum
+        } else {
+            Self::Stage
+        }
+    }
+
+    /// How the header line names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stage => "stage file",
+            Self::Curriculum => "curriculum file",
+            Self::Scenario => "validation scenario",
+            Self::Study => "study file",
+        }
+    }
+}
+
+/// `marta config check`: the file, checked by the loader of its kind (with the files
+/// it names), then printed with every value resolved after a header line.
+pub fn check(path: &Path) -> anyhow::Result<String> {
+    let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        error,
     })?;
-    Ok(format!("# {}: valid\n{text}", path.display()))
+    let table: toml::Table = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let kind = ConfigKind::of(&table);
+    let resolved = match kind {
+        ConfigKind::Stage => toml::to_string_pretty(&StageConfig::load(path)?)?,
+        ConfigKind::Curriculum => {
+            toml::to_string_pretty(&crate::curriculum::CurriculumConfig::load(path, &[])?.0)?
+        }
+        ConfigKind::Scenario => toml::to_string_pretty(&crate::validate::check_scenario(path)?)?,
+        ConfigKind::Study => toml::to_string_pretty(&crate::study::load(path)?.0)?,
+    };
+    Ok(format!(
+        "# {}: a valid {}\n{resolved}",
+        path.display(),
+        kind.name()
+    ))
 }

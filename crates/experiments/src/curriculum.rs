@@ -203,7 +203,7 @@ pub fn run(
         ))
         .into());
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::run::create_folder(out)?;
     write_atomic(
         &out.join("curriculum.toml"),
         toml::to_string_pretty(cfg)?.as_bytes(),
@@ -329,7 +329,7 @@ impl ChildRun {
 /// to `<out>/summary.md`.
 pub fn run_seeds(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Result<String> {
     let out = &base.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::run::create_folder(out)?;
     let started = Instant::now();
     let mut children = Vec::new();
     for k in 0..u64::from(seeds) {

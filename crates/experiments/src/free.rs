@@ -34,7 +34,7 @@ pub fn run(
     period: Duration,
     threads: bool,
 ) -> Result<Vec<(Actor, NodeStats)>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::run::create_folder(out)?;
     let config_file = out.join("config.toml");
     write_atomic(&config_file, toml::to_string_pretty(cfg)?.as_bytes())?;
     marta_runtime::ipc::clean_dead_nodes();

@@ -3,7 +3,7 @@
 
 use crate::config::StageConfig;
 use crate::viz;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use marta_sim::world::pioneer_half_extents;
 use marta_sim::{JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};
@@ -19,8 +19,7 @@ pub struct RenderOutput {
 
 /// Runs `steps` agent steps with a slow yaw sweep, then renders the camera view.
 pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<RenderOutput> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    crate::run::create_folder(out)?;
     let sim = cfg.sim();
     let mut world = World::new(&sim, seed);
     let mut renderer = Renderer::new(&sim.camera, &sim.render)?;

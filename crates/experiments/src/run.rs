@@ -64,8 +64,7 @@ impl RunDir {
         if resume {
             return Self::reopen(cfg, out, from);
         }
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("cannot create the run folder {}", out.display()))?;
+        create_folder(out)?;
         write_atomic(
             &out.join("config.toml"),
             toml::to_string_pretty(cfg)?.as_bytes(),
@@ -153,4 +152,15 @@ impl RunDir {
     pub fn sync(&self) -> Result<()> {
         Ok(self.metrics.get_ref().sync_all()?)
     }
+}
+
+/// Creates an output folder the user named; failing is bad input (exit 2), naming it.
+pub fn create_folder(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        InputError(format!(
+            "cannot create the output folder {}: {e}",
+            dir.display()
+        ))
+        .into()
+    })
 }

@@ -275,8 +275,7 @@ fn styled(bar: ProgressBar, template: &str) -> ProgressBar {
 
 /// Records the study in its folder; a folder holding another study is refused.
 fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<()> {
-    std::fs::create_dir_all(&cfg.out)
-        .with_context(|| format!("cannot create {}", cfg.out.display()))?;
+    crate::run::create_folder(&cfg.out)?;
     let record = cfg.out.join("study.toml");
     let mine = toml::to_string_pretty(cfg)?;
     match std::fs::read_to_string(&record) {

@@ -211,6 +211,11 @@ fn load_scenario(path: &Path, base: Option<&Path>) -> Result<(Scenario, StageCon
     Ok((s, stage))
 }
 
+/// Reads and checks a scenario file and the stage file it names.
+pub fn check_scenario(path: &Path) -> Result<Scenario, ConfigError> {
+    load_scenario(path, None).map(|(s, _)| s)
+}
+
 /// The memory to test for `stage`, from a run folder (a curriculum's or a stage's) or
 /// a memory file.
 pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
