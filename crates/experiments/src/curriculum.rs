@@ -291,8 +291,7 @@ pub struct ChildRun {
 impl ChildRun {
     /// The command, continuing the run when its folder holds a started one.
     pub fn command(&self) -> Result<std::process::Command> {
-        let exe = std::env::current_exe().context("cannot find the marta executable")?;
-        let mut c = std::process::Command::new(exe);
+        let mut c = crate::marta_process()?;
         c.arg("curriculum")
             .arg(&self.config)
             .args(["--seed", &self.seed.to_string(), "--out"])

@@ -23,6 +23,13 @@ pub mod train;
 pub mod validate;
 pub mod viz;
 
+/// A command that runs this same `marta` executable (for child runs).
+pub fn marta_process() -> anyhow::Result<std::process::Command> {
+    use anyhow::Context as _;
+    let exe = std::env::current_exe().context("cannot find the marta executable")?;
+    Ok(std::process::Command::new(exe))
+}
+
 /// Bad input from the user (a path, a flag value): exit code 2.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]

@@ -79,6 +79,22 @@ impl Default for StudyConfig {
     }
 }
 
+impl Variant {
+    /// The variant with each of its overrides checked alone against a stage file.
+    fn checked(&self) -> Result<Checked, String> {
+        let overrides = self
+            .set
+            .iter()
+            .map(|(k, val)| Override::new(k, val.clone()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("variant `{}`: set.{e}", self.name))?;
+        Ok(Checked {
+            variant: self.clone(),
+            overrides,
+        })
+    }
+}
+
 /// A variant with its overrides checked.
 #[derive(Debug, Clone)]
 pub struct Checked {
@@ -122,16 +138,7 @@ pub fn load(path: &Path) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
             ))
             .into());
         }
-        let overrides = v
-            .set
-            .iter()
-            .map(|(k, val)| Override::new(k, val.clone()))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| bad(format!("variant `{}`: set.{e}", v.name)))?;
-        checked.push(Checked {
-            variant: v.clone(),
-            overrides,
-        });
+        checked.push(v.checked().map_err(bad)?);
     }
     let curriculum = path
         .parent()
@@ -175,8 +182,7 @@ impl Job {
         let mut c = match self {
             Job::Train(r) => r.command()?,
             Job::Validate { run, episodes } => {
-                let exe = std::env::current_exe().context("cannot find the marta executable")?;
-                let mut c = std::process::Command::new(exe);
+                let mut c = crate::marta_process()?;
                 c.arg("validate")
                     .arg(run)
                     .arg("--scenarios")
@@ -576,18 +582,8 @@ pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
         .variant
         .iter()
         .map(|v| {
-            let overrides = v
-                .set
-                .iter()
-                .map(|(k, val)| Override::new(k, val.clone()))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| {
-                    InputError(format!("{}: variant `{}`: {e}", path.display(), v.name))
-                })?;
-            Ok(Checked {
-                variant: v.clone(),
-                overrides,
-            })
+            v.checked()
+                .map_err(|e| InputError(format!("{}: {e}", path.display())).into())
         })
         .collect::<Result<Vec<_>>>()?;
     Ok((cfg, variants))
