@@ -11,7 +11,8 @@ use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Actor;
 use marta_runtime::ipc::{Delivery, Endpoint};
-use marta_runtime::node::{self, Clock, Node, NodeStats, RecorderCounts};
+use crate::record::RunRecorder;
+use marta_runtime::node::{self, Clock, Node, NodeStats};
 use marta_sim::codelet::SimCodelet;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -54,9 +55,10 @@ pub fn run(
         )?,
         Actor::Cognition => cognition(node, args, &seeds)?,
         Actor::Recorder => {
-            let mut counts = RecorderCounts::default();
-            let stats = node::run_recorder(node, &mut counts)?;
-            tracing::info!(run = %args.run, frames = counts.frames, salience = counts.salience, logs = counts.logs, "recorder counts");
+            let run = args.checkpoints.clone().unwrap_or_else(|| PathBuf::from("."));
+            let mut sink = RunRecorder::new(cfg, &run, args.memory.clone(), "actors")?;
+            let stats = node::run_recorder(node, &mut sink)?;
+            tracing::info!(run = %args.run, steps = stats.processed, "recorder finished");
             stats
         }
         Actor::Launcher => bail!("the launcher is not an actor process"),

@@ -6,6 +6,7 @@ use marta_cognition::CognitionConfig;
 use marta_sim::config::{
     CameraConfig, InvalidValue, PhysicsConfig, RenderConfig, SimConfig, WorldConfig,
 };
+use marta_record::RecordSettings;
 use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -59,6 +60,8 @@ pub struct StageConfig {
     pub cognition: CognitionConfig,
     /// Episodes and seed of a training run.
     pub training: TrainingConfig,
+    /// What is recorded and served live (no effect on the run's bits).
+    pub record: RecordSettings,
 }
 
 /// How a stage is trained.
@@ -92,6 +95,7 @@ impl Default for StageConfig {
             attention: AttentionConfig::default(),
             cognition: CognitionConfig::default(),
             training: TrainingConfig::default(),
+            record: RecordSettings::default(),
         }
     }
 }
@@ -121,7 +125,17 @@ impl StageConfig {
             .map_err(|e| InvalidValue::new(e.key, e.reason))?;
         self.cognition
             .validate()
-            .map_err(|e| InvalidValue::new(e.key, e.reason))
+            .map_err(|e| InvalidValue::new(e.key, e.reason))?;
+        self.record.validate()
+    }
+
+    /// The configuration without what only concerns recording: two runs whose
+    /// configurations have the same bits produce the same bits.
+    pub fn without_recording(&self) -> Self {
+        Self {
+            record: RecordSettings::default(),
+            ..self.clone()
+        }
     }
 
     /// Parses and validates TOML text; `path` only labels the errors.

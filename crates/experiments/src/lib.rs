@@ -14,6 +14,7 @@ pub mod interrupt;
 pub mod launcher;
 pub mod metrics;
 pub mod progress;
+pub mod record;
 pub mod render;
 pub mod report;
 pub mod results;

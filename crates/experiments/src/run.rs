@@ -89,7 +89,8 @@ impl RunDir {
             |why: &str| InputError(format!("{}: not a run to resume ({why})", out.display()));
         let stored = StageConfig::load(&out.join("config.toml"))
             .map_err(|_| not_a_run("no readable config.toml"))?;
-        if toml::to_string_pretty(&stored)? != toml::to_string_pretty(cfg)? {
+        let same = |c: &StageConfig| toml::to_string_pretty(&c.without_recording());
+        if same(&stored)? != same(cfg)? {
             return Err(InputError(format!(
                 "{}: the run was made with another configuration; resume it with its own config.toml",
                 out.display()

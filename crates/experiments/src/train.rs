@@ -3,7 +3,9 @@
 
 use crate::InputError;
 use crate::config::StageConfig;
+use crate::record::RunRecorder;
 use crate::run::{RunDir, checkpoint_path, memory_path};
+use marta_runtime::node::StepSink;
 use anyhow::Result;
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::CognitionCodelet;
@@ -126,11 +128,13 @@ pub fn run_resumable(
     let episodes = cfg.training.episodes;
     let (mut busy, mut total_steps) = (Duration::ZERO, 0u64);
     let progress = crate::progress::bar(cfg.stage, episodes, dir.done.len() as u32);
+    let mut recorder = RunRecorder::new(cfg, out, dir.start_memory.clone(), "inproc")?;
     crate::interrupt::catch();
     for episode in dir.done.len() as u32 + 1..=episodes {
         if crate::interrupt::requested() {
             progress.abandon();
             dir.sync()?;
+            recorder.close()?;
             return Err(crate::Interrupted(format!(
                 "interrupted before episode {episode}; {} episodes are in {}",
                 episode - 1,
@@ -139,7 +143,15 @@ pub fn run_resumable(
             .into());
         }
         let t = Instant::now();
-        let s = agent.run_episode(episode, world_seed(cfg, episode), |_, _, _| {})?;
+        let mut failed = None;
+        let s = agent.run_episode(episode, world_seed(cfg, episode), |log, f, sal| {
+            if failed.is_none() {
+                failed = recorder.step(log, f, sal).err();
+            }
+        })?;
+        if let Some(e) = failed {
+            anyhow::bail!(e);
+        }
         busy += t.elapsed();
         total_steps += u64::from(s.steps);
         let memory = agent.cognition.cognition().memory();
@@ -149,6 +161,7 @@ pub fn run_resumable(
     }
     progress.finish_and_clear();
     dir.sync()?;
+    recorder.close()?;
     let memory_path = memory_path(out, cfg.stage);
     agent.cognition.cognition().memory().save(&memory_path)?;
     Ok(TrainOutcome {

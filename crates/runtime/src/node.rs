@@ -400,55 +400,62 @@ pub fn run_cognition<C: CognitionCodelet>(
     finish(r, node, started)
 }
 
-/// Counts of what the recorder received.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RecorderCounts {
-    /// Frames.
-    pub frames: u64,
-    /// Salience messages.
-    pub salience: u64,
-    /// Step logs.
-    pub logs: u64,
+/// Where the recorder node puts every step: the log, and the frame and maps stamped
+/// with the same step. A sink that fails stops the recorder with its reason.
+pub trait StepSink {
+    /// Takes one step.
+    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), String>;
+    /// The node is stopping: finish what is open.
+    fn finish(&mut self) -> Result<(), String>;
 }
 
-/// Runs the recorder node: it wakes on every step log and takes the frames and maps
-/// that came with it.
-pub fn run_recorder(
-    mut node: Node<'_>,
-    counts: &mut RecorderCounts,
-) -> Result<NodeStats, NodeError> {
+/// Runs the recorder node: it wakes on every step log and hands the sink the frame and
+/// maps of the same step. Lockstep, nothing is skipped (a full inbox makes the
+/// senders wait); free-running, a step whose frame or maps were overwritten is
+/// dropped and counted. On a stop it drains what has arrived, then finishes the sink.
+pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeStats, NodeError> {
     let started = Instant::now();
-    let frames = node.ep.inbox::<Frame>()?;
-    let salience = node.ep.inbox::<Salience>()?;
+    let mut frames = node.ep.inbox::<Frame>()?;
+    let mut salience = node.ep.inbox::<Salience>()?;
     let mut logs = node.ep.inbox::<StepLog>()?;
     logs.set_spin(Duration::ZERO);
     node.hello(Actor::Recorder)?;
+    let failed = |e: String| NodeError::Hook(format!("recorder: {e}"));
     let r = (|| -> Result<(), NodeError> {
         loop {
-            let n0 = counts.frames + counts.salience + counts.logs;
             match node.clock {
                 Clock::Lockstep => {
-                    node.receive(&logs, IDLE)?;
-                    counts.logs += 1;
+                    let log = node.receive(&logs, IDLE)?;
+                    let at = (log.header.episode, log.header.step);
+                    let f = node.receive_at(&frames, at)?;
+                    let s = node.receive_at(&salience, at)?;
+                    sink.step(&log, &f, &s).map_err(failed)?;
+                    node.stats.processed += 1;
                 }
                 Clock::Free(period) => {
                     node.tick(period)?;
-                    while logs.try_receive()?.is_some() {
-                        counts.logs += 1;
+                    let (f, s) = (node.latest(&mut frames)?, node.latest(&mut salience)?);
+                    let Some(log) = node.latest(&mut logs)? else {
+                        node.stats.stale += 1;
+                        continue;
+                    };
+                    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
+                    match (f, s) {
+                        (Some(f), Some(s))
+                            if stamp(&f.header) == stamp(&log.header)
+                                && stamp(&s.header) == stamp(&log.header) =>
+                        {
+                            sink.step(&log, &f, &s).map_err(failed)?;
+                            node.stats.processed += 1;
+                        }
+                        _ => node.stats.dropped += 1,
                     }
                 }
             }
-            while frames.try_receive()?.is_some() {
-                counts.frames += 1;
-            }
-            while salience.try_receive()?.is_some() {
-                counts.salience += 1;
-            }
-            match counts.frames + counts.salience + counts.logs - n0 {
-                0 => node.stats.stale += 1,
-                n => node.stats.processed += n,
-            }
         }
     })();
-    finish(r, node, started)
+    let finished = sink.finish().map_err(failed);
+    let stats = finish(r, node, started)?;
+    finished?;
+    Ok(stats)
 }

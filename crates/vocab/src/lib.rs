@@ -291,6 +291,17 @@ codes!(Choice {
     Curious
 });
 
+impl Choice {
+    /// Its name in recordings: `explore`, `exploit` or `curious`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Choice::Explore => "explore",
+            Choice::Exploit => "exploit",
+            Choice::Curious => "curious",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -120,7 +120,7 @@ impl Marta {
 
     /// The camera pose in the world frame.
     pub fn camera(&self, physics: &Physics) -> Pose {
-        *physics.bodies[self.head].position() * Pose::from_translation(CAMERA_IN_HEAD)
+        *physics.bodies[self.head].position() * head_chain(0.0, 0.0)[2]
     }
 
     /// Tilt of the torso's up axis from the vertical, radians.
@@ -142,16 +142,26 @@ impl Marta {
     }
 }
 
+/// The head's joint chain at joint angles (yaw, pitch): the neck (yaw) frame in the
+/// torso frame, the head (pitch) frame in the neck frame, and the camera in the head
+/// frame. Recordings publish it as the transforms torso → yaw → pitch → camera.
+pub fn head_chain(yaw: f32, pitch: f32) -> [Pose; 3] {
+    let torso_centre = Vec3::new(-0.05, 0.0, SEAT_TOP + TORSO_HALF.z);
+    [
+        Pose::from_parts(NECK_BASE - torso_centre, Rot3::from_rotation_z(yaw)),
+        Pose::from_parts(
+            Vec3::new(0.0, 0.0, PITCH_AXIS_Z - NECK_BASE.z),
+            Rot3::from_rotation_y(pitch),
+        ),
+        Pose::from_translation(CAMERA_IN_HEAD),
+    ]
+}
+
 /// Poses of the neck (on the yaw axis) and the head (on the pitch axis) for the
 /// given torso pose and joint angles.
 fn head_poses(torso: &Pose, yaw: f32, pitch: f32) -> (Pose, Pose) {
-    let torso_centre = Vec3::new(-0.05, 0.0, SEAT_TOP + TORSO_HALF.z);
-    let neck_local = Pose::from_parts(NECK_BASE - torso_centre, Rot3::from_rotation_z(yaw));
+    let [neck_local, head_local, _] = head_chain(yaw, pitch);
     let neck = *torso * neck_local;
-    let head_local = Pose::from_parts(
-        Vec3::new(0.0, 0.0, PITCH_AXIS_Z - NECK_BASE.z),
-        Rot3::from_rotation_y(pitch),
-    );
     (neck, neck * head_local)
 }
 

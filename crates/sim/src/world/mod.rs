@@ -6,6 +6,7 @@ mod marta;
 mod pioneer;
 
 pub use layout::BlockInfo;
+pub use marta::head_chain;
 pub use pioneer::{PioneerState, SONAR_ANGLES, SONAR_COUNT};
 
 use crate::config::SimConfig;
