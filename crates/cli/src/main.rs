@@ -6,8 +6,8 @@ use marta_experiments::actors::{self, ActorArgs};
 use marta_experiments::config::{Override, StageConfig};
 use marta_experiments::train::{self, Transport};
 use marta_experiments::{
-    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, report, study,
-    validate,
+    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, replay, report,
+    study, validate,
 };
 use marta_runtime::graph::Actor;
 use marta_runtime::node::Clock;
@@ -53,6 +53,8 @@ enum Command {
     Claims(ClaimsArgs),
     /// Run the curriculum over seeds for every variant of a study file.
     Study(StudyArgs),
+    /// Summarise a recording, export its frames, or verify it against a re-simulation.
+    Replay(ReplayArgs),
     /// Configuration files.
     Config {
         #[command(subcommand)]
@@ -88,6 +90,55 @@ struct CurriculumArgs {
     /// Override the curriculum's transport.
     #[arg(long, value_parser = parse_transport)]
     transport: Option<Transport>,
+    #[command(flatten)]
+    record: RecordFlags,
+}
+
+/// What to record and serve live; each flag is a `record.` key of the stage files.
+#[derive(clap::Args, Clone, Default)]
+struct RecordFlags {
+    /// Episodes to record into `<run>/recordings/`: none, all, last, last:K, every:N
+    /// or a list like 1,50,200 (default: the last of each stage).
+    #[arg(long, value_name = "EPISODES")]
+    record: Option<String>,
+    /// When the recorder falls behind, drop steps and count them instead of waiting.
+    #[arg(long)]
+    record_lossy: bool,
+    /// Serve the channels live over the Foxglove WebSocket protocol, on loopback
+    /// unless an address says otherwise.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    live: Option<String>,
+}
+
+impl RecordFlags {
+    /// The flags as overrides of the stage files.
+    fn overrides(&self) -> Result<Vec<Override>> {
+        let o = marta_experiments::record::overrides(
+            self.record.as_deref(),
+            self.record_lossy,
+            self.live.as_deref(),
+        );
+        Ok(o.map_err(InputError)?)
+    }
+}
+
+#[derive(clap::Args)]
+struct ReplayArgs {
+    /// A recording, `<run>/recordings/stage<N>-ep<k>.mcap`.
+    file: PathBuf,
+    /// Write the frames, maps and panel of one step as PNGs into this folder.
+    #[arg(long, value_name = "DIR")]
+    png: Option<PathBuf>,
+    /// The step for --png (default: the last).
+    #[arg(long)]
+    step: Option<u32>,
+    /// Re-simulate the episode from the seed and memory in the file and check that
+    /// every recorded step matches bit for bit.
+    #[arg(long)]
+    verify: bool,
+    /// With --verify: start from this memory file instead of the recorded one.
+    #[arg(long)]
+    memory: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -108,13 +159,18 @@ struct ValidateArgs {
 #[derive(clap::Args)]
 struct ReportArgs {
     /// The curriculum run folder.
-    run: PathBuf,
+    #[arg(required_unless_present = "recording")]
+    run: Option<PathBuf>,
+    /// Draw the panel from this recording instead (at --step, or its last step),
+    /// into `<recording>.panel.png`.
+    #[arg(long, conflicts_with = "run")]
+    recording: Option<PathBuf>,
     /// The stage of the panel.
     #[arg(long, default_value = "3", value_parser = parse_stage)]
     stage: Stage,
-    /// The step of the panel.
-    #[arg(long, default_value_t = 60)]
-    step: u32,
+    /// The step of the panel (default 60; for a recording, its last step).
+    #[arg(long)]
+    step: Option<u32>,
     /// Scenario folder for the validation table, written when the run has none yet.
     #[arg(long, default_value = "configs/validate")]
     scenarios: PathBuf,
@@ -188,6 +244,8 @@ struct TrainArgs {
     /// Change a key of the stage file, `section.key=value` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
     set: Vec<Override>,
+    #[command(flatten)]
+    record: RecordFlags,
 }
 
 #[derive(clap::Args)]
@@ -329,6 +387,7 @@ fn run(cli: Cli) -> Result<()> {
         resume: false,
         set: Vec::new(),
         transport: None,
+        record: RecordFlags::default(),
     }));
     match command {
         Command::Curriculum(a) => curriculum_cmd(a),
@@ -351,6 +410,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(a) => bench_cmd(a.what, a.batches),
         Command::Claims(a) => claims_cmd(&a.runs),
         Command::Study(a) => study_cmd(a),
+        Command::Replay(a) => replay_cmd(a),
         Command::Config {
             command: ConfigCommand::Check { config },
         } => {
@@ -413,16 +473,48 @@ fn print_files(files: &[PathBuf]) {
     }
 }
 
+fn replay_cmd(a: ReplayArgs) -> Result<()> {
+    let rec = replay::open(&a.file)?;
+    print!("{}", replay::summary(&rec)?);
+    if let Some(dir) = &a.png {
+        print_files(&replay::export_png(&rec, dir, a.step)?);
+    }
+    if a.verify {
+        let v = replay::verify(&rec, a.memory.as_deref())?;
+        match v.mismatch {
+            None => println!(
+                "verified: all {} recorded steps match the re-simulation bit for bit",
+                v.steps
+            ),
+            Some((step, why)) => {
+                anyhow::bail!("step {step} does not match the re-simulation: {why}")
+            }
+        }
+    }
+    Ok(())
+}
+
 fn report_cmd(a: ReportArgs) -> Result<()> {
+    if let Some(file) = &a.recording {
+        let rec = replay::open(file)?;
+        let (w, h, rgb) = replay::panel(&rec, a.step)?;
+        let out = file.with_extension("panel.png");
+        marta_experiments::viz::write_png(&out, w, h, &rgb, 1)?;
+        print_files(&[out]);
+        return Ok(());
+    }
+    let Some(run) = &a.run else {
+        return Err(InputError("name a run folder or --recording".into()).into());
+    };
     print_files(&report::write_all(
-        &a.run,
+        run,
         a.stage,
-        a.step,
+        a.step.unwrap_or(60),
         &a.scenarios,
         a.validation_episodes,
     )?);
     if let Some(page) = a.results {
-        marta_experiments::results::write_page(&a.run, &page, &a.made_by, a.study.as_deref())?;
+        marta_experiments::results::write_page(run, &page, &a.made_by, a.study.as_deref())?;
         println!("  {}", page.display());
     }
     Ok(())
@@ -441,7 +533,8 @@ fn validate_cmd(a: ValidateArgs) -> Result<()> {
     Ok(())
 }
 
-fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
+fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
+    a.set.extend(a.record.overrides()?);
     let (mut cfg, mut stages) = curriculum::CurriculumConfig::load(&a.config, &a.set)?;
     for s in &mut stages {
         s.training.episodes = a.episodes.unwrap_or(s.training.episodes);
@@ -474,7 +567,8 @@ fn curriculum_cmd(a: CurriculumArgs) -> Result<()> {
     finish_curriculum(&cfg.out)
 }
 
-fn train_cmd(a: TrainArgs) -> Result<()> {
+fn train_cmd(mut a: TrainArgs) -> Result<()> {
+    a.set.extend(a.record.overrides()?);
     let mut cfg = StageConfig::load_with(&a.config, &a.set)?;
     cfg.training.seed = a.seed.unwrap_or(cfg.training.seed);
     cfg.training.episodes = a.episodes.unwrap_or(cfg.training.episodes);

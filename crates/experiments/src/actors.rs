@@ -3,6 +3,7 @@
 //! by the graph's nodes on either clock.
 
 use crate::config::StageConfig;
+use crate::record::RunRecorder;
 use crate::run::checkpoint_path;
 use crate::train::{start_memory, world_seed};
 use anyhow::{Result, bail};
@@ -11,10 +12,9 @@ use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Actor;
 use marta_runtime::ipc::{Delivery, Endpoint};
-use crate::record::RunRecorder;
 use marta_runtime::node::{self, Clock, Node, NodeStats};
 use marta_sim::codelet::SimCodelet;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 /// What an actor needs to know.
@@ -55,8 +55,16 @@ pub fn run(
         )?,
         Actor::Cognition => cognition(node, args, &seeds)?,
         Actor::Recorder => {
-            let run = args.checkpoints.clone().unwrap_or_else(|| PathBuf::from("."));
-            let mut sink = RunRecorder::new(cfg, &run, args.memory.clone(), "actors")?;
+            // Without a run folder (free-running), nothing is written.
+            let mut sink = match &args.checkpoints {
+                Some(run) => RunRecorder::new(cfg, run, args.memory.clone(), "actors")?,
+                None => RunRecorder::new(
+                    &cfg.without_recording_at_all(),
+                    Path::new("."),
+                    None,
+                    "actors",
+                )?,
+            };
             let stats = node::run_recorder(node, &mut sink)?;
             tracing::info!(run = %args.run, steps = stats.processed, "recorder finished");
             stats

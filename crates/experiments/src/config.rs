@@ -3,10 +3,10 @@
 
 use marta_attention::AttentionConfig;
 use marta_cognition::CognitionConfig;
+use marta_record::RecordSettings;
 use marta_sim::config::{
     CameraConfig, InvalidValue, PhysicsConfig, RenderConfig, SimConfig, WorldConfig,
 };
-use marta_record::RecordSettings;
 use marta_vocab::Stage;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -127,6 +127,14 @@ impl StageConfig {
             .validate()
             .map_err(|e| InvalidValue::new(e.key, e.reason))?;
         self.record.validate()
+    }
+
+    /// The configuration recording nothing, not even live.
+    pub fn without_recording_at_all(&self) -> Self {
+        let mut c = self.clone();
+        c.record.episodes = marta_record::Episodes::None;
+        c.record.live.clear();
+        c
     }
 
     /// The configuration without what only concerns recording: two runs whose

@@ -41,7 +41,8 @@ pub fn actor_command(
     c.args(["actor", actor.name(), "--run", &args.run, "--config"])
         .arg(config_file)
         .stdin(Stdio::null());
-    if actor == Actor::Cognition {
+    // Cognition loads and writes the memory; the recorder stores it with each file.
+    if matches!(actor, Actor::Cognition | Actor::Recorder) {
         if let Some(m) = &args.memory {
             c.arg("--memory").arg(m);
         }

@@ -16,6 +16,7 @@ pub mod metrics;
 pub mod progress;
 pub mod record;
 pub mod render;
+pub mod replay;
 pub mod report;
 pub mod results;
 pub mod run;

@@ -3,7 +3,7 @@
 //! lockstep loop) and the `recorder` actor (called by its node), so a recording does
 //! not depend on how the run was made.
 
-use crate::config::StageConfig;
+use crate::config::{Override, StageConfig};
 use crate::metrics::MetricsRow;
 use crate::run::checkpoint_path;
 use crate::train::world_seed;
@@ -128,7 +128,10 @@ impl RunRecorder {
             Some(r) => {
                 let stats = r.finish()?;
                 if stats.dropped > 0 {
-                    tracing::warn!(dropped = stats.dropped, "the recorder fell behind and dropped steps");
+                    tracing::warn!(
+                        dropped = stats.dropped,
+                        "the recorder fell behind and dropped steps"
+                    );
                 }
                 Ok(stats)
             }
@@ -139,7 +142,8 @@ impl RunRecorder {
 
 impl StepSink for RunRecorder {
     fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), String> {
-        self.take(log, frame, salience).map_err(|e| format!("{e:#}"))
+        self.take(log, frame, salience)
+            .map_err(|e| format!("{e:#}"))
     }
 
     fn finish(&mut self) -> Result<(), String> {
@@ -192,4 +196,27 @@ pub fn episode_message(r: &MetricsRow) -> AgentEpisode {
         emphasis: r.emphasis.clone(),
         goal: r.goal.clone(),
     }
+}
+
+/// The command line's recording flags as overrides of the stage files: `--record`
+/// sets `record.episodes`, `--record-lossy` `record.lossy`, `--live` `record.live`.
+pub fn overrides(
+    episodes: Option<&str>,
+    lossy: bool,
+    live: Option<&str>,
+) -> Result<Vec<Override>, String> {
+    let mut out = Vec::new();
+    if let Some(e) = episodes {
+        out.push(Override::new(
+            "record.episodes",
+            toml::Value::String(e.into()),
+        )?);
+    }
+    if lossy {
+        out.push(Override::new("record.lossy", toml::Value::Boolean(true))?);
+    }
+    if let Some(a) = live {
+        out.push(Override::new("record.live", toml::Value::String(a.into()))?);
+    }
+    Ok(out)
 }

@@ -318,8 +318,24 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
             }
         },
     )?;
+    let (w, h, tiled) = panel_image(cfg, &frame, &salience, &path)?;
+    let dir = run.join("plots");
+    std::fs::create_dir_all(&dir)?;
+    let out = dir.join("panel.png");
+    viz::write_png(&out, w, h, &tiled, 1)?;
+    Ok(out)
+}
+
+/// The paper-style panel of one step: the camera view, the salience over it, the
+/// salience map with the winner, and a top-down view with the Pioneer's `path`.
+pub fn panel_image(
+    cfg: &StageConfig,
+    frame: &Frame,
+    salience: &Salience,
+    path: &[(f32, f32)],
+) -> Result<(u32, u32, Vec<u8>)> {
     let side = 320u32;
-    let [camera, overlay, map] = camera_tiles(&frame, &salience, side);
+    let [camera, overlay, map] = camera_tiles(frame, salience, side);
     let tmp = std::env::temp_dir().join(format!("marta-overview-{}.png", std::process::id()));
     let c = frame.camera;
     let pioneer = Pose::from_parts(
@@ -334,7 +350,7 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
             arena_size: cfg.world.arena_size,
             arena_center: cfg.world.arena_center,
             blocks: &world.info().blocks,
-            pioneer_path: &path,
+            pioneer_path: path,
             pioneer,
             pioneer_half: pioneer_half_extents(),
             camera: Pose::from_parts(
@@ -348,11 +364,7 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
     let overview = decode_png(&tmp)?;
     let _ = std::fs::remove_file(&tmp);
     let (w, h, tiled) = viz::tile(&[camera, overlay, map, overview], side, 4);
-    let dir = run.join("plots");
-    std::fs::create_dir_all(&dir)?;
-    let out = dir.join("panel.png");
-    viz::write_png(&out, w, h, &tiled, 1)?;
-    Ok(out)
+    Ok((w, h, tiled))
 }
 
 fn decode_png(path: &Path) -> Result<Vec<u8>> {

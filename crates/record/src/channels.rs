@@ -190,7 +190,15 @@ pub fn timestamp(ns: u64) -> Timestamp {
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
 
-fn image(ns: u64, frame_id: &str, w: u32, h: u32, encoding: &str, bpp: u32, data: Vec<u8>) -> RawImage {
+fn image(
+    ns: u64,
+    frame_id: &str,
+    w: u32,
+    h: u32,
+    encoding: &str,
+    bpp: u32,
+    data: Vec<u8>,
+) -> RawImage {
     RawImage {
         timestamp: Some(timestamp(ns)),
         frame_id: frame_id.into(),
@@ -204,7 +212,15 @@ fn image(ns: u64, frame_id: &str, w: u32, h: u32, encoding: &str, bpp: u32, data
 
 /// `/camera/rgb`.
 pub fn camera_rgb(f: &FrameData, ns: u64) -> RawImage {
-    image(ns, OPTICAL_FRAME, f.width, f.height, "rgb8", 3, f.rgb.clone())
+    image(
+        ns,
+        OPTICAL_FRAME,
+        f.width,
+        f.height,
+        "rgb8",
+        3,
+        f.rgb.clone(),
+    )
 }
 
 /// `/camera/depth`: metres, little-endian `f32`, `inf` where nothing was hit.
@@ -275,15 +291,21 @@ pub fn winner(f: &FrameData, s: &Salience, log: &StepLog, ns: u64) -> ImageAnnot
     if let Ok(region) = Region::try_from(log.goal_region) {
         let ((r0, r1), (c0, c1)) = region.bounds();
         let pts = cells_outline(f, (r0, r1), (c0, c1));
-        a.points.push(outline(ns, pts, color(0.3, 0.8, 1.0, 0.8), 1.0));
+        a.points
+            .push(outline(ns, pts, color(0.3, 0.8, 1.0, 0.8), 1.0));
     }
     if s.flags & salience_flags::WINNER != 0 {
         let (row, col) = ((s.winner_cell / 16) as usize, (s.winner_cell % 16) as usize);
         let pts = cells_outline(f, (row, row), (col, col));
         let top_down = s.flags & salience_flags::WINNER_TOP_DOWN != 0;
-        let label = if top_down { "winner (top-down)" } else { "winner" };
+        let label = if top_down {
+            "winner (top-down)"
+        } else {
+            "winner"
+        };
         let position = Some(pts[3].clone());
-        a.points.push(outline(ns, pts, color(1.0, 1.0, 1.0, 1.0), 2.0));
+        a.points
+            .push(outline(ns, pts, color(1.0, 1.0, 1.0, 1.0), 2.0));
         a.texts.push(TextAnnotation {
             timestamp: Some(timestamp(ns)),
             position,
@@ -404,16 +426,40 @@ pub fn scene(statics: &SceneStatics, ns: u64) -> SceneUpdate {
     };
     let arena = of(&|id| id == object_id::FLOOR || id == object_id::WALL, 0.6);
     let mut marta = of(&|id| id == object_id::MARTA_BODY, 1.0);
-    let head = cube(Pose::IDENTITY, Vec3::new(0.07, 0.07, 0.07), [0.85, 0.65, 0.5], 1.0);
+    let head = cube(
+        Pose::IDENTITY,
+        Vec3::new(0.07, 0.07, 0.07),
+        [0.85, 0.65, 0.5],
+        1.0,
+    );
     let mut entities = vec![entity(ns, "world", "arena".into(), arena)];
-    for b in statics.boxes.iter().filter(|b| b.id >= object_id::BLOCK_BASE) {
+    for b in statics
+        .boxes
+        .iter()
+        .filter(|b| b.id >= object_id::BLOCK_BASE)
+    {
         let id = object_id::name(b.id).replace(' ', "-");
-        entities.push(entity(ns, "world", id, vec![cube(b.pose, b.half_extents, b.color, 1.0)]));
+        entities.push(entity(
+            ns,
+            "world",
+            id,
+            vec![cube(b.pose, b.half_extents, b.color, 1.0)],
+        ));
     }
     let pioneer_centre = Pose::from_translation(Vec3::new(0.0, 0.0, statics.pioneer_half.z));
-    let pioneer = cube(pioneer_centre, statics.pioneer_half, [0.85, 0.08, 0.06], 1.0);
+    let pioneer = cube(
+        pioneer_centre,
+        statics.pioneer_half,
+        [0.85, 0.08, 0.06],
+        1.0,
+    );
     entities.push(entity(ns, "pioneer", "pioneer".into(), vec![pioneer]));
-    entities.push(entity(ns, "world", "marta".into(), std::mem::take(&mut marta)));
+    entities.push(entity(
+        ns,
+        "world",
+        "marta".into(),
+        std::mem::take(&mut marta),
+    ));
     entities.push(entity(ns, "pitch", "marta-head".into(), vec![head]));
     SceneUpdate {
         deletions: Vec::new(),
@@ -438,7 +484,11 @@ pub fn agent_step(stage: u32, log: &StepLog) -> AgentStep {
         episode: log.header.episode,
         step: log.header.step,
         action: log.action,
-        choice: if choice.is_empty() { "none".into() } else { choice },
+        choice: if choice.is_empty() {
+            "none".into()
+        } else {
+            choice
+        },
         reward: Some(RewardTerms {
             new_row,
             actuator,

@@ -19,7 +19,10 @@ macro_rules! encode {
             fn get_message_encoding() -> String {
                 "protobuf".into()
             }
-            fn encode(&self, buf: &mut impl foxglove::bytes::BufMut) -> Result<(), prost::EncodeError> {
+            fn encode(
+                &self,
+                buf: &mut impl foxglove::bytes::BufMut,
+            ) -> Result<(), prost::EncodeError> {
                 prost::Message::encode(self, buf)
             }
             fn encoded_len(&self) -> Option<usize> {

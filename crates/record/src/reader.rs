@@ -112,7 +112,8 @@ impl Recording {
         };
         if bytes.len() < 2 * MAGIC.len() || !bytes.ends_with(MAGIC) {
             return Err(damaged(
-                "it does not end with the MCAP magic bytes (cut short, or still being written)".into(),
+                "it does not end with the MCAP magic bytes (cut short, or still being written)"
+                    .into(),
             ));
         }
         let summary = mcap::Summary::read(&bytes)
@@ -217,14 +218,25 @@ impl Recording {
 
     /// Every message in log order, chunk CRCs checked: (topic, schema, log time, bytes).
     pub fn messages(&self) -> Result<Vec<(String, String, u64, Vec<u8>)>, ReadError> {
-        let stream =
-            mcap::MessageStream::new_with_options(&self.bytes, mcap::read::Options::ValidateChunkCrcs.into())
-                .map_err(|e| self.damaged(e))?;
+        let stream = mcap::MessageStream::new_with_options(
+            &self.bytes,
+            mcap::read::Options::ValidateChunkCrcs.into(),
+        )
+        .map_err(|e| self.damaged(e))?;
         let mut out = Vec::new();
         for m in stream {
             let m = m.map_err(|e| self.damaged(e))?;
-            let schema = m.channel.schema.as_ref().map_or(String::new(), |s| s.name.clone());
-            out.push((m.channel.topic.clone(), schema, m.log_time, m.data.into_owned()));
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .map_or(String::new(), |s| s.name.clone());
+            out.push((
+                m.channel.topic.clone(),
+                schema,
+                m.log_time,
+                m.data.into_owned(),
+            ));
         }
         Ok(out)
     }
@@ -254,11 +266,14 @@ impl Recording {
                     p.step = Some(AgentStep::decode(&data[..]).map_err(bad)?);
                     p.step_bytes = data;
                 }
-                channels::WINNER => p.winner = Some(ImageAnnotations::decode(&data[..]).map_err(bad)?),
+                channels::WINNER => {
+                    p.winner = Some(ImageAnnotations::decode(&data[..]).map_err(bad)?)
+                }
                 channels::TF => p.tf = Some(FrameTransforms::decode(&data[..]).map_err(bad)?),
                 channels::SCENE | channels::AGENT_EPISODE => {}
                 t if t.starts_with("/camera/") || t.starts_with("/attention/") => {
-                    p.images.push((topic.clone(), RawImage::decode(&data[..]).map_err(bad)?));
+                    p.images
+                        .push((topic.clone(), RawImage::decode(&data[..]).map_err(bad)?));
                 }
                 _ => {}
             }
@@ -322,15 +337,27 @@ impl Parts {
                 rgb.data.len()
             )));
         }
-        let depth = self.image(channels::CAMERA_DEPTH).map(floats).unwrap_or_default();
+        let depth = self
+            .image(channels::CAMERA_DEPTH)
+            .map(floats)
+            .unwrap_or_default();
         let ids = self
             .image(channels::CAMERA_IDS)
-            .map(|i| i.data.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect())
+            .map(|i| {
+                i.data
+                    .chunks_exact(2)
+                    .map(|b| u16::from_le_bytes([b[0], b[1]]))
+                    .collect()
+            })
             .unwrap_or_default();
         let mut header: marta_runtime::messages::Header = bytemuck::Zeroable::zeroed();
         header.episode = step.episode;
         header.step = step.step;
-        header.phase = if step.step == 0 { Phase::Begin } else { Phase::Step } as u32;
+        header.phase = if step.step == 0 {
+            Phase::Begin
+        } else {
+            Phase::Step
+        } as u32;
         let mut f = FrameData {
             header,
             width: rgb.width,
@@ -396,7 +423,13 @@ impl Parts {
 /// The winner's cell as annotated (the outline that has a label), given the image
 /// size.
 pub fn annotated_winner(a: &ImageAnnotations, width: u32, height: u32) -> Option<u32> {
-    let p = a.points.last().filter(|_| !a.texts.is_empty())?.points.first()?.clone();
+    let p = a
+        .points
+        .last()
+        .filter(|_| !a.texts.is_empty())?
+        .points
+        .first()?
+        .clone();
     let col = (p.x / (f64::from(width) / 16.0)).round() as u32;
     let row = (p.y / (f64::from(height) / 16.0)).round() as u32;
     Some(row.min(15) * 16 + col.min(15))

@@ -85,7 +85,8 @@ impl Episodes {
                 } else if let Some(n) = t.strip_prefix("every:") {
                     Ok(Episodes::Every(count(n)?))
                 } else {
-                    let list: Result<Vec<u32>, String> = t.split(',').map(|v| count(v.trim())).collect();
+                    let list: Result<Vec<u32>, String> =
+                        t.split(',').map(|v| count(v.trim())).collect();
                     Episodes::parse_list(list?)
                 }
             }
@@ -200,7 +201,10 @@ impl RecordSettings {
             if !CHANNELS.iter().any(|t| selects(c, t)) {
                 return Err(InvalidValue::new(
                     "record.channels",
-                    format!("`{c}` names no channel; the channels are {}", CHANNELS.join(", ")),
+                    format!(
+                        "`{c}` names no channel; the channels are {}",
+                        CHANNELS.join(", ")
+                    ),
                 ));
             }
         }

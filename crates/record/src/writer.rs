@@ -151,7 +151,10 @@ impl Recorder {
 
     /// Whether `episode` goes to a file.
     pub fn to_file(&self, episode: u32) -> bool {
-        self.spec.settings.episodes.contains(episode, self.spec.episodes)
+        self.spec
+            .settings
+            .episodes
+            .contains(episode, self.spec.episodes)
     }
 
     /// Whether `episode` is recorded at all (to a file or live).
@@ -165,7 +168,10 @@ impl Recorder {
     }
 
     fn send(&mut self, job: Job) -> Result<(), RecordError> {
-        let tx = self.tx.as_ref().ok_or_else(|| RecordError::Stopped("finished".into()))?;
+        let tx = self
+            .tx
+            .as_ref()
+            .ok_or_else(|| RecordError::Stopped("finished".into()))?;
         if tx.send(job).is_err() {
             return Err(self.stopped());
         }
@@ -191,7 +197,12 @@ impl Recorder {
     }
 
     /// Records one step of the episode begun.
-    pub fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), RecordError> {
+    pub fn step(
+        &mut self,
+        log: &StepLog,
+        frame: &Frame,
+        salience: &Salience,
+    ) -> Result<(), RecordError> {
         if !self.open {
             return Ok(());
         }
@@ -199,7 +210,10 @@ impl Recorder {
         if !self.spec.settings.lossy {
             return self.send(job);
         }
-        let tx = self.tx.as_ref().ok_or_else(|| RecordError::Stopped("finished".into()))?;
+        let tx = self
+            .tx
+            .as_ref()
+            .ok_or_else(|| RecordError::Stopped("finished".into()))?;
         match tx.try_send(job) {
             Ok(()) => Ok(()),
             Err(TrySendError::Full(_)) => {
@@ -274,7 +288,11 @@ struct Channels {
 
 impl Channels {
     fn new(ctx: &Arc<Context>, s: &RecordSettings) -> Self {
-        fn make<T: foxglove::Encode>(ctx: &Arc<Context>, s: &RecordSettings, topic: &str) -> Option<Channel<T>> {
+        fn make<T: foxglove::Encode>(
+            ctx: &Arc<Context>,
+            s: &RecordSettings,
+            topic: &str,
+        ) -> Option<Channel<T>> {
             s.records(topic)
                 .then(|| ChannelBuilder::new(topic).context(ctx).build::<T>())
         }
@@ -412,7 +430,10 @@ impl Writer {
             ("message_version", MESSAGE_VERSION.to_string()),
             ("marta_version", env!("CARGO_PKG_VERSION").to_string()),
             ("step_ns", self.spec.clock.step_ns.to_string()),
-            ("steps_per_episode", self.spec.clock.steps_per_episode.to_string()),
+            (
+                "steps_per_episode",
+                self.spec.clock.steps_per_episode.to_string(),
+            ),
             ("channels", s.channels.join(",")),
             ("compression", s.compression.name().to_string()),
             ("chunk_size", s.chunk_size.to_string()),
@@ -481,7 +502,9 @@ impl Writer {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect();
-        f.handle.write_metadata("marta.end", end).map_err(mcap_err)?;
+        f.handle
+            .write_metadata("marta.end", end)
+            .map_err(mcap_err)?;
         let file = f.handle.close().map_err(mcap_err)?;
         let io = |e: std::io::Error| RecordError::Io {
             path: f.path.clone(),

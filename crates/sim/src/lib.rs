@@ -13,7 +13,7 @@ pub mod world;
 pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
 pub use render::{Image, ImageMut, Intrinsics, RenderError, Renderer, prepare_headless_process};
 pub use scene::{SceneBox, object_id};
-pub use world::{BlockInfo, JointTargets, head_chain, PioneerState, StepInfo, World};
+pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World, head_chain};
 
 /// glam itself (matrices for cameras), as re-exported by rapier.
 pub use rapier3d::glamx;
