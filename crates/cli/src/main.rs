@@ -343,6 +343,7 @@ enum BenchWhat {
     Physics,
     Latency,
     Transports,
+    Record,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -642,6 +643,9 @@ fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
     }
     if matches!(what, BenchWhat::All | BenchWhat::Transports) {
         bench::transports(batches.clamp(1, 5), 10)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Record) {
+        bench::record(batches.clamp(1, 7), 40)?;
     }
     Ok(())
 }

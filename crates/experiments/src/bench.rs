@@ -240,3 +240,74 @@ pub fn latency(iterations: usize) -> Result<()> {
         .map_err(|_| anyhow::anyhow!("the echo thread panicked"))??;
     Ok(())
 }
+
+/// Recording's cost: training at 64² while recording one episode in 20 against not
+/// recording (interleaved rounds, medians of wall-clock steps/s, on inproc and
+/// processes), then the file size per recorded step at 64² and 256² for each
+/// compression.
+pub fn record(rounds: usize, episodes: u32) -> Result<()> {
+    use crate::config::StageConfig;
+    use crate::train::Transport;
+    use marta_record::{Compression, Episodes};
+    let base = StageConfig {
+        training: crate::config::TrainingConfig { episodes, seed: 1 },
+        ..StageConfig::default()
+    };
+    let dir = std::env::temp_dir().join(format!("marta-bench-record-{}", std::process::id()));
+    let run = |cfg: &StageConfig, t: Transport| -> Result<(f64, u64)> {
+        let _ = std::fs::remove_dir_all(&dir);
+        let start = Instant::now();
+        let o = crate::train::run_on(cfg, &dir, None, t, false)?;
+        let steps: u64 = o.episodes.iter().map(|s| u64::from(s.steps)).sum();
+        Ok((steps as f64 / start.elapsed().as_secs_f64(), steps))
+    };
+    println!(
+        "training at 64², {episodes} episodes, recording 1 in 20 against none (median of {rounds} rounds):"
+    );
+    for t in [Transport::Inproc, Transport::Processes] {
+        let (mut off, mut on) = (Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            let mut cfg = base.clone();
+            cfg.record.episodes = Episodes::None;
+            off.push(run(&cfg, t)?.0);
+            cfg.record.episodes = Episodes::Every(20);
+            on.push(run(&cfg, t)?.0);
+        }
+        let (a, b) = (median(&mut off), median(&mut on));
+        println!(
+            "  {:<9} none {a:>6.0} steps/s   every:20 {b:>6.0} steps/s   {:+.1}%",
+            t.name(),
+            100.0 * (b - a) / a
+        );
+    }
+    println!("file size per recorded step (one 2-episode run each, the last episode recorded):");
+    for side in [64u32, 256] {
+        for c in Compression::ALL {
+            let mut cfg = base.clone();
+            cfg.training.episodes = 2;
+            (cfg.camera.width, cfg.camera.height) = (side, side);
+            cfg.record.episodes = Episodes::Last(1);
+            cfg.record.compression = c;
+            let start = Instant::now();
+            run(&cfg, Transport::Inproc)?;
+            let seconds = start.elapsed().as_secs_f64();
+            let file = marta_record::writer::file_name(&crate::record::recordings_dir(&dir), 1, 2);
+            let rec = marta_record::Recording::open(&file)?;
+            let steps: u64 = rec.meta::<u64>("episode").map(|_| 0).unwrap_or(0)
+                + rec
+                    .metadata("marta.end")?
+                    .get("steps")
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(1);
+            println!(
+                "  {side:>3}²  {:<5} {:>8.1} KiB/step  ({} steps, {:.1} MiB, run {seconds:.1} s)",
+                c.name(),
+                rec.len() as f64 / steps as f64 / 1024.0,
+                steps,
+                rec.len() as f64 / (1 << 20) as f64
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}

@@ -18,6 +18,7 @@ use crate::messages::{
     StepLog,
 };
 use iceoryx2::prelude::ZeroCopySend;
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -400,6 +401,29 @@ pub fn run_cognition<C: CognitionCodelet>(
     finish(r, node, started)
 }
 
+/// Free-running: every message that arrived on `inbox`, in order.
+fn drain<T: Message + ZeroCopySend + std::fmt::Debug>(
+    inbox: &mut Inbox<T>,
+) -> Result<Vec<Box<T>>, NodeError> {
+    let mut out = Vec::new();
+    while let Some(m) = inbox.try_receive()? {
+        m.check()?;
+        out.push(Box::new(*m));
+    }
+    Ok(out)
+}
+
+/// Keeps the newest [`RECENT`] of `recent` after adding `new`.
+fn keep<T>(recent: &mut VecDeque<Box<T>>, new: Vec<Box<T>>) {
+    recent.extend(new);
+    while recent.len() > RECENT {
+        recent.pop_front();
+    }
+}
+
+/// Free-running: frames and maps the recorder keeps to pair with the logs.
+const RECENT: usize = 8;
+
 /// Where the recorder node puts every step: the log, and the frame and maps stamped
 /// with the same step. A sink that fails stops the recorder with its reason.
 pub trait StepSink {
@@ -421,6 +445,8 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
     logs.set_spin(Duration::ZERO);
     node.hello(Actor::Recorder)?;
     let failed = |e: String| NodeError::Hook(format!("recorder: {e}"));
+    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
+    let (mut recent_frames, mut recent_salience) = (VecDeque::new(), VecDeque::new());
     let r = (|| -> Result<(), NodeError> {
         loop {
             match node.clock {
@@ -434,21 +460,26 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
                 }
                 Clock::Free(period) => {
                     node.tick(period)?;
-                    let (f, s) = (node.latest(&mut frames)?, node.latest(&mut salience)?);
-                    let Some(log) = node.latest(&mut logs)? else {
-                        node.stats.stale += 1;
-                        continue;
-                    };
-                    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
-                    match (f, s) {
-                        (Some(f), Some(s))
-                            if stamp(&f.header) == stamp(&log.header)
-                                && stamp(&s.header) == stamp(&log.header) =>
-                        {
-                            sink.step(&log, &f, &s).map_err(failed)?;
-                            node.stats.processed += 1;
+                    // Free-running actors stamp by their own steps: keep the newest
+                    // frames and maps, and pair each log with the ones of its step.
+                    keep(&mut recent_frames, drain(&mut frames)?);
+                    keep(&mut recent_salience, drain(&mut salience)?);
+                    let mut any = false;
+                    for log in drain(&mut logs)? {
+                        any = true;
+                        let at = (log.header.episode, log.header.step);
+                        let f = recent_frames.iter().find(|f| stamp(&f.header) == at);
+                        let s = recent_salience.iter().find(|s| stamp(&s.header) == at);
+                        match (f, s) {
+                            (Some(f), Some(s)) => {
+                                sink.step(&log, f, s).map_err(failed)?;
+                                node.stats.processed += 1;
+                            }
+                            _ => node.stats.dropped += 1,
                         }
-                        _ => node.stats.dropped += 1,
+                    }
+                    if !any {
+                        node.stats.stale += 1;
                     }
                 }
             }
