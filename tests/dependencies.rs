@@ -1,6 +1,7 @@
 //! The crate graph's rules, read from `cargo metadata`: the domain crates never depend
-//! on each other, only `runtime` (with its `ipc` feature) knows iceoryx2, and no
-//! library depends on the command line or the Python module.
+//! on each other, only `runtime` (with its `ipc` feature) knows iceoryx2, only
+//! `record` knows foxglove, mcap and prost, and no library depends on the command
+//! line or the Python module.
 
 #![allow(clippy::unwrap_used)]
 
@@ -111,4 +112,17 @@ fn the_vocabulary_depends_on_no_marta_crate() {
             .iter()
             .all(|d| !d.starts_with("marta-"))
     );
+}
+
+#[test]
+fn only_record_depends_on_foxglove_mcap_and_prost() {
+    let g = graph();
+    for (p, ds) in &g {
+        for (d, _) in ds {
+            if ["foxglove", "mcap", "prost"].contains(&d.as_str()) {
+                assert_eq!(p, "marta-record", "{p} depends on {d}");
+            }
+        }
+    }
+    assert!(deps(&g, "marta-record").contains("foxglove"));
 }

@@ -645,7 +645,7 @@ fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
         bench::transports(batches.clamp(1, 5), 10)?;
     }
     if matches!(what, BenchWhat::All | BenchWhat::Record) {
-        bench::record(batches.clamp(1, 7), 40)?;
+        bench::record(batches.clamp(1, 7), 100)?;
     }
     Ok(())
 }

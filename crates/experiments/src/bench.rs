@@ -262,16 +262,26 @@ pub fn record(rounds: usize, episodes: u32) -> Result<()> {
         Ok((steps as f64 / start.elapsed().as_secs_f64(), steps))
     };
     println!(
-        "training at 64², {episodes} episodes, recording 1 in 20 against none (median of {rounds} rounds):"
+        "training stage 1 at 64², {episodes} episodes, recording 1 in 20 against none (wall clock, median of {rounds} rounds):"
     );
     for t in [Transport::Inproc, Transport::Processes] {
         let (mut off, mut on) = (Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            let mut cfg = base.clone();
-            cfg.record.episodes = Episodes::None;
-            off.push(run(&cfg, t)?.0);
-            cfg.record.episodes = Episodes::Every(20);
-            on.push(run(&cfg, t)?.0);
+        // Alternating which goes first, so that neither always runs on a warmer machine.
+        for round in 0..rounds {
+            for recording in [round % 2 == 0, round % 2 != 0] {
+                let mut cfg = base.clone();
+                cfg.record.episodes = if recording {
+                    Episodes::Every(20)
+                } else {
+                    Episodes::None
+                };
+                let rate = run(&cfg, t)?.0;
+                if recording {
+                    on.push(rate)
+                } else {
+                    off.push(rate)
+                }
+            }
         }
         let (a, b) = (median(&mut off), median(&mut on));
         println!(

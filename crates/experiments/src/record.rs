@@ -75,7 +75,7 @@ impl RunRecorder {
             1 => self.start_memory.clone(),
             k => Some(checkpoint_path(&self.run, k - 1)),
         };
-        Ok(crate::train::start_memory(cfg, file.as_deref())?)
+        crate::train::start_memory(cfg, file.as_deref())
     }
 
     fn begin(&mut self, episode: u32) -> anyhow::Result<()> {

@@ -12,7 +12,6 @@ use marta_cognition::memory::ProceduralMemory;
 use marta_record::channels::{self, FrameData};
 use marta_record::{ReadError, RecordedStep, Recording};
 use marta_sim::Image;
-use prost::Message as _;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -152,7 +151,7 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
     let mut again = Vec::new();
     agent.run_episode(episode, world_seed, |log, f, _| {
         again.push(Resimulated {
-            step: channels::agent_step(stage, log).encode_to_vec(),
+            step: channels::agent_step(stage, log).to_bytes(),
             rgb: FrameData::from_frame(f).rgb,
         });
     })?;
@@ -171,7 +170,7 @@ fn compare(recorded: &[RecordedStep], again: &[Resimulated]) -> Verdict {
             };
         };
         if a.step != r.step_bytes {
-            let other = marta_record::proto::AgentStep::decode(&a.step[..]).unwrap_or_default();
+            let other = marta_record::proto::AgentStep::from_bytes(&a.step).unwrap_or_default();
             let why = describe_difference(&r.step, &other);
             return Verdict {
                 steps: recorded.len(),

@@ -303,7 +303,7 @@ pub fn winner(f: &FrameData, s: &Salience, log: &StepLog, ns: u64) -> ImageAnnot
         } else {
             "winner"
         };
-        let position = Some(pts[3].clone());
+        let position = Some(pts[3]);
         a.points
             .push(outline(ns, pts, color(1.0, 1.0, 1.0, 1.0), 2.0));
         a.texts.push(TextAnnotation {

@@ -34,3 +34,15 @@ macro_rules! encode {
 
 encode!(AgentStep, "marta.AgentStep");
 encode!(AgentEpisode, "marta.AgentEpisode");
+
+impl AgentStep {
+    /// Its protobuf bytes, as a recording holds them.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        prost::Message::encode_to_vec(self)
+    }
+
+    /// Decodes protobuf bytes.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, prost::DecodeError> {
+        prost::Message::decode(bytes)
+    }
+}

@@ -65,6 +65,9 @@ pub struct ChannelCount {
     pub messages: u64,
 }
 
+/// One message as stored: topic, schema name, log time (ns) and bytes.
+pub type RawMessage = (String, String, u64, Vec<u8>);
+
 /// One recorded step, decoded.
 #[derive(Debug, Clone)]
 pub struct RecordedStep {
@@ -217,7 +220,7 @@ impl Recording {
     }
 
     /// Every message in log order, chunk CRCs checked: (topic, schema, log time, bytes).
-    pub fn messages(&self) -> Result<Vec<(String, String, u64, Vec<u8>)>, ReadError> {
+    pub fn messages(&self) -> Result<Vec<RawMessage>, ReadError> {
         let stream = mcap::MessageStream::new_with_options(
             &self.bytes,
             mcap::read::Options::ValidateChunkCrcs.into(),
@@ -423,21 +426,20 @@ impl Parts {
 /// The winner's cell as annotated (the outline that has a label), given the image
 /// size.
 pub fn annotated_winner(a: &ImageAnnotations, width: u32, height: u32) -> Option<u32> {
-    let p = a
+    let p = *a
         .points
         .last()
         .filter(|_| !a.texts.is_empty())?
         .points
-        .first()?
-        .clone();
+        .first()?;
     let col = (p.x / (f64::from(width) / 16.0)).round() as u32;
     let row = (p.y / (f64::from(height) / 16.0)).round() as u32;
     Some(row.min(15) * 16 + col.min(15))
 }
 
 fn pose_of(t: &foxglove::schemas::FrameTransform) -> Pose {
-    let v = t.translation.clone().unwrap_or_default();
-    let q = t.rotation.clone().unwrap_or_default();
+    let v = t.translation.unwrap_or_default();
+    let q = t.rotation.unwrap_or_default();
     Pose::from_parts(
         Vec3::new(v.x as f32, v.y as f32, v.z as f32),
         Rot3::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32),
@@ -446,7 +448,7 @@ fn pose_of(t: &foxglove::schemas::FrameTransform) -> Pose {
 
 /// The joint angle of a transform about one axis (`z` for yaw, `y` for pitch).
 pub fn joint_angle(t: &foxglove::schemas::FrameTransform, axis: char) -> f64 {
-    let q = t.rotation.clone().unwrap_or_default();
+    let q = t.rotation.unwrap_or_default();
     let s = if axis == 'z' { q.z } else { q.y };
     2.0 * s.atan2(q.w)
 }

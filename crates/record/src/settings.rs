@@ -108,7 +108,7 @@ impl Episodes {
             Episodes::None => false,
             Episodes::All => true,
             Episodes::Last(k) => episode + k > total,
-            Episodes::Every(n) => episode % n == 0,
+            Episodes::Every(n) => episode.is_multiple_of(*n),
             Episodes::List(l) => l.binary_search(&episode).is_ok(),
         }
     }

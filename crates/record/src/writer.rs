@@ -103,6 +103,7 @@ pub struct RecorderStats {
 }
 
 enum Job {
+    Sync(SyncSender<()>),
     Begin(EpisodeMeta, bool),
     Step(Box<StepData>),
     End(AgentEpisode, u64),
@@ -123,9 +124,16 @@ impl Recorder {
     /// Starts the writer thread and, when asked, the live view.
     pub fn new(spec: RecorderSpec) -> Result<Self, RecordError> {
         let ctx = Context::new();
+        // A live view that cannot start (its port taken by a parallel run) must not
+        // stop the run.
         let live = match spec.settings.live.as_str() {
             "" => None,
-            addr => Some(start_live(&ctx, addr)?),
+            addr => start_live(&ctx, addr)
+                .map_err(|e| {
+                    tracing::warn!("{e}; the run goes on without it");
+                    eprintln!("warning: {e}; the run goes on without it");
+                })
+                .ok(),
         };
         let (tx, rx) = sync_channel(QUEUE);
         let worker_spec = spec.clone();
@@ -233,6 +241,14 @@ impl Recorder {
         self.open = false;
         let dropped = self.dropped;
         self.send(Job::End(row, dropped))
+    }
+
+    /// Waits until the writer has logged every step sent so far (the open chunk stays
+    /// open: this is not a flush of the file).
+    pub fn sync(&mut self) -> Result<(), RecordError> {
+        let (tx, rx) = sync_channel(1);
+        self.send(Job::Sync(tx))?;
+        rx.recv().map_err(|_| self.stopped())
     }
 
     /// Finishes every file (an episode still open is finalised as incomplete) and
@@ -345,6 +361,9 @@ impl Writer {
         let mut last = (0u32, 0u32);
         while let Ok(job) = rx.recv() {
             match job {
+                Job::Sync(done) => {
+                    let _ = done.send(());
+                }
                 Job::Begin(meta, file) => {
                     self.close(false, 0)?;
                     if file {

@@ -11,7 +11,7 @@
 
 use crate::codelet::CodeletError;
 use crate::graph::Actor;
-use crate::ipc::{Endpoint, Inbox, IpcError, Outbox};
+use crate::ipc::{Endpoint, Inbox, IpcError, Outbox, Received};
 use crate::lockstep::{AttentionCodelet, CognitionCodelet, SimCodelet};
 use crate::messages::{
     AttentionControl, Body, Command, CommandKind, Frame, Hello, Message, MessageError, Salience,
@@ -153,12 +153,21 @@ impl<'a> Node<'a> {
         inbox: &Inbox<T>,
         at: (u32, u32),
     ) -> Result<T, NodeError> {
+        Ok(*self.sample_at(inbox, at)?)
+    }
+
+    /// Like [`receive_at`](Self::receive_at), but the sample itself, read in place.
+    fn sample_at<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &mut self,
+        inbox: &Inbox<T>,
+        at: (u32, u32),
+    ) -> Result<Received<T>, NodeError> {
         loop {
             let m = inbox.receive_timeout(self.ep, PARTNER, self.stop)?;
             m.check()?;
             let h = Message::header(&*m);
             if (h.episode, h.step) == at {
-                return Ok(*m);
+                return Ok(m);
             }
         }
     }
@@ -453,8 +462,9 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
                 Clock::Lockstep => {
                     let log = node.receive(&logs, IDLE)?;
                     let at = (log.header.episode, log.header.step);
-                    let f = node.receive_at(&frames, at)?;
-                    let s = node.receive_at(&salience, at)?;
+                    // Read in place: a step that is not recorded costs no copy.
+                    let f = node.sample_at(&frames, at)?;
+                    let s = node.sample_at(&salience, at)?;
                     sink.step(&log, &f, &s).map_err(failed)?;
                     node.stats.processed += 1;
                 }
