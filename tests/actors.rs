@@ -4,11 +4,11 @@
 
 #![allow(clippy::unwrap_used)]
 
-use marta_e2e::repo;
+use marta_e2e::{actor_pid, repo, rows, wait_for};
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn temp(name: &str) -> PathBuf {
     marta_e2e::temp("actors", name)
@@ -43,34 +43,6 @@ fn files(dir: &Path) -> (String, Vec<u8>) {
         std::fs::read_to_string(dir.join("metrics.csv")).unwrap(),
         std::fs::read(dir.join("stage1.qmem")).unwrap(),
     )
-}
-
-fn rows(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .map(|s| s.lines().count().saturating_sub(1))
-        .unwrap_or(0)
-}
-
-/// The pid of `marta actor <kind>` whose parent is `parent`.
-fn actor_pid(parent: u32, kind: &str) -> Option<u32> {
-    let out = Command::new("pgrep")
-        .args(["-P", &parent.to_string(), "-f", &format!("actor {kind} ")])
-        .output()
-        .ok()?;
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .next()?
-        .trim()
-        .parse()
-        .ok()
-}
-
-fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
-    let t = Instant::now();
-    while !f() {
-        assert!(t.elapsed() < timeout, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use marta_e2e::repo;
+use marta_e2e::{actor_pid, repo, rows, wait_for};
 use marta_experiments::config::StageConfig;
 use marta_experiments::record::RunRecorder;
 use marta_record::Recording;
@@ -195,36 +195,6 @@ fn the_annotated_winner_is_the_frames_pixel_and_the_tf_yaw_is_the_joint_state() 
     assert!(winners > 10, "only {winners} steps had a winner");
 }
 
-fn actor_pid(parent: u32, kind: &str) -> Option<u32> {
-    let out = Command::new("pgrep")
-        .args(["-P", &parent.to_string(), "-f", &format!("actor {kind} ")])
-        .output()
-        .ok()?;
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .next()?
-        .trim()
-        .parse()
-        .ok()
-}
-
-fn rows(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .map(|s| s.lines().count().saturating_sub(1))
-        .unwrap_or(0)
-}
-
-fn wait_for(what: &str, mut f: impl FnMut() -> bool) {
-    let t = Instant::now();
-    while !f() {
-        assert!(
-            t.elapsed() < Duration::from_secs(120),
-            "timed out waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 fn run_files(dir: &Path) -> (String, Vec<u8>) {
     (
         std::fs::read_to_string(dir.join("metrics.csv")).unwrap(),
@@ -251,7 +221,7 @@ fn kill_9_of_the_recorder_mid_episode_changes_no_bit_and_keeps_the_finished_file
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for("two episodes", || rows(&run) >= 2);
+    wait_for("two episodes", Duration::from_secs(120), || rows(&run) >= 2);
     let pid = actor_pid(child.id(), "recorder").expect("the recorder runs");
     assert!(
         Command::new("kill")
@@ -292,7 +262,7 @@ fn ctrl_c_leaves_finalised_recordings() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for("an episode", || rows(&run) >= 1);
+    wait_for("an episode", Duration::from_secs(120), || rows(&run) >= 1);
     Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()

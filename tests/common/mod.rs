@@ -65,3 +65,33 @@ pub fn sha256_of_columns(path: &Path, n: usize) -> String {
         .collect();
     hex_sha256(cut.as_bytes())
 }
+
+/// Episodes in a run folder's `metrics.csv` (0 before it exists).
+pub fn rows(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .map(|s| s.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+/// The pid of `marta actor <kind>` whose parent is `parent`.
+pub fn actor_pid(parent: u32, kind: &str) -> Option<u32> {
+    let out = std::process::Command::new("pgrep")
+        .args(["-P", &parent.to_string(), "-f", &format!("actor {kind} ")])
+        .output()
+        .ok()?;
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .next()?
+        .trim()
+        .parse()
+        .ok()
+}
+
+/// Waits until `f` holds, failing after `timeout`.
+pub fn wait_for(what: &str, timeout: std::time::Duration, mut f: impl FnMut() -> bool) {
+    let t = std::time::Instant::now();
+    while !f() {
+        assert!(t.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
