@@ -117,7 +117,8 @@ fn the_vocabulary_depends_on_no_marta_crate() {
 #[test]
 fn only_record_depends_on_foxglove_mcap_and_prost() {
     let g = graph();
-    for (p, ds) in &g {
+    // The end-to-end suite reads recordings with the mcap crate, as a user would.
+    for (p, ds) in g.iter().filter(|(p, _)| *p != "marta-e2e") {
         for (d, _) in ds {
             if ["foxglove", "mcap", "prost"].contains(&d.as_str()) {
                 assert_eq!(p, "marta-record", "{p} depends on {d}");
