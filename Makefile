@@ -7,7 +7,7 @@ CARGO ?= cargo
 # The Vulkan test path runs on lavapipe; GL (llvmpipe) needs nothing installed.
 APT_PACKAGES := libvulkan1 mesa-vulkan-drivers
 
-.PHONY: test deps rust-test py-deps py-test lint bench release
+.PHONY: test deps rust-test py-deps py-test lint bench release fuzz fuzz-corpus soak
 
 test: deps rust-test py-test
 
@@ -58,3 +58,33 @@ bench:
 
 release:
 	$(CARGO) build --release
+
+# Coverage-guided fuzzing of every loader (cargo fuzz, nightly), FUZZ_SECONDS per
+# target; new inputs that reach new code are kept in fuzz/corpus/<target>, findings
+# in fuzz/artifacts/<target>. `make test` replays the corpus on stable.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS := config memory message mcap metrics
+fuzz:
+	@rustup toolchain list 2>/dev/null | grep -q nightly || { echo "make fuzz needs a nightly toolchain: rustup toolchain install nightly"; exit 2; }
+	@cargo +nightly fuzz --version >/dev/null 2>&1 || cargo +nightly install -q cargo-fuzz --locked
+	@mkdir -p fuzz/logs
+	@for t in $(FUZZ_TARGETS); do \
+	  mkdir -p fuzz/corpus/$$t fuzz/artifacts/$$t; \
+	  echo "fuzzing $$t for $(FUZZ_SECONDS) s"; \
+	  (cd fuzz && cargo +nightly fuzz run -O $$t corpus/$$t -- -max_total_time=$(FUZZ_SECONDS) \
+	    -artifact_prefix=artifacts/$$t/ -print_final_stats=1) > fuzz/logs/$$t.log 2>&1; rc=$$?; \
+	  grep -E "^stat::number_of_executed_units|^Done|SUMMARY" fuzz/logs/$$t.log; \
+	  [ $$rc = 0 ] || { echo "$$t: a finding, see fuzz/logs/$$t.log and fuzz/artifacts/$$t"; exit 1; }; \
+	done
+
+# Rewrites the real-file seeds of fuzz/corpus (configs, a short run's files, messages).
+fuzz-corpus:
+	$(CARGO) build --release -p marta-cli
+	$(CARGO) test --release -p marta-e2e --test fuzz_corpus -- --ignored write_the_seed_corpus
+
+# The soak test (not part of `make test`): SOAK_SECONDS of back-to-back runs with
+# random kill -9s, Ctrl-Cs and resumes, and parallel runs; see docs/reliability.md.
+SOAK_SECONDS ?= 1800
+soak:
+	$(CARGO) build --release -p marta-cli
+	SOAK_SECONDS=$(SOAK_SECONDS) $(CARGO) test --release -p marta-e2e --test soak -- --ignored --nocapture

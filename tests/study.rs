@@ -130,7 +130,14 @@ fn a_study_stopped_by_ctrl_c_resumes_into_the_bits_of_plain_curricula() {
         .args(["curriculum"])
         .arg(repo("configs/curriculum.toml"))
         .args(["--seed", "1", "--episodes", "3", "--transport", "inproc"])
-        .args(["--set", "cognition.limits=clamp", "--out"])
+        // A study's runs record nothing unless a variant asks.
+        .args([
+            "--set",
+            "cognition.limits=clamp",
+            "--record",
+            "none",
+            "--out",
+        ])
         .arg(&plain)
         .env("RUST_LOG", "warn")
         .output()

@@ -6,8 +6,8 @@ use marta_experiments::actors::{self, ActorArgs};
 use marta_experiments::config::{Override, StageConfig};
 use marta_experiments::train::{self, Transport};
 use marta_experiments::{
-    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, replay, report,
-    study, validate,
+    InputError, attention_view, bench, claims, curriculum, exit_code, folder, free, render, replay,
+    report, study, validate,
 };
 use marta_runtime::graph::Actor;
 use marta_runtime::node::Clock;
@@ -83,6 +83,9 @@ struct CurriculumArgs {
     /// Continue a stopped curriculum in its run folder (completed stages are kept).
     #[arg(long)]
     resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
     /// Change a key of the stage files: `section.key=value` in every stage,
     /// `stage<k>.section.key=value` in one (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
@@ -154,6 +157,9 @@ struct ValidateArgs {
     /// Override the episodes per experiment (100 in the paper).
     #[arg(long)]
     episodes: Option<u32>,
+    /// Replace an existing validation.md (the old one is kept as `.old-<time>`).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args)]
@@ -241,6 +247,9 @@ struct TrainArgs {
     /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
     /// Change a key of the stage file, `section.key=value` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
     set: Vec<Override>,
@@ -317,6 +326,9 @@ struct StudyArgs {
     /// Continue a stopped study in its folder.
     #[arg(long)]
     resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
 }
 
 #[derive(clap::Args)]
@@ -386,6 +398,7 @@ fn run(cli: Cli) -> Result<()> {
         seed: None,
         seeds: 1,
         resume: false,
+        force: false,
         set: Vec::new(),
         transport: None,
         record: RecordFlags::default(),
@@ -429,6 +442,7 @@ fn study_cmd(a: StudyArgs) -> Result<()> {
     if let Some(o) = a.out {
         cfg.out = o;
     }
+    let _lock = claim_forced(&cfg.out, a.force)?;
     let (page, seconds) = study::run(&cfg, &variants, &curriculum, &a.scenarios, a.resume)?;
     print!("{page}");
     println!(
@@ -466,6 +480,15 @@ fn finish_curriculum(out: &std::path::Path) -> Result<()> {
         }
     );
     Ok(())
+}
+
+/// With `--force`: the output folder, claimed after its old content was moved aside.
+fn claim_forced(out: &std::path::Path, force: bool) -> Result<Option<folder::FolderLock>> {
+    Ok(if force {
+        Some(folder::claim(out, folder::Reuse::Force)?)
+    } else {
+        None
+    })
 }
 
 fn print_files(files: &[PathBuf]) {
@@ -522,13 +545,9 @@ fn report_cmd(a: ReportArgs) -> Result<()> {
 }
 
 fn validate_cmd(a: ValidateArgs) -> Result<()> {
+    let (target, _lock) = validate::claim_table(&a.source, a.force)?;
     let verdicts = validate::run(&a.source, &a.scenarios, &a.experiment, a.episodes)?;
     print!("{}", validate::table(&verdicts));
-    let target = if a.source.is_dir() {
-        a.source.join("validation.md")
-    } else {
-        a.source.with_extension("validation.md")
-    };
     validate::write_table(&target, &verdicts)?;
     println!("written to {}", target.display());
     Ok(())
@@ -545,6 +564,7 @@ fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
         cfg.out = o;
     }
     cfg.transport = a.transport.unwrap_or(cfg.transport);
+    let _lock = claim_forced(&cfg.out, a.force)?;
     if !(1..=64).contains(&a.seeds) {
         return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
     }
@@ -575,6 +595,7 @@ fn train_cmd(mut a: TrainArgs) -> Result<()> {
     cfg.training.episodes = a.episodes.unwrap_or(cfg.training.episodes);
     cfg.validate()
         .map_err(|e| InputError(format!("{}: {e}", a.config.display())))?;
+    let _lock = claim_forced(&a.out, a.force)?;
     let o = train::run_on(&cfg, &a.out, a.from.as_deref(), a.transport, a.resume)?;
     println!("{}", train::describe(cfg.stage, &o));
     Ok(())

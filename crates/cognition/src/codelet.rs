@@ -78,7 +78,7 @@ impl Codelet for CognitionCodelet {
         (s, body): (&Salience, &Body),
         (command, control, log): (&mut Command, &mut AttentionControl, &mut StepLog),
     ) -> Result<(), CodeletError> {
-        s.check()?;
+        s.check_all()?;
         body.check()?;
         let (episode, step) = (s.header.episode, s.header.step);
         // Free-running can drop the message that began an episode: a new episode

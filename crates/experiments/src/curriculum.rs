@@ -203,7 +203,7 @@ pub fn run(
         ))
         .into());
     }
-    crate::run::create_folder(out)?;
+    let _lock = crate::folder::claim(out, crate::folder::Reuse::from_flags(resume, false))?;
     write_atomic(
         &out.join("curriculum.toml"),
         toml::to_string_pretty(cfg)?.as_bytes(),
@@ -328,7 +328,7 @@ impl ChildRun {
 /// to `<out>/summary.md`.
 pub fn run_seeds(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Result<String> {
     let out = &base.out;
-    crate::run::create_folder(out)?;
+    let _lock = crate::folder::claim(out, crate::folder::Reuse::from_flags(resume, false))?;
     let started = Instant::now();
     let mut children = Vec::new();
     for k in 0..u64::from(seeds) {

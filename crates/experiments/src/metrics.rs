@@ -244,9 +244,14 @@ impl<W: Write> MetricsWriter<W> {
 pub fn read(path: &Path) -> Result<Vec<MetricsRow>, InputError> {
     let file =
         std::fs::File::open(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    parse(file, path)
+}
+
+/// Reads the rows of a `metrics.csv` from `input`; `path` only labels the errors.
+pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, InputError> {
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)
-        .from_reader(file);
+        .from_reader(input);
     let header = r
         .headers()
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;

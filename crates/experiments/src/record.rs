@@ -106,6 +106,8 @@ impl RunRecorder {
     }
 
     fn take(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> anyhow::Result<()> {
+        frame.check_all()?;
+        salience.check_all()?;
         if frame.header.begins_episode() {
             self.begin(log.header.episode)?;
         }

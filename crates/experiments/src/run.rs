@@ -50,6 +50,8 @@ pub struct RunDir {
     pub done: Vec<EpisodeSummary>,
     /// The memory the first episode to run starts from.
     pub start_memory: Option<PathBuf>,
+    /// This process's lock on the folder.
+    pub lock: crate::folder::FolderLock,
 }
 
 impl RunDir {
@@ -64,7 +66,7 @@ impl RunDir {
         if resume {
             return Self::reopen(cfg, out, from);
         }
-        create_folder(out)?;
+        let lock = crate::folder::claim(out, crate::folder::Reuse::New)?;
         write_atomic(
             &out.join("config.toml"),
             toml::to_string_pretty(cfg)?.as_bytes(),
@@ -81,6 +83,7 @@ impl RunDir {
             metrics,
             done: Vec::new(),
             start_memory: from.map(Path::to_path_buf),
+            lock,
         })
     }
 
@@ -101,6 +104,8 @@ impl RunDir {
         if !path.exists() {
             return Err(not_a_run("no metrics.csv").into());
         }
+        // Only a folder that holds a run gets a lock file.
+        let lock = crate::folder::lock(out)?;
         let done: Vec<EpisodeSummary> = metrics::read(&path)?
             .iter()
             .map(MetricsRow::summary)
@@ -124,6 +129,7 @@ impl RunDir {
             metrics: MetricsWriter::new(file),
             done,
             start_memory,
+            lock,
         })
     }
 

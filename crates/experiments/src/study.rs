@@ -115,15 +115,35 @@ pub fn load(path: &Path) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
         path: path.to_path_buf(),
         error,
     })?;
+    let (cfg, checked) = parse(&text, path)?;
+    let curriculum = path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(&cfg.curriculum);
+    crate::curriculum::CurriculumConfig::load(&curriculum, &[])?;
+    for c in &checked {
+        crate::curriculum::CurriculumConfig::load(&curriculum, &c.overrides)
+            .map_err(|e| bad(format!("variant `{}`: {e}", c.variant.name)))?;
+    }
+    Ok((cfg, checked, curriculum))
+}
+
+/// Parses a study file's text and checks its variants on their own (without the
+/// curriculum it names); `path` only labels the errors.
+pub fn parse(text: &str, path: &Path) -> Result<(StudyConfig, Vec<Checked>), ConfigError> {
+    let bad = |message: String| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
     let cfg: StudyConfig =
-        toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+        toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
     if cfg.variant.is_empty() {
-        return Err(bad("no [[variant]]".into()).into());
+        return Err(bad("no [[variant]]".into()));
     }
     if !(1..=64).contains(&cfg.seeds) || cfg.validation_seeds > cfg.seeds {
-        return Err(
-            bad("`seeds` must lie in 1..=64 and `validation_seeds` in 0..=seeds".into()).into(),
-        );
+        return Err(bad(
+            "`seeds` must lie in 1..=64 and `validation_seeds` in 0..=seeds".into(),
+        ));
     }
     let mut checked = Vec::new();
     for v in &cfg.variant {
@@ -135,21 +155,23 @@ pub fn load(path: &Path) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
             return Err(bad(format!(
                 "variant name `{}`: use a unique name of letters, digits, - and _",
                 v.name
-            ))
-            .into());
+            )));
         }
         checked.push(v.checked().map_err(bad)?);
     }
-    let curriculum = path
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join(&cfg.curriculum);
-    crate::curriculum::CurriculumConfig::load(&curriculum, &[])?;
-    for c in &checked {
-        crate::curriculum::CurriculumConfig::load(&curriculum, &c.overrides)
-            .map_err(|e| bad(format!("variant `{}`: {e}", c.variant.name)))?;
-    }
-    Ok((cfg, checked, curriculum))
+    Ok((cfg, checked))
+}
+
+/// A variant's overrides for its runs: nothing is recorded (forty curricula of
+/// recordings fill a disk) unless the variant sets `record.episodes` itself.
+fn study_overrides(variant: &[Override]) -> Vec<Override> {
+    let none = Override {
+        key: "record.episodes".into(),
+        value: toml::Value::String("none".into()),
+    };
+    std::iter::once(none)
+        .chain(variant.iter().cloned())
+        .collect()
 }
 
 /// One unit of work.
@@ -183,7 +205,9 @@ impl Job {
             Job::Train(r) => r.command()?,
             Job::Validate { run, episodes } => {
                 let mut c = crate::marta_process()?;
+                // A validation the study did not finish is replaced.
                 c.arg("validate")
+                    .arg("--force")
                     .arg(run)
                     .arg("--scenarios")
                     .arg(scenarios)
@@ -232,7 +256,7 @@ fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> 
                 seed,
                 out: out.clone(),
                 episodes: cfg.episodes,
-                overrides: v.overrides.clone(),
+                overrides: study_overrides(&v.overrides),
                 transport: Some(cfg.transport),
             }));
             if k < u64::from(cfg.validation_seeds) {
@@ -280,8 +304,8 @@ fn styled(bar: ProgressBar, template: &str) -> ProgressBar {
 }
 
 /// Records the study in its folder; a folder holding another study is refused.
-fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<()> {
-    crate::run::create_folder(&cfg.out)?;
+fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<crate::folder::FolderLock> {
+    let lock = crate::folder::claim(&cfg.out, crate::folder::Reuse::from_flags(resume, false))?;
     let record = cfg.out.join("study.toml");
     let mine = toml::to_string_pretty(cfg)?;
     match std::fs::read_to_string(&record) {
@@ -296,7 +320,8 @@ fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<()> {
         ))
         .into()),
         _ => write_atomic(&record, mine.as_bytes()),
-    }
+    }?;
+    Ok(lock)
 }
 
 /// Runs the study (continuing it with `resume`) and writes `study.md` and `study.png`;
@@ -309,7 +334,7 @@ pub fn run(
     resume: bool,
 ) -> Result<(String, f64)> {
     let started = Instant::now();
-    claim_folder(cfg, resume)?;
+    let _lock = claim_folder(cfg, resume)?;
     let mut pending: Vec<Job> = jobs(cfg, variants, curriculum)
         .into_iter()
         .filter(|j| !j.done())

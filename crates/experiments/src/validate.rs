@@ -273,19 +273,17 @@ pub fn run_experiment(
         let seed =
             marta_cognition::episode_seed(stage.training.seed ^ 0xA11D, stage.stage, episode);
         let mut left = false;
+        let mut bad = None;
         lockstep.run_episode(episode, seed, |log, frame, sal| {
-            if log.end != 0 {
+            if log.end != 0 || bad.is_some() {
                 return;
             }
-            let n = frame.pixels();
-            let seen = frame.ids[..n].contains(&object_id::PIONEER);
-            let target = sal.flags & salience_flags::WINNER != 0 && {
-                let (w, h) = (frame.width as usize, frame.height as usize);
-                let (kw, kh) = (w / 16, h / 16);
-                let cell = sal.winner_cell as usize;
-                let (r0, c0) = ((cell / 16) * kh, (cell % 16) * kw);
-                (r0..r0 + kh)
-                    .any(|y| frame.ids[y * w + c0..y * w + c0 + kw].contains(&object_id::PIONEER))
+            let (seen, target) = match ground_truth(frame, sal) {
+                Ok(t) => t,
+                Err(e) => {
+                    bad = Some(e);
+                    return;
+                }
             };
             steps += 1;
             on += u64::from(target);
@@ -299,6 +297,9 @@ pub fn run_experiment(
                 visible_after_left += u64::from(seen);
             }
         })?;
+        if let Some(e) = bad {
+            return Err(e.into());
+        }
     }
     let share = |a: u64, b: u64| {
         if b == 0 {
@@ -436,6 +437,59 @@ impl From<&Verdict> for VerdictRow {
             pass: v.pass,
         }
     }
+}
+
+/// Whether the Pioneer is in view, and whether it is under the winner's cell: the
+/// ground truth of a step, from the id mask. A frame or winner that does not fit its
+/// buffers is an error, not a slice out of range.
+pub fn ground_truth(
+    frame: &marta_runtime::Frame,
+    sal: &marta_runtime::Salience,
+) -> Result<(bool, bool), marta_runtime::MessageError> {
+    frame.check_all()?;
+    sal.check_all()?;
+    let n = frame.pixels();
+    let seen = frame.ids[..n].contains(&object_id::PIONEER);
+    let target = sal.flags & salience_flags::WINNER != 0 && {
+        let (w, h) = (frame.width as usize, frame.height as usize);
+        let (kw, kh) = (w / 16, h / 16);
+        let cell = sal.winner_cell as usize;
+        let (r0, c0) = ((cell / 16) * kh, (cell % 16) * kw);
+        (r0..r0 + kh).any(|y| frame.ids[y * w + c0..y * w + c0 + kw].contains(&object_id::PIONEER))
+    };
+    Ok((seen, target))
+}
+
+/// Where `marta validate <source>` writes its table, after locking the run folder
+/// and checking that no table is there already (with `force`, an old one is moved to
+/// `.old-<time>`): `<run>/validation.md`, or `<memory>.validation.md` beside a memory
+/// file.
+pub fn claim_table(
+    source: &Path,
+    force: bool,
+) -> Result<(PathBuf, Option<crate::folder::FolderLock>)> {
+    let (target, lock) = if source.is_dir() {
+        (
+            source.join("validation.md"),
+            Some(crate::folder::lock(source)?),
+        )
+    } else {
+        (source.with_extension("validation.md"), None)
+    };
+    for f in [target.clone(), target.with_extension("csv")] {
+        if !f.exists() {
+            continue;
+        }
+        if !force {
+            return Err(InputError(format!(
+                "{} exists; --force replaces it (the old one is kept as .old-<time>)",
+                f.display()
+            ))
+            .into());
+        }
+        crate::folder::set_aside(&f)?;
+    }
+    Ok((target, lock))
 }
 
 /// Writes `validation.md` at `path` and `validation.csv` beside it.

@@ -5,7 +5,7 @@ use crate::channels::{self, FrameData};
 use crate::proto::{AgentEpisode, AgentStep};
 use foxglove::schemas::{FrameTransforms, ImageAnnotations, RawImage};
 use marta_runtime::Message as _;
-use marta_runtime::messages::{CELLS, Phase, Salience, salience_flags};
+use marta_runtime::messages::{CELLS, MAX_PIXELS, Phase, Salience, salience_flags};
 use marta_sim::math::{Pose, Rot3, Vec3};
 use prost::Message as _;
 use std::collections::BTreeMap;
@@ -98,11 +98,16 @@ impl Recording {
     /// Opens `path`; a file that is empty, not MCAP, or unfinished is an error naming
     /// it.
     pub fn open(path: &Path) -> Result<Self, ReadError> {
-        let p = path.to_path_buf();
         let bytes = std::fs::read(path).map_err(|e| ReadError::Io {
-            path: p.clone(),
+            path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
+        Self::from_bytes(bytes, path)
+    }
+
+    /// A recording from its bytes; `path` only labels the errors.
+    pub fn from_bytes(bytes: Vec<u8>, path: &Path) -> Result<Self, ReadError> {
+        let p = path.to_path_buf();
         if bytes.is_empty() {
             return Err(ReadError::Empty { path: p });
         }
@@ -329,8 +334,8 @@ impl Parts {
         let Some(rgb) = self.image(channels::CAMERA_RGB) else {
             return Ok(None);
         };
-        let n = (rgb.width * rgb.height) as usize;
-        if rgb.encoding != "rgb8" || rgb.data.len() != 3 * n {
+        let n = rgb.width as usize * rgb.height as usize;
+        if rgb.encoding != "rgb8" || rgb.data.len() != 3 * n || n > MAX_PIXELS {
             return Err(rec.invalid(format!(
                 "{}: a {}×{} `{}` image of {} bytes",
                 channels::CAMERA_RGB,
@@ -340,18 +345,24 @@ impl Parts {
                 rgb.data.len()
             )));
         }
+        // Depth and ids must be images of the same size, or they are not used.
+        let same = |i: &&RawImage| (i.width, i.height) == (rgb.width, rgb.height);
         let depth = self
             .image(channels::CAMERA_DEPTH)
+            .filter(same)
             .map(floats)
+            .filter(|d| d.len() == n)
             .unwrap_or_default();
-        let ids = self
+        let ids: Vec<u16> = self
             .image(channels::CAMERA_IDS)
+            .filter(same)
             .map(|i| {
                 i.data
                     .chunks_exact(2)
                     .map(|b| u16::from_le_bytes([b[0], b[1]]))
                     .collect()
             })
+            .filter(|d: &Vec<u16>| d.len() == n)
             .unwrap_or_default();
         let mut header: marta_runtime::messages::Header = bytemuck::Zeroable::zeroed();
         header.episode = step.episode;

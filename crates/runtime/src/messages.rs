@@ -196,6 +196,24 @@ pub trait Message: Pod {
     }
 }
 
+/// A message from its bytes, exactly `size_of::<T>()` of them, checked as a receiver
+/// checks it (version, size, phase). Copies into a fresh box, so the bytes need no
+/// alignment.
+pub fn decode<T: Message>(bytes: &[u8]) -> Result<Box<T>, MessageError> {
+    let mut m = T::boxed();
+    let dst = bytemuck::bytes_of_mut(&mut *m);
+    if bytes.len() != dst.len() {
+        return Err(MessageError::Size {
+            message: T::NAME,
+            found: u32::try_from(bytes.len()).unwrap_or(u32::MAX),
+            expected: dst.len() as u32,
+        });
+    }
+    dst.copy_from_slice(bytes);
+    m.check()?;
+    Ok(m)
+}
+
 macro_rules! message {
     ($t:ty, $name:literal) => {
         impl Message for $t {
@@ -334,6 +352,24 @@ pub struct Salience {
     pub salience: [f32; CELLS],
 }
 message!(Salience, "marta::Salience");
+
+impl Salience {
+    /// Checks the header, then that a winner's cell lies on the grid.
+    pub fn check_all(&self) -> Result<(), MessageError> {
+        self.check()?;
+        if self.flags & salience_flags::WINNER != 0 && self.winner_cell as usize >= CELLS {
+            return Err(MessageError::Code {
+                message: Self::NAME,
+                field: "winner_cell",
+                code: marta_vocab::CodeError {
+                    concept: "cell",
+                    value: self.winner_cell,
+                },
+            });
+        }
+        Ok(())
+    }
+}
 
 /// What a command asks of `sim`.
 #[repr(u32)]

@@ -1,0 +1,8 @@
+//! The memory loader on raw bytes.
+#![no_main]
+
+use marta_experiments::inputs::Input;
+
+libfuzzer_sys::fuzz_target!(|bytes: &[u8]| {
+    Input::Memory.feed(bytes);
+});

@@ -1,0 +1,200 @@
+//! The fuzz corpus on stable: every file in `fuzz/corpus/<target>/` goes through its
+//! loader without a panic, the real seeds among them are accepted, and a short
+//! random pass (random bytes, and seeds with bytes flipped, cut or spliced) finds no
+//! panic either. `make fuzz` runs the coverage-guided fuzzers on nightly.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_e2e::repo;
+use marta_experiments::inputs::Input;
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn corpus(input: Input) -> Vec<PathBuf> {
+    let dir = repo("fuzz/corpus").join(input.name());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    files
+}
+
+fn seeds(input: Input) -> Vec<Vec<u8>> {
+    corpus(input)
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect()
+}
+
+#[test]
+fn the_corpus_replays_cleanly_and_its_real_seeds_are_accepted() {
+    for input in Input::ALL {
+        let files = corpus(input);
+        assert!(!files.is_empty(), "{}: no corpus", input.name());
+        let mut accepted = 0;
+        for f in &files {
+            accepted += usize::from(input.feed(&std::fs::read(f).unwrap()));
+        }
+        // The seeds named `seed-*` are real files: each must load.
+        for f in files.iter().filter(|f| name(f).starts_with("seed-")) {
+            assert!(input.feed(&std::fs::read(f).unwrap()), "{}", f.display());
+        }
+        assert!(
+            accepted > 0,
+            "{}: nothing in the corpus loads",
+            input.name()
+        );
+    }
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().unwrap().to_string_lossy().into_owned()
+}
+
+/// A seed changed: `n` bytes overwritten from `at`, then cut at `cut` (both modulo
+/// the length).
+fn mutate(seed: &[u8], at: usize, bytes: &[u8], cut: usize) -> Vec<u8> {
+    let mut v = seed.to_vec();
+    if v.is_empty() {
+        return bytes.to_vec();
+    }
+    for (k, b) in bytes.iter().enumerate() {
+        let i = (at + k) % v.len();
+        v[i] = *b;
+    }
+    // Half the mutants keep their length, so that damage inside a file is reached.
+    if cut % 2 == 1 {
+        v.truncate(cut / 2 % (v.len() + 1));
+    }
+    v
+}
+
+fn random_pass(input: Input, cases: u32) {
+    let s = seeds(input);
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
+        cases,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    });
+    let strategy = (
+        proptest::collection::vec(any::<u8>(), 0..512),
+        any::<usize>(),
+        any::<usize>(),
+        any::<usize>(),
+        any::<bool>(),
+    );
+    runner
+        .run(&strategy, |(bytes, which, at, cut, raw)| {
+            let data = if raw || s.is_empty() {
+                bytes
+            } else {
+                mutate(&s[which % s.len()], at, &bytes[..bytes.len().min(8)], cut)
+            };
+            input.feed(&data);
+            Ok(())
+        })
+        .unwrap();
+}
+
+#[test]
+fn random_config_bytes_never_panic() {
+    random_pass(Input::Config, 300);
+}
+
+#[test]
+fn random_memory_bytes_never_panic() {
+    random_pass(Input::Memory, 300);
+}
+
+#[test]
+fn random_message_bytes_never_panic() {
+    random_pass(Input::Message, 300);
+}
+
+#[test]
+fn random_mcap_bytes_never_panic() {
+    random_pass(Input::Mcap, 100);
+}
+
+#[test]
+fn random_metrics_bytes_never_panic() {
+    random_pass(Input::Metrics, 300);
+}
+
+/// Writes the seeds of `fuzz/corpus` from real files (`make fuzz-corpus`): the
+/// configs, a short run's memory, metrics and recording, and the messages of a few
+/// lockstep steps.
+#[test]
+#[ignore = "writes the corpus seeds; run by `make fuzz-corpus`"]
+fn write_the_seed_corpus() {
+    use marta_runtime::messages::Message;
+    let root = repo("fuzz/corpus");
+    let put = |input: Input, name: &str, bytes: &[u8]| {
+        let dir = root.join(input.name());
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(format!("seed-{name}")), bytes).unwrap();
+    };
+    for dir in ["configs", "configs/validate"] {
+        for e in std::fs::read_dir(repo(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                put(Input::Config, &name(&p), &std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let run = marta_e2e::temp("corpus", "run");
+    let st = std::process::Command::new(marta_e2e::marta())
+        .args(["train", repo("configs/stage1.toml").to_str().unwrap(), "--episodes", "2"])
+        .args(["--transport", "inproc", "--out", run.to_str().unwrap(), "--record", "last"])
+        .args(["--set", "cognition.max_steps=12", "--set", "record.chunk_size=4096"])
+        .args(["--set", r#"record.channels=["/agent/*", "/tf", "/attention/winner", "/attention/salience", "/camera/rgb"]"#])
+        .env("RUST_LOG", "warn")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    put(
+        Input::Memory,
+        "stage1.qmem",
+        &std::fs::read(run.join("stage1.qmem")).unwrap(),
+    );
+    put(
+        Input::Metrics,
+        "metrics.csv",
+        &std::fs::read(run.join("metrics.csv")).unwrap(),
+    );
+    let rec = run.join("recordings/stage1-ep2.mcap");
+    put(Input::Mcap, "stage1-ep2.mcap", &std::fs::read(rec).unwrap());
+    // A few real messages of each type, from the in-process pipeline.
+    let cfg = marta_experiments::config::StageConfig::load(&repo("configs/stage1.toml")).unwrap();
+    let memory = marta_cognition::memory::ProceduralMemory::new(cfg.stage, cfg.stage.actions());
+    let mut agent =
+        marta_experiments::train::inproc_agent(&cfg, memory, marta_cognition::Mode::Train).unwrap();
+    let mut steps = 0;
+    agent
+        .run_episode(1, 7, |log, f, s| {
+            if steps == 3 {
+                let tagged = |kind: u8, bytes: &[u8]| [&[kind][..], bytes].concat();
+                put(Input::Message, "frame", &tagged(0, bytemuck::bytes_of(f)));
+                put(
+                    Input::Message,
+                    "salience",
+                    &tagged(1, bytemuck::bytes_of(s)),
+                );
+                put(
+                    Input::Message,
+                    "steplog",
+                    &tagged(3, bytemuck::bytes_of(log)),
+                );
+            }
+            steps += 1;
+        })
+        .unwrap();
+    let mut c = marta_runtime::Command::begin(1, 7);
+    c.stamp_phase(1, 0, marta_runtime::Phase::Begin);
+    put(
+        Input::Message,
+        "command",
+        &[&[2u8][..], bytemuck::bytes_of(&c)].concat(),
+    );
+}
