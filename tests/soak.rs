@@ -69,7 +69,8 @@ fn files(dir: &Path) -> (Vec<u8>, Vec<u8>) {
     )
 }
 
-/// Entries of the shared-memory and iceoryx2 service folders.
+/// Entries of the shared-memory and iceoryx2 service folders, but iceoryx2's one
+/// global management segment, which every process on the machine shares and keeps.
 fn ipc_files() -> usize {
     ["/dev/shm", "/tmp/iceoryx2"]
         .iter()
@@ -84,7 +85,7 @@ fn walk_count(dir: &Path) -> usize {
                 if e.path().is_dir() {
                     walk_count(&e.path())
                 } else {
-                    1
+                    usize::from(!e.file_name().to_string_lossy().ends_with(".global_mgmt"))
                 }
             })
             .sum()
@@ -328,7 +329,11 @@ fn soak() {
         .status();
     let st = long.wait().unwrap();
     assert_eq!(st.code(), Some(130));
-    std::thread::sleep(Duration::from_secs(1));
+    std::thread::sleep(Duration::from_secs(3));
+    let ipc_left = ipc_files();
+    // What a kill -9 leaves is removed by the next run's start: one more short run.
+    let last = root.join("last");
+    wait_ok(train(&last, "processes", 1, 1, false).spawn().unwrap(), "the last run");
     let ipc_after = ipc_files();
     let mut report = format!(
         "soak of {:.0} s (seed {seed}), {k} runs\n\n| fault | tried | identical to its twin | restarts seen |\n|---|---|---|---|\n",
@@ -342,7 +347,7 @@ fn soak() {
     }
     report += &format!(
         "\nlong run (processes, beside the others): {} → {} episodes; resident memory {rss_start} KiB at the start, {rss_end} KiB at the end\n\
-         iceoryx2 files in /dev/shm and /tmp/iceoryx2: {ipc_before} before, {ipc_after} after\n",
+         iceoryx2 files in /dev/shm and /tmp/iceoryx2: {ipc_before} before, {ipc_left} when the soak ended, {ipc_after} after one more run (which removes what dead nodes left)\n",
         rows_start, rows_end
     );
     println!("{report}");

@@ -109,6 +109,30 @@ fn port_error<E: std::fmt::Debug>(port: &'static str, service: &str) -> impl FnO
     }
 }
 
+/// Blocks SIGINT and SIGTERM on this thread; returns the mask to restore.
+fn hold_termination_signals() -> Option<nix::sys::signal::SigSet> {
+    use nix::sys::signal::{SigSet, SigmaskHow, Signal, pthread_sigmask};
+    let mut hold = SigSet::empty();
+    hold.add(Signal::SIGINT);
+    hold.add(Signal::SIGTERM);
+    let mut old = SigSet::empty();
+    pthread_sigmask(SigmaskHow::SIG_BLOCK, Some(&hold), Some(&mut old))
+        .ok()
+        .map(|()| old)
+}
+
+/// Restores the mask [`hold_termination_signals`] saved; a signal that came meanwhile
+/// is delivered now, to the handler the node installed.
+fn release_signals(old: Option<nix::sys::signal::SigSet>) {
+    if let Some(old) = old {
+        let _ = nix::sys::signal::pthread_sigmask(
+            nix::sys::signal::SigmaskHow::SIG_SETMASK,
+            Some(&old),
+            None,
+        );
+    }
+}
+
 /// One actor's iceoryx2 node.
 pub struct Endpoint {
     node: Node<ipc::Service>,
@@ -143,11 +167,16 @@ impl Endpoint {
         };
         let node_name = NodeName::new(&format!("marta-{run}-{name}"))
             .map_err(|e| node_err(format!("{e:?}")))?;
+        // A Ctrl-C or SIGTERM while the node's files are being made would leave them
+        // half made, in a state no later run can clean: hold those signals until the
+        // node (and iceoryx2's handler for them) exists.
+        let held = hold_termination_signals();
         let node = NodeBuilder::new()
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<ipc::Service>()
-            .map_err(|e| node_err(format!("{e:?}")))?;
+            .create::<ipc::Service>();
+        release_signals(held);
+        let node = node.map_err(|e| node_err(format!("{e:?}")))?;
         Ok(Self {
             node,
             run: run.to_string(),
