@@ -198,3 +198,21 @@ fn write_the_seed_corpus() {
         &[&[2u8][..], bytemuck::bytes_of(&c)].concat(),
     );
 }
+
+/// Found by the mcap fuzzer: a metadata string whose length field claims 2.3 GB made
+/// the mcap crate ask for 2.3 GB at once (libFuzzer's malloc limit stopped it). The
+/// file must be refused with an error naming it, and nothing else.
+#[test]
+fn a_recording_whose_metadata_string_claims_2_gb_is_an_error() {
+    let p = repo("fuzz/corpus/mcap/regression-oom-metadata-string-length");
+    let bytes = std::fs::read(&p).unwrap();
+    assert!(!Input::Mcap.feed(&bytes));
+    let rec = marta_record::Recording::from_bytes(bytes, &p);
+    let refused = match rec {
+        Err(e) => e.to_string(),
+        Ok(r) => marta_experiments::replay::summary(&r)
+            .unwrap_err()
+            .to_string(),
+    };
+    assert!(refused.contains("regression-oom"), "{refused}");
+}

@@ -333,7 +333,10 @@ fn soak() {
     let ipc_left = ipc_files();
     // What a kill -9 leaves is removed by the next run's start: one more short run.
     let last = root.join("last");
-    wait_ok(train(&last, "processes", 1, 1, false).spawn().unwrap(), "the last run");
+    wait_ok(
+        train(&last, "processes", 1, 1, false).spawn().unwrap(),
+        "the last run",
+    );
     let ipc_after = ipc_files();
     let mut report = format!(
         "soak of {:.0} s (seed {seed}), {k} runs\n\n| fault | tried | identical to its twin | restarts seen |\n|---|---|---|---|\n",

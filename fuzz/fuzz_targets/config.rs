@@ -39,7 +39,10 @@ enum Config {
 
 libfuzzer_sys::fuzz_target!(|c: Config| {
     let text = match c {
-        Config::Raw(bytes) => return drop(Input::Config.feed(&bytes)),
+        Config::Raw(bytes) => {
+            Input::Config.feed(&bytes);
+            return;
+        }
         Config::Table(entries) => entries
             .iter()
             .map(|e| {
