@@ -27,6 +27,12 @@ struct Cli {
     /// Without a command, runs the default curriculum (configs/curriculum.toml).
     #[command(subcommand)]
     command: Option<Command>,
+    /// Without a command: continue the default curriculum in runs/curriculum.
+    #[arg(long, conflicts_with = "force")]
+    resume: bool,
+    /// Without a command: run it again, moving the old run to runs/curriculum.old-<time>.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -397,8 +403,8 @@ fn run(cli: Cli) -> Result<()> {
         out: None,
         seed: None,
         seeds: 1,
-        resume: false,
-        force: false,
+        resume: cli.resume,
+        force: cli.force,
         set: Vec::new(),
         transport: None,
         record: RecordFlags::default(),
