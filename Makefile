@@ -80,11 +80,11 @@ fuzz:
 # Rewrites the real-file seeds of fuzz/corpus (configs, a short run's files, messages).
 fuzz-corpus:
 	$(CARGO) build --release -p marta-cli
-	$(CARGO) test --release -p marta-e2e --test fuzz_corpus -- --ignored write_the_seed_corpus
+	$(CARGO) test --release -p marta-e2e --test reliability -- --ignored --exact fuzz_corpus::write_the_seed_corpus
 
 # The soak test (not part of `make test`): SOAK_SECONDS of back-to-back runs with
 # random kill -9s, Ctrl-Cs and resumes, and parallel runs; see docs/reliability.md.
 SOAK_SECONDS ?= 1800
 soak:
 	$(CARGO) build --release -p marta-cli
-	SOAK_SECONDS=$(SOAK_SECONDS) $(CARGO) test --release -p marta-e2e --test soak -- --ignored --nocapture
+	SOAK_SECONDS=$(SOAK_SECONDS) $(CARGO) test --release -p marta-e2e --test reliability -- --ignored --exact soak::soak --nocapture
