@@ -94,20 +94,12 @@ fn walk_count(dir: &Path) -> usize {
 
 /// Resident memory of a process and its children, KiB.
 fn rss(pid: u32) -> u64 {
-    let own = std::fs::read_to_string(format!("/proc/{pid}/status"))
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmRSS:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
-        .unwrap_or(0);
     let children: u64 = ["sim", "attention", "cognition", "recorder"]
         .iter()
         .filter_map(|k| actor_pid(pid, k))
         .map(rss_one)
         .sum();
-    own + children
+    rss_one(pid) + children
 }
 
 fn rss_one(pid: u32) -> u64 {

@@ -243,9 +243,17 @@ fn pick(steps: &[RecordedStep], step: Option<u32>) -> Result<&RecordedStep> {
 /// The paper-style panel of a recorded step (the camera, the salience over it, the
 /// salience map with the winner, and the top-down view), as RGB.
 pub fn panel(rec: &Recording, step: Option<u32>) -> Result<(u32, u32, Vec<u8>)> {
-    let cfg = config(rec)?;
     let steps = rec.steps().map_err(bad)?;
-    let s = pick(&steps, step)?;
+    panel_of(rec, &config(rec)?, &steps, pick(&steps, step)?)
+}
+
+/// The panel of `s`, one of the recording's `steps`.
+fn panel_of(
+    rec: &Recording,
+    cfg: &StageConfig,
+    steps: &[RecordedStep],
+    s: &RecordedStep,
+) -> Result<(u32, u32, Vec<u8>)> {
     let (Some(frame), Some(salience)) = (&s.frame, &s.salience) else {
         return Err(InputError(format!(
             "{}: the panel needs /camera/rgb and /attention/salience, which were not recorded",
@@ -258,12 +266,13 @@ pub fn panel(rec: &Recording, step: Option<u32>) -> Result<(u32, u32, Vec<u8>)> 
         .take_while(|t| t.step.step <= s.step.step)
         .filter_map(|t| t.frame.as_ref().map(|f| (f.pioneer[0], f.pioneer[1])))
         .collect();
-    crate::report::panel_image(&cfg, &frame.to_frame(), salience, &path)
+    crate::report::panel_image(cfg, &frame.to_frame(), salience, &path)
 }
 
 /// `--png`: the camera, depth and id images, every map, and the panel of one step.
 pub fn export_png(rec: &Recording, dir: &Path, step: Option<u32>) -> Result<Vec<PathBuf>> {
     crate::run::create_folder(dir)?;
+    let cfg = config(rec)?;
     let steps = rec.steps().map_err(bad)?;
     let s = pick(&steps, step)?;
     let k = s.step.step;
@@ -277,7 +286,7 @@ pub fn export_png(rec: &Recording, dir: &Path, step: Option<u32>) -> Result<Vec<
             ids: f.ids.clone(),
         };
         let scale = viz::display_scale(f.width);
-        let far = config(rec)?.attention.d_max;
+        let far = cfg.attention.d_max;
         let mut pictures = vec![("rgb", f.rgb.clone())];
         if image.depth.len() == f.rgb.len() / 3 {
             pictures.push(("depth", viz::depth_rgb(&image, far)));
@@ -300,7 +309,7 @@ pub fn export_png(rec: &Recording, dir: &Path, step: Option<u32>) -> Result<Vec<
             files.push(p);
         }
     }
-    let (w, h, rgb) = panel(rec, Some(k))?;
+    let (w, h, rgb) = panel_of(rec, &cfg, &steps, s)?;
     let p = dir.join(format!("step{k}-panel.png"));
     viz::write_png(&p, w, h, &rgb, 1)?;
     files.push(p);
