@@ -32,7 +32,7 @@ fn train(out: &Path, transport: &str, episodes: u32) -> Child {
 
 /// Waits for the run; returns its log.
 fn finish(child: Child) -> String {
-    let out = child.wait_with_output().unwrap();
+    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
     let log = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{log}");
     log
@@ -130,6 +130,37 @@ fn a_run_after_a_killed_run_starts_cleanly() {
 }
 
 #[test]
+fn the_actors_stop_when_their_launcher_is_killed() {
+    let out = temp("orphans");
+    let mut child = train(&out, "processes", 50);
+    let launcher = child.id();
+    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
+    let pids: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
+        .iter()
+        .filter_map(|k| actor_pid(launcher, k))
+        .collect();
+    assert_eq!(pids.len(), 4);
+    let _ = Command::new("kill")
+        .args(["-9", &launcher.to_string()])
+        .status();
+    let _ = child.wait();
+    // Each gets SIGTERM from the kernel when its parent dies.
+    // A zombie has stopped; whether it is reaped is up to the machine's init.
+    let alive = |pid: &u32| {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
+            s.rsplit(')')
+                .next()
+                .is_some_and(|r| !r.trim_start().starts_with('Z'))
+        })
+    };
+    wait_for(
+        "the orphaned actors to stop",
+        Duration::from_secs(30),
+        || !pids.iter().any(alive),
+    );
+}
+
+#[test]
 fn two_runs_in_parallel_do_not_interfere() {
     let (a, b, reference) = (temp("par-a"), temp("par-b"), temp("par-ref"));
     let (ca, cb) = (train(&a, "processes", 3), train(&b, "processes", 3));
@@ -156,7 +187,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
         .args(["-INT", &launcher.to_string()])
         .status()
         .unwrap();
-    let out_put = child.wait_with_output().unwrap();
+    let out_put = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
     assert_eq!(
         out_put.status.code(),
         Some(130),

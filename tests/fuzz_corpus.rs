@@ -70,11 +70,24 @@ fn mutate(seed: &[u8], at: usize, bytes: &[u8], cut: usize) -> Vec<u8> {
     v
 }
 
+/// The same cases on every run, so that `make test` is repeatable; the environment's
+/// `PROPTEST_RNG_SEED` explores others (the fuzzers of `make fuzz` search wider).
+fn rng_seed(input: Input) -> proptest::test_runner::RngSeed {
+    match std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        Some(seed) => proptest::test_runner::RngSeed::Fixed(seed),
+        None => proptest::test_runner::RngSeed::Fixed(0x6d61_7274_6100 + input as u64),
+    }
+}
+
 fn random_pass(input: Input, cases: u32) {
     let s = seeds(input);
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
         cases,
         failure_persistence: None,
+        rng_seed: rng_seed(input),
         ..ProptestConfig::default()
     });
     let strategy = (
@@ -215,4 +228,84 @@ fn a_recording_whose_metadata_string_claims_2_gb_is_an_error() {
             .to_string(),
     };
     assert!(refused.contains("regression-oom"), "{refused}");
+}
+
+/// Regression (found by the random pass in CI): a record inside an lz4 chunk that
+/// claims 2^50 bytes made the mcap crate reserve them before reading any, and the
+/// process aborted. The reader bounds the claim first, so the file is an error.
+#[test]
+fn a_chunk_record_claiming_a_petabyte_is_an_error_not_an_abort() {
+    let p = PathBuf::from("petabyte-record.mcap");
+    let bytes = with_chunk_holding(&lz4_frame(&record_header(0x05, 1 << 50)));
+    let rec = marta_record::Recording::from_bytes(bytes, &p).unwrap();
+    let e = rec.messages().unwrap_err().to_string();
+    assert!(
+        e.contains("petabyte-record.mcap") && e.contains("damaged"),
+        "{e}"
+    );
+}
+
+fn record_header(opcode: u8, len: u64) -> Vec<u8> {
+    [&[opcode][..], &len.to_le_bytes()].concat()
+}
+
+fn lz4_frame(content: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut enc = lz4::EncoderBuilder::new().build(Vec::new()).unwrap();
+    enc.write_all(content).unwrap();
+    let (out, r) = enc.finish();
+    r.unwrap();
+    out
+}
+
+/// A valid lz4 MCAP file whose one chunk is replaced, at the same length, by one
+/// holding `compressed`: the summary still points at it, so only the chunk is bad.
+fn with_chunk_holding(compressed: &[u8]) -> Vec<u8> {
+    let mut file = std::io::Cursor::new(Vec::new());
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Lz4))
+        .create(&mut file)
+        .unwrap();
+    let schema = w.add_schema("s", "protobuf", b"x").unwrap();
+    let channel = w
+        .add_channel(schema, "/t", "protobuf", &Default::default())
+        .unwrap();
+    // Varied bytes, so that the real chunk is longer than the replacement.
+    let payload: Vec<u8> = (0..4096u32).map(|i| (i * 7919 % 251) as u8).collect();
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: 0,
+        log_time: 0,
+        publish_time: 0,
+    };
+    w.write_to_known_channel(&header, &payload).unwrap();
+    w.finish().unwrap();
+    drop(w);
+    let mut bytes = file.into_inner();
+    let (at, len) = first_chunk(&bytes);
+    let mut body = Vec::new();
+    body.extend_from_slice(&0u64.to_le_bytes()); // message start time
+    body.extend_from_slice(&0u64.to_le_bytes()); // message end time
+    body.extend_from_slice(&(1u64 << 20).to_le_bytes()); // uncompressed size
+    body.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+    body.extend_from_slice(&3u32.to_le_bytes());
+    body.extend_from_slice(b"lz4");
+    body.extend_from_slice(&(compressed.len() as u64).to_le_bytes());
+    body.extend_from_slice(compressed);
+    assert!(body.len() <= len, "the replacement must fit the chunk");
+    body.resize(len, 0);
+    bytes[at..at + len].copy_from_slice(&body);
+    bytes
+}
+
+/// The body (offset, length) of the first top-level chunk record.
+fn first_chunk(bytes: &[u8]) -> (usize, usize) {
+    let mut at = 8;
+    loop {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x06 {
+            return (at + 9, len);
+        }
+        at += 9 + len;
+    }
 }

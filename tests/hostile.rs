@@ -91,7 +91,7 @@ fn a_second_run_into_a_folder_in_use_is_exit_2_and_the_first_finishes_unharmed()
         "{}",
         stderr(&second)
     );
-    let done = first.wait_with_output().unwrap();
+    let done = marta_e2e::finish(first, marta_e2e::CHILD_LIMIT);
     assert!(done.status.success(), "{}", stderr(&done));
     let reference = temp("shared-ref");
     assert!(

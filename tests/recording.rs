@@ -230,7 +230,7 @@ fn kill_9_of_the_recorder_mid_episode_changes_no_bit_and_keeps_the_finished_file
             .unwrap()
             .success()
     );
-    let out = child.wait_with_output().unwrap();
+    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
     assert!(
@@ -254,6 +254,38 @@ fn kill_9_of_the_recorder_mid_episode_changes_no_bit_and_keeps_the_finished_file
     assert!(leftovers(&run).is_empty(), "{:?}", leftovers(&run));
 }
 
+/// Regression: the launcher counted an episode done on its last step log while the
+/// recorder was still finishing the episode's file, so a recorder killed in between
+/// left a `.part` that no restart went back to. A metrics row now appears only once
+/// the episode's recording is final.
+#[test]
+fn a_metrics_row_appears_only_once_its_recording_is_final() {
+    let run = temp("row-after-file");
+    let mut child = train(&run, "processes", 8, &["--record", "all"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let (mut seen, t) = (0, Instant::now());
+    while child.try_wait().unwrap().is_none() || seen < rows(&run) {
+        assert!(
+            t.elapsed() < marta_e2e::CHILD_LIMIT,
+            "the run did not finish"
+        );
+        let now = rows(&run);
+        for k in seen + 1..=now {
+            assert!(
+                recording(&run, k as u32).exists(),
+                "row {k} before its recording"
+            );
+        }
+        seen = now;
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(child.wait().unwrap().success());
+    assert_eq!(seen, 8);
+}
+
 #[test]
 fn ctrl_c_leaves_finalised_recordings() {
     let run = temp("ctrlc");
@@ -267,7 +299,7 @@ fn ctrl_c_leaves_finalised_recordings() {
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
     assert_eq!(
         out.status.code(),
         Some(130),

@@ -132,7 +132,7 @@ struct Tally {
 }
 
 fn wait_ok(child: Child, what: &str) -> String {
-    let out = child.wait_with_output().unwrap();
+    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
     let log = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{what}: {log}");
     log
@@ -224,7 +224,7 @@ fn soak() {
                 std::thread::sleep(Duration::from_millis(200 + rng.below(1500)));
                 let group = format!("-{}", child.id());
                 let _ = Command::new("kill").args(["-INT", "--", &group]).status();
-                let out = child.wait_with_output().unwrap();
+                let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
                 let code = out.status.code();
                 // 130: stopped on an episode; no code: stopped before its handler was up.
                 assert!(
@@ -250,7 +250,9 @@ fn soak() {
                 std::thread::sleep(Duration::from_millis(300 + rng.below(4000)));
                 let group = format!("-{}", child.id());
                 let _ = Command::new("kill").args(["-INT", "--", &group]).status();
-                let code = child.wait_with_output().unwrap().status.code();
+                let code = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT)
+                    .status
+                    .code();
                 if code != Some(0) {
                     let resume = dir.join("stage1").join("config.toml").exists();
                     wait_ok(

@@ -609,6 +609,7 @@ fn train_cmd(mut a: TrainArgs) -> Result<()> {
 
 fn actor_cmd(a: ActorCmd) -> Result<()> {
     actors::check_run_id(&a.run)?;
+    marta_runtime::supervise::stop_with_launcher()?;
     let args = ActorArgs {
         run: a.run,
         config: StageConfig::load(&a.config)?,

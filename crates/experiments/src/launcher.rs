@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
-use marta_runtime::ipc::{Delivery, Endpoint, Inbox, IpcError, Outbox, clean_dead_nodes};
+use marta_runtime::ipc::{Delivery, Endpoint, Inbox, IpcError, Outbox, Payload, clean_dead_nodes};
 use marta_runtime::messages::{Command, Hello, Message, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
@@ -24,6 +24,9 @@ use std::time::{Duration, Instant};
 
 /// Longest a step may take before the launcher checks on its actors.
 const POLL: Duration = Duration::from_millis(100);
+/// Longest the running actors may go without a message before the launcher restarts
+/// them (a step takes milliseconds, even on a loaded machine).
+const STALL: Duration = Duration::from_secs(120);
 /// Longest the actors may take to start.
 pub const STARTUP: Duration = Duration::from_secs(60);
 
@@ -138,10 +141,13 @@ impl Ports {
 /// How one episode over the actors ended.
 enum Episode {
     Done(EpisodeSummary),
-    ActorDied,
+    /// An actor died or the actors stopped making progress: restart.
+    Restart(&'static str),
 }
 
-/// Runs one episode: sends its `Begin` and sums the step logs until the last.
+/// Runs one episode: sends its `Begin`, sums the step logs until the last, then waits
+/// for the recorder to say the episode's file is final. Only then is it done, so
+/// that a restart never skips an episode whose recording was cut.
 fn episode(
     cfg: &StageConfig,
     ports: &Ports,
@@ -156,15 +162,44 @@ fn episode(
         h(episode, &actors.pids());
     }
     let mut summary = EpisodeSummary::new(episode);
+    let ended = until(ports, &ports.logs, actors, |log| {
+        log.check()?;
+        Ok(log.header.episode == episode && summary.add(log)?)
+    })?;
+    if let Some(why) = ended {
+        return Ok(Episode::Restart(why));
+    }
+    let settled = until(ports, &ports.hellos, actors, |h| {
+        Ok(h.check().is_ok()
+            && Actor::from_code(h.actor) == Some(Actor::Recorder)
+            && h.header.episode == episode)
+    })?;
+    Ok(settled.map_or(Episode::Done(summary), Episode::Restart))
+}
+
+/// Receives from `inbox` until `done` holds (`None`), or says why to restart: an
+/// actor died, or nothing came for [`STALL`] while they all ran.
+fn until<T: Payload>(
+    ports: &Ports,
+    inbox: &Inbox<T>,
+    actors: &mut Actors,
+    mut done: impl FnMut(&T) -> Result<bool>,
+) -> Result<Option<&'static str>> {
+    let mut last = Instant::now();
     loop {
-        match ports.logs.receive_timeout(&ports.ep, POLL, None) {
-            Ok(log) => {
-                log.check()?;
-                if log.header.episode == episode && summary.add(&log)? {
-                    return Ok(Episode::Done(summary));
+        match inbox.receive_timeout(&ports.ep, POLL, None) {
+            Ok(m) => {
+                last = Instant::now();
+                if done(&m)? {
+                    return Ok(None);
                 }
             }
-            Err(IpcError::Timeout { .. }) if actors.any_dead() => return Ok(Episode::ActorDied),
+            Err(IpcError::Timeout { .. }) if actors.any_dead() => {
+                return Ok(Some("an actor died"));
+            }
+            Err(IpcError::Timeout { .. }) if last.elapsed() > STALL => {
+                return Ok(Some("the actors made no progress"));
+            }
             Err(IpcError::Timeout { .. }) => {}
             Err(e) => return Err(e.into()),
         }
@@ -224,11 +259,8 @@ pub fn run_resumable(
             let t = Instant::now();
             let s = match episode(cfg, &ports, &mut actors, k, &mut hook) {
                 Ok(Episode::Done(s)) => s,
-                Ok(Episode::ActorDied) => {
-                    tracing::warn!(
-                        episode = k,
-                        "an actor died; restarting from the last checkpoint"
-                    );
+                Ok(Episode::Restart(why)) => {
+                    tracing::warn!(episode = k, "{why}; restarting from the last checkpoint");
                     actors.stop();
                     clean_dead_nodes();
                     restarts += 1;

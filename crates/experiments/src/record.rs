@@ -148,6 +148,13 @@ impl StepSink for RunRecorder {
             .map_err(|e| format!("{e:#}"))
     }
 
+    fn settle(&mut self) -> Result<(), String> {
+        match self.rec.as_mut() {
+            Some(rec) => rec.sync().map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+
     fn finish(&mut self) -> Result<(), String> {
         self.close().map(|_| ()).map_err(|e| format!("{e:#}"))
     }

@@ -94,6 +94,18 @@ pub struct Recording {
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
+/// The longest record a file of `len` bytes may claim. Nothing marta writes comes
+/// near [`MAX_RECORD`] (its largest message is one depth image), and a top-level
+/// record cannot outgrow the file, so a longer claim is damage, refused before the
+/// reader allocates for it.
+fn record_limit(len: usize) -> usize {
+    len.max(MAX_RECORD)
+}
+
+/// The longest record inside a chunk, bytes.
+const MAX_RECORD: usize = 64 << 20;
+const _: () = assert!(MAX_PIXELS * 4 * 4 < MAX_RECORD);
+
 impl Recording {
     /// Opens `path`; a file that is empty, not MCAP, or unfinished is an error naming
     /// it.
@@ -224,27 +236,54 @@ impl Recording {
         (s.message_count > 0).then_some((s.message_start_time, s.message_end_time))
     }
 
-    /// Every message in log order, chunk CRCs checked: (topic, schema, log time, bytes).
+    /// Every message in file order, chunk CRCs checked: (topic, schema, log time,
+    /// bytes).
+    ///
+    /// The reader is driven here rather than through `mcap::MessageStream`, so that
+    /// the length a damaged record claims is bounded ([`record_limit`]) before
+    /// anything is allocated for it.
     pub fn messages(&self) -> Result<Vec<RawMessage>, ReadError> {
-        let stream = mcap::MessageStream::new_with_options(
-            &self.bytes,
-            mcap::read::Options::ValidateChunkCrcs.into(),
-        )
-        .map_err(|e| self.damaged(e))?;
-        let mut out = Vec::new();
-        for m in stream {
-            let m = m.map_err(|e| self.damaged(e))?;
-            let schema = m
-                .channel
-                .schema
-                .as_ref()
-                .map_or(String::new(), |s| s.name.clone());
-            out.push((
-                m.channel.topic.clone(),
-                schema,
-                m.log_time,
-                m.data.into_owned(),
-            ));
+        use mcap::records::Record;
+        use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+        let mut reader = LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_validate_chunk_crcs(true)
+                .with_record_length_limit(record_limit(self.bytes.len())),
+        );
+        let (mut rest, mut out) = (&self.bytes[..], Vec::new());
+        let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+        let mut topics: BTreeMap<u16, (String, String)> = BTreeMap::new();
+        while let Some(event) = reader.next_event() {
+            match event.map_err(|e| self.damaged(e))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let n = need.min(rest.len());
+                    reader.insert(n).copy_from_slice(&rest[..n]);
+                    reader.notify_read(n);
+                    rest = &rest[n..];
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    match mcap::parse_record(opcode, data).map_err(|e| self.damaged(e))? {
+                        Record::Schema { header, .. } => {
+                            schemas.insert(header.id, header.name);
+                        }
+                        Record::Channel(c) => {
+                            let schema = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                            topics.insert(c.id, (c.topic, schema));
+                        }
+                        Record::Message { header, data } => {
+                            let (topic, schema) =
+                                topics.get(&header.channel_id).cloned().ok_or_else(|| {
+                                    self.invalid(format!(
+                                        "a message on channel {} comes before that channel",
+                                        header.channel_id
+                                    ))
+                                })?;
+                            out.push((topic, schema, header.log_time, data.into_owned()));
+                        }
+                        _ => {}
+                    }
+                }
+            }
         }
         Ok(out)
     }

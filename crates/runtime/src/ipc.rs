@@ -361,6 +361,10 @@ impl Endpoint {
     }
 }
 
+/// A message that can cross the transport (for code generic over inboxes).
+pub trait Payload: Message + ZeroCopySend + std::fmt::Debug {}
+impl<T: Message + ZeroCopySend + std::fmt::Debug> Payload for T {}
+
 /// A publisher that fills its messages in place in shared memory.
 pub struct Outbox<T: Message + ZeroCopySend + std::fmt::Debug> {
     publisher: Publisher<ipc::Service, T, ()>,

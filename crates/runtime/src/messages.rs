@@ -521,7 +521,9 @@ impl StepLog {
     }
 }
 
-/// Actor → launcher: "my ports are up" (sent once, after every port is created).
+/// Actor → launcher: stamped with no episode, "my ports are up" (sent once, after
+/// every port is created); stamped with episode k, "I am done with episode k" (the
+/// recorder, once that episode's file is final).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]

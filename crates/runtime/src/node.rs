@@ -106,7 +106,7 @@ pub struct Node<'a> {
     next: Instant,
     /// What it did so far.
     pub stats: NodeStats,
-    _hello: Option<Outbox<Hello>>,
+    hello: Option<Outbox<Hello>>,
 }
 
 impl<'a> Node<'a> {
@@ -119,7 +119,7 @@ impl<'a> Node<'a> {
             stop,
             next: Instant::now(),
             stats: NodeStats::default(),
-            _hello: None,
+            hello: None,
         }
     }
 
@@ -131,8 +131,21 @@ impl<'a> Node<'a> {
         h.pid = std::process::id();
         h.stamp(0, 0);
         out.send_copy(&h)?;
-        self._hello = Some(out);
+        self.hello = Some(out);
         Ok(())
+    }
+
+    /// Tells the launcher that `actor` is done with `episode`: a hello stamped with
+    /// the episode (after [`Node::hello`], which stamps none).
+    pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), IpcError> {
+        let Some(out) = &self.hello else {
+            return Ok(());
+        };
+        let mut h = Hello::boxed();
+        h.actor = actor as u32;
+        h.pid = std::process::id();
+        h.stamp(episode, 0);
+        out.send_copy(&h)
     }
 
     /// Lockstep: the next message of `inbox`.
@@ -438,14 +451,19 @@ const RECENT: usize = 8;
 pub trait StepSink {
     /// Takes one step.
     fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), String>;
+    /// The last step taken ended its episode: returns once what was kept of the
+    /// episode is final (its file written and renamed).
+    fn settle(&mut self) -> Result<(), String>;
     /// The node is stopping: finish what is open.
     fn finish(&mut self) -> Result<(), String>;
 }
 
 /// Runs the recorder node: it wakes on every step log and hands the sink the frame and
 /// maps of the same step. Lockstep, nothing is skipped (a full inbox makes the
-/// senders wait); free-running, a step whose frame or maps were overwritten is
-/// dropped and counted. On a stop it drains what has arrived, then finishes the sink.
+/// senders wait), and at each episode's end it settles the sink and says so to the
+/// launcher, which counts the episode done only then; free-running, a step whose
+/// frame or maps were overwritten is dropped and counted. On a stop it drains what
+/// has arrived, then finishes the sink.
 pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeStats, NodeError> {
     let started = Instant::now();
     let mut frames = node.ep.inbox::<Frame>()?;
@@ -467,6 +485,10 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
                     let s = node.sample_at(&salience, at)?;
                     sink.step(&log, &f, &s).map_err(failed)?;
                     node.stats.processed += 1;
+                    if log.end()?.is_some() {
+                        sink.settle().map_err(failed)?;
+                        node.settled(Actor::Recorder, log.header.episode)?;
+                    }
                 }
                 Clock::Free(period) => {
                     node.tick(period)?;

@@ -40,6 +40,9 @@ pub enum SuperviseError {
         /// What the OS said.
         source: nix::Error,
     },
+    /// The launcher died as this actor started.
+    #[error("the launcher that started this actor is gone")]
+    Orphaned,
     /// The transport failed while waiting.
     #[error(transparent)]
     Ipc(#[from] IpcError),
@@ -141,7 +144,8 @@ impl Actors {
                 });
             }
             match hellos.receive_timeout(launcher, Duration::from_millis(100), None) {
-                Ok(h) if h.check().is_ok() => {
+                // An episode's hello is an earlier incarnation's, not a start.
+                Ok(h) if h.check().is_ok() && h.header.episode == 0 => {
                     up.extend(Actor::from_code(h.actor));
                 }
                 Ok(_) | Err(IpcError::Timeout { .. }) => {}
@@ -171,9 +175,16 @@ impl Actors {
 
     /// Stops them all: SIGTERM and a grace period for processes, the stop flag for
     /// threads; then SIGKILL for whatever is left. Returns the threads' errors.
-    pub fn stop(self) -> Vec<String> {
+    pub fn stop(mut self) -> Vec<String> {
+        self.halt()
+    }
+
+    /// [`Actors::stop`] on what is still running; dropping does it too, so that no
+    /// early return leaves an actor behind.
+    fn halt(&mut self) -> Vec<String> {
         match self {
-            Actors::Processes(mut children) => {
+            Actors::Processes(children) => {
+                let mut children = std::mem::take(children);
                 for c in &children {
                     if let Err(e) = signal(c.id(), Signal::SIGTERM) {
                         tracing::warn!("{e}");
@@ -192,7 +203,7 @@ impl Actors {
             }
             Actors::Threads(handles, flag) => {
                 flag.store(true, Ordering::SeqCst);
-                handles
+                std::mem::take(handles)
                     .into_iter()
                     .filter_map(|h| match h.join() {
                         Ok(Ok(())) => None,
@@ -203,4 +214,28 @@ impl Actors {
             }
         }
     }
+}
+
+impl Drop for Actors {
+    fn drop(&mut self) {
+        for e in self.halt() {
+            tracing::warn!("{e}");
+        }
+    }
+}
+
+/// Makes this actor process get SIGTERM when the launcher that started it (its
+/// parent) dies, even by `kill -9`, so that no actor outlives its run.
+pub fn stop_with_launcher() -> Result<(), SuperviseError> {
+    let launcher = std::os::unix::process::parent_id();
+    nix::sys::prctl::set_pdeathsig(Signal::SIGTERM).map_err(|source| SuperviseError::Signal {
+        signal: Signal::SIGTERM,
+        pid: std::process::id(),
+        source,
+    })?;
+    // A launcher that died before the call re-parented this process: no signal comes.
+    if std::os::unix::process::parent_id() != launcher {
+        return Err(SuperviseError::Orphaned);
+    }
+    Ok(())
 }
