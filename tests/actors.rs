@@ -15,6 +15,11 @@ fn temp(name: &str) -> PathBuf {
 }
 
 fn train(out: &Path, transport: &str, episodes: u32) -> Child {
+    train_with(out, transport, episodes, &[])
+}
+
+/// [`train`] with more arguments.
+fn train_with(out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Child {
     Command::new(marta_e2e::marta())
         .args([
             "train",
@@ -23,6 +28,7 @@ fn train(out: &Path, transport: &str, episodes: u32) -> Child {
             &episodes.to_string(),
         ])
         .args(["--transport", transport, "--out", out.to_str().unwrap()])
+        .args(extra)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -174,8 +180,10 @@ fn two_runs_in_parallel_do_not_interfere() {
 #[test]
 fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     let out = temp("ctrlc");
-    let episodes = 40;
-    let child = train(&out, "processes", episodes);
+    // Many short episodes: the stop lands mid-run, and the test stays short on a
+    // loaded machine, where every lockstep hop waits for a core.
+    let (episodes, short) = (40, ["--set", "cognition.max_steps=50"]);
+    let child = train_with(&out, "processes", episodes, &short);
     let launcher = child.id();
     wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
     let actors: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
@@ -224,6 +232,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
             &episodes.to_string(),
         ])
         .args(["--out", out.to_str().unwrap(), "--resume"])
+        .args(short)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -231,7 +240,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
         .unwrap();
     finish(resumed);
     let reference = temp("ctrlc-ref");
-    finish(train(&reference, "inproc", episodes));
+    finish(train_with(&reference, "inproc", episodes, &short));
     assert_eq!(files(&out), files(&reference));
 }
 
