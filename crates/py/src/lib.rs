@@ -1,5 +1,8 @@
-//! Python bindings (`import marta`): render Marta's camera view and run the attention
-//! pipeline on numpy arrays.
+//! The native part of the Python package `marta` (`marta._core`): render Marta's
+//! camera view, run the attention pipeline on numpy arrays, and read what a run
+//! leaves (metrics, memory, recordings).
+
+mod readers;
 
 use marta_attention::{Attention, AttentionConfig, Emphasis, FrameView, Region, TopDown};
 use marta_experiments::config::StageConfig;
@@ -11,7 +14,7 @@ use pyo3::types::PyDict;
 use std::path::Path;
 
 /// The 16×16 map as a (16, 16) float32 array.
-fn map16<'py>(py: Python<'py>, m: &[f32; 256]) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn map16<'py>(py: Python<'py>, m: &[f32; 256]) -> PyResult<Bound<'py, PyAny>> {
     Ok(PyArray1::from_slice(py, m).reshape([16, 16])?.into_any())
 }
 
@@ -141,13 +144,16 @@ fn version() -> &'static str {
     env!("CARGO_PKG_VERSION")
 }
 
-/// The `marta` Python module.
+/// The native module `marta._core`; the package `marta` wraps it.
 #[pymodule]
-fn marta(m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // At import, before the module can start a renderer in any thread.
     marta_sim::prepare_headless_process();
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;
+    m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;
+    m.add_function(wrap_pyfunction!(readers::read_frames, m)?)?;
     Ok(())
 }

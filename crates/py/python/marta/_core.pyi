@@ -1,6 +1,6 @@
-"""Type stubs of the ``marta`` extension module (Rust core, built with maturin)."""
+"""Type stubs of the native module ``marta._core`` (Rust, built with maturin)."""
 
-from typing import Optional, Tuple, TypedDict
+from typing import Any, Optional, Sequence, Tuple, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -40,4 +40,29 @@ def attention(
     """One CONAIM attention step (see docs/design.md) on numpy arrays.
 
     `emphasis` is None, "color", "distance" or "region"; H and W must be multiples of 16.
+    """
+
+def check_metrics(path: str) -> int:
+    """Checks a ``metrics.csv`` row by row and returns its number of episodes.
+
+    Raises FileNotFoundError for a missing file and ValueError, naming the file and
+    the column, for a bad one.
+    """
+
+def load_memory(
+    path: str, stage: Optional[int] = None
+) -> Tuple[npt.NDArray[np.uint16], npt.NDArray[np.float32]]:
+    """A procedural memory (``.qmem``) as ``(states uint16[n], q float32[n, actions])``.
+
+    With ``stage``, a file of another stage is a ValueError.
+    """
+
+def read_frames(path: str, channels: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
+    """The steps of a recording (MCAP), each a dict.
+
+    Keys: ``episode``, ``step``, ``action``, ``state``, ``reward``, ``end``, ``winner``
+    (cell ``row * 16 + col`` or None), and the recorded images: ``rgb`` (H, W, 3)
+    uint8, ``depth`` (H, W) float32, ``ids`` (H, W) uint16, ``salience``,
+    ``combined``, ``attentional`` (16, 16) float32. ``channels`` (topics such as
+    ``/camera/rgb``) keeps only those images.
     """
