@@ -3,6 +3,7 @@ recorded frames into numpy (checked against the `mcap` package's own decoding), 
 learning-curve plot, and clear errors for what is not a run."""
 
 import os
+import sys
 import subprocess
 from pathlib import Path
 
@@ -128,3 +129,13 @@ def test_what_is_not_a_run_is_a_clear_error(run, tmp_path):
     (broken / "metrics.csv").write_text("stage,episode\n1,x\n")
     with pytest.raises(ValueError, match="metrics.csv"):
         marta.load_run(broken).metrics
+
+
+def test_the_worked_example_runs_and_writes_its_pngs(curriculum, tmp_path):
+    example = ROOT / "crates" / "py" / "examples" / "analysis.py"
+    done = subprocess.run([sys.executable, str(example), str(curriculum), str(tmp_path)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    for name in ["curves.png", "reuse-vs-scratch.png", "q-values.png", "frame.png"]:
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
+    assert "mean steps per episode" in done.stdout
