@@ -2,12 +2,13 @@
 //! camera view, run the attention pipeline on numpy arrays, and read what a run
 //! leaves (metrics, memory, recordings).
 
+mod attend;
 mod readers;
 
-use marta_attention::{Attention, AttentionConfig, Emphasis, FrameView, Region, TopDown};
+use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
 use marta_experiments::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -56,7 +57,7 @@ fn render<'py>(
     Ok(d)
 }
 
-fn parse_emphasis(s: Option<&str>) -> PyResult<Option<Emphasis>> {
+pub(crate) fn parse_emphasis(s: Option<&str>) -> PyResult<Option<Emphasis>> {
     match s {
         None => Ok(None),
         Some("color" | "colour") => Ok(Some(Emphasis::Color)),
@@ -68,7 +69,7 @@ fn parse_emphasis(s: Option<&str>) -> PyResult<Option<Emphasis>> {
     }
 }
 
-fn parse_region(s: &str) -> PyResult<Region> {
+pub(crate) fn parse_region(s: &str) -> PyResult<Region> {
     match s {
         "top-left" => Ok(Region::TopLeft),
         "top-right" => Ok(Region::TopRight),
@@ -85,7 +86,7 @@ fn parse_region(s: &str) -> PyResult<Region> {
 /// (H, W, 3) uint8 image and an (H, W) float32 depth map, H and W multiples of 16.
 /// Returns a dict with `bottom_up` (4, 16, 16: F_R, F_G, F_B, F_D), `top_down`,
 /// `combined`, `attentional`, `salience` (16, 16 each), `winner` (cell index or
-/// None) and `winner_top_down`.
+/// None), `winner_top_down` and `winner_moving`.
 #[pyfunction]
 #[pyo3(signature = (rgb, depth, emphasis = None, goal_color = (125.0, 14.0, 11.0), goal_distance = 1.5, goal_region = "centre"))]
 fn attention<'py>(
@@ -97,21 +98,6 @@ fn attention<'py>(
     goal_distance: f32,
     goal_region: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let shape = rgb.shape();
-    if shape[2] != 3 || depth.shape() != [shape[0], shape[1]] {
-        return Err(PyValueError::new_err(format!(
-            "rgb must be (H, W, 3) and depth (H, W); got {:?} and {:?}",
-            shape,
-            depth.shape()
-        )));
-    }
-    let (h, w) = (shape[0] as u32, shape[1] as u32);
-    let rgb_s = rgb
-        .as_slice()
-        .map_err(|e| PyValueError::new_err(format!("rgb: {e}")))?;
-    let depth_s = depth
-        .as_slice()
-        .map_err(|e| PyValueError::new_err(format!("depth: {e}")))?;
     let control = TopDown {
         emphasis: parse_emphasis(emphasis)?,
         goal_color: [goal_color.0, goal_color.1, goal_color.2],
@@ -120,22 +106,7 @@ fn attention<'py>(
     };
     let mut a = Attention::new(&AttentionConfig::default())
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let out = a
-        .step(FrameView::new(w, h, rgb_s, depth_s), &control)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let d = PyDict::new(py);
-    let bu: Vec<f32> = out.bottom_up.iter().flat_map(|m| m.0).collect();
-    d.set_item(
-        "bottom_up",
-        PyArray1::from_vec(py, bu).reshape([4, 16, 16])?,
-    )?;
-    d.set_item("top_down", map16(py, &out.top_down_map.0)?)?;
-    d.set_item("combined", map16(py, &out.combined.0)?)?;
-    d.set_item("attentional", map16(py, &out.attentional.0)?)?;
-    d.set_item("salience", map16(py, &out.salience.0)?)?;
-    d.set_item("winner", out.winner.map(|w| w.cell))?;
-    d.set_item("winner_top_down", out.winner.is_some_and(|w| w.top_down))?;
-    Ok(d)
+    attend::step(py, &mut a, &rgb, &depth, &control, None)
 }
 
 /// The marta version.
@@ -152,6 +123,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;
+    m.add_class::<attend::PyAttention>()?;
     m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;
     m.add_function(wrap_pyfunction!(readers::read_frames, m)?)?;

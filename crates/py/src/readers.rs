@@ -67,7 +67,8 @@ const IMAGES: [(&str, &str); 6] = [
 ];
 
 /// The steps of a recording, each a dict: `episode`, `step`, `action`, `state`,
-/// `reward`, `end`, `winner` (a cell, or None), and the image channels that were
+/// `reward`, `end`, `winner` (a cell, or None), the head's `yaw` and `pitch` (radians,
+/// from `/tf`) when the frame was recorded, and the image channels that were
 /// recorded (`rgb` (H, W, 3) uint8, `depth` (H, W) float32, `ids` (H, W) uint16,
 /// `salience`, `combined`, `attentional` (16, 16) float32), kept to `channels`
 /// (topics such as `/camera/rgb`) when given.
@@ -106,6 +107,8 @@ pub fn read_frames<'py>(
         d.set_item("winner", s.salience.as_ref().and_then(|m| winner(m)))?;
         if let Some(f) = &s.frame {
             let (h, w) = (f.height as usize, f.width as usize);
+            d.set_item("yaw", f.yaw)?;
+            d.set_item("pitch", f.pitch)?;
             if keep(channels::CAMERA_RGB) && !f.rgb.is_empty() {
                 d.set_item("rgb", PyArray1::from_slice(py, &f.rgb).reshape([h, w, 3])?)?;
             }

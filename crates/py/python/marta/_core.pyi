@@ -19,6 +19,38 @@ class AttentionResult(TypedDict):
     salience: npt.NDArray[np.float32]  # (16, 16), L = M * C
     winner: Optional[int]  # cell index row * 16 + col, None for no salience
     winner_top_down: bool
+    winner_moving: bool  # its block moved while the head stood still
+
+class Control(TypedDict, total=False):
+    emphasis: Optional[str]  # None, "color", "distance" or "region"
+    goal_color: Tuple[float, float, float]  # RGB 0-255
+    goal_distance: float  # metres
+    goal_region: str  # "top-left", "top-right", "bottom-left", "bottom-right", "centre"
+
+class Attention:
+    """The attentional system with its state: inhibition of return and motion
+    detection carry over from step to step, as in the attention actor."""
+
+    def __init__(self, config: Optional[str] = None) -> None:
+        """The system of a stage file's ``[attention]`` section, or the defaults.
+
+        Raises FileNotFoundError for a missing file and ValueError for a bad one.
+        """
+    def step(
+        self,
+        rgb: npt.NDArray[np.uint8],
+        depth: npt.NDArray[np.float32],
+        control: Optional[Control] = None,
+        head: Optional[Tuple[float, float]] = None,
+    ) -> AttentionResult:
+        """One step on an (H, W, 3) uint8 image and an (H, W) float32 depth map.
+
+        ``control`` holds the top-down goals (none: no emphasis); ``head`` is the
+        measured (yaw, pitch) in radians, for motion detection. A wrong dtype is a
+        TypeError, a wrong shape a ValueError.
+        """
+    def reset(self) -> None:
+        """Forgets earlier winners and the last frame, as at an episode's start."""
 
 def version() -> str:
     """The marta version."""
