@@ -114,17 +114,22 @@ fn kill_9_of_the_sim_actor_is_survived_bit_for_bit() {
     crash_run("sim");
 }
 
+/// `child` once it has finished an episode into `out`, with its four actors' pids.
+fn running(child: Child, out: &Path) -> (Child, Vec<u32>) {
+    wait_for("an episode", Duration::from_secs(120), || rows(out) >= 1);
+    let pids: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
+        .iter()
+        .filter_map(|k| actor_pid(child.id(), k))
+        .collect();
+    assert_eq!(pids.len(), 4);
+    (child, pids)
+}
+
 #[test]
 fn a_run_after_a_killed_run_starts_cleanly() {
     let out = temp("killed");
-    let mut child = train(&out, "processes", 50);
+    let (mut child, pids) = running(train(&out, "processes", 50), &out);
     let launcher = child.id();
-    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
-    let pids: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
-        .iter()
-        .filter_map(|k| actor_pid(launcher, k))
-        .collect();
-    assert_eq!(pids.len(), 4);
     // Kill everything, launcher first, so nothing cleans up after itself.
     for pid in std::iter::once(launcher).chain(pids) {
         let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
@@ -138,14 +143,8 @@ fn a_run_after_a_killed_run_starts_cleanly() {
 #[test]
 fn the_actors_stop_when_their_launcher_is_killed() {
     let out = temp("orphans");
-    let mut child = train(&out, "processes", 50);
+    let (mut child, pids) = running(train(&out, "processes", 50), &out);
     let launcher = child.id();
-    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
-    let pids: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
-        .iter()
-        .filter_map(|k| actor_pid(launcher, k))
-        .collect();
-    assert_eq!(pids.len(), 4);
     let _ = Command::new("kill")
         .args(["-9", &launcher.to_string()])
         .status();
@@ -183,14 +182,8 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     // Many short episodes: the stop lands mid-run, and the test stays short on a
     // loaded machine, where every lockstep hop waits for a core.
     let (episodes, short) = (40, ["--set", "cognition.max_steps=50"]);
-    let child = train_with(&out, "processes", episodes, &short);
+    let (child, actors) = running(train_with(&out, "processes", episodes, &short), &out);
     let launcher = child.id();
-    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
-    let actors: Vec<u32> = ["sim", "attention", "cognition", "recorder"]
-        .iter()
-        .filter_map(|k| actor_pid(launcher, k))
-        .collect();
-    assert_eq!(actors.len(), 4);
     Command::new("kill")
         .args(["-INT", &launcher.to_string()])
         .status()
