@@ -294,7 +294,16 @@ fn ctrl_c_leaves_finalised_recordings() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for("an episode", Duration::from_secs(120), || rows(&run) >= 1);
+    // Stop while an episode after the first is being recorded.
+    let part = |k: usize| {
+        let mut p = recording(&run, k as u32).into_os_string();
+        p.push(".part");
+        PathBuf::from(p)
+    };
+    wait_for("a second episode", Duration::from_secs(120), || {
+        let k = rows(&run);
+        k >= 1 && part(k + 1).exists()
+    });
     Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -311,9 +320,14 @@ fn ctrl_c_leaves_finalised_recordings() {
         let rec = Recording::open(&recording(&run, k)).unwrap();
         assert_eq!(rec.metadata("marta.end").unwrap()["complete"], "true");
     }
-    // The episode the stop cut short is finalised too, and says so.
+    // The episode the stop cut short is finalised too, and says whether it ended (the
+    // recorder may have finished its file just before the stop reached the launcher).
     let cut = Recording::open(&recording(&run, done + 1)).unwrap();
-    assert_eq!(cut.metadata("marta.end").unwrap()["complete"], "false");
+    let ended = cut.episode().unwrap().is_some();
+    assert_eq!(
+        cut.metadata("marta.end").unwrap()["complete"],
+        ended.to_string()
+    );
     assert!(leftovers(&run).is_empty(), "{:?}", leftovers(&run));
 }
 

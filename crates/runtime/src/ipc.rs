@@ -343,6 +343,12 @@ impl Endpoint {
         IpcError,
     > {
         self.declared::<T>(write)?;
+        // A stop that came while the ports are made ends the start here, so that the
+        // launcher's SIGKILL after its grace never lands inside a service's creation
+        // (which leaves a service no clean-up finds).
+        if self.interrupted() {
+            return Err(IpcError::Interrupted);
+        }
         Ok((self.service::<T>()?, self.event::<T>()?))
     }
 
