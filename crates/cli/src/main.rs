@@ -596,13 +596,18 @@ fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
 
 fn train_cmd(mut a: TrainArgs) -> Result<()> {
     a.set.extend(a.record.overrides()?);
-    let mut cfg = StageConfig::load_with(&a.config, &a.set)?;
-    cfg.training.seed = a.seed.unwrap_or(cfg.training.seed);
-    cfg.training.episodes = a.episodes.unwrap_or(cfg.training.episodes);
-    cfg.validate()
-        .map_err(|e| InputError(format!("{}: {e}", a.config.display())))?;
-    let _lock = claim_forced(&a.out, a.force)?;
-    let o = train::run_on(&cfg, &a.out, a.from.as_deref(), a.transport, a.resume)?;
+    let (cfg, o) = train::TrainRequest {
+        config: a.config,
+        set: a.set,
+        seed: a.seed,
+        episodes: a.episodes,
+        from: a.from,
+        out: a.out,
+        transport: a.transport,
+        resume: a.resume,
+        force: a.force,
+    }
+    .run()?;
     println!("{}", train::describe(cfg.stage, &o));
     Ok(())
 }

@@ -25,3 +25,11 @@ pub fn catch() {
 pub fn requested() -> bool {
     FLAG.get().is_some_and(|f| f.load(Ordering::Relaxed))
 }
+
+/// Forgets a stop already handled, so that a later run in the same process (a
+/// Python session) is not stopped by it.
+pub fn clear() {
+    if let Some(f) = FLAG.get() {
+        f.store(false, Ordering::Relaxed);
+    }
+}

@@ -29,6 +29,57 @@ pub struct TrainOutcome {
     pub restarts: u32,
 }
 
+/// One `marta train`, as the command line and Python ask for it.
+#[derive(Debug, Clone)]
+pub struct TrainRequest {
+    /// The stage file.
+    pub config: PathBuf,
+    /// Its `--set` overrides.
+    pub set: Vec<crate::config::Override>,
+    /// The run seed, when not the file's.
+    pub seed: Option<u64>,
+    /// Episodes, when not the file's.
+    pub episodes: Option<u32>,
+    /// The memory to start from.
+    pub from: Option<PathBuf>,
+    /// The run folder.
+    pub out: PathBuf,
+    /// How the codelets talk.
+    pub transport: Transport,
+    /// Continue a stopped run in `out`.
+    pub resume: bool,
+    /// Replace a run in `out`, keeping the old one aside.
+    pub force: bool,
+}
+
+impl TrainRequest {
+    /// Loads the stage file with the overrides, checks it, claims the folder and
+    /// trains.
+    pub fn run(&self) -> Result<(StageConfig, TrainOutcome)> {
+        let mut cfg = StageConfig::load_with(&self.config, &self.set)?;
+        cfg.training.seed = self.seed.unwrap_or(cfg.training.seed);
+        cfg.training.episodes = self.episodes.unwrap_or(cfg.training.episodes);
+        cfg.validate()
+            .map_err(|e| InputError(format!("{}: {e}", self.config.display())))?;
+        let _lock = if self.force {
+            Some(crate::folder::claim(
+                &self.out,
+                crate::folder::Reuse::Force,
+            )?)
+        } else {
+            None
+        };
+        let o = run_on(
+            &cfg,
+            &self.out,
+            self.from.as_deref(),
+            self.transport,
+            self.resume,
+        )?;
+        Ok((cfg, o))
+    }
+}
+
 /// How the codelets talk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -3,6 +3,7 @@
 //! leaves (metrics, memory, recordings).
 
 mod attend;
+mod entry;
 mod readers;
 
 use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
@@ -124,6 +125,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;
     m.add_class::<attend::PyAttention>()?;
+    m.add_function(wrap_pyfunction!(entry::train, m)?)?;
     m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;
     m.add_function(wrap_pyfunction!(readers::read_frames, m)?)?;

@@ -6,9 +6,24 @@ The heavy work is Rust (``marta._core``); this package only wires it.
 
 import functools
 
+from . import _core
 from ._core import Attention, render, version
 from ._core import attention as _attention
 from .run import Run, load_run
+
+
+def train(config, out, **options) -> Run:
+    """Trains one stage into folder ``out``, as ``marta train`` does, and returns the
+    run. Options: ``episodes``, ``seed``, ``transport`` (``"inproc"``, the default,
+    ``"threads"`` or ``"processes"``), ``set`` (a list of ``"key=value"`` overrides),
+    ``start_from`` (a memory file), ``resume`` and ``force``.
+
+    A progress bar shows on a terminal. Ctrl-C stops the run on a whole episode and
+    raises KeyboardInterrupt; ``resume=True`` continues it. Bad input is a
+    ValueError (a missing file a FileNotFoundError), naming the file and key.
+    """
+    _core.train(config, out, **options)
+    return load_run(out)
 
 
 @functools.wraps(_attention)
@@ -20,4 +35,4 @@ def attention(*args, **kwargs):
 # its state over steps.
 attention.Attention = Attention
 
-__all__ = ["Attention", "Run", "attention", "load_run", "render", "version"]
+__all__ = ["Attention", "Run", "attention", "load_run", "render", "train", "version"]

@@ -1,5 +1,6 @@
 """Type stubs of the native module ``marta._core`` (Rust, built with maturin)."""
 
+import os
 from typing import Any, Optional, Sequence, Tuple, TypedDict
 
 import numpy as np
@@ -97,4 +98,23 @@ def read_frames(path: str, channels: Optional[Sequence[str]] = None) -> list[dic
     uint8, ``depth`` (H, W) float32, ``ids`` (H, W) uint16, ``salience``,
     ``combined``, ``attentional`` (16, 16) float32. ``channels`` (topics such as
     ``/camera/rgb``) keeps only those images.
+    """
+
+def train(
+    config: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    episodes: Optional[int] = None,
+    seed: Optional[int] = None,
+    transport: str = "inproc",
+    set: Optional[Sequence[str]] = None,
+    start_from: Optional[str | os.PathLike[str]] = None,
+    resume: bool = False,
+    force: bool = False,
+) -> None:
+    """Trains one stage into ``out``, as ``marta train`` does.
+
+    Raises FileNotFoundError for a missing file, ValueError for bad input (naming the
+    file and key, or a folder in use or holding a run), KeyboardInterrupt when Ctrl-C
+    stopped the run (resumable with ``resume=True``) and RuntimeError otherwise.
     """
