@@ -212,22 +212,39 @@ fn write_the_seed_corpus() {
     );
 }
 
-/// Found by the mcap fuzzer: a metadata string whose length field claims 2.3 GB made
-/// the mcap crate ask for 2.3 GB at once (libFuzzer's malloc limit stopped it). The
-/// file must be refused with an error naming it, and nothing else.
+/// Regression (found by `cargo fuzz`): a metadata string whose length claims 2.3 GB
+/// made the mcap crate ask for 2.3 GB at once (libFuzzer's malloc limit stopped
+/// it). The reader checks every record's strings first: the file is refused with an
+/// error naming it, and nothing near that size is asked for.
 #[test]
 fn a_recording_whose_metadata_string_claims_2_gb_is_an_error() {
     let p = repo("fuzz/corpus/mcap/regression-oom-metadata-string-length");
     let bytes = std::fs::read(&p).unwrap();
-    assert!(!Input::Mcap.feed(&bytes));
-    let rec = marta_record::Recording::from_bytes(bytes, &p);
-    let refused = match rec {
-        Err(e) => e.to_string(),
-        Ok(r) => marta_experiments::replay::summary(&r)
-            .unwrap_err()
-            .to_string(),
-    };
+    let (refused, largest) = crate::hostile::largest_allocation(|| {
+        match marta_record::Recording::from_bytes(bytes.clone(), &p) {
+            Err(e) => e.to_string(),
+            Ok(r) => marta_experiments::replay::summary(&r)
+                .unwrap_err()
+                .to_string(),
+        }
+    });
     assert!(refused.contains("regression-oom"), "{refused}");
+    assert!(largest < 64 << 20, "the reader asked for {largest} bytes");
+    assert!(!Input::Mcap.feed(&bytes));
+}
+
+/// Regression (found by `cargo fuzz`): an attachment index whose offset and length
+/// wrap around made the mcap crate slice backwards and panic. It is an error.
+#[test]
+fn a_recording_whose_attachment_index_wraps_is_an_error_not_a_panic() {
+    let p = repo("fuzz/corpus/mcap/regression-panic-attachment-index-wraps");
+    let bytes = std::fs::read(&p).unwrap();
+    assert!(!Input::Mcap.feed(&bytes));
+    let refused = match marta_record::Recording::from_bytes(bytes, &p) {
+        Err(e) => e.to_string(),
+        Ok(r) => r.attachment("config.toml").unwrap_err().to_string(),
+    };
+    assert!(refused.contains("regression-panic"), "{refused}");
 }
 
 /// Regression (found by the random pass in CI): a record inside an lz4 chunk that

@@ -8,15 +8,23 @@ use marta_e2e::{repo, wait_for};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 /// Counts the bytes of the largest single allocation made by a thread that asks for
 /// it, to show what a loader requests.
 struct Largest;
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
 thread_local! {
     static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static LARGEST: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// What `f` returns, and the largest single allocation it made on this thread.
+pub fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    LARGEST.with(|l| l.set(0));
+    COUNTING.with(|c| c.set(true));
+    let out = f();
+    COUNTING.with(|c| c.set(false));
+    (out, LARGEST.with(std::cell::Cell::get))
 }
 
 // SAFETY: forwards to the system allocator and only records the request size.
@@ -24,7 +32,7 @@ thread_local! {
 unsafe impl GlobalAlloc for Largest {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if COUNTING.try_with(std::cell::Cell::get).unwrap_or(false) {
-            LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
+            let _ = LARGEST.try_with(|l| l.set(l.get().max(layout.size())));
         }
         // SAFETY: the caller's layout is passed on unchanged.
         unsafe { System.alloc(layout) }
@@ -238,11 +246,9 @@ fn a_memory_file_claiming_four_billion_rows_is_refused_without_allocating_them()
     let mut bytes = m.to_bytes();
     // The row count sits after the magic, the version, the stage and the actions.
     bytes[17..21].copy_from_slice(&u32::MAX.to_le_bytes());
-    LARGEST.store(0, Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
-    let r = marta_cognition::memory::ProceduralMemory::from_bytes(&bytes, Path::new("huge.qmem"));
-    COUNTING.with(|c| c.set(false));
-    let largest = LARGEST.load(Ordering::Relaxed);
+    let (r, largest) = largest_allocation(|| {
+        marta_cognition::memory::ProceduralMemory::from_bytes(&bytes, Path::new("huge.qmem"))
+    });
     let e = r.unwrap_err().to_string();
     assert!(e.contains("huge.qmem"), "{e}");
     // The claim is about 290 GB; the loader checks the length first and asks for

@@ -5,6 +5,7 @@
 //!
 //! Only this crate knows foxglove, mcap and prost.
 
+mod bounds;
 pub mod channels;
 pub mod proto;
 pub mod reader;

@@ -136,6 +136,9 @@ impl Recording {
                     .into(),
             ));
         }
+        if !crate::bounds::file_fits(&bytes, MAGIC.len()) {
+            return Err(damaged("a record claims more bytes than it holds".into()));
+        }
         let summary = mcap::Summary::read(&bytes)
             .map_err(|e| damaged(e.to_string()))?
             .ok_or_else(|| damaged("it has no summary section".into()))?;
@@ -175,6 +178,32 @@ impl Recording {
         }
     }
 
+    /// The bytes an index points at, checked to lie in the file: the `mcap` crate
+    /// (0.26) adds offset and length unchecked, and a sum that wraps made it slice
+    /// backwards and panic.
+    fn indexed(&self, offset: u64, length: u64) -> Result<&[u8], ReadError> {
+        let range = usize::try_from(offset).ok().and_then(|start| {
+            let end = start.checked_add(usize::try_from(length).ok()?)?;
+            (end <= self.bytes.len()).then_some(start..end)
+        });
+        range.map(|r| &self.bytes[r]).ok_or_else(|| {
+            self.invalid(format!(
+                "an index points outside the file ({offset} + {length})"
+            ))
+        })
+    }
+
+    /// Checks that an index points at a whole record in the file, whose lengths fit.
+    fn indexed_record(&self, offset: u64, length: u64) -> Result<(), ReadError> {
+        if crate::bounds::record_fits(self.indexed(offset, length)?) {
+            Ok(())
+        } else {
+            Err(self.invalid(format!(
+                "the record at {offset} claims more bytes than it holds"
+            )))
+        }
+    }
+
     /// The metadata record `name` (`marta` at the start, `marta.end` at the end).
     pub fn metadata(&self, name: &str) -> Result<BTreeMap<String, String>, ReadError> {
         let index = self
@@ -183,6 +212,7 @@ impl Recording {
             .iter()
             .find(|m| m.name == name)
             .ok_or_else(|| self.invalid(format!("no `{name}` metadata: not a marta recording")))?;
+        self.indexed_record(index.offset, index.length)?;
         let m = mcap::read::metadata(&self.bytes, index).map_err(|e| self.damaged(e))?;
         Ok(m.metadata)
     }
@@ -203,6 +233,7 @@ impl Recording {
             .iter()
             .find(|a| a.name == name)
             .ok_or_else(|| self.invalid(format!("no attachment `{name}`")))?;
+        self.indexed_record(index.offset, index.length)?;
         let a = mcap::read::attachment(&self.bytes, index).map_err(|e| self.damaged(e))?;
         Ok(a.data.into_owned())
     }
@@ -262,6 +293,11 @@ impl Recording {
                     rest = &rest[n..];
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    if !crate::bounds::fits(opcode, data) {
+                        return Err(self.invalid(format!(
+                            "a record (opcode {opcode:#04x}) in a chunk claims more bytes than it holds"
+                        )));
+                    }
                     match mcap::parse_record(opcode, data).map_err(|e| self.damaged(e))? {
                         Record::Schema { header, .. } => {
                             schemas.insert(header.id, header.name);
