@@ -449,6 +449,34 @@ fn variant_verdicts(cfg: &StudyConfig, name: &str) -> Result<Vec<Vec<VerdictRow>
         .collect()
 }
 
+/// One variant's line of the study table.
+pub struct TableRow {
+    /// The variant's name.
+    pub variant: String,
+    /// Its overrides, as `key=value` (none: the defaults).
+    pub settings: Vec<String>,
+    /// The eight claims over its seeds.
+    pub claims: Vec<claims::Outcome>,
+    /// Its validation verdicts, per validated seed.
+    pub validation: Vec<Vec<VerdictRow>>,
+}
+
+/// The study table: each variant's claims and validation, as `study.md` shows them.
+pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
+    variants
+        .iter()
+        .map(|v| {
+            let name = &v.variant.name;
+            Ok(TableRow {
+                variant: name.clone(),
+                settings: v.overrides.iter().map(Override::to_arg).collect(),
+                claims: variant_claims(cfg, name)?,
+                validation: variant_verdicts(cfg, name)?,
+            })
+        })
+        .collect()
+}
+
 /// Writes `study.md` and `study.png`; returns the page.
 pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
     let mut s = format!(
@@ -467,10 +495,13 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
     );
     s += "| variant | settings | claims held | 1 | 2 | 3 | 4 | 5 | 6 | 7 | 8 | validation as expected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let mut details = String::new();
-    for v in variants {
-        let name = &v.variant.name;
-        let outcomes = variant_claims(cfg, name)?;
-        let verdicts = variant_verdicts(cfg, name)?;
+    for (v, row) in variants.iter().zip(table(cfg, variants)?) {
+        let TableRow {
+            variant: name,
+            settings,
+            claims: outcomes,
+            validation: verdicts,
+        } = row;
         let held = outcomes.iter().filter(|o| o.holds).count();
         let cells: Vec<String> = outcomes
             .iter()
@@ -479,12 +510,12 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
                 format!("{} {a:.0}/{b:.0}", if o.holds { "✓" } else { "✗" })
             })
             .collect();
-        let settings = if v.overrides.is_empty() {
+        let settings = if settings.is_empty() {
             "defaults".to_string()
         } else {
-            v.overrides
+            settings
                 .iter()
-                .map(|o| format!("`{}`", o.to_arg()))
+                .map(|o| format!("`{o}`"))
                 .collect::<Vec<_>>()
                 .join(", ")
         };

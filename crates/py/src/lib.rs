@@ -129,5 +129,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;
     m.add_function(wrap_pyfunction!(readers::read_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(readers::study_table, m)?)?;
     Ok(())
 }

@@ -139,3 +139,41 @@ pub fn read_frames<'py>(
 fn winner(m: &marta_runtime::Salience) -> Option<u32> {
     (m.flags & marta_runtime::messages::salience_flags::WINNER != 0).then_some(m.winner_cell)
 }
+
+/// The study table of study folder `path`, a dict per variant: `variant`,
+/// `settings`, `claims_held`, then for each claim k (1–8) `claim_k` (whether it
+/// holds), `claim_k_greater` and `claim_k_smaller` (the two means compared), and
+/// `validation_passed` and `validation_total` over the validated seeds.
+#[pyfunction]
+pub fn study_table<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyList>> {
+    if !path.is_dir() {
+        return Err(PyFileNotFoundError::new_err(format!(
+            "{}: no such folder",
+            path.display()
+        )));
+    }
+    let rows = py
+        .detach(|| {
+            let (cfg, variants) = marta_experiments::study::open(&path)?;
+            marta_experiments::study::table(&cfg, &variants)
+        })
+        .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+    let out = PyList::empty(py);
+    for r in rows {
+        let d = PyDict::new(py);
+        d.set_item("variant", &r.variant)?;
+        d.set_item("settings", r.settings.join(", "))?;
+        d.set_item("claims_held", r.claims.iter().filter(|o| o.holds).count())?;
+        for (k, o) in r.claims.iter().enumerate() {
+            let (greater, smaller) = o.means();
+            d.set_item(format!("claim_{}", k + 1), o.holds)?;
+            d.set_item(format!("claim_{}_greater", k + 1), greater)?;
+            d.set_item(format!("claim_{}_smaller", k + 1), smaller)?;
+        }
+        let all: Vec<_> = r.validation.iter().flatten().collect();
+        d.set_item("validation_passed", all.iter().filter(|v| v.pass).count())?;
+        d.set_item("validation_total", all.len())?;
+        out.append(d)?;
+    }
+    Ok(out)
+}

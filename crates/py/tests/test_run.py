@@ -139,3 +139,30 @@ def test_the_worked_example_runs_and_writes_its_pngs(curriculum, tmp_path):
     for name in ["curves.png", "reuse-vs-scratch.png", "q-values.png", "frame.png"]:
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
     assert "mean steps per episode" in done.stdout
+
+
+def test_load_study_gives_the_table_of_study_md(tmp_path):
+    out = tmp_path / "study"
+    spec = tmp_path / "study.toml"
+    spec.write_text(
+        f'curriculum = "{ROOT / "configs" / "curriculum.toml"}"\nseeds = 1\nepisodes = 3\n'
+        f'jobs = 2\nvalidation_episodes = 1\nout = "{out}"\n'
+        '[[variant]]\nname = "reward"\nabout = "curiosity on the reward"\n'
+        'set = { "cognition.curiosity_mode" = "reward" }\n')
+    cli("study", spec, "--scenarios", ROOT / "configs" / "validate")
+    table = marta.load_study(out)
+    assert list(table["variant"]) == ["reward"]
+    assert table["settings"].iloc[0] == "cognition.curiosity_mode=\"reward\""
+    page = (out / "study.md").read_text()
+    for _, row in table.iterrows():
+        held = sum(bool(row[f"claim_{k}"]) for k in range(1, 9))
+        assert row["claims_held"] == held
+        # The same line as study.md's.
+        line = next(l for l in page.splitlines() if l.startswith(f"| {row['variant']} |"))
+        assert f"| {held}/8 |" in line
+        assert f"{row['claim_1_greater']:.0f}/{row['claim_1_smaller']:.0f}" in line
+    with pytest.raises(FileNotFoundError):
+        marta.load_study(tmp_path / "absent")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="not a study"):
+        marta.load_study(tmp_path / "empty")

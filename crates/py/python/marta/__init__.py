@@ -9,7 +9,7 @@ import functools
 from . import _core
 from ._core import Attention, render, version
 from ._core import attention as _attention
-from .run import Run, load_run
+from .run import Run, load_run, load_study
 
 
 def train(config, out, **options) -> Run:
@@ -35,4 +35,13 @@ def attention(*args, **kwargs):
 # its state over steps.
 attention.Attention = Attention
 
-__all__ = ["Attention", "Run", "attention", "load_run", "render", "train", "version"]
+__all__ = [
+    "Attention",
+    "Run",
+    "attention",
+    "load_run",
+    "load_study",
+    "render",
+    "train",
+    "version",
+]

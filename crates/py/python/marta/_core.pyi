@@ -118,3 +118,10 @@ def train(
     file and key, or a folder in use or holding a run), KeyboardInterrupt when Ctrl-C
     stopped the run (resumable with ``resume=True``) and RuntimeError otherwise.
     """
+
+def study_table(path: str) -> list[dict[str, Any]]:
+    """The study table of a study folder, a dict per variant (see ``marta.load_study``).
+
+    Raises FileNotFoundError for a missing folder and ValueError for one that is not
+    a study.
+    """

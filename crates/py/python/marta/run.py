@@ -120,3 +120,15 @@ def load_run(path) -> Run:
     if not parts:
         raise ValueError(f"{root}: not a run (no metrics.csv, and no stage folders holding one)")
     return Run(root, parts)
+
+
+def load_study(path):
+    """The table of study folder ``path`` (made by ``marta study``) as a pandas
+    DataFrame, one row per variant: ``variant``, ``settings``, ``claims_held``, for
+    each claim k ``claim_k`` (holds), ``claim_k_greater`` and ``claim_k_smaller`` (the
+    means compared), and ``validation_passed`` of ``validation_total``."""
+    import pandas as pd
+
+    if not isinstance(path, (str, Path)):
+        raise TypeError(f"load_study takes a path, not {type(path).__name__}")
+    return pd.DataFrame(_core.study_table(str(path)))
