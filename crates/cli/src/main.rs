@@ -448,7 +448,7 @@ fn study_cmd(a: StudyArgs) -> Result<()> {
     if let Some(o) = a.out {
         cfg.out = o;
     }
-    let _lock = claim_forced(&cfg.out, a.force)?;
+    let _lock = folder::claim_if_forced(&cfg.out, a.force)?;
     let (page, seconds) = study::run(&cfg, &variants, &curriculum, &a.scenarios, a.resume)?;
     print!("{page}");
     println!(
@@ -489,14 +489,6 @@ fn finish_curriculum(out: &std::path::Path) -> Result<()> {
 }
 
 /// With `--force`: the output folder, claimed after its old content was moved aside.
-fn claim_forced(out: &std::path::Path, force: bool) -> Result<Option<folder::FolderLock>> {
-    Ok(if force {
-        Some(folder::claim(out, folder::Reuse::Force)?)
-    } else {
-        None
-    })
-}
-
 fn print_files(files: &[PathBuf]) {
     for f in files {
         println!("  {}", f.display());
@@ -570,7 +562,7 @@ fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
         cfg.out = o;
     }
     cfg.transport = a.transport.unwrap_or(cfg.transport);
-    let _lock = claim_forced(&cfg.out, a.force)?;
+    let _lock = folder::claim_if_forced(&cfg.out, a.force)?;
     if !(1..=64).contains(&a.seeds) {
         return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
     }

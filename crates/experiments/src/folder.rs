@@ -121,6 +121,16 @@ pub fn holds_something(dir: &Path) -> bool {
         .unwrap_or(false)
 }
 
+/// With `force`, [`claim`]s `dir` for replacing (its old run set aside) and holds it;
+/// without, leaves the claim to the run itself.
+pub fn claim_if_forced(dir: &Path, force: bool) -> Result<Option<FolderLock>> {
+    Ok(if force {
+        Some(claim(dir, Reuse::Force)?)
+    } else {
+        None
+    })
+}
+
 /// Claims `dir` for a command: creates it, locks it, and applies the rule of `reuse`
 /// to what it holds.
 pub fn claim(dir: &Path, reuse: Reuse) -> Result<FolderLock> {
