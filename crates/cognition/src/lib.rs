@@ -5,6 +5,7 @@
 //! A pure library: it consumes the 16×16 salience map, the winner and the top-down
 //! flags ([`Observation`]) and emits an action with its effects ([`Decision`]).
 
+pub mod agent;
 pub mod codelet;
 pub mod config;
 pub mod decision;
@@ -12,16 +13,17 @@ pub mod learning;
 pub mod memory;
 pub mod reward;
 pub mod state;
+pub mod task;
 
 pub use config::{
     CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource, LimitRule,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
+pub use agent::{Act, Agent};
 pub use reward::RewardTerms;
+pub use task::{Judgement, Task};
 
-use rand::SeedableRng;
-use rand::rngs::StdRng;
 
 /// Cells of the salience map (16×16).
 pub const SALIENCE_CELLS: usize = 256;
@@ -130,17 +132,6 @@ pub struct StepReport {
     pub end: Option<EpisodeEnd>,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Previous {
-    state: u16,
-    action_index: usize,
-    winner: Option<usize>,
-    yaw: f32,
-    pitch: f32,
-    /// The curiosity reward the action earned (`curiosity_mode = reward`).
-    bonus: f32,
-}
-
 /// A seed for one episode from the run's seed: every random draw of an episode comes
 /// from it, so a resumed run replays exactly (SplitMix64 finaliser).
 pub fn episode_seed(run_seed: u64, stage: Stage, episode: u32) -> u64 {
@@ -152,26 +143,12 @@ pub fn episode_seed(run_seed: u64, stage: Stage, episode: u32) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The cognitive system of one stage.
+/// The cognitive system of one stage: the learner ([`Agent`]) in the task the world
+/// sets ([`Task`]), stepped together as the cognition actor steps them.
 pub struct Cognition {
-    cfg: CognitionConfig,
     stage: Stage,
-    mode: Mode,
-    actions: usize,
-    memory: ProceduralMemory,
-    rng: StdRng,
-    epsilon: f32,
-    t: u32,
-    previous: Option<Previous>,
-    no_salience_run: u32,
-    fovea: Region,
-    emphasis: Option<Emphasis>,
-    goals: Goals,
-    /// Per state: (episode generation, bitmask of actions tried).
-    tried: Vec<(u32, u32)>,
-    /// The actions tried anywhere this episode (`curiosity_scope = episode`).
-    tried_in_episode: u32,
-    generation: u32,
+    task: Task,
+    agent: Agent,
     ended: bool,
     report: StepReport,
 }
@@ -182,43 +159,14 @@ impl Cognition {
     pub fn new(
         cfg: &CognitionConfig,
         stage: Stage,
-        mut memory: ProceduralMemory,
+        memory: ProceduralMemory,
         mode: Mode,
     ) -> Result<Self, ConfigError> {
-        cfg.validate()?;
-        let actions = stage.actions();
-        if memory.actions() > actions {
-            return Err(ConfigError {
-                key: "stage".into(),
-                reason: format!(
-                    "a memory with {} actions cannot be used in stage {stage}",
-                    memory.actions()
-                ),
-            });
-        }
-        memory.grow(stage, actions);
-        let goals = Goals {
-            color: cfg.goal_color,
-            distance: cfg.goal_distance,
-            region: Region::Centre,
-        };
+        let agent = Agent::new(cfg, stage, memory, mode)?;
         Ok(Self {
-            cfg: cfg.clone(),
             stage,
-            mode,
-            actions,
-            memory,
-            rng: StdRng::seed_from_u64(0),
-            epsilon: cfg.epsilon_start,
-            t: 0,
-            previous: None,
-            no_salience_run: 0,
-            fovea: Region::Centre,
-            emphasis: None,
-            goals,
-            tried: vec![(0, 0); 1 << 16],
-            tried_in_episode: 0,
-            generation: 0,
+            task: Task::new(cfg),
+            agent,
             ended: false,
             report: StepReport {
                 step: 0,
@@ -237,12 +185,12 @@ impl Cognition {
 
     /// The procedural memory.
     pub fn memory(&self) -> &ProceduralMemory {
-        &self.memory
+        self.agent.memory()
     }
 
     /// Hands the procedural memory back.
     pub fn into_memory(self) -> ProceduralMemory {
-        self.memory
+        self.agent.into_memory()
     }
 
     /// The stage.
@@ -252,45 +200,24 @@ impl Cognition {
 
     /// The emphasis in force (set by actions 15–17).
     pub fn emphasis(&self) -> Option<Emphasis> {
-        self.emphasis
+        self.task.emphasis()
     }
 
     /// Volition's goals now.
     pub fn goals(&self) -> Goals {
-        self.goals
+        self.task.goals()
     }
 
     /// Actions in this stage.
     pub fn actions(&self) -> usize {
-        self.actions
+        self.agent.actions()
     }
 
     /// Starts `episode` (1-based) of `episodes` with its own seed: ε is set from the
     /// schedule, the fovea returns to the centre and the emphasis is cleared.
     pub fn begin_episode(&mut self, episode: u32, episodes: u32, seed: u64) {
-        self.rng = StdRng::seed_from_u64(seed);
-        self.epsilon = match self.mode {
-            Mode::Train => decision::epsilon(
-                episode,
-                episodes,
-                self.cfg.epsilon_start,
-                self.cfg.epsilon_end,
-            ),
-            Mode::Test => 0.0,
-            Mode::Random => 1.0,
-        };
-        self.t = 0;
-        self.previous = None;
-        self.no_salience_run = 0;
-        self.fovea = Region::Centre;
-        self.emphasis = None;
-        self.goals = Goals {
-            color: self.cfg.goal_color,
-            distance: self.cfg.goal_distance,
-            region: Region::Centre,
-        };
-        self.generation = self.generation.wrapping_add(1).max(1);
-        self.tried_in_episode = 0;
+        self.agent.begin_episode(episode, episodes, seed);
+        self.task.begin_episode();
         self.ended = false;
     }
 
@@ -299,245 +226,25 @@ impl Cognition {
         self.ended
     }
 
-    /// One step: read the state, credit the previous action (and learn), check the
-    /// episode's end, and choose the next action.
+    /// One step: the task judges the last action and the episode's end, the learner
+    /// credits it (and learns) and chooses, and the task applies the choice.
     pub fn step(&mut self, obs: &Observation<'_>) -> &StepReport {
-        let s = state::encode(obs.salience);
-        let new_row = match self.mode {
-            Mode::Train => self
-                .memory
-                .recall_or_create(s, self.cfg.init_max, &mut self.rng),
-            Mode::Test | Mode::Random => self.memory.row(s).is_none(),
-        };
-        let mut row = self.recall(s);
-        if obs.winner.is_none() {
-            self.no_salience_run += 1;
-        } else {
-            self.no_salience_run = 0;
-        }
-        let end = self.end(obs);
-        let terms = self.credit(obs, new_row, end, s, &mut row);
-        let (tried, curiosity) = self.curiosity(s);
-        let (choice, command) = if end.is_some() {
-            self.ended = true;
-            (None, None)
-        } else {
-            let (choice, command) = self.choose(obs, s, &row, tried, curiosity);
-            (Some(choice), Some(command))
-        };
+        let judged = self.task.judge(obs);
+        let act = self.agent.step(obs.salience, judged.terms, judged.end);
+        let command = act.choice.map(|(a, _)| self.task.apply(a, obs.winner));
+        self.ended = judged.end.is_some();
         self.report = StepReport {
-            step: self.t,
-            state: s,
-            new_row,
-            reward: terms,
-            epsilon: self.epsilon,
-            curiosity,
-            choice,
-            q_values: row,
+            step: judged.step,
+            state: act.state,
+            new_row: act.new_row,
+            reward: act.reward,
+            epsilon: act.epsilon,
+            curiosity: act.curiosity,
+            choice: act.choice.map(|(_, c)| c),
+            q_values: act.q_values,
             command,
-            end,
+            end: judged.end,
         };
-        self.t += 1;
         &self.report
-    }
-
-    /// Whether the curiosity drive acts: in training, in the stages that have it.
-    fn curious(&self) -> bool {
-        self.cfg.curiosity && self.mode.learns() && self.cfg.curiosity_mode != CuriosityMode::Off
-    }
-
-    /// The state's Q-row, padded to the largest action count (zeros when unseen).
-    fn recall(&self, s: u16) -> [f32; MAX_ACTIONS] {
-        let mut row = [0.0f32; MAX_ACTIONS];
-        if let Some(r) = self.memory.row(s) {
-            row[..self.actions].copy_from_slice(r);
-        }
-        row
-    }
-
-    /// Whether, and why, the episode ends at this step.
-    fn end(&self, obs: &Observation<'_>) -> Option<EpisodeEnd> {
-        if obs.fell {
-            Some(EpisodeEnd::Fell)
-        } else if obs.limit_exceeded && self.previous.is_some() && self.cfg.limits == LimitRule::End
-        {
-            Some(EpisodeEnd::JointLimit)
-        } else if self.no_salience_run >= self.cfg.no_salience_limit {
-            Some(EpisodeEnd::NoSalience)
-        } else if self.t >= self.cfg.max_steps {
-            Some(EpisodeEnd::MaxSteps)
-        } else {
-            None
-        }
-    }
-
-    /// The reward of the previous action, and (training) its Q update; `row` is
-    /// re-read when the update changed this very state.
-    fn credit(
-        &mut self,
-        obs: &Observation<'_>,
-        new_row: bool,
-        end: Option<EpisodeEnd>,
-        s: u16,
-        row: &mut [f32; MAX_ACTIONS],
-    ) -> RewardTerms {
-        let mut terms = RewardTerms::default();
-        let Some(p) = self.previous else {
-            return terms;
-        };
-        let winner = obs.winner.map(|w| w.cell);
-        let action = ActionId::from_index(p.action_index);
-        terms.new_row = if new_row { 1.0 } else { 0.0 };
-        terms.curiosity = p.bonus;
-        if action.is_some_and(|a| {
-            reward::actuator_on_winner(a, p.winner, winner, p.yaw, p.pitch, self.fovea)
-        }) {
-            terms.actuator = 1.0;
-        }
-        if self.cfg.volition
-            && self.emphasis.is_some()
-            && obs
-                .top_down_at_winner
-                .is_some_and(|v| v >= self.cfg.top_down_threshold)
-        {
-            terms.top_down = 1.0;
-        }
-        let failure = end.is_some_and(EpisodeEnd::is_failure);
-        if failure {
-            terms.penalty = self.cfg.penalty;
-        }
-        if self.mode.learns() {
-            let next = (!failure).then_some(&row[..self.actions]);
-            let (alpha, gamma) = (self.cfg.alpha, self.cfg.gamma);
-            if let Some(q) = self.memory.row_mut(p.state) {
-                learning::q_update(&mut q[p.action_index], terms.total(), next, alpha, gamma);
-            }
-            // The update may have changed this state's own row (s = s').
-            *row = self.recall(s);
-        }
-        terms
-    }
-
-    /// The actions tried this episode (in `s`, or anywhere by the scope), and the
-    /// curiosity drive's activation.
-    fn curiosity(&self, s: u16) -> (u32, f32) {
-        let tried = match (self.cfg.curiosity_scope, self.tried[s as usize]) {
-            (CuriosityScope::Episode, _) => self.tried_in_episode,
-            (CuriosityScope::State, (g, mask)) if g == self.generation => mask,
-            (CuriosityScope::State, _) => 0,
-        };
-        let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
-        let c = if self.curious() {
-            decision::curiosity(untried, self.actions)
-        } else {
-            0.0
-        };
-        (tried, c)
-    }
-
-    /// Decides the next action and applies it.
-    fn choose(
-        &mut self,
-        obs: &Observation<'_>,
-        s: u16,
-        row: &[f32; MAX_ACTIONS],
-        tried: u32,
-        curiosity: f32,
-    ) -> (Choice, Decision) {
-        let mode = self.cfg.curiosity_mode;
-        let (index, choice) = decision::decide(
-            &row[..self.actions],
-            self.epsilon,
-            tried,
-            self.curious() && mode == CuriosityMode::Choice,
-            &mut self.rng,
-        );
-        let untried = tried & (1 << index) == 0;
-        let bonus = if mode == CuriosityMode::Reward && untried {
-            curiosity
-        } else {
-            0.0
-        };
-        self.mark_tried(s, index);
-        let command = self.apply(index, obs.winner);
-        self.previous = Some(Previous {
-            state: s,
-            action_index: index,
-            winner: obs.winner.map(|w| w.cell),
-            yaw: command.yaw_delta,
-            pitch: command.pitch_delta,
-            bonus,
-        });
-        (choice, command)
-    }
-
-    /// Records that action `index` was tried in `s` (and in this episode).
-    fn mark_tried(&mut self, s: u16, index: usize) {
-        let mask = match self.tried[s as usize] {
-            (g, mask) if g == self.generation => mask,
-            _ => 0,
-        };
-        self.tried[s as usize] = (self.generation, mask | (1 << index));
-        self.tried_in_episode |= 1 << index;
-    }
-
-    /// The effect of an action, and volition's new goals.
-    fn apply(&mut self, index: usize, winner: Option<WinnerInfo>) -> Decision {
-        let action = ActionId::from_index(index).unwrap_or(ActionId::STAY);
-        let step = self.cfg.neck_step;
-        let (mut yaw, mut pitch) = (0.0, 0.0);
-        let toward_yaw = |left: bool| if left { step } else { -step };
-        let toward_pitch = |up: bool| if up { -step } else { step };
-        match action.get() {
-            2 => yaw = -step,
-            3 => yaw = step,
-            4 => pitch = -step,
-            5 => pitch = step,
-            6..=10 => self.fovea = Region::ALL[action.index() - 5],
-            11 => yaw = winner.map_or(0.0, |w| toward_yaw(w.cell % 16 < 8)),
-            12 => pitch = winner.map_or(0.0, |w| toward_pitch(w.cell / 16 < 8)),
-            13 => {
-                yaw = match self.fovea {
-                    Region::TopLeft | Region::BottomLeft => step,
-                    Region::TopRight | Region::BottomRight => -step,
-                    Region::Centre => 0.0,
-                }
-            }
-            14 => {
-                pitch = match self.fovea {
-                    Region::TopLeft | Region::TopRight => -step,
-                    Region::BottomLeft | Region::BottomRight => step,
-                    Region::Centre => 0.0,
-                }
-            }
-            15 => self.emphasis = Some(Emphasis::Color),
-            16 => self.emphasis = Some(Emphasis::Distance),
-            17 => self.emphasis = Some(Emphasis::Region),
-            _ => {}
-        }
-        if self.cfg.volition
-            && self.cfg.goals == GoalSource::Winner
-            && let Some(w) = winner
-        {
-            self.goals.region = if Region::Centre.contains_cell(w.cell) {
-                Region::Centre
-            } else {
-                Region::quadrant_of_cell(w.cell)
-            };
-            if w.depth.is_finite() && w.depth > 0.0 {
-                self.goals.distance = w.depth;
-            }
-            if w.moving {
-                self.goals.color = w.color;
-            }
-        }
-        Decision {
-            action,
-            yaw_delta: yaw,
-            pitch_delta: pitch,
-            fovea: self.fovea,
-            emphasis: self.emphasis,
-            goals: self.goals,
-        }
     }
 }

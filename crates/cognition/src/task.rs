@@ -1,0 +1,237 @@
+//! The task the world sets, seen from outside the learner: what an action does to the
+//! head, the fovea and volition's goals; the reward terms that the world can judge
+//! (the actuator rule, top-down, the penalty); and when the episode ends. The terms
+//! that only the learner can judge (a new row, curiosity) are [`Agent`](crate::Agent)'s.
+
+use crate::config::{CognitionConfig, GoalSource, LimitRule};
+use crate::reward::{self, RewardTerms};
+use crate::{Decision, Goals, Observation, WinnerInfo};
+use marta_vocab::{ActionId, Emphasis, EpisodeEnd, Region};
+
+/// What the last action was, for judging its outcome.
+#[derive(Debug, Clone, Copy)]
+struct LastAction {
+    action: ActionId,
+    winner: Option<usize>,
+    yaw: f32,
+    pitch: f32,
+}
+
+/// The world's side of one step: the terms it judged and whether the episode ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Judgement {
+    /// Step index within the episode (0 first).
+    pub step: u32,
+    /// The actuator, top-down and penalty terms of the last action (zeros at step 0).
+    pub terms: RewardTerms,
+    /// Why the episode ends at this step.
+    pub end: Option<EpisodeEnd>,
+}
+
+/// The task's state over an episode: the step count, the run without salience, the
+/// fovea, the emphasis, volition's goals and the last action.
+#[derive(Debug, Clone)]
+pub struct Task {
+    cfg: CognitionConfig,
+    t: u32,
+    no_salience_run: u32,
+    fovea: Region,
+    emphasis: Option<Emphasis>,
+    goals: Goals,
+    last: Option<LastAction>,
+}
+
+impl Task {
+    /// The task of `cfg` (already validated), before its first episode.
+    pub fn new(cfg: &CognitionConfig) -> Self {
+        let mut task = Self {
+            cfg: cfg.clone(),
+            t: 0,
+            no_salience_run: 0,
+            fovea: Region::Centre,
+            emphasis: None,
+            goals: initial_goals(cfg),
+            last: None,
+        };
+        task.begin_episode();
+        task
+    }
+
+    /// Starts an episode: the fovea returns to the centre, the emphasis is cleared and
+    /// the goals are the configured ones.
+    pub fn begin_episode(&mut self) {
+        self.t = 0;
+        self.no_salience_run = 0;
+        self.fovea = Region::Centre;
+        self.emphasis = None;
+        self.goals = initial_goals(&self.cfg);
+        self.last = None;
+    }
+
+    /// The emphasis in force (set by actions 15–17).
+    pub fn emphasis(&self) -> Option<Emphasis> {
+        self.emphasis
+    }
+
+    /// Volition's goals now.
+    pub fn goals(&self) -> Goals {
+        self.goals
+    }
+
+    /// The fovea's region now.
+    pub fn fovea(&self) -> Region {
+        self.fovea
+    }
+
+    /// Steps judged this episode.
+    pub fn steps(&self) -> u32 {
+        self.t
+    }
+
+    /// Judges the outcome of the last action in `obs` and whether the episode ends.
+    pub fn judge(&mut self, obs: &Observation<'_>) -> Judgement {
+        if obs.winner.is_none() {
+            self.no_salience_run += 1;
+        } else {
+            self.no_salience_run = 0;
+        }
+        let end = self.end(obs);
+        let terms = self.terms(obs, end);
+        let judgement = Judgement {
+            step: self.t,
+            terms,
+            end,
+        };
+        self.t += 1;
+        judgement
+    }
+
+    /// Whether, and why, the episode ends at this step.
+    fn end(&self, obs: &Observation<'_>) -> Option<EpisodeEnd> {
+        if obs.fell {
+            Some(EpisodeEnd::Fell)
+        } else if obs.limit_exceeded && self.last.is_some() && self.cfg.limits == LimitRule::End {
+            Some(EpisodeEnd::JointLimit)
+        } else if self.no_salience_run >= self.cfg.no_salience_limit {
+            Some(EpisodeEnd::NoSalience)
+        } else if self.t >= self.cfg.max_steps {
+            Some(EpisodeEnd::MaxSteps)
+        } else {
+            None
+        }
+    }
+
+    /// The world's terms of the last action's reward (none before the first action).
+    fn terms(&self, obs: &Observation<'_>, end: Option<EpisodeEnd>) -> RewardTerms {
+        let mut terms = RewardTerms::default();
+        let Some(last) = self.last else {
+            return terms;
+        };
+        let winner = obs.winner.map(|w| w.cell);
+        if reward::actuator_on_winner(
+            last.action,
+            last.winner,
+            winner,
+            last.yaw,
+            last.pitch,
+            self.fovea,
+        ) {
+            terms.actuator = 1.0;
+        }
+        if self.cfg.volition
+            && self.emphasis.is_some()
+            && obs
+                .top_down_at_winner
+                .is_some_and(|v| v >= self.cfg.top_down_threshold)
+        {
+            terms.top_down = 1.0;
+        }
+        if end.is_some_and(EpisodeEnd::is_failure) {
+            terms.penalty = self.cfg.penalty;
+        }
+        terms
+    }
+
+    /// Applies `action` (seen with `winner`): its effect on the head, the fovea and the
+    /// emphasis, and volition's new goals.
+    pub fn apply(&mut self, action: ActionId, winner: Option<WinnerInfo>) -> Decision {
+        let (yaw, pitch) = self.effect(action, winner);
+        if self.cfg.volition
+            && self.cfg.goals == GoalSource::Winner
+            && let Some(w) = winner
+        {
+            self.goals.region = if Region::Centre.contains_cell(w.cell) {
+                Region::Centre
+            } else {
+                Region::quadrant_of_cell(w.cell)
+            };
+            if w.depth.is_finite() && w.depth > 0.0 {
+                self.goals.distance = w.depth;
+            }
+            if w.moving {
+                self.goals.color = w.color;
+            }
+        }
+        self.last = Some(LastAction {
+            action,
+            winner: winner.map(|w| w.cell),
+            yaw,
+            pitch,
+        });
+        Decision {
+            action,
+            yaw_delta: yaw,
+            pitch_delta: pitch,
+            fovea: self.fovea,
+            emphasis: self.emphasis,
+            goals: self.goals,
+        }
+    }
+
+    /// The neck and head steps of `action`; it moves the fovea or sets the emphasis.
+    fn effect(&mut self, action: ActionId, winner: Option<WinnerInfo>) -> (f32, f32) {
+        let step = self.cfg.neck_step;
+        let toward_yaw = |left: bool| if left { step } else { -step };
+        let toward_pitch = |up: bool| if up { -step } else { step };
+        match action.get() {
+            2 => (-step, 0.0),
+            3 => (step, 0.0),
+            4 => (0.0, -step),
+            5 => (0.0, step),
+            6..=10 => {
+                self.fovea = Region::ALL[action.index() - 5];
+                (0.0, 0.0)
+            }
+            11 => (winner.map_or(0.0, |w| toward_yaw(w.cell % 16 < 8)), 0.0),
+            12 => (0.0, winner.map_or(0.0, |w| toward_pitch(w.cell / 16 < 8))),
+            13 => match self.fovea {
+                Region::TopLeft | Region::BottomLeft => (step, 0.0),
+                Region::TopRight | Region::BottomRight => (-step, 0.0),
+                Region::Centre => (0.0, 0.0),
+            },
+            14 => match self.fovea {
+                Region::TopLeft | Region::TopRight => (0.0, -step),
+                Region::BottomLeft | Region::BottomRight => (0.0, step),
+                Region::Centre => (0.0, 0.0),
+            },
+            15 => self.emphasise(Emphasis::Color),
+            16 => self.emphasise(Emphasis::Distance),
+            17 => self.emphasise(Emphasis::Region),
+            _ => (0.0, 0.0),
+        }
+    }
+
+    fn emphasise(&mut self, e: Emphasis) -> (f32, f32) {
+        self.emphasis = Some(e);
+        (0.0, 0.0)
+    }
+}
+
+/// The configured goals.
+fn initial_goals(cfg: &CognitionConfig) -> Goals {
+    Goals {
+        color: cfg.goal_color,
+        distance: cfg.goal_distance,
+        region: Region::Centre,
+    }
+}
