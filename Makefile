@@ -38,8 +38,8 @@ WHEELS := $(CURDIR)/target/wheels
 # The project's virtualenv, never the system Python.
 py-deps:
 	@test -x $(PYTHON) || python3 -m venv $(VENV)
-	@$(PYTHON) -c "import numpy, pytest, maturin, mcap, mcap_protobuf, rerun, pandas, matplotlib" 2>/dev/null || \
-	  $(PYTHON) -m pip install -q numpy pytest maturin "mcap>=1.6" "mcap-protobuf-support>=0.6" "rerun-sdk>=0.41" "pandas>=2" "matplotlib>=3.8"
+	@$(PYTHON) -c "import numpy, pytest, maturin, mcap, mcap_protobuf, rerun, pandas, matplotlib, gymnasium, ray" 2>/dev/null || \
+	  $(PYTHON) -m pip install -q numpy pytest maturin "mcap>=1.6" "mcap-protobuf-support>=0.6" "rerun-sdk>=0.41" "pandas>=2" "matplotlib>=3.8" "gymnasium>=1.0" "ray>=2.40"
 
 # Builds the wheel with maturin, installs it into .venv, and runs pytest from outside
 # the tree.

@@ -3,7 +3,7 @@
 //! episode begins cognition's episode, seeded from the run's seed and its number.
 
 use crate::{
-    Choice, Cognition, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed,
+    Choice, Cognition, Decision, Emphasis, EpisodeEnd, Observation, Stage, WinnerInfo, episode_seed,
 };
 use marta_runtime::messages::optional;
 use marta_runtime::messages::{
@@ -49,7 +49,7 @@ impl CognitionCodelet {
 }
 
 /// What cognition observes in the messages.
-fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, MessageError> {
+pub fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, MessageError> {
     let winner = (s.flags & salience_flags::WINNER != 0).then_some(WinnerInfo {
         cell: s.winner_cell as usize,
         top_down: s.flags & salience_flags::WINNER_TOP_DOWN != 0,
@@ -66,6 +66,29 @@ fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, Mess
         fell: body.flags & body_flags::FELL != 0,
         limit_exceeded: optional::<JointLimit>(Body::NAME, "limit", body.limit)?.is_some(),
     })
+}
+
+/// Writes a decision (none once the episode ended) into the command to `sim` and the
+/// control to attention; the headers are stamped by the caller.
+pub fn write_decision(d: Option<&Decision>, command: &mut Command, control: &mut AttentionControl) {
+    command.kind = CommandKind::Step as u32;
+    command.seed = 0;
+    match d {
+        Some(c) => {
+            command.action = u32::from(c.action);
+            command.yaw_delta = c.yaw_delta;
+            command.pitch_delta = c.pitch_delta;
+            control.emphasis = Emphasis::code(c.emphasis);
+            control.goal_color = c.goals.color;
+            control.goal_distance = c.goals.distance;
+            control.goal_region = u32::from(c.goals.region);
+        }
+        None => {
+            command.action = 0;
+            command.yaw_delta = 0.0;
+            command.pitch_delta = 0.0;
+        }
+    }
 }
 
 impl Codelet for CognitionCodelet {
@@ -106,26 +129,8 @@ impl Codelet for CognitionCodelet {
         log.actions = actions;
         log.q_values = r.q_values;
         log.choice = Choice::code(r.choice);
-        command.kind = CommandKind::Step as u32;
-        command.seed = 0;
-        match r.command {
-            Some(c) => {
-                log.action = u32::from(c.action);
-                command.action = u32::from(c.action);
-                command.yaw_delta = c.yaw_delta;
-                command.pitch_delta = c.pitch_delta;
-                control.emphasis = Emphasis::code(c.emphasis);
-                control.goal_color = c.goals.color;
-                control.goal_distance = c.goals.distance;
-                control.goal_region = u32::from(c.goals.region);
-            }
-            None => {
-                log.action = 0;
-                command.action = 0;
-                command.yaw_delta = 0.0;
-                command.pitch_delta = 0.0;
-            }
-        }
+        log.action = r.command.map_or(0, |c| u32::from(c.action));
+        write_decision(r.command.as_ref(), command, control);
         log.limit = body.limit;
         log.emphasis = Emphasis::code(self.cognition.emphasis());
         let goals = self.cognition.goals();

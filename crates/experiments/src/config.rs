@@ -180,6 +180,18 @@ impl StageConfig {
         Ok(cfg)
     }
 
+    /// The repository's own configuration of `stage` (`configs/stage<N>.toml`, built
+    /// in), with `overrides`.
+    pub fn builtin(stage: Stage, overrides: &[Override]) -> Result<Self, ConfigError> {
+        let text = match stage {
+            Stage::One => include_str!("../../../configs/stage1.toml"),
+            Stage::Two => include_str!("../../../configs/stage2.toml"),
+            Stage::Three => include_str!("../../../configs/stage3.toml"),
+        };
+        let path = format!("configs/stage{stage}.toml");
+        Self::from_toml_with(text, Path::new(&path), overrides)
+    }
+
     /// Reads, parses and validates a stage file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         Self::load_with(path, &[])

@@ -9,6 +9,7 @@ pub mod bench;
 pub mod claims;
 pub mod config;
 pub mod curriculum;
+pub mod env;
 pub mod folder;
 pub mod free;
 pub mod inputs;

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 /// A library error as the exception its exit code stands for: bad input is
 /// `ValueError`, a stop by Ctrl-C `KeyboardInterrupt`, anything else `RuntimeError`.
-fn exception(e: &anyhow::Error) -> PyErr {
+pub fn exception(e: &anyhow::Error) -> PyErr {
     let text = format!("{e:#}");
     match marta_experiments::exit_code(e) {
         2 => PyValueError::new_err(text),

@@ -4,6 +4,7 @@
 
 mod attend;
 mod entry;
+mod env;
 mod readers;
 
 use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
@@ -125,6 +126,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;
     m.add_class::<attend::PyAttention>()?;
+    m.add_class::<env::Env>()?;
+    m.add_class::<env::Agent>()?;
     m.add_function(wrap_pyfunction!(entry::train, m)?)?;
     m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;

@@ -47,6 +47,14 @@ pub fn load_memory<'py>(
         None => ProceduralMemory::load(&path),
     }
     .map_err(|e| file_error(&path, e))?;
+    memory_arrays(py, &memory)
+}
+
+/// A memory as `(states uint16[n], q float32[n, actions])`.
+pub fn memory_arrays<'py>(
+    py: Python<'py>,
+    memory: &ProceduralMemory,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let states = memory.states();
     let mut q = Vec::with_capacity(states.len() * memory.actions());
     for &s in states {

@@ -9,7 +9,10 @@ import functools
 from . import _core
 from ._core import Attention, render, version
 from ._core import attention as _attention
+from .env import Agent, Env, register as _register
 from .run import Run, load_run, load_study
+
+_register()
 
 
 def train(config, out, **options) -> Run:
@@ -36,7 +39,9 @@ def attention(*args, **kwargs):
 attention.Attention = Attention
 
 __all__ = [
+    "Agent",
     "Attention",
+    "Env",
     "Run",
     "attention",
     "load_run",

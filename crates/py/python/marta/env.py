@@ -1,0 +1,193 @@
+"""Marta's world as a Gymnasium environment, and the paper's learner to run against it.
+
+``marta.Env`` runs the same Rust simulator, attention and task as the actors, in
+process. Its reward is the world's part of the paper's reward: the actuator term, the
+top-down term and the penalty. The learner's own terms (+1 for a new procedural-memory
+row, the curiosity bonus) depend on its memory, so ``marta.Agent`` adds them itself.
+"""
+
+from __future__ import annotations
+
+import operator
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from . import _core
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError:  # pragma: no cover - the `gym` extra is missing
+    gym = None
+
+
+def _need_gym():
+    if gym is None:
+        raise ImportError(
+            "marta.Env needs gymnasium: pip install 'marta[gym]' (or pip install gymnasium)"
+        )
+
+
+_Base = gym.Env if gym is not None else object
+
+
+class Env(_Base):
+    """Marta in her world, one stage: ``Env(1)``, ``Env(3)`` or ``Env("my_stage.toml")``.
+
+    Observation (a ``Dict``): ``rgb`` uint8 (H, W, 3) and ``depth`` float32 (H, W),
+    metres, with "nothing hit" (``inf``) given as ``far`` (the camera's far plane by
+    default), unless ``images=False``; ``salience`` float32 (16, 16), the salience map
+    L; ``state``, the 16-bit state read off L.
+
+    Action: ``Discrete(10)`` in stages 1 and 2, ``Discrete(17)`` in stage 3; action
+    ``k`` is the paper's action id ``k + 1`` (0 stays, 1/2 turn the neck, 3/4 tilt the
+    head, 5–9 move the fovea, 10–13 move toward the winner or the fovea, 14–16
+    emphasise colour, distance or region).
+
+    ``reset(seed=s)`` begins episode 1 of the run with seed ``s``; ``reset()`` begins
+    the next episode of the same run, so episode ``e`` is ``marta train``'s episode
+    ``e`` (``options={"episode": e}`` jumps to it). An episode is terminated by a fall,
+    a joint limit or too long without salience, and truncated after ``max_steps``
+    (500). ``info`` has the step, the world's ``reward_terms``, the ``winner`` cell,
+    the ``end``, the ground truth (``on_target``, ``in_view``), the head's ``yaw`` and
+    ``pitch``, the ``fovea``, the ``emphasis``, volition's ``goal`` and the ``limit``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        config_or_stage: int | str | PathLike = 1,
+        *,
+        seed: int | None = None,
+        render_mode: str | None = None,
+        images: bool = True,
+        far: float | None = None,
+        set: list[str] | None = None,
+    ):
+        _need_gym()
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r}: use 'rgb_array' or None")
+        if not isinstance(images, bool):
+            raise TypeError("images must be True or False")
+        self.core = _core.Env(config_or_stage, seed=seed, set=set, far=far, images=images)
+        self.render_mode = render_mode
+        self.images = images
+        h, w = self.core.shape
+        obs: dict[str, Any] = {}
+        if images:
+            obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
+            obs["depth"] = spaces.Box(0.0, self.core.far, (h, w), np.float32)
+        obs["salience"] = spaces.Box(-np.inf, np.inf, (16, 16), np.float32)
+        obs["state"] = spaces.Discrete(1 << 16)
+        self.observation_space = spaces.Dict(obs)
+        self.action_space = spaces.Discrete(self.core.actions)
+
+    @property
+    def stage(self) -> int:
+        """The stage, 1–3."""
+        return self.core.stage
+
+    @property
+    def max_steps(self) -> int:
+        """Steps after which an episode is truncated."""
+        return self.core.max_steps
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        episode = options.pop("episode", None)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}: only 'episode'")
+        if episode is not None:
+            episode = operator.index(episode)
+            if episode < 1:
+                raise ValueError(f"episode {episode}: episodes count from 1")
+        return self.core.reset(seed=seed, episode=episode)
+
+    def step(self, action):
+        try:
+            action = operator.index(action)
+        except TypeError:
+            raise TypeError(
+                f"the action must be an integer in 0..{self.core.actions - 1}, "
+                f"not {type(action).__name__}"
+            ) from None
+        return self.core.step(action)
+
+    def render(self):
+        """The camera image, uint8 (H, W, 3) (with ``render_mode="rgb_array"``)."""
+        if self.render_mode == "rgb_array":
+            return self.core.render()
+        return None
+
+
+class Agent:
+    """The paper's learner: state, recall, the ε-greedy decision with curiosity and
+    Q-learning, on the same stage settings as ``Env`` (``Agent(1)``,
+    ``Agent("my_stage.toml")``). ``memory`` is a ``.qmem`` file to start from;
+    ``mode`` is ``"train"``, ``"test"`` (greedy, frozen) or ``"random"``. Its seed and
+    episode count (which sets the ε schedule) default to the stage file's.
+
+    With the same seed, this loop is ``marta train``::
+
+        obs, info = env.reset(seed=1)
+        for episode in range(1, episodes + 1):
+            if episode > 1:
+                obs, info = env.reset()
+            while (action := agent.act(obs, info)) is not None:
+                obs, reward, terminated, truncated, info = env.step(action)
+    """
+
+    def __init__(
+        self,
+        config_or_stage: int | str | PathLike = 1,
+        memory: str | PathLike | None = None,
+        *,
+        seed: int | None = None,
+        episodes: int | None = None,
+        mode: str = "train",
+        set: list[str] | None = None,
+    ):
+        self.core = _core.Agent(
+            config_or_stage, memory=memory, seed=seed, episodes=episodes, mode=mode, set=set
+        )
+        self.last: dict | None = None
+
+    @property
+    def actions(self) -> int:
+        """Actions in this stage."""
+        return self.core.actions
+
+    def begin_episode(self, episode: int) -> None:
+        """Starts ``episode`` (1-based) with its seed (``act`` does it at step 0)."""
+        self.core.begin_episode(episode)
+
+    def act(self, obs: dict, info: dict) -> int | None:
+        """Credits the last action with ``info``'s reward terms (and learns), then
+        chooses the next action; ``None`` once ``info["end"]`` says the episode ended.
+        ``self.last`` keeps what the step did (state, reward terms, Q-row, choice)."""
+        if info["step"] == 0:
+            self.core.begin_episode(info["episode"])
+        self.last = self.core.step(obs["salience"], info["reward_terms"], info["end"])
+        return self.last["action"]
+
+    def memory(self) -> tuple[np.ndarray, np.ndarray]:
+        """The procedural memory: ``(states uint16[n], q float32[n, actions])``."""
+        return self.core.memory()
+
+    def save(self, path: str | PathLike) -> None:
+        """Saves the procedural memory to ``path`` (a ``.qmem`` file)."""
+        self.core.save(path)
+
+
+def register() -> None:
+    """Registers ``marta/Stage1-v0``, ``marta/Stage2-v0`` and ``marta/Stage3-v0``."""
+    if gym is None:
+        return
+    for stage in (1, 2, 3):
+        env_id = f"marta/Stage{stage}-v0"
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="marta.env:Env", kwargs={"config_or_stage": stage})

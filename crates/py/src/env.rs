@@ -1,0 +1,434 @@
+//! The environment and the learner from Python: `marta._core.Env` steps the
+//! simulator, attention and the task in process (the GIL released while it steps);
+//! `marta._core.Agent` is the paper's learner. `marta.Env` (a Gymnasium environment)
+//! and `marta.Agent` wrap them.
+
+use crate::entry::exception;
+use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::{Act, ActionId, Agent as Learner, EpisodeEnd, Mode, RewardTerms};
+use marta_cognition::episode_seed;
+use marta_experiments::config::{Override, StageConfig};
+use marta_experiments::env::Env as World;
+use marta_runtime::messages::salience_flags;
+use marta_vocab::{Emphasis, JointLimit, Stage};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+/// A stage configuration from a stage number (the built-in file) or a path, with
+/// `key=value` overrides.
+pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyResult<StageConfig> {
+    let set = set
+        .unwrap_or_default()
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(PyValueError::new_err)?;
+    if source.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(
+            "the stage must be 1, 2 or 3, or a path to a stage file",
+        ));
+    }
+    if let Ok(n) = source.extract::<i64>() {
+        let stage = u8::try_from(n)
+            .ok()
+            .and_then(|n| Stage::try_from(n).ok())
+            .ok_or_else(|| PyValueError::new_err(format!("stage {n}: use 1, 2 or 3")))?;
+        return StageConfig::builtin(stage, &set).map_err(|e| PyValueError::new_err(e.to_string()));
+    }
+    let path: PathBuf = source.extract().map_err(|_| {
+        PyTypeError::new_err("the stage must be 1, 2 or 3, or a path to a stage file")
+    })?;
+    if !path.exists() {
+        return Err(PyFileNotFoundError::new_err(format!(
+            "{}: no such file",
+            path.display()
+        )));
+    }
+    StageConfig::load_with(&path, &set).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// An action of `stage` from a 0-based index (action k is the paper's id k + 1).
+fn action_of(stage: Stage, action: &Bound<'_, PyAny>) -> PyResult<ActionId> {
+    let k: i64 = action
+        .extract()
+        .map_err(|_| PyTypeError::new_err("the action must be an integer"))?;
+    let n = stage.actions() as i64;
+    if !(0..n).contains(&k) {
+        return Err(PyValueError::new_err(format!(
+            "action {k} is out of range: stage {stage} has actions 0..{}",
+            n - 1
+        )));
+    }
+    ActionId::from_index(k as usize)
+        .ok_or_else(|| PyValueError::new_err(format!("action {k} is out of range")))
+}
+
+/// The simulator, attention and the task of one stage, stepped in process.
+#[pyclass(module = "marta._core")]
+pub struct Env {
+    world: World,
+    far: f32,
+    images: bool,
+}
+
+#[pymethods]
+impl Env {
+    /// `stage`: 1–3 (the built-in configuration) or a stage file; `set`: overrides;
+    /// `far`: the depth that stands for "nothing hit"; `images`: whether observations
+    /// carry `rgb` and `depth`.
+    #[new]
+    #[pyo3(signature = (stage, *, seed = None, set = None, far = None, images = true))]
+    fn new(
+        stage: &Bound<'_, PyAny>,
+        seed: Option<u64>,
+        set: Option<Vec<String>>,
+        far: Option<f32>,
+        images: bool,
+    ) -> PyResult<Self> {
+        let mut cfg = stage_config(stage, set)?;
+        if let Some(s) = seed {
+            cfg.training.seed = s;
+        }
+        let far = far.unwrap_or(cfg.camera.far);
+        if !(far.is_finite() && far > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "far = {far}: must be a positive number of metres"
+            )));
+        }
+        let world = World::new(&cfg).map_err(|e| exception(&e))?;
+        Ok(Self { world, far, images })
+    }
+
+    /// The stage, 1–3.
+    #[getter]
+    fn stage(&self) -> u8 {
+        self.world.config().stage.number()
+    }
+
+    /// Actions in this stage.
+    #[getter]
+    fn actions(&self) -> usize {
+        self.world.config().stage.actions()
+    }
+
+    /// Image height and width, pixels.
+    #[getter]
+    fn shape(&self) -> (u32, u32) {
+        let c = &self.world.config().camera;
+        (c.height, c.width)
+    }
+
+    /// The depth that stands for "nothing hit", metres.
+    #[getter]
+    fn far(&self) -> f32 {
+        self.far
+    }
+
+    /// Steps after which an episode is truncated.
+    #[getter]
+    fn max_steps(&self) -> u32 {
+        self.world.config().cognition.max_steps
+    }
+
+    /// The run's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.world.config().training.seed
+    }
+
+    /// Episodes of a run of this configuration (the learner's ε schedule).
+    #[getter]
+    fn episodes(&self) -> u32 {
+        self.world.config().training.episodes
+    }
+
+    /// The resolved configuration, as TOML.
+    fn config_toml(&self) -> PyResult<String> {
+        toml::to_string_pretty(self.world.config()).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Begins `episode` (the next when `None`) of the run with `seed` (kept when
+    /// `None`); returns `(observation, info)`.
+    #[pyo3(signature = (*, seed = None, episode = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        episode: Option<u32>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        if let Some(s) = seed {
+            self.world.set_seed(s);
+        }
+        let episode = match (seed, episode) {
+            (Some(_), None) => Some(1),
+            (_, e) => e,
+        };
+        let world = &mut self.world;
+        py.detach(|| world.reset(episode)).map_err(|e| exception(&e))?;
+        Ok((self.observation(py)?, self.info(py)?))
+    }
+
+    /// Takes action `action` (0-based); returns `(observation, reward, terminated,
+    /// truncated, info)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyDict>, f32, bool, bool, Bound<'py, PyDict>)> {
+        let a = action_of(self.world.config().stage, action)?;
+        let world = &mut self.world;
+        let j = py.detach(|| world.step(a)).map_err(|e| exception(&e))?;
+        let terms = j.terms;
+        let reward = terms.actuator + terms.top_down + terms.penalty;
+        let truncated = j.end == Some(EpisodeEnd::MaxSteps);
+        let terminated = j.end.is_some() && !truncated;
+        Ok((
+            self.observation(py)?,
+            reward,
+            terminated,
+            truncated,
+            self.info(py)?,
+        ))
+    }
+
+    /// The camera image, uint8 (H, W, 3).
+    fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let f = self.world.frame();
+        let (h, w) = (f.height as usize, f.width as usize);
+        Ok(PyArray1::from_slice(py, &f.rgb[..3 * h * w])
+            .reshape([h, w, 3])?
+            .into_any())
+    }
+}
+
+impl Env {
+    /// The observation dict: `rgb`, `depth` (with `images`), `salience` and `state`.
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        if self.images {
+            let f = self.world.frame();
+            let (h, w) = (f.height as usize, f.width as usize);
+            d.set_item("rgb", self.render(py)?)?;
+            let far = self.far;
+            let depth: Vec<f32> = f.depth[..h * w].iter().map(|&z| z.min(far)).collect();
+            d.set_item("depth", PyArray1::from_vec(py, depth).reshape([h, w])?)?;
+        }
+        let s = self.world.salience();
+        d.set_item("salience", crate::map16(py, &s.salience)?)?;
+        d.set_item("state", marta_cognition::state::encode(&s.salience))?;
+        Ok(d)
+    }
+
+    /// The info dict: the step, the world's reward terms, the winner, the end and
+    /// the ground truth.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let j = self.world.judgement();
+        let s = self.world.salience();
+        let d = PyDict::new(py);
+        d.set_item("episode", self.world.episode())?;
+        d.set_item("step", j.step)?;
+        let terms = PyDict::new(py);
+        terms.set_item("actuator", j.terms.actuator)?;
+        terms.set_item("top_down", j.terms.top_down)?;
+        terms.set_item("penalty", j.terms.penalty)?;
+        d.set_item("reward_terms", terms)?;
+        let winner = s.flags & salience_flags::WINNER != 0;
+        d.set_item("winner", winner.then_some(s.winner_cell))?;
+        d.set_item(
+            "winner_top_down",
+            winner && s.flags & salience_flags::WINNER_TOP_DOWN != 0,
+        )?;
+        d.set_item("end", j.end.map(EpisodeEnd::name))?;
+        let (in_view, on_target) = self.world.on_target().map_err(|e| exception(&e))?;
+        d.set_item("on_target", on_target)?;
+        d.set_item("in_view", in_view)?;
+        let f = self.world.frame();
+        d.set_item("yaw", f.yaw)?;
+        d.set_item("pitch", f.pitch)?;
+        let task = self.world.task();
+        d.set_item("fovea", task.fovea().name())?;
+        d.set_item("emphasis", task.emphasis().map(Emphasis::name))?;
+        let goals = task.goals();
+        let goal = PyDict::new(py);
+        goal.set_item("color", goals.color.to_vec())?;
+        goal.set_item("distance", goals.distance)?;
+        goal.set_item("region", goals.region.name())?;
+        d.set_item("goal", goal)?;
+        let limit = marta_runtime::messages::optional::<JointLimit>("Body", "limit", self.world.body().limit)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        d.set_item("limit", limit.map(JointLimit::name))?;
+        Ok(d)
+    }
+}
+
+/// The paper's learner: state, recall, decision with curiosity, and Q-learning.
+#[pyclass(module = "marta._core")]
+pub struct Agent {
+    learner: Learner,
+    stage: Stage,
+    seed: u64,
+    episodes: u32,
+}
+
+#[pymethods]
+impl Agent {
+    /// `stage`: 1–3 or a stage file (its cognition settings, seed and episodes);
+    /// `memory`: a `.qmem` file to start from; `mode`: train, test or random.
+    #[new]
+    #[pyo3(signature = (stage, *, memory = None, seed = None, episodes = None, mode = "train", set = None))]
+    fn new(
+        stage: &Bound<'_, PyAny>,
+        memory: Option<PathBuf>,
+        seed: Option<u64>,
+        episodes: Option<u32>,
+        mode: &str,
+        set: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let cfg = stage_config(stage, set)?;
+        let mode = match mode {
+            "train" => Mode::Train,
+            "test" => Mode::Test,
+            "random" => Mode::Random,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "mode `{other}`: use train, test or random"
+                )));
+            }
+        };
+        let memory = match memory {
+            Some(p) if !p.exists() => {
+                return Err(PyFileNotFoundError::new_err(format!(
+                    "{}: no such file",
+                    p.display()
+                )));
+            }
+            Some(p) => ProceduralMemory::load_for_stage(&p, cfg.stage)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+            None => ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
+        };
+        let episodes = episodes.unwrap_or(cfg.training.episodes);
+        if episodes == 0 {
+            return Err(PyValueError::new_err("episodes must be at least 1"));
+        }
+        let learner = Learner::new(&cfg.cognition, cfg.stage, memory, mode)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self {
+            learner,
+            stage: cfg.stage,
+            seed: seed.unwrap_or(cfg.training.seed),
+            episodes,
+        })
+    }
+
+    /// Actions in this stage.
+    #[getter]
+    fn actions(&self) -> usize {
+        self.learner.actions()
+    }
+
+    /// Starts `episode` (1-based), seeded from the run's seed as in a run.
+    fn begin_episode(&mut self, episode: u32) -> PyResult<()> {
+        if episode == 0 {
+            return Err(PyValueError::new_err("episodes count from 1"));
+        }
+        let seed = episode_seed(self.seed, self.stage, episode);
+        self.learner.begin_episode(episode, self.episodes, seed);
+        Ok(())
+    }
+
+    /// One step on the salience map, crediting the last action with the world's
+    /// reward terms (`actuator`, `top_down`, `penalty`); `end` names the episode's end.
+    /// Returns what the learner did, with `action` 0-based (`None` once ended).
+    #[pyo3(signature = (salience, terms, end = None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        salience: PyReadonlyArray2<'py, f32>,
+        terms: &Bound<'py, PyDict>,
+        end: Option<&str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if salience.shape() != [16, 16] {
+            return Err(PyValueError::new_err(format!(
+                "salience must be float32 (16, 16); got {:?}",
+                salience.shape()
+            )));
+        }
+        let mut map = [0.0f32; 256];
+        map.copy_from_slice(
+            salience
+                .as_slice()
+                .map_err(|e| PyValueError::new_err(format!("salience: {e}")))?,
+        );
+        let world = world_terms(terms)?;
+        let end = end
+            .map(|n| {
+                EpisodeEnd::from_name(n)
+                    .ok_or_else(|| PyValueError::new_err(format!("no episode end named `{n}`")))
+            })
+            .transpose()?;
+        let act = self.learner.step(&map, world, end);
+        act_dict(py, &act)
+    }
+
+    /// The procedural memory: `(states uint16[n], q float32[n, actions])`.
+    fn memory<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        crate::readers::memory_arrays(py, self.learner.memory())
+    }
+
+    /// Saves the procedural memory to `path` (atomically).
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        self.learner
+            .memory()
+            .save(&path)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+}
+
+/// The world's terms from a dict; unknown keys are refused.
+fn world_terms(d: &Bound<'_, PyDict>) -> PyResult<RewardTerms> {
+    let mut t = RewardTerms::default();
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let value: f32 = v
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("reward term `{key}` must be a number")))?;
+        match key.as_str() {
+            "actuator" => t.actuator = value,
+            "top_down" => t.top_down = value,
+            "penalty" => t.penalty = value,
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "reward term `{key}`: the world's terms are actuator, top_down and penalty"
+                )));
+            }
+        }
+    }
+    Ok(t)
+}
+
+/// What the learner did, as a dict.
+fn act_dict<'py>(py: Python<'py>, a: &Act) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("state", a.state)?;
+    d.set_item("new_row", a.new_row)?;
+    let r = PyDict::new(py);
+    r.set_item("new_row", a.reward.new_row)?;
+    r.set_item("actuator", a.reward.actuator)?;
+    r.set_item("top_down", a.reward.top_down)?;
+    r.set_item("curiosity", a.reward.curiosity)?;
+    r.set_item("penalty", a.reward.penalty)?;
+    d.set_item("reward_terms", r)?;
+    d.set_item("reward", a.reward.total())?;
+    d.set_item("epsilon", a.epsilon)?;
+    d.set_item("curiosity", a.curiosity)?;
+    d.set_item("q_values", PyArray1::from_slice(py, &a.q_values))?;
+    d.set_item("action", a.choice.map(|(id, _)| id.index()))?;
+    d.set_item("choice", a.choice.map(|(_, c)| c.name()))?;
+    Ok(d)
+}
+
+
