@@ -15,15 +15,14 @@ pub mod reward;
 pub mod state;
 pub mod task;
 
+pub use agent::{Act, Agent};
 pub use config::{
     CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource, LimitRule,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
-pub use agent::{Act, Agent};
 pub use reward::RewardTerms;
 pub use task::{Judgement, Task};
-
 
 /// Cells of the salience map (16×16).
 pub const SALIENCE_CELLS: usize = 256;

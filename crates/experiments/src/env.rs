@@ -44,7 +44,8 @@ pub struct Env {
 impl Env {
     /// The environment of `cfg` (validated here).
     pub fn new(cfg: &StageConfig) -> Result<Self> {
-        cfg.validate().map_err(|e| crate::InputError(e.to_string()))?;
+        cfg.validate()
+            .map_err(|e| crate::InputError(e.to_string()))?;
         Ok(Self {
             cfg: cfg.clone(),
             sim: SimCodelet::new(&cfg.sim())?,

@@ -4,9 +4,9 @@
 //! and `marta.Agent` wrap them.
 
 use crate::entry::exception;
+use marta_cognition::episode_seed;
 use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::{Act, ActionId, Agent as Learner, EpisodeEnd, Mode, RewardTerms};
-use marta_cognition::episode_seed;
 use marta_experiments::config::{Override, StageConfig};
 use marta_experiments::env::Env as World;
 use marta_runtime::messages::salience_flags;
@@ -127,6 +127,12 @@ impl Env {
         self.far
     }
 
+    /// The largest value of the salience map (the attentional map's `m_max`).
+    #[getter]
+    fn salience_max(&self) -> f32 {
+        self.world.config().attention.ior.m_max
+    }
+
     /// Steps after which an episode is truncated.
     #[getter]
     fn max_steps(&self) -> u32 {
@@ -147,7 +153,8 @@ impl Env {
 
     /// The resolved configuration, as TOML.
     fn config_toml(&self) -> PyResult<String> {
-        toml::to_string_pretty(self.world.config()).map_err(|e| PyValueError::new_err(e.to_string()))
+        toml::to_string_pretty(self.world.config())
+            .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     /// Begins `episode` (the next when `None`) of the run with `seed` (kept when
@@ -167,7 +174,8 @@ impl Env {
             (_, e) => e,
         };
         let world = &mut self.world;
-        py.detach(|| world.reset(episode)).map_err(|e| exception(&e))?;
+        py.detach(|| world.reset(episode))
+            .map_err(|e| exception(&e))?;
         Ok((self.observation(py)?, self.info(py)?))
     }
 
@@ -258,8 +266,12 @@ impl Env {
         goal.set_item("distance", goals.distance)?;
         goal.set_item("region", goals.region.name())?;
         d.set_item("goal", goal)?;
-        let limit = marta_runtime::messages::optional::<JointLimit>("Body", "limit", self.world.body().limit)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let limit = marta_runtime::messages::optional::<JointLimit>(
+            "Body",
+            "limit",
+            self.world.body().limit,
+        )
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
         d.set_item("limit", limit.map(JointLimit::name))?;
         Ok(d)
     }
@@ -430,5 +442,3 @@ fn act_dict<'py>(py: Python<'py>, a: &Act) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("choice", a.choice.map(|(_, c)| c.name()))?;
     Ok(d)
 }
-
-

@@ -125,3 +125,69 @@ def study_table(path: str) -> list[dict[str, Any]]:
     Raises FileNotFoundError for a missing folder and ValueError for one that is not
     a study.
     """
+
+class Env:
+    """The simulator, attention and the task of one stage, in process (``marta.Env``
+    wraps it as a Gymnasium environment)."""
+
+    stage: int
+    actions: int
+    shape: Tuple[int, int]  # (H, W)
+    far: float
+    salience_max: float
+    max_steps: int
+    seed: int
+    episodes: int
+    def __init__(
+        self,
+        stage: int | str | os.PathLike[str],
+        *,
+        seed: Optional[int] = None,
+        set: Optional[Sequence[str]] = None,
+        far: Optional[float] = None,
+        images: bool = True,
+    ) -> None:
+        """A stage number (the built-in configuration) or a stage file, with
+        ``key=value`` overrides. Raises ValueError, TypeError or FileNotFoundError."""
+    def config_toml(self) -> str:
+        """The resolved configuration, as TOML."""
+    def reset(
+        self, *, seed: Optional[int] = None, episode: Optional[int] = None
+    ) -> Tuple[dict[str, Any], dict[str, Any]]:
+        """Begins ``episode`` (the next when None; 1 when a seed is given)."""
+    def step(
+        self, action: int
+    ) -> Tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Takes 0-based ``action``: (observation, reward, terminated, truncated, info)."""
+    def render(self) -> npt.NDArray[np.uint8]:
+        """The camera image, (H, W, 3)."""
+
+class Agent:
+    """The paper's learner (``marta.Agent`` wraps it)."""
+
+    actions: int
+    def __init__(
+        self,
+        stage: int | str | os.PathLike[str],
+        *,
+        memory: Optional[str | os.PathLike[str]] = None,
+        seed: Optional[int] = None,
+        episodes: Optional[int] = None,
+        mode: str = "train",
+        set: Optional[Sequence[str]] = None,
+    ) -> None:
+        """A learner on a stage's cognition settings, from scratch or a memory file."""
+    def begin_episode(self, episode: int) -> None:
+        """Starts ``episode`` (1-based) with its seed."""
+    def step(
+        self,
+        salience: npt.NDArray[np.float32],
+        terms: dict[str, float],
+        end: Optional[str] = None,
+    ) -> dict[str, Any]:
+        """Credits the last action with the world's terms, learns, and chooses
+        (``action`` None once ``end`` is set)."""
+    def memory(self) -> Tuple[npt.NDArray[np.uint16], npt.NDArray[np.float32]]:
+        """The procedural memory: (states, q)."""
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Saves the memory (atomically)."""

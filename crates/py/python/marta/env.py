@@ -39,7 +39,7 @@ class Env(_Base):
     Observation (a ``Dict``): ``rgb`` uint8 (H, W, 3) and ``depth`` float32 (H, W),
     metres, with "nothing hit" (``inf``) given as ``far`` (the camera's far plane by
     default), unless ``images=False``; ``salience`` float32 (16, 16), the salience map
-    L; ``state``, the 16-bit state read off L.
+    L = M ⊙ C, within [0, m_max]; ``state``, the 16-bit state read off L.
 
     Action: ``Discrete(10)`` in stages 1 and 2, ``Discrete(17)`` in stage 3; action
     ``k`` is the paper's action id ``k + 1`` (0 stays, 1/2 turn the neck, 3/4 tilt the
@@ -80,7 +80,7 @@ class Env(_Base):
         if images:
             obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
             obs["depth"] = spaces.Box(0.0, self.core.far, (h, w), np.float32)
-        obs["salience"] = spaces.Box(-np.inf, np.inf, (16, 16), np.float32)
+        obs["salience"] = spaces.Box(0.0, self.core.salience_max, (16, 16), np.float32)
         obs["state"] = spaces.Discrete(1 << 16)
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Discrete(self.core.actions)
