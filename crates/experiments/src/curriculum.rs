@@ -186,6 +186,36 @@ fn arm(
     Ok(done)
 }
 
+/// Which part of a curriculum to run: all of it, or one task of it (stage 1, or one
+/// arm once stage 1 is in the folder), as a cluster runs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Part {
+    /// Stage 1, then both arms, then the summary.
+    #[default]
+    All,
+    /// Stage 1 only.
+    First,
+    /// Stages 2 and 3 from stage 1's memory.
+    Reuse,
+    /// Stages 2 and 3 from scratch.
+    Scratch,
+}
+
+impl std::str::FromStr for Part {
+    type Err = InputError;
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        match s {
+            "all" => Ok(Part::All),
+            "stage1" => Ok(Part::First),
+            "reuse" => Ok(Part::Reuse),
+            "scratch" => Ok(Part::Scratch),
+            _ => Err(InputError(format!(
+                "part `{s}`: use all, stage1, reuse or scratch"
+            ))),
+        }
+    }
+}
+
 /// Runs the curriculum; returns every stage of both arms and the total wall time.
 /// With `resume`, completed stages are kept and a stopped one continues from its
 /// checkpoint.
@@ -194,14 +224,29 @@ pub fn run(
     stages: &[StageConfig; 3],
     resume: bool,
 ) -> Result<(Vec<StageResult>, f64)> {
+    run_part(cfg, stages, Part::All, resume)
+}
+
+/// Runs `part` of the curriculum (see [`run`]); an arm needs stage 1 in the folder,
+/// and only the whole curriculum writes the summary.
+pub fn run_part(
+    cfg: &CurriculumConfig,
+    stages: &[StageConfig; 3],
+    part: Part,
+    resume: bool,
+) -> Result<(Vec<StageResult>, f64)> {
     let started = Instant::now();
     let out = &cfg.out;
-    if resume && !out.join("stage1").join("config.toml").exists() {
+    let has_first = out.join("stage1").join("config.toml").exists();
+    if resume && !has_first {
         return Err(crate::InputError(format!(
             "{}: not a curriculum run to resume",
             out.display()
         ))
         .into());
+    }
+    if matches!(part, Part::Reuse | Part::Scratch) && !resume {
+        return Err(crate::InputError("an arm continues a run that holds stage 1".into()).into());
     }
     let _lock = crate::folder::claim(out, crate::folder::Reuse::from_flags(resume, false))?;
     write_atomic(
@@ -220,23 +265,29 @@ pub fn run(
     let reuse = || arm(cfg, stages, "reuse", Some(&memory1), resume);
     let scratch = || arm(cfg, stages, "scratch", None, resume);
     let mut results = vec![first];
-    if cfg.scratch {
-        // The arms are independent after stage 1; there are two cores.
-        let (a, b) = std::thread::scope(|s| {
-            let h = s.spawn(scratch);
-            let a = reuse();
-            (a, h.join())
-        });
-        results.extend(a?);
-        results.extend(b.map_err(|_| anyhow::anyhow!("the scratch arm panicked"))??);
-    } else {
-        results.extend(reuse()?);
+    match part {
+        Part::First => {}
+        Part::Reuse => results.extend(reuse()?),
+        Part::Scratch => results.extend(scratch()?),
+        Part::All if cfg.scratch => {
+            // The arms are independent after stage 1; there are two cores.
+            let (a, b) = std::thread::scope(|s| {
+                let h = s.spawn(scratch);
+                let a = reuse();
+                (a, h.join())
+            });
+            results.extend(a?);
+            results.extend(b.map_err(|_| anyhow::anyhow!("the scratch arm panicked"))??);
+        }
+        Part::All => results.extend(reuse()?),
     }
     let seconds = started.elapsed().as_secs_f64();
-    write_atomic(
-        &out.join("summary.md"),
-        summary(&results, seconds).as_bytes(),
-    )?;
+    if part == Part::All {
+        write_atomic(
+            &out.join("summary.md"),
+            summary(&results, seconds).as_bytes(),
+        )?;
+    }
     Ok((results, seconds))
 }
 
@@ -383,4 +434,105 @@ pub fn run_seeds(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Resul
         &format!("\n± is the standard deviation over seeds. Total wall time: {seconds:.1} s.\n");
     write_atomic(&out.join("summary.md"), text.as_bytes())?;
     Ok(text)
+}
+
+/// A curriculum as `marta curriculum` and `marta.curriculum` ask for it: the file,
+/// overrides, and the run folder; one seed in this process or several as children.
+#[derive(Debug, Clone)]
+pub struct CurriculumRequest {
+    /// The curriculum file.
+    pub config: PathBuf,
+    /// `key=value` overrides of every stage file.
+    pub set: Vec<Override>,
+    /// Overrides every stage's episodes.
+    pub episodes: Option<u32>,
+    /// Overrides every stage's seed.
+    pub seed: Option<u64>,
+    /// Seeds to run (seed, seed + 1, …), in parallel child runs when more than one.
+    pub seeds: u32,
+    /// Overrides the run folder.
+    pub out: Option<PathBuf>,
+    /// Overrides the transport.
+    pub transport: Option<Transport>,
+    /// Continue a stopped curriculum.
+    pub resume: bool,
+    /// Replace what the folder holds, after moving it aside.
+    pub force: bool,
+    /// The part to run (one seed only); only the whole writes figures and claims.
+    pub part: Part,
+}
+
+/// What a curriculum left: its folder, its summary, figures and claims.
+#[derive(Debug)]
+pub struct CurriculumOutcome {
+    /// The run folder.
+    pub out: PathBuf,
+    /// The summary of the stages (or of the seeds).
+    pub summary: String,
+    /// The figures written.
+    pub figures: Vec<PathBuf>,
+    /// `claims.md`.
+    pub claims: PathBuf,
+    /// The claims table.
+    pub claims_table: String,
+    /// Whether every claim holds.
+    pub all_claims_hold: bool,
+}
+
+impl CurriculumRequest {
+    /// Runs the curriculum, then writes its figures and claims.
+    pub fn run(&self) -> Result<CurriculumOutcome> {
+        let (mut cfg, mut stages) = CurriculumConfig::load(&self.config, &self.set)?;
+        for s in &mut stages {
+            s.training.episodes = self.episodes.unwrap_or(s.training.episodes);
+            s.training.seed = self.seed.unwrap_or(s.training.seed);
+        }
+        if let Some(o) = &self.out {
+            cfg.out = o.clone();
+        }
+        cfg.transport = self.transport.unwrap_or(cfg.transport);
+        let _lock = crate::folder::claim_if_forced(&cfg.out, self.force)?;
+        if !(1..=64).contains(&self.seeds) {
+            return Err(InputError(format!("seeds = {}: use 1 to 64", self.seeds)).into());
+        }
+        if self.part != Part::All {
+            if self.seeds > 1 {
+                return Err(InputError("a part of a curriculum is one seed's".into()).into());
+            }
+            let (results, seconds) = run_part(&cfg, &stages, self.part, self.resume)?;
+            return Ok(CurriculumOutcome {
+                summary: summary(&results, seconds),
+                out: cfg.out,
+                figures: Vec::new(),
+                claims: PathBuf::new(),
+                claims_table: String::new(),
+                all_claims_hold: false,
+            });
+        }
+        let summary = if self.seeds > 1 {
+            let first = stages[0].training.seed;
+            let base = ChildRun {
+                config: self.config.clone(),
+                seed: first,
+                out: cfg.out.clone(),
+                episodes: self.episodes,
+                overrides: self.set.clone(),
+                transport: self.transport,
+            };
+            run_seeds(&base, first, self.seeds, self.resume)?
+        } else {
+            let (results, seconds) = run(&cfg, &stages, self.resume)?;
+            summary(&results, seconds)
+        };
+        let figures = crate::report::figures(&cfg.out, Stage::Three, 60)?;
+        let (claims, claims_table, all_claims_hold) = crate::claims::write(&cfg.out)?;
+        Ok(CurriculumOutcome {
+            out: cfg.out,
+            summary,
+            figures,
+            claims,
+            claims_table,
+            all_claims_hold,
+        })
+    }
 }

@@ -9,7 +9,7 @@ use crate::actors::{self, ActorArgs};
 use crate::config::StageConfig;
 use crate::run::{RunDir, checkpoint_path, memory_path};
 use crate::train::{TrainOutcome, Transport, rate, world_seed};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
@@ -17,7 +17,8 @@ use marta_runtime::ipc::{Delivery, Endpoint, Inbox, IpcError, Outbox, Payload, c
 use marta_runtime::messages::{Command, Hello, Message, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
-use std::path::Path;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -33,15 +34,16 @@ pub const STARTUP: Duration = Duration::from_secs(60);
 /// The command line of `actor` as a `marta actor` process on `clock`; free-running
 /// actors write their counts to `stats/<actor>.txt`.
 pub fn actor_command(
-    exe: &Path,
+    (program, prefix): &(PathBuf, Vec<OsString>),
     actor: Actor,
     args: &ActorArgs,
     config_file: &Path,
     clock: Clock,
     stats: Option<&Path>,
 ) -> std::process::Command {
-    let mut c = std::process::Command::new(exe);
-    c.args(["actor", actor.name(), "--run", &args.run, "--config"])
+    let mut c = std::process::Command::new(program);
+    c.args(prefix)
+        .args(["actor", actor.name(), "--run", &args.run, "--config"])
         .arg(config_file)
         .stdin(Stdio::null());
     // Cognition loads and writes the memory; the recorder stores it with each file.
@@ -77,8 +79,8 @@ pub fn start(
 ) -> Result<Actors> {
     match transport {
         Transport::Processes => {
-            let exe = std::env::current_exe().context("cannot find the marta executable")?;
-            let command = |a: Actor| actor_command(&exe, a, args, config_file, clock, stats);
+            let program = crate::marta_program()?;
+            let command = |a: Actor| actor_command(&program, a, args, config_file, clock, stats);
             Ok(Actors::spawn(
                 &Spawn::Processes(&command),
                 &Actor::CODELETS,

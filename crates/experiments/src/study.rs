@@ -244,31 +244,57 @@ pub fn seed_dir(out: &Path, variant: &str, seed: u64) -> PathBuf {
     out.join(variant).join(format!("seed-{seed}"))
 }
 
-fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> {
-    let mut train = Vec::new();
-    let mut validate = Vec::new();
+/// One curriculum of the study: its variant, seed, folder and overrides, and whether
+/// it is validated.
+#[derive(Debug, Clone)]
+pub struct PlannedRun {
+    /// The variant's name.
+    pub variant: String,
+    /// The seed.
+    pub seed: u64,
+    /// Its folder, `<out>/<variant>/seed-<k>`.
+    pub out: PathBuf,
+    /// The overrides of its stage files.
+    pub overrides: Vec<Override>,
+    /// Whether the study validates it.
+    pub validate: bool,
+}
+
+/// Every curriculum of the study, variant by variant.
+pub fn plan(cfg: &StudyConfig, variants: &[Checked]) -> Vec<PlannedRun> {
+    let mut runs = Vec::new();
     for v in variants {
         for k in 0..u64::from(cfg.seeds) {
             let seed = cfg.first_seed + k;
-            let out = seed_dir(&cfg.out, &v.variant.name, seed);
-            train.push(Job::Train(ChildRun {
-                config: curriculum.to_path_buf(),
+            runs.push(PlannedRun {
+                variant: v.variant.name.clone(),
                 seed,
-                out: out.clone(),
-                episodes: cfg.episodes,
+                out: seed_dir(&cfg.out, &v.variant.name, seed),
                 overrides: study_overrides(&v.overrides),
-                transport: Some(cfg.transport),
-            }));
-            if k < u64::from(cfg.validation_seeds) {
-                validate.push(Job::Validate {
-                    run: out,
-                    episodes: cfg.validation_episodes,
-                });
-            }
+                validate: k < u64::from(cfg.validation_seeds),
+            });
         }
     }
-    train.extend(validate);
-    train
+    runs
+}
+
+fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> {
+    let runs = plan(cfg, variants);
+    let train = runs.iter().map(|r| {
+        Job::Train(ChildRun {
+            config: curriculum.to_path_buf(),
+            seed: r.seed,
+            out: r.out.clone(),
+            episodes: cfg.episodes,
+            overrides: r.overrides.clone(),
+            transport: Some(cfg.transport),
+        })
+    });
+    let validate = runs.iter().filter(|r| r.validate).map(|r| Job::Validate {
+        run: r.out.clone(),
+        episodes: cfg.validation_episodes,
+    });
+    train.chain(validate).collect()
 }
 
 /// Episodes one curriculum folder holds so far.
@@ -304,7 +330,7 @@ fn styled(bar: ProgressBar, template: &str) -> ProgressBar {
 }
 
 /// Records the study in its folder; a folder holding another study is refused.
-fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<crate::folder::FolderLock> {
+pub fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<crate::folder::FolderLock> {
     let lock = crate::folder::claim(&cfg.out, crate::folder::Reuse::from_flags(resume, false))?;
     let record = cfg.out.join("study.toml");
     let mine = toml::to_string_pretty(cfg)?;
@@ -783,4 +809,64 @@ fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
             none.join(", ")
         )
     })
+}
+
+/// A study as `marta study` and `marta.study` ask for it.
+#[derive(Debug, Clone)]
+pub struct StudyRequest {
+    /// The study file.
+    pub config: PathBuf,
+    /// Overrides the seeds per variant.
+    pub seeds: Option<u32>,
+    /// Overrides the episodes per stage.
+    pub episodes: Option<u32>,
+    /// Overrides the study folder.
+    pub out: Option<PathBuf>,
+    /// The validation scenarios.
+    pub scenarios: PathBuf,
+    /// Continue a stopped study.
+    pub resume: bool,
+    /// Replace what the folder holds, after moving it aside.
+    pub force: bool,
+}
+
+/// What a study left.
+#[derive(Debug)]
+pub struct StudyOutcome {
+    /// The study folder.
+    pub out: PathBuf,
+    /// `study.md`'s text.
+    pub page: String,
+    /// Curriculum runs in the study.
+    pub runs: u32,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+impl StudyRequest {
+    /// The study's settings and variants with this request's overrides, and the
+    /// curriculum file.
+    pub fn resolve(&self) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
+        let (mut cfg, variants, curriculum) = load(&self.config)?;
+        cfg.seeds = self.seeds.unwrap_or(cfg.seeds);
+        cfg.validation_seeds = cfg.validation_seeds.min(cfg.seeds);
+        cfg.episodes = self.episodes.or(cfg.episodes);
+        if let Some(o) = &self.out {
+            cfg.out = o.clone();
+        }
+        Ok((cfg, variants, curriculum))
+    }
+
+    /// Runs the study in parallel child processes and writes `study.md`.
+    pub fn run(&self) -> Result<StudyOutcome> {
+        let (cfg, variants, curriculum) = self.resolve()?;
+        let _lock = crate::folder::claim_if_forced(&cfg.out, self.force)?;
+        let (page, seconds) = run(&cfg, &variants, &curriculum, &self.scenarios, self.resume)?;
+        Ok(StudyOutcome {
+            runs: variants.len() as u32 * cfg.seeds,
+            out: cfg.out,
+            page,
+            seconds,
+        })
+    }
 }

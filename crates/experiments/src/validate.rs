@@ -569,3 +569,33 @@ mod tests {
         assert!(!judge(0.35, 0.9, 0.9), "over the threshold");
     }
 }
+
+/// A validation as `marta validate` and `marta.validate` ask for it.
+#[derive(Debug, Clone)]
+pub struct ValidateRequest {
+    /// A run folder or a memory file.
+    pub source: PathBuf,
+    /// Which experiment: `1A` … `3B`, or `all`.
+    pub experiment: String,
+    /// The scenario folder.
+    pub scenarios: PathBuf,
+    /// Overrides the episodes per experiment.
+    pub episodes: Option<u32>,
+    /// Replace an existing table (the old one is moved aside).
+    pub force: bool,
+}
+
+impl ValidateRequest {
+    /// Runs the experiments and writes the table; returns where, and the verdicts.
+    pub fn run(&self) -> Result<(PathBuf, Vec<Verdict>)> {
+        let (target, _lock) = claim_table(&self.source, self.force)?;
+        let verdicts = run(
+            &self.source,
+            &self.scenarios,
+            &self.experiment,
+            self.episodes,
+        )?;
+        write_table(&target, &verdicts)?;
+        Ok((target, verdicts))
+    }
+}

@@ -5,6 +5,7 @@ use marta_experiments::config::Override;
 use marta_experiments::train::{TrainRequest, Transport};
 use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 /// A library error as the exception its exit code stands for: bad input is
@@ -63,11 +64,276 @@ pub fn train(
         resume,
         force,
     };
+    detached(py, || request.run().map(|_| ()))
+}
+
+/// Runs `work` with the GIL released and Ctrl-C caught by the library, then raises
+/// Python's own pending signal (so one Ctrl-C is one KeyboardInterrupt).
+fn detached<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
     marta_experiments::interrupt::clear();
-    let done = py.detach(|| request.run().map(|_| ()));
-    // Python's own handler saw the Ctrl-C too: run it now, so that its
-    // KeyboardInterrupt is this one, not a second one later.
+    let done = py.detach(work);
     let pending = py.check_signals();
-    done.map_err(|e| exception(&e))?;
-    pending
+    let value = done.map_err(|e| exception(&e))?;
+    pending?;
+    Ok(value)
+}
+
+fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
+    set.unwrap_or_default()
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(PyValueError::new_err)
+}
+
+fn existing(p: &std::path::Path) -> PyResult<()> {
+    if p.exists() {
+        Ok(())
+    } else {
+        Err(PyFileNotFoundError::new_err(format!(
+            "{}: no such file or folder",
+            p.display()
+        )))
+    }
+}
+
+fn parsed<T: std::str::FromStr<Err = marta_experiments::InputError>>(s: &str) -> PyResult<T> {
+    s.parse()
+        .map_err(|e: marta_experiments::InputError| PyValueError::new_err(e.0))
+}
+
+/// Runs the command line (`argv` with the program name first); returns its exit code.
+#[pyfunction]
+pub fn cli(py: Python<'_>, argv: Vec<String>) -> u8 {
+    py.detach(|| marta_cli::main_with(argv))
+}
+
+/// Sets how child runs and actors start the command line (`python -m marta`).
+#[pyfunction]
+pub fn set_marta_command(program: PathBuf, args: Vec<String>) {
+    marta_experiments::set_marta_command(program, args.into_iter().map(Into::into).collect());
+}
+
+/// Runs a curriculum as `marta curriculum` does; returns the run folder.
+#[pyfunction]
+#[pyo3(signature = (config, out = None, *, episodes = None, seed = None, seeds = 1, transport = None, set = None, part = "all", resume = false, force = false))]
+#[allow(clippy::too_many_arguments)]
+pub fn curriculum(
+    py: Python<'_>,
+    config: PathBuf,
+    out: Option<PathBuf>,
+    episodes: Option<u32>,
+    seed: Option<u64>,
+    seeds: u32,
+    transport: Option<&str>,
+    set: Option<Vec<String>>,
+    part: &str,
+    resume: bool,
+    force: bool,
+) -> PyResult<PathBuf> {
+    existing(&config)?;
+    let request = marta_experiments::curriculum::CurriculumRequest {
+        config,
+        set: overrides(set)?,
+        episodes,
+        seed,
+        seeds,
+        out,
+        transport: transport.map(parsed::<Transport>).transpose()?,
+        resume,
+        force,
+        part: parsed(part)?,
+    };
+    Ok(detached(py, || request.run())?.out)
+}
+
+/// Runs a study locally as `marta study` does; returns the study folder.
+#[pyfunction]
+#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from("configs/validate"), resume = false, force = false))]
+#[allow(clippy::too_many_arguments)]
+pub fn study(
+    py: Python<'_>,
+    config: PathBuf,
+    out: Option<PathBuf>,
+    seeds: Option<u32>,
+    episodes: Option<u32>,
+    scenarios: PathBuf,
+    resume: bool,
+    force: bool,
+) -> PyResult<PathBuf> {
+    existing(&config)?;
+    existing(&scenarios)?;
+    let request = marta_experiments::study::StudyRequest {
+        config,
+        seeds,
+        episodes,
+        out,
+        scenarios,
+        resume,
+        force,
+    };
+    Ok(detached(py, || request.run())?.out)
+}
+
+/// Validates a run folder or memory file as `marta validate` does; returns the table
+/// file written.
+#[pyfunction]
+#[pyo3(signature = (source, *, experiment = "all".to_string(), scenarios = PathBuf::from("configs/validate"), episodes = None, force = false))]
+pub fn validate(
+    py: Python<'_>,
+    source: PathBuf,
+    experiment: String,
+    scenarios: PathBuf,
+    episodes: Option<u32>,
+    force: bool,
+) -> PyResult<PathBuf> {
+    existing(&source)?;
+    existing(&scenarios)?;
+    let request = marta_experiments::validate::ValidateRequest {
+        source,
+        experiment,
+        scenarios,
+        episodes,
+        force,
+    };
+    Ok(detached(py, || request.run())?.0)
+}
+
+/// The paper's claims measured on curriculum folders (one per seed, or a folder of
+/// `seed-*` runs): one dict per claim.
+#[pyfunction]
+pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    for r in &runs {
+        existing(r)?;
+    }
+    use marta_experiments::claims;
+    let outcomes = detached(py, || claims::measure(&claims::seed_folders(&runs)?))?;
+    outcomes
+        .iter()
+        .map(|o| {
+            let d = PyDict::new(py);
+            let (greater, smaller) = o.means();
+            d.set_item("claim", o.claim.number)?;
+            d.set_item("greater", o.claim.greater)?;
+            d.set_item("smaller", o.claim.smaller)?;
+            let measure = match o.claim.measure {
+                claims::Measure::Reward => "reward",
+                claims::Measure::Steps => "steps",
+            };
+            d.set_item("measure", measure)?;
+            d.set_item("greater_mean", greater)?;
+            d.set_item("smaller_mean", smaller)?;
+            d.set_item("seeds_agreeing", o.agreeing())?;
+            d.set_item("seeds", o.per_seed.len())?;
+            d.set_item("holds", o.holds)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// A study held open for an outside scheduler (Ray): its folder claimed, its runs
+/// planned, and `study.md` written from what the scheduler gathered.
+#[pyclass(module = "marta._core")]
+pub struct StudyPlan {
+    cfg: marta_experiments::study::StudyConfig,
+    variants: Vec<marta_experiments::study::Checked>,
+    curriculum: PathBuf,
+    _locks: (
+        Option<marta_experiments::folder::FolderLock>,
+        marta_experiments::folder::FolderLock,
+    ),
+}
+
+#[pymethods]
+impl StudyPlan {
+    /// Claims the study folder of `config` (with the overrides) and plans its runs.
+    #[new]
+    #[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, resume = false, force = false))]
+    fn new(
+        config: PathBuf,
+        out: Option<PathBuf>,
+        seeds: Option<u32>,
+        episodes: Option<u32>,
+        resume: bool,
+        force: bool,
+    ) -> PyResult<Self> {
+        existing(&config)?;
+        let request = marta_experiments::study::StudyRequest {
+            config,
+            seeds,
+            episodes,
+            out,
+            scenarios: PathBuf::new(),
+            resume,
+            force,
+        };
+        let open = || -> anyhow::Result<StudyPlan> {
+            let (cfg, variants, curriculum) = request.resolve()?;
+            let forced = marta_experiments::folder::claim_if_forced(&cfg.out, force)?;
+            let lock = marta_experiments::study::claim_folder(&cfg, resume)?;
+            Ok(StudyPlan {
+                cfg,
+                variants,
+                curriculum,
+                _locks: (forced, lock),
+            })
+        };
+        open().map_err(|e| exception(&e))
+    }
+
+    /// The study folder.
+    #[getter]
+    fn out(&self) -> PathBuf {
+        self.cfg.out.clone()
+    }
+
+    /// The curriculum file.
+    #[getter]
+    fn curriculum(&self) -> PathBuf {
+        self.curriculum.clone()
+    }
+
+    /// Episodes per stage, when the study sets them.
+    #[getter]
+    fn episodes(&self) -> Option<u32> {
+        self.cfg.episodes
+    }
+
+    /// The transport of every curriculum.
+    #[getter]
+    fn transport(&self) -> &'static str {
+        self.cfg.transport.name()
+    }
+
+    /// Episodes per validation experiment.
+    #[getter]
+    fn validation_episodes(&self) -> u32 {
+        self.cfg.validation_episodes
+    }
+
+    /// The runs: dicts of `variant`, `seed`, `out`, `set` and `validate`.
+    fn runs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        marta_experiments::study::plan(&self.cfg, &self.variants)
+            .into_iter()
+            .map(|r| {
+                let d = PyDict::new(py);
+                d.set_item("variant", r.variant)?;
+                d.set_item("seed", r.seed)?;
+                d.set_item("out", r.out)?;
+                let set: Vec<String> = r.overrides.iter().map(Override::to_arg).collect();
+                d.set_item("set", set)?;
+                d.set_item("validate", r.validate)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Writes `study.md` and `study.png` from the gathered runs; returns the page.
+    fn write(&self, seconds: f64) -> PyResult<String> {
+        marta_experiments::study::write(&self.cfg, &self.variants, seconds)
+            .map_err(|e| exception(&e))
+    }
 }

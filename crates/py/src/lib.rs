@@ -129,6 +129,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Env>()?;
     m.add_class::<env::Agent>()?;
     m.add_function(wrap_pyfunction!(entry::train, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::curriculum, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::study, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::validate, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::claims, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::cli, m)?)?;
+    m.add_function(wrap_pyfunction!(entry::set_marta_command, m)?)?;
+    m.add_class::<entry::StudyPlan>()?;
     m.add_function(wrap_pyfunction!(readers::check_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(readers::load_memory, m)?)?;
     m.add_function(wrap_pyfunction!(readers::read_frames, m)?)?;

@@ -5,28 +5,18 @@ The heavy work is Rust (``marta._core``); this package only wires it.
 """
 
 import functools
+import sys
 
 from . import _core
 from ._core import Attention, render, version
 from ._core import attention as _attention
 from .env import Agent, Env, register as _register
+from .entry import Study, claims, curriculum, study, train, validate
 from .run import Run, load_run, load_study
 
 _register()
-
-
-def train(config, out, **options) -> Run:
-    """Trains one stage into folder ``out``, as ``marta train`` does, and returns the
-    run. Options: ``episodes``, ``seed``, ``transport`` (``"inproc"``, the default,
-    ``"threads"`` or ``"processes"``), ``set`` (a list of ``"key=value"`` overrides),
-    ``start_from`` (a memory file), ``resume`` and ``force``.
-
-    A progress bar shows on a terminal. Ctrl-C stops the run on a whole episode and
-    raises KeyboardInterrupt; ``resume=True`` continues it. Bad input is a
-    ValueError (a missing file a FileNotFoundError), naming the file and key.
-    """
-    _core.train(config, out, **options)
-    return load_run(out)
+# Child runs and actors started from Python run `python -m marta`, the same program.
+_core.set_marta_command(sys.executable, ["-m", "marta"])
 
 
 @functools.wraps(_attention)
@@ -43,10 +33,15 @@ __all__ = [
     "Attention",
     "Env",
     "Run",
+    "Study",
+    "claims",
+    "curriculum",
     "attention",
     "load_run",
     "load_study",
     "render",
+    "study",
     "train",
+    "validate",
     "version",
 ]

@@ -1,0 +1,700 @@
+//! `marta`: run Marta's developmental-robotics experiments. The command line as a
+//! library, so that the `marta` executable and `python -m marta` are one program.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use marta_experiments::actors::{self, ActorArgs};
+use marta_experiments::config::{Override, StageConfig};
+use marta_experiments::train::{self, Transport};
+use marta_experiments::{
+    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, replay, report,
+    study, validate,
+};
+use marta_runtime::graph::Actor;
+use marta_runtime::node::Clock;
+use marta_vocab::Stage;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(
+    name = "marta",
+    version,
+    about = "Marta: incremental sensorimotor learning through Piaget's first substages"
+)]
+struct Cli {
+    /// Without a command, runs the default curriculum (configs/curriculum.toml).
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Without a command: continue the default curriculum in runs/curriculum.
+    #[arg(long, conflicts_with = "force")]
+    resume: bool,
+    /// Without a command: run it again, moving the old run to runs/curriculum.old-<time>.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train stage 1 → 2 → 3 with reuse, and stages 2 and 3 from scratch.
+    Curriculum(CurriculumArgs),
+    /// Run the paper's validation experiments on a trained run or memory file.
+    Validate(ValidateArgs),
+    /// Write a curriculum run's plots: the results figure and a paper-style panel.
+    Report(ReportArgs),
+    /// Run the world for some steps and write PNGs of what Marta sees.
+    Render(RenderArgs),
+    /// Run attention on rendered frames and write PNGs of every map of the last step.
+    Attention(AttentionArgs),
+    /// Train one stage, in lockstep (every actor its own process by default).
+    Train(TrainArgs),
+    /// Run one actor of a run (the launcher of `train --transport processes` starts these).
+    Actor(ActorCmd),
+    /// Run the actors free-running for a while and report tick rates and message counts.
+    Free(FreeArgs),
+    /// Print benchmark figures.
+    Bench(BenchArgs),
+    /// Measure the paper's eight claims over seeds; exit 0 only when all hold.
+    Claims(ClaimsArgs),
+    /// Run the curriculum over seeds for every variant of a study file.
+    Study(StudyArgs),
+    /// Summarise a recording, export its frames, or verify it against a re-simulation.
+    Replay(ReplayArgs),
+    /// Configuration files.
+    Config {
+        #[command(subcommand)]
+        command: ConfigCommand,
+    },
+}
+
+#[derive(clap::Args)]
+struct CurriculumArgs {
+    /// The curriculum file.
+    #[arg(default_value = "configs/curriculum.toml")]
+    config: PathBuf,
+    /// Override every stage's episodes.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Override the run folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override every stage's seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run this many seeds (seed, seed + 1, …) in parallel processes, into
+    /// `<out>/seed-<k>/`, and summarise them together.
+    #[arg(long, default_value_t = 1)]
+    seeds: u32,
+    /// Continue a stopped curriculum in its run folder (completed stages are kept).
+    #[arg(long)]
+    resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// Change a key of the stage files: `section.key=value` in every stage,
+    /// `stage<k>.section.key=value` in one (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    set: Vec<Override>,
+    /// Override the curriculum's transport.
+    #[arg(long, value_parser = parse_transport)]
+    transport: Option<Transport>,
+    #[command(flatten)]
+    record: RecordFlags,
+}
+
+/// What to record and serve live; each flag is a `record.` key of the stage files.
+#[derive(clap::Args, Clone, Default)]
+struct RecordFlags {
+    /// Episodes to record into `<run>/recordings/`: none, all, last, last:K, every:N
+    /// or a list like 1,50,200 (default: the last of each stage).
+    #[arg(long, value_name = "EPISODES")]
+    record: Option<String>,
+    /// When the recorder falls behind, drop steps and count them instead of waiting.
+    #[arg(long)]
+    record_lossy: bool,
+    /// Serve the channels live over the Foxglove WebSocket protocol, on loopback
+    /// unless an address says otherwise.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    live: Option<String>,
+}
+
+impl RecordFlags {
+    /// The flags as overrides of the stage files.
+    fn overrides(&self) -> Result<Vec<Override>> {
+        let o = marta_experiments::record::overrides(
+            self.record.as_deref(),
+            self.record_lossy,
+            self.live.as_deref(),
+        );
+        Ok(o.map_err(InputError)?)
+    }
+}
+
+#[derive(clap::Args)]
+struct ReplayArgs {
+    /// A recording, `<run>/recordings/stage<N>-ep<k>.mcap`.
+    file: PathBuf,
+    /// Write the frames, maps and panel of one step as PNGs into this folder.
+    #[arg(long, value_name = "DIR")]
+    png: Option<PathBuf>,
+    /// The step for --png (default: the last).
+    #[arg(long)]
+    step: Option<u32>,
+    /// Re-simulate the episode from the seed and memory in the file and check that
+    /// every recorded step matches bit for bit.
+    #[arg(long)]
+    verify: bool,
+    /// With --verify: start from this memory file instead of the recorded one.
+    #[arg(long)]
+    memory: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct ValidateArgs {
+    /// A run folder (a curriculum's or a stage's) or a procedural-memory file.
+    source: PathBuf,
+    /// Which experiment: 1A … 3B, or all.
+    #[arg(long, default_value = "all")]
+    experiment: String,
+    /// The scenario folder.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Override the episodes per experiment (100 in the paper).
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Replace an existing validation.md (the old one is kept as `.old-<time>`).
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// The curriculum run folder.
+    #[arg(required_unless_present = "recording")]
+    run: Option<PathBuf>,
+    /// Draw the panel from this recording instead (at --step, or its last step),
+    /// into `<recording>.panel.png`.
+    #[arg(long, conflicts_with = "run")]
+    recording: Option<PathBuf>,
+    /// The stage of the panel.
+    #[arg(long, default_value = "3", value_parser = parse_stage)]
+    stage: Stage,
+    /// The step of the panel (default 60; for a recording, its last step).
+    #[arg(long)]
+    step: Option<u32>,
+    /// Scenario folder for the validation table, written when the run has none yet.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Episodes per validation experiment, when the table is written here.
+    #[arg(long)]
+    validation_episodes: Option<u32>,
+    /// Also write the results page (for example docs/results.md) from the run.
+    #[arg(long)]
+    results: Option<PathBuf>,
+    /// The command that made the run, for the results page.
+    #[arg(long, default_value = "cargo run --release")]
+    made_by: String,
+    /// A finished study folder to add to the results page, with the rule for defaults.
+    #[arg(long)]
+    study: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Stage configuration file, e.g. configs/stage1.toml.
+    config: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/render")]
+    out: PathBuf,
+    /// Episode seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Agent steps to run before the picture (the overview shows the Pioneer's path).
+    #[arg(long, default_value_t = 150)]
+    steps: u32,
+}
+
+#[derive(clap::Args)]
+struct AttentionArgs {
+    /// Stage configuration file, e.g. configs/stage3.toml.
+    config: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/attention")]
+    out: PathBuf,
+    /// Episode seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Steps of world and attention before the picture.
+    #[arg(long, default_value_t = 30)]
+    steps: u32,
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// Stage configuration file, e.g. configs/stage1.toml.
+    config: PathBuf,
+    /// Start from this procedural-memory file (a previous stage's) instead of scratch.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Override `training.seed`.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Override `training.episodes`.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Run folder.
+    #[arg(long, default_value = "runs/train")]
+    out: PathBuf,
+    /// How the actors talk: processes or threads over iceoryx2, or inproc (direct
+    /// calls).
+    #[arg(long, default_value = "processes", value_parser = parse_transport)]
+    transport: Transport,
+    /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// Change a key of the stage file, `section.key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    set: Vec<Override>,
+    #[command(flatten)]
+    record: RecordFlags,
+}
+
+#[derive(clap::Args)]
+struct ActorCmd {
+    /// Which actor: sim, attention, cognition or recorder.
+    #[arg(value_parser = parse_actor)]
+    kind: Actor,
+    /// The run id that names the services.
+    #[arg(long)]
+    run: String,
+    /// Stage configuration file.
+    #[arg(long)]
+    config: PathBuf,
+    /// Cognition: start from this procedural memory.
+    #[arg(long)]
+    memory: Option<PathBuf>,
+    /// Cognition: the folder of the checkpoints written at every episode end.
+    #[arg(long)]
+    checkpoints: Option<PathBuf>,
+    /// Lockstep (wait for every input) or free-running (tick at a period).
+    #[arg(long, value_enum, default_value = "lockstep")]
+    clock: ClockArg,
+    /// Free-running: the tick period, µs.
+    #[arg(long, default_value_t = 200_000)]
+    period_us: u64,
+    /// Free-running: where to write the actor's tick and message counts.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct FreeArgs {
+    /// Stage configuration file.
+    config: PathBuf,
+    /// How long to run, seconds.
+    #[arg(long, default_value_t = 3.0)]
+    seconds: f64,
+    /// Tick period of every actor, ms (CST codelets ran every 200 ms).
+    #[arg(long, default_value_t = 200.0)]
+    period_ms: f64,
+    /// Run this many times faster than real time.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Threads or processes over iceoryx2.
+    #[arg(long, default_value = "processes", value_parser = parse_transport)]
+    transport: Transport,
+    /// Output folder.
+    #[arg(long, default_value = "runs/free")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// The study file.
+    #[arg(default_value = "configs/study.toml")]
+    config: PathBuf,
+    /// Override the seeds per variant.
+    #[arg(long)]
+    seeds: Option<u32>,
+    /// Override the episodes per stage.
+    #[arg(long)]
+    episodes: Option<u32>,
+    /// Override the study folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The validation scenarios.
+    #[arg(long, default_value = "configs/validate")]
+    scenarios: PathBuf,
+    /// Continue a stopped study in its folder.
+    #[arg(long)]
+    resume: bool,
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+}
+
+#[derive(clap::Args)]
+struct ClaimsArgs {
+    /// Curriculum run folders, one per seed (a folder of `seed-*` runs counts as all).
+    #[arg(required = true)]
+    runs: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// What to measure.
+    #[arg(value_enum, default_value = "all")]
+    what: BenchWhat,
+    /// Number of timed batches (the median is reported).
+    #[arg(long, default_value_t = 7)]
+    batches: usize,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchWhat {
+    All,
+    Render,
+    Physics,
+    Latency,
+    Transports,
+    Record,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ClockArg {
+    Lockstep,
+    Free,
+}
+
+#[derive(Subcommand)]
+enum ConfigCommand {
+    /// Check a configuration file and print it with every value resolved.
+    Check {
+        /// The file.
+        config: PathBuf,
+    },
+}
+
+fn parse_transport(s: &str) -> Result<Transport, String> {
+    s.parse().map_err(|e: InputError| e.0)
+}
+
+fn parse_actor(s: &str) -> Result<Actor, String> {
+    Actor::from_name(s)
+        .filter(|a| *a != Actor::Launcher)
+        .ok_or_else(|| format!("`{s}`: use sim, attention, cognition or recorder"))
+}
+
+fn parse_stage(s: &str) -> Result<Stage, String> {
+    s.parse::<u8>()
+        .ok()
+        .and_then(|n| Stage::try_from(n).ok())
+        .ok_or_else(|| format!("`{s}`: use 1, 2 or 3"))
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let command = cli.command.unwrap_or(Command::Curriculum(CurriculumArgs {
+        config: "configs/curriculum.toml".into(),
+        episodes: None,
+        out: None,
+        seed: None,
+        seeds: 1,
+        resume: cli.resume,
+        force: cli.force,
+        set: Vec::new(),
+        transport: None,
+        record: RecordFlags::default(),
+    }));
+    match command {
+        Command::Curriculum(a) => curriculum_cmd(a),
+        Command::Validate(a) => validate_cmd(a),
+        Command::Report(a) => report_cmd(a),
+        Command::Render(a) => {
+            let r = render::run(&StageConfig::load(&a.config)?, &a.out, a.seed, a.steps)?;
+            println!("rendered with {} backend:", r.backend);
+            print_files(&r.files);
+            Ok(())
+        }
+        Command::Attention(a) => {
+            let cfg = StageConfig::load(&a.config)?;
+            print_files(&attention_view::run(&cfg, &a.out, a.seed, a.steps)?);
+            Ok(())
+        }
+        Command::Train(a) => train_cmd(a),
+        Command::Actor(a) => actor_cmd(a),
+        Command::Free(a) => free_cmd(a),
+        Command::Bench(a) => bench_cmd(a.what, a.batches),
+        Command::Claims(a) => claims_cmd(&a.runs),
+        Command::Study(a) => study_cmd(a),
+        Command::Replay(a) => replay_cmd(a),
+        Command::Config {
+            command: ConfigCommand::Check { config },
+        } => {
+            print!("{}", marta_experiments::config::check(&config)?);
+            Ok(())
+        }
+    }
+}
+
+fn study_cmd(a: StudyArgs) -> Result<()> {
+    let o = study::StudyRequest {
+        config: a.config,
+        seeds: a.seeds,
+        episodes: a.episodes,
+        out: a.out,
+        scenarios: a.scenarios,
+        resume: a.resume,
+        force: a.force,
+    }
+    .run()?;
+    print!("{}", o.page);
+    println!("study of {} runs in {:.0} s:", o.runs, o.seconds);
+    print_files(&[o.out.join("study.md"), o.out.join("study.png")]);
+    Ok(())
+}
+
+fn claims_cmd(runs: &[PathBuf]) -> Result<()> {
+    let outcomes = claims::measure(&claims::seed_folders(runs)?)?;
+    print!("{}", claims::table(&outcomes));
+    let failing = outcomes.iter().filter(|o| !o.holds).count();
+    if failing > 0 {
+        anyhow::bail!("{failing} of {} claims fail", outcomes.len());
+    }
+    println!("all {} claims hold", outcomes.len());
+    Ok(())
+}
+
+/// The end of the main job: the figures and the claims of the run, and where they are.
+fn finish_curriculum(o: &curriculum::CurriculumOutcome) {
+    println!("results:");
+    print_files(&o.figures);
+    print!("{}", o.claims_table);
+    println!(
+        "  {} ({})",
+        o.claims.display(),
+        if o.all_claims_hold {
+            "all claims hold"
+        } else {
+            "not every claim holds"
+        }
+    );
+}
+
+/// With `--force`: the output folder, claimed after its old content was moved aside.
+fn print_files(files: &[PathBuf]) {
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
+
+fn replay_cmd(a: ReplayArgs) -> Result<()> {
+    let rec = replay::open(&a.file)?;
+    print!("{}", replay::summary(&rec)?);
+    if let Some(dir) = &a.png {
+        print_files(&replay::export_png(&rec, dir, a.step)?);
+    }
+    if a.verify {
+        let v = replay::verify(&rec, a.memory.as_deref())?;
+        match v.mismatch {
+            None => println!(
+                "verified: all {} recorded steps match the re-simulation bit for bit",
+                v.steps
+            ),
+            Some((step, why)) => {
+                anyhow::bail!("step {step} does not match the re-simulation: {why}")
+            }
+        }
+    }
+    Ok(())
+}
+
+fn report_cmd(a: ReportArgs) -> Result<()> {
+    if let Some(file) = &a.recording {
+        let rec = replay::open(file)?;
+        let (w, h, rgb) = replay::panel(&rec, a.step)?;
+        let out = file.with_extension("panel.png");
+        marta_experiments::viz::write_png(&out, w, h, &rgb, 1)?;
+        print_files(&[out]);
+        return Ok(());
+    }
+    let Some(run) = &a.run else {
+        return Err(InputError("name a run folder or --recording".into()).into());
+    };
+    print_files(&report::write_all(
+        run,
+        a.stage,
+        a.step.unwrap_or(60),
+        &a.scenarios,
+        a.validation_episodes,
+    )?);
+    if let Some(page) = a.results {
+        marta_experiments::results::write_page(run, &page, &a.made_by, a.study.as_deref())?;
+        println!("  {}", page.display());
+    }
+    Ok(())
+}
+
+fn validate_cmd(a: ValidateArgs) -> Result<()> {
+    let (target, verdicts) = validate::ValidateRequest {
+        source: a.source,
+        experiment: a.experiment,
+        scenarios: a.scenarios,
+        episodes: a.episodes,
+        force: a.force,
+    }
+    .run()?;
+    print!("{}", validate::table(&verdicts));
+    println!("written to {}", target.display());
+    Ok(())
+}
+
+fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
+    a.set.extend(a.record.overrides()?);
+    if !(1..=64).contains(&a.seeds) {
+        return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
+    }
+    let o = curriculum::CurriculumRequest {
+        config: a.config,
+        set: a.set,
+        episodes: a.episodes,
+        seed: a.seed,
+        seeds: a.seeds,
+        out: a.out,
+        transport: a.transport,
+        resume: a.resume,
+        force: a.force,
+        part: curriculum::Part::All,
+    }
+    .run()?;
+    print!("{}", o.summary);
+    println!("run folder: {}", o.out.display());
+    finish_curriculum(&o);
+    Ok(())
+}
+
+fn train_cmd(mut a: TrainArgs) -> Result<()> {
+    a.set.extend(a.record.overrides()?);
+    let (cfg, o) = train::TrainRequest {
+        config: a.config,
+        set: a.set,
+        seed: a.seed,
+        episodes: a.episodes,
+        from: a.from,
+        out: a.out,
+        transport: a.transport,
+        resume: a.resume,
+        force: a.force,
+    }
+    .run()?;
+    println!("{}", train::describe(cfg.stage, &o));
+    Ok(())
+}
+
+fn actor_cmd(a: ActorCmd) -> Result<()> {
+    actors::check_run_id(&a.run)?;
+    marta_runtime::supervise::stop_with_launcher()?;
+    let args = ActorArgs {
+        run: a.run,
+        config: StageConfig::load(&a.config)?,
+        memory: a.memory,
+        checkpoints: a.checkpoints,
+    };
+    match a.clock {
+        ClockArg::Lockstep => {
+            actors::run(a.kind, &args, Clock::Lockstep, None)?;
+        }
+        ClockArg::Free => {
+            let file = a
+                .stats
+                .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
+            let period = Duration::from_micros(a.period_us.max(1));
+            let s = actors::run(a.kind, &args, Clock::Free(period), None)?;
+            free::write_stats(&file, &s)?;
+        }
+    }
+    Ok(())
+}
+
+fn free_cmd(a: FreeArgs) -> Result<()> {
+    let cfg = StageConfig::load(&a.config)?;
+    let (seconds, period_ms, speed) = (a.seconds, a.period_ms, a.speed);
+    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite()) {
+        return Err(
+            InputError("--seconds, --period-ms and --speed must be positive".into()).into(),
+        );
+    }
+    let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
+    let threads = match a.transport {
+        Transport::Threads => true,
+        Transport::Processes => false,
+        Transport::Inproc => {
+            return Err(
+                InputError("free-running needs --transport threads or processes".into()).into(),
+            );
+        }
+    };
+    let stats = free::run(&cfg, &a.out, seconds, period, threads)?;
+    println!(
+        "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
+        period.as_secs_f64() * 1000.0
+    );
+    print!("{}", free::table(&stats));
+    Ok(())
+}
+
+fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
+    if matches!(what, BenchWhat::All | BenchWhat::Render) {
+        bench::render(batches)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Physics) {
+        bench::physics(batches)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Latency) {
+        bench::latency(2000)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Transports) {
+        bench::transports(batches.clamp(1, 5), 10)?;
+    }
+    if matches!(what, BenchWhat::All | BenchWhat::Record) {
+        bench::record(batches.clamp(1, 7), 100)?;
+    }
+    Ok(())
+}
+
+/// Runs the command line on `args` (the program name first): parses them, runs the
+/// command, prints an error, and returns the exit code.
+pub fn main_with<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    marta_sim::prepare_headless_process();
+    // A second call in one process (Python) keeps the first subscriber.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,wgpu=warn,naga=warn")),
+        )
+        .with_writer(std::io::stderr)
+        // Colour codes only on a terminal, never in a log file or a pipe.
+        .with_ansi(std::io::stderr().is_terminal())
+        .try_init();
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            exit_code(&e)
+        }
+    }
+}
