@@ -7,7 +7,7 @@ CARGO ?= cargo
 # The Vulkan test path runs on lavapipe; GL (llvmpipe) needs nothing installed.
 APT_PACKAGES := libvulkan1 mesa-vulkan-drivers
 
-.PHONY: test deps rust-test py-deps py-test lint bench release fuzz fuzz-corpus soak
+.PHONY: test deps rust-test py-deps py-test lint bench bench-py release fuzz fuzz-corpus soak
 
 test: deps rust-test py-test
 
@@ -55,6 +55,10 @@ lint:
 
 bench:
 	$(CARGO) run --release -- bench
+
+# Env.step against the Rust lockstep loop (needs the wheel in .venv: make py-test).
+bench-py:
+	cd /tmp && $(PYTHON) $(CURDIR)/crates/py/benches/env_step.py 5 20
 
 release:
 	$(CARGO) build --release

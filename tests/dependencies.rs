@@ -99,9 +99,16 @@ fn no_library_depends_on_the_cli_or_the_python_module() {
     let g = graph();
     for (p, ds) in &g {
         for (d, _) in ds {
-            assert!(d != "marta-cli" && d != "marta-py", "{p} depends on {d}");
+            // The Python module embeds the command line, so that `python -m marta`
+            // is the same program; it is a front end, not a library.
+            let front_end_embeds_cli = p == "marta-py" && d == "marta-cli";
+            assert!(
+                front_end_embeds_cli || (d != "marta-cli" && d != "marta-py"),
+                "{p} depends on {d}"
+            );
         }
     }
+    assert!(!deps(&g, "marta-cli").contains("marta-py"));
 }
 
 #[test]

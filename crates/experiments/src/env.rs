@@ -133,6 +133,11 @@ impl Env {
         Ok(self.last)
     }
 
+    /// The renderer's backend (`gl` or `vulkan`).
+    pub fn backend(&self) -> String {
+        self.sim.renderer().backend_name()
+    }
+
     /// The episode now (1-based; 0 before the first reset).
     pub fn episode(&self) -> u32 {
         self.episode

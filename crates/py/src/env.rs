@@ -121,6 +121,12 @@ impl Env {
         (c.height, c.width)
     }
 
+    /// The renderer's backend (`gl` or `vulkan`).
+    #[getter]
+    fn backend(&self) -> String {
+        self.world.backend()
+    }
+
     /// The depth that stands for "nothing hit", metres.
     #[getter]
     fn far(&self) -> f32 {

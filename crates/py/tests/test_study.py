@@ -167,3 +167,28 @@ def test_a_ray_task_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, ray_
     assert int((folder / "worker.pid").read_text()) != pid  # a retry did the work
     local = marta.study(config, tmp_path / "local", episodes=12, scenarios=SCENARIOS)
     assert page(on_ray) == page(local)
+
+
+def test_ctrl_c_stops_a_curriculum_into_one_that_resumes(tmp_path):
+    out = tmp_path / "stopped"
+    cur = ROOT / "configs" / "curriculum.toml"
+    short = ["cognition.max_steps=30"]
+    script = (f"import marta\nmarta.curriculum({str(cur)!r}, {str(out)!r}, episodes=40, "
+              f"transport='inproc', set={short!r})\n")
+    child = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    metrics = out / "stage1" / "metrics.csv"
+    deadline = time.time() + 120
+    while not metrics.exists() or len(metrics.read_text().splitlines()) < 3:
+        assert time.time() < deadline and child.poll() is None
+        time.sleep(0.01)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=120)
+    assert child.returncode != 0 and "KeyboardInterrupt" in err, err
+    assert not (out / "claims.md").exists()
+    run = marta.curriculum(cur, out, episodes=40, transport="inproc", set=short, resume=True)
+    whole = marta.curriculum(cur, tmp_path / "whole", episodes=40, transport="inproc",
+                             set=short)
+    for part in run.parts:
+        assert (out / part / "metrics.csv").read_bytes() == \
+            (whole.path / part / "metrics.csv").read_bytes()
+    assert (out / "claims.md").read_bytes() == (whole.path / "claims.md").read_bytes()

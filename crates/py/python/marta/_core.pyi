@@ -134,6 +134,7 @@ class Env:
     actions: int
     shape: Tuple[int, int]  # (H, W)
     far: float
+    backend: str
     salience_max: float
     max_steps: int
     seed: int
@@ -191,3 +192,76 @@ class Agent:
         """The procedural memory: (states, q)."""
     def save(self, path: str | os.PathLike[str]) -> None:
         """Saves the memory (atomically)."""
+
+def curriculum(
+    config: str,
+    out: Optional[str] = None,
+    *,
+    episodes: Optional[int] = None,
+    seed: Optional[int] = None,
+    seeds: int = 1,
+    transport: Optional[str] = None,
+    set: Optional[Sequence[str]] = None,
+    part: str = "all",
+    resume: bool = False,
+    force: bool = False,
+) -> str:
+    """Runs a curriculum as ``marta curriculum`` does (``part``: ``"all"``, or one
+    task of it: ``"stage1"``, ``"reuse"``, ``"scratch"``); returns the run folder."""
+
+def study(
+    config: str,
+    out: Optional[str] = None,
+    *,
+    seeds: Optional[int] = None,
+    episodes: Optional[int] = None,
+    scenarios: str = "configs/validate",
+    resume: bool = False,
+    force: bool = False,
+) -> str:
+    """Runs a study locally as ``marta study`` does; returns the study folder."""
+
+def validate(
+    source: str,
+    *,
+    experiment: str = "all",
+    scenarios: str = "configs/validate",
+    episodes: Optional[int] = None,
+    force: bool = False,
+) -> str:
+    """Validates a run folder or memory file; returns the ``validation.md`` written."""
+
+def claims(runs: Sequence[str]) -> list[dict[str, Any]]:
+    """The paper's claims on curriculum folders: ``claim``, ``greater``, ``smaller``,
+    ``measure``, ``greater_mean``, ``smaller_mean``, ``seeds_agreeing``, ``seeds``,
+    ``holds``."""
+
+def cli(argv: Sequence[str]) -> int:
+    """Runs the command line (program name first); returns its exit code."""
+
+def set_marta_command(program: str, args: Sequence[str]) -> None:
+    """Sets how child runs and actors start the command line (the first call stays)."""
+
+class StudyPlan:
+    """A study held open for an outside scheduler: its folder claimed and locked, its
+    runs planned, ``study.md`` written from what was gathered."""
+
+    out: str
+    curriculum: str
+    episodes: Optional[int]
+    transport: str
+    validation_episodes: int
+    def __init__(
+        self,
+        config: str,
+        out: Optional[str] = None,
+        *,
+        seeds: Optional[int] = None,
+        episodes: Optional[int] = None,
+        resume: bool = False,
+        force: bool = False,
+    ) -> None: ...
+    def runs(self) -> list[dict[str, Any]]:
+        """One dict per curriculum: ``variant``, ``seed``, ``out``, ``set``, ``validate``."""
+    def write(self, seconds: float) -> str:
+        """Writes ``study.md`` and ``study.png``; returns the page."""
