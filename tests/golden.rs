@@ -1,5 +1,6 @@
-//! Golden bits: the default curriculum (seed 1) and a 20-episode stage-1 run give these
-//! very `metrics.csv` and memory files, on every transport. The hashes of the stage-1
+//! Golden bits: the default curriculum (seed 1, on the main job's transport) and a
+//! 20-episode stage-1 run (on every transport) give these very `metrics.csv` and memory
+//! files, and a shortened curriculum gives the same files on every transport. The hashes of the stage-1
 //! and stage-2 memory files and of their first eight `metrics.csv` columns were
 //! recorded with the build before the actor graph and the shared vocabulary were
 //! introduced. Stage 3 was pinned again when volition's goals became fixed by the
@@ -155,10 +156,10 @@ fn stage1_20_episodes_processes() {
     stage1_on("processes");
 }
 
-/// The default curriculum with its stage files, on `transport`.
-fn curriculum_on(transport: &str) {
-    let out = temp("golden", &format!("curriculum-{transport}"));
-    std::fs::create_dir_all(&out).unwrap();
+/// Runs the default curriculum with its stage files on `transport` (with `episodes`
+/// per stage when given) into `<out>/run`.
+fn run_curriculum(out: &Path, transport: &str, episodes: Option<u32>) -> std::path::PathBuf {
+    std::fs::create_dir_all(out).unwrap();
     let text = std::fs::read_to_string(repo("configs/curriculum.toml")).unwrap();
     let mut cfg: toml_edit::DocumentMut = text.parse().unwrap();
     cfg["transport"] = toml_edit::value(transport);
@@ -172,30 +173,49 @@ fn curriculum_on(transport: &str) {
     cfg["stages"] = toml_edit::value(stages);
     let file = out.join("curriculum.toml");
     std::fs::write(&file, cfg.to_string()).unwrap();
-    let st = std::process::Command::new(marta())
-        .env("MARTA_BACKEND", "gl")
-        .arg("curriculum")
-        .arg(&file)
-        .arg("--out")
-        .arg(out.join("run"))
-        .status()
-        .unwrap();
+    let mut c = std::process::Command::new(marta());
+    c.env("MARTA_BACKEND", "gl").arg("curriculum").arg(&file);
+    if let Some(e) = episodes {
+        c.args(["--episodes", &e.to_string()]);
+    }
+    let st = c.arg("--out").arg(out.join("run")).status().unwrap();
     assert!(st.success());
-    assert_hashes(&out.join("run"), &CURRICULUM, &CURRICULUM_METRICS);
+    out.join("run")
+}
+
+/// The whole default curriculum on the main job's transport gives the pinned bits.
+/// (Each full curriculum costs two minutes of both cores; the other transports are
+/// held to the same bits by the shortened curriculum below and the 20-episode runs
+/// above.)
+#[test]
+fn default_curriculum_processes() {
+    let out = temp("golden", "curriculum-processes");
+    assert_hashes(
+        &run_curriculum(&out, "processes", None),
+        &CURRICULUM,
+        &CURRICULUM_METRICS,
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// Every stage of both arms gives the same files on every transport.
 #[test]
-fn default_curriculum_inproc() {
-    curriculum_on("inproc");
-}
-
-#[test]
-fn default_curriculum_processes() {
-    curriculum_on("processes");
-}
-
-#[test]
-fn default_curriculum_threads() {
-    curriculum_on("threads");
+fn a_shortened_curriculum_has_the_same_bits_on_every_transport() {
+    let files = |run: &Path| -> Vec<(String, Vec<u8>)> {
+        CURRICULUM
+            .iter()
+            .map(|(f, _)| (f.to_string(), std::fs::read(run.join(f)).unwrap()))
+            .collect()
+    };
+    let mut seen = Vec::new();
+    for transport in ["inproc", "threads", "processes"] {
+        let out = temp("golden", &format!("short-{transport}"));
+        seen.push((transport, files(&run_curriculum(&out, transport, Some(20)))));
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    for (t, f) in &seen[1..] {
+        for ((name, a), (_, b)) in seen[0].1.iter().zip(f) {
+            assert!(a == b, "{name} differs between inproc and {t}");
+        }
+    }
 }

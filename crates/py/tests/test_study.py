@@ -119,10 +119,17 @@ def test_without_ray_the_ray_backend_says_what_to_install(tmp_path, monkeypatch)
                     scenarios=SCENARIOS)
 
 
-def test_a_study_on_ray_gives_the_local_study(tmp_path, ray_cluster):
-    config = study_file(tmp_path)
-    local = marta.study(config, tmp_path / "local", episodes=3, scenarios=SCENARIOS)
-    on_ray = marta.study(config, tmp_path / "ray", episodes=3, scenarios=SCENARIOS,
+@pytest.fixture(scope="module")
+def local_study(tmp_path_factory):
+    """The study of `study_file` (60-step episodes, 8 per stage) run locally."""
+    tmp = tmp_path_factory.mktemp("local")
+    config = study_file(tmp, steps=60)
+    return config, marta.study(config, tmp / "local", episodes=8, scenarios=SCENARIOS)
+
+
+def test_a_study_on_ray_gives_the_local_study(tmp_path, ray_cluster, local_study):
+    config, local = local_study
+    on_ray = marta.study(config, tmp_path / "ray", episodes=8, scenarios=SCENARIOS,
                          backend="ray")
     assert page(on_ray) == page(local)
     assert on_ray.table.equals(local.table)
@@ -136,13 +143,14 @@ def test_a_study_on_ray_gives_the_local_study(tmp_path, ray_cluster):
         (local.path / "default" / "seed-1" / "validation.csv").read_bytes()
 
 
-def test_a_ray_task_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, ray_cluster):
+def test_a_ray_task_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, ray_cluster,
+                                                                   local_study):
     import tempfile
 
-    config = study_file(tmp_path, steps=60)
+    config, local = local_study
     work = Path(tempfile.gettempdir()) / "marta-ray"
     before = set(work.glob("*")) if work.exists() else set()
-    killed = []
+    killed, retry = [], []
 
     def kill_one_worker():
         deadline = time.time() + 120
@@ -150,22 +158,37 @@ def test_a_ray_task_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, ray_
             for d in set(work.glob("*")) - before:
                 metrics = d / "run" / "stage1" / "metrics.csv"
                 pid = d / "worker.pid"
-                if metrics.exists() and len(metrics.read_text().splitlines()) >= 3 \
-                        and pid.exists():
+                rows = len(metrics.read_text().splitlines()) if metrics.exists() else 0
+                if rows >= 3 and pid.exists():
                     os.kill(int(pid.read_text()), signal.SIGKILL)
-                    killed.append((d, int(pid.read_text())))
+                    killed.append((d, int(pid.read_text()), rows))
+                    break
+            time.sleep(0.002)
+        # Watch the retry in the same folder until it is done (and removes it).
+        while killed and time.time() < deadline:
+            d, dead, rows = killed[0]
+            try:
+                now = int((d / "worker.pid").read_text())
+                seen = len((d / "run" / "stage1" / "metrics.csv").read_text().splitlines())
+            except (FileNotFoundError, ValueError):
+                if not d.exists():
                     return
-            time.sleep(0.005)
+                continue
+            if now != dead:
+                retry.append((now, seen))
+            time.sleep(0.002)
 
     killer = threading.Thread(target=kill_one_worker)
     killer.start()
-    on_ray = marta.study(config, tmp_path / "ray", episodes=12, scenarios=SCENARIOS,
+    # Another folder, so the tasks are new ones (their folders are keyed by the run).
+    on_ray = marta.study(config, tmp_path / "ray", episodes=8, scenarios=SCENARIOS,
                          backend="ray")
     killer.join()
     assert killed, "no stage-1 task was caught mid-run"
-    folder, pid = killed[0]
-    assert int((folder / "worker.pid").read_text()) != pid  # a retry did the work
-    local = marta.study(config, tmp_path / "local", episodes=12, scenarios=SCENARIOS)
+    _, _, rows_at_kill = killed[0]
+    assert retry, "no retry was seen in the killed task's folder"
+    # The retry resumed: the episodes written before the kill were never lost.
+    assert min(rows for _, rows in retry) >= rows_at_kill
     assert page(on_ray) == page(local)
 
 

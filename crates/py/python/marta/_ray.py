@@ -6,13 +6,15 @@ the same layout as a local study, so the same ``study.md``.
 
 A task whose worker dies (a node lost, a process killed) is retried by Ray; on the
 same node it resumes from its last episode's checkpoint, elsewhere it starts again,
-and either way it gives the same bits (every run is deterministic).
+and either way it gives the same bits (every run is deterministic). A task that
+finished removes its folder.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -108,7 +110,10 @@ def part_task(key, configs, curriculum, run, part, episodes, transport, *inputs)
     _core.curriculum(str(work / "config" / curriculum), str(out), seed=run["seed"],
                      episodes=episodes, transport=transport, set=run["set"], part=part,
                      resume=resume)
-    return pack(out, PARTS[part])
+    files = pack(out, PARTS[part])
+    # Done: the files travel back; a retry after this point starts afresh.
+    shutil.rmtree(work, ignore_errors=True)
+    return files
 
 
 def validate_task(key, scenarios, episodes, *inputs):
@@ -121,7 +126,9 @@ def validate_task(key, scenarios, episodes, *inputs):
         unpack(out, files)
     _core.validate(str(out), scenarios=str(work / "scenarios" / name), episodes=episodes,
                    force=True)
-    return {n: (out / n).read_bytes() for n in ("validation.md", "validation.csv")}
+    files = {n: (out / n).read_bytes() for n in ("validation.md", "validation.csv")}
+    shutil.rmtree(work, ignore_errors=True)
+    return files
 
 
 def _key(*parts) -> str:
