@@ -47,15 +47,9 @@ pub fn train(
     let transport: Transport = transport
         .parse()
         .map_err(|e: marta_experiments::InputError| PyValueError::new_err(e.0))?;
-    let set = set
-        .unwrap_or_default()
-        .iter()
-        .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(PyValueError::new_err)?;
     let request = TrainRequest {
         config,
-        set,
+        set: overrides(set)?,
         seed,
         episodes,
         from: start_from,
@@ -81,7 +75,8 @@ fn detached<T: Send>(
     Ok(value)
 }
 
-fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
+/// `key=value` overrides, each checked.
+pub fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
     set.unwrap_or_default()
         .iter()
         .map(|s| Override::parse(s))

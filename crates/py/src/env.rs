@@ -7,7 +7,7 @@ use crate::entry::exception;
 use marta_cognition::episode_seed;
 use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::{Act, ActionId, Agent as Learner, EpisodeEnd, Mode, RewardTerms};
-use marta_experiments::config::{Override, StageConfig};
+use marta_experiments::config::StageConfig;
 use marta_experiments::env::Env as World;
 use marta_runtime::messages::salience_flags;
 use marta_vocab::{Emphasis, JointLimit, Stage};
@@ -20,12 +20,7 @@ use std::path::PathBuf;
 /// A stage configuration from a stage number (the built-in file) or a path, with
 /// `key=value` overrides.
 pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyResult<StageConfig> {
-    let set = set
-        .unwrap_or_default()
-        .iter()
-        .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(PyValueError::new_err)?;
+    let set = crate::entry::overrides(set)?;
     if source.is_instance_of::<pyo3::types::PyBool>() {
         return Err(PyTypeError::new_err(
             "the stage must be 1, 2 or 3, or a path to a stage file",
@@ -50,20 +45,27 @@ pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyRe
     StageConfig::load_with(&path, &set).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
-/// An action of `stage` from a 0-based index (action k is the paper's id k + 1).
+/// An action of `stage` from a Python integer (0-based).
 fn action_of(stage: Stage, action: &Bound<'_, PyAny>) -> PyResult<ActionId> {
     let k: i64 = action
         .extract()
         .map_err(|_| PyTypeError::new_err("the action must be an integer"))?;
+    action_id(stage, k).map_err(PyValueError::new_err)
+}
+
+/// An action of `stage` from a 0-based index (action k is the paper's id k + 1).
+pub fn action_id(stage: Stage, k: i64) -> Result<ActionId, String> {
     let n = stage.actions() as i64;
-    if !(0..n).contains(&k) {
-        return Err(PyValueError::new_err(format!(
+    let out_of_range = || {
+        format!(
             "action {k} is out of range: stage {stage} has actions 0..{}",
             n - 1
-        )));
+        )
+    };
+    if !(0..n).contains(&k) {
+        return Err(out_of_range());
     }
-    ActionId::from_index(k as usize)
-        .ok_or_else(|| PyValueError::new_err(format!("action {k} is out of range")))
+    ActionId::from_index(k as usize).ok_or_else(out_of_range)
 }
 
 /// The simulator, attention and the task of one stage, stepped in process.

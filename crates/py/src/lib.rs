@@ -6,6 +6,7 @@ mod attend;
 mod entry;
 mod env;
 mod readers;
+mod vector;
 
 use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
 use marta_experiments::config::StageConfig;
@@ -128,6 +129,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<attend::PyAttention>()?;
     m.add_class::<env::Env>()?;
     m.add_class::<env::Agent>()?;
+    m.add_class::<vector::VectorEnv>()?;
     m.add_function(wrap_pyfunction!(entry::train, m)?)?;
     m.add_function(wrap_pyfunction!(entry::curriculum, m)?)?;
     m.add_function(wrap_pyfunction!(entry::study, m)?)?;

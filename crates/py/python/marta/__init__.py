@@ -10,7 +10,7 @@ import sys
 from . import _core
 from ._core import Attention, render, version
 from ._core import attention as _attention
-from .env import Agent, Env, register as _register
+from .env import Agent, Env, VectorEnv, register as _register
 from .entry import Study, claims, curriculum, study, train, validate
 from .run import Run, load_run, load_study
 
@@ -34,6 +34,7 @@ __all__ = [
     "Env",
     "Run",
     "Study",
+    "VectorEnv",
     "claims",
     "curriculum",
     "attention",

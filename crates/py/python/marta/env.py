@@ -33,6 +33,18 @@ def _need_gym():
 _Base = gym.Env if gym is not None else object
 
 
+def _observation_space(core, images: bool):
+    """One world's observation space, from a core Env's shape and bounds."""
+    h, w = core.shape
+    obs: dict[str, Any] = {}
+    if images:
+        obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
+        obs["depth"] = spaces.Box(0.0, core.far, (h, w), np.float32)
+    obs["salience"] = spaces.Box(0.0, core.salience_max, (16, 16), np.float32)
+    obs["state"] = spaces.Discrete(1 << 16)
+    return spaces.Dict(obs)
+
+
 class Env(_Base):
     """Marta in her world, one stage: ``Env(1)``, ``Env(3)`` or ``Env("my_stage.toml")``.
 
@@ -75,14 +87,7 @@ class Env(_Base):
         self.core = _core.Env(config_or_stage, seed=seed, set=set, far=far, images=images)
         self.render_mode = render_mode
         self.images = images
-        h, w = self.core.shape
-        obs: dict[str, Any] = {}
-        if images:
-            obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
-            obs["depth"] = spaces.Box(0.0, self.core.far, (h, w), np.float32)
-        obs["salience"] = spaces.Box(0.0, self.core.salience_max, (16, 16), np.float32)
-        obs["state"] = spaces.Discrete(1 << 16)
-        self.observation_space = spaces.Dict(obs)
+        self.observation_space = _observation_space(self.core, images)
         self.action_space = spaces.Discrete(self.core.actions)
 
     @property
@@ -119,6 +124,80 @@ class Env(_Base):
 
     def render(self):
         """The camera image, uint8 (H, W, 3) (with ``render_mode="rgb_array"``)."""
+        if self.render_mode == "rgb_array":
+            return self.core.render()
+        return None
+
+
+_VectorBase = gym.vector.VectorEnv if gym is not None else object
+
+
+class VectorEnv(_VectorBase):
+    """``num_envs`` independent worlds of one stage, stepped together (in parallel over
+    the cores, the GIL released), with Gymnasium's vector API: observations stacked
+    per key (``rgb`` (N, H, W, 3), ``depth`` (N, H, W), ``salience`` (N, 16, 16),
+    ``state`` (N,)), rewards, terminations and truncations as (N,) arrays, and
+    autoreset on the next step (the step after world i's episode ends resets it and
+    ignores its action). ``reset(seed=s)`` begins episode 1 of the run with seed
+    ``s + i`` in world i; each autoreset begins that world's next episode. World i is
+    then exactly ``marta.Env`` with seed ``s + i``.
+
+    ``infos`` holds (N,) arrays of ``episode``, ``step``, ``actuator``, ``top_down``,
+    ``penalty``, ``winner`` (-1 for none), ``on_target`` and ``in_view``, and ``end``,
+    a list of each world's end (None while it runs).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        config_or_stage: int | str | PathLike = 1,
+        num_envs: int = 1,
+        *,
+        seed: int | None = None,
+        render_mode: str | None = None,
+        images: bool = True,
+        far: float | None = None,
+        set: list[str] | None = None,
+    ):
+        _need_gym()
+        from gymnasium.vector import AutoresetMode
+        from gymnasium.vector.utils import batch_space
+
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r}: use 'rgb_array' or None")
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool):
+            raise TypeError("num_envs must be an integer")
+        self.metadata = {**self.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
+        self.core = _core.VectorEnv(config_or_stage, num_envs, set=set, far=far, images=images)
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.single_observation_space = _observation_space(self.core, images)
+        self.single_action_space = spaces.Discrete(self.core.actions)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._seed = seed
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}")
+        if seed is None and self._seed is not None:
+            seed, self._seed = self._seed, None
+        if seed is not None:
+            seed = operator.index(seed)
+            self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
+        return self.core.reset(seed=seed)
+
+    def step(self, actions):
+        actions = np.asarray(actions)
+        if not np.issubdtype(actions.dtype, np.integer):
+            raise TypeError(f"actions must be integers, not {actions.dtype}")
+        if actions.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), not {actions.shape}")
+        return self.core.step(np.ascontiguousarray(actions, dtype=np.int64))
+
+    def render(self):
+        """Every world's camera image, uint8 (N, H, W, 3) (with ``render_mode="rgb_array"``)."""
         if self.render_mode == "rgb_array":
             return self.core.render()
         return None
@@ -190,4 +269,6 @@ def register() -> None:
     for stage in (1, 2, 3):
         env_id = f"marta/Stage{stage}-v0"
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="marta.env:Env", kwargs={"config_or_stage": stage})
+            gym.register(id=env_id, entry_point="marta.env:Env",
+                         vector_entry_point="marta.env:VectorEnv",
+                         kwargs={"config_or_stage": stage})

@@ -1,0 +1,349 @@
+//! Many worlds at once from Python: `marta._core.VectorEnv` steps N independent
+//! environments of one stage, in parallel over the cores with the GIL released, and
+//! hands back their observations stacked into one numpy array per key. Autoreset is
+//! Gymnasium's "next step" rule: the step after an episode ends resets that world.
+
+use crate::entry::exception;
+use crate::env::{action_id, stage_config};
+use marta_cognition::EpisodeEnd;
+use marta_experiments::env::Env as World;
+use marta_runtime::messages::salience_flags;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// The most worlds one batch holds.
+const MAX_ENVS: usize = 1024;
+
+/// What one world did in a batched step.
+#[derive(Debug, Clone, Copy)]
+struct Outcome {
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+}
+
+/// Runs `f` on every world, the worlds split over the cores; results in world order.
+fn each<T: Send>(
+    worlds: &mut [World],
+    f: impl Fn(usize, &mut World) -> anyhow::Result<T> + Sync,
+) -> anyhow::Result<Vec<T>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per = worlds.len().div_ceil(cores.min(worlds.len()).max(1));
+    if per >= worlds.len() {
+        // One chunk: no thread to start.
+        return worlds
+            .iter_mut()
+            .enumerate()
+            .map(|(i, w)| f(i, w))
+            .collect();
+    }
+    let f = &f;
+    let parts: Vec<anyhow::Result<Vec<T>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = worlds
+            .chunks_mut(per)
+            .enumerate()
+            .map(|(c, chunk)| {
+                s.spawn(move || {
+                    chunk
+                        .iter_mut()
+                        .enumerate()
+                        .map(|(k, w)| f(c * per + k, w))
+                        .collect::<anyhow::Result<Vec<T>>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a world's thread panicked")))
+            })
+            .collect()
+    });
+    let mut out = Vec::with_capacity(worlds.len());
+    for p in parts {
+        out.extend(p?);
+    }
+    Ok(out)
+}
+
+/// N independent worlds of one stage.
+#[pyclass(module = "marta._core")]
+pub struct VectorEnv {
+    worlds: Vec<World>,
+    autoreset: Vec<bool>,
+    far: f32,
+    images: bool,
+}
+
+#[pymethods]
+impl VectorEnv {
+    /// `num_envs` worlds of `stage` (1–3 or a stage file), with `set` overrides.
+    #[new]
+    #[pyo3(signature = (stage, num_envs, *, set = None, far = None, images = true))]
+    fn new(
+        stage: &Bound<'_, PyAny>,
+        num_envs: usize,
+        set: Option<Vec<String>>,
+        far: Option<f32>,
+        images: bool,
+    ) -> PyResult<Self> {
+        if !(1..=MAX_ENVS).contains(&num_envs) {
+            return Err(PyValueError::new_err(format!(
+                "num_envs = {num_envs}: use 1 to {MAX_ENVS}"
+            )));
+        }
+        let cfg = stage_config(stage, set)?;
+        let far = far.unwrap_or(cfg.camera.far);
+        if !(far.is_finite() && far > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "far = {far}: must be a positive number of metres"
+            )));
+        }
+        let worlds = (0..num_envs)
+            .map(|_| World::new(&cfg))
+            .collect::<anyhow::Result<Vec<_>>>()
+            .map_err(|e| exception(&e))?;
+        Ok(Self {
+            autoreset: vec![false; num_envs],
+            worlds,
+            far,
+            images,
+        })
+    }
+
+    /// Worlds in the batch.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.worlds.len()
+    }
+
+    /// Actions in this stage.
+    #[getter]
+    fn actions(&self) -> usize {
+        self.worlds[0].config().stage.actions()
+    }
+
+    /// Image height and width, pixels.
+    #[getter(shape)]
+    fn image_shape(&self) -> (usize, usize) {
+        self.shape()
+    }
+
+    /// The depth that stands for "nothing hit", metres.
+    #[getter]
+    fn far(&self) -> f32 {
+        self.far
+    }
+
+    /// The largest value of the salience map.
+    #[getter]
+    fn salience_max(&self) -> f32 {
+        self.worlds[0].config().attention.ior.m_max
+    }
+
+    /// Begins every world's next episode; with `seed`, world i begins episode 1 of
+    /// the run with seed `seed + i`. Returns `(observations, infos)`.
+    #[pyo3(signature = (*, seed = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let worlds = &mut self.worlds;
+        py.detach(|| {
+            each(worlds, |i, w| {
+                if let Some(s) = seed {
+                    w.set_seed(s.wrapping_add(i as u64));
+                }
+                w.reset(seed.map(|_| 1)).map(|_| ())
+            })
+        })
+        .map_err(|e| exception(&e))?;
+        self.autoreset.fill(false);
+        Ok((self.observations(py)?, self.infos(py)?))
+    }
+
+    /// Takes one action per world (int64, 0-based); a world whose episode ended at the
+    /// last step is reset instead (reward 0, neither terminated nor truncated).
+    /// Returns `(observations, rewards, terminations, truncations, infos)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyDict>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyDict>,
+    )> {
+        let n = self.worlds.len();
+        if actions.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "actions has {} entries for {n} worlds",
+                actions.len()
+            )));
+        }
+        let stage = self.worlds[0].config().stage;
+        let ids = actions
+            .as_array()
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                action_id(stage, a).map_err(|e| PyValueError::new_err(format!("world {i}: {e}")))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let (worlds, autoreset) = (&mut self.worlds, &self.autoreset);
+        let outcomes = py
+            .detach(|| {
+                each(worlds, |i, w| {
+                    if autoreset[i] {
+                        w.reset(None)?;
+                        return Ok(Outcome {
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                        });
+                    }
+                    let j = w.step(ids[i])?;
+                    let truncated = j.end == Some(EpisodeEnd::MaxSteps);
+                    Ok(Outcome {
+                        reward: j.terms.actuator + j.terms.top_down + j.terms.penalty,
+                        terminated: j.end.is_some() && !truncated,
+                        truncated,
+                    })
+                })
+            })
+            .map_err(|e| exception(&e))?;
+        for (flag, o) in self.autoreset.iter_mut().zip(&outcomes) {
+            *flag = o.terminated || o.truncated;
+        }
+        let rewards: Vec<f32> = outcomes.iter().map(|o| o.reward).collect();
+        let terminated: Vec<bool> = outcomes.iter().map(|o| o.terminated).collect();
+        let truncated: Vec<bool> = outcomes.iter().map(|o| o.truncated).collect();
+        Ok((
+            self.observations(py)?,
+            PyArray1::from_vec(py, rewards).into_any(),
+            PyArray1::from_vec(py, terminated).into_any(),
+            PyArray1::from_vec(py, truncated).into_any(),
+            self.infos(py)?,
+        ))
+    }
+
+    /// Every world's camera image, stacked: uint8 (N, H, W, 3).
+    fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (h, w) = self.shape();
+        let mut rgb = Vec::with_capacity(self.worlds.len() * h * w * 3);
+        for world in &self.worlds {
+            rgb.extend_from_slice(&world.frame().rgb[..h * w * 3]);
+        }
+        Ok(PyArray1::from_vec(py, rgb)
+            .reshape([self.worlds.len(), h, w, 3])?
+            .into_any())
+    }
+}
+
+impl VectorEnv {
+    fn shape(&self) -> (usize, usize) {
+        let c = &self.worlds[0].config().camera;
+        (c.height as usize, c.width as usize)
+    }
+
+    /// The observations stacked, one array per key, each world copied once into it.
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.worlds.len();
+        let (h, w) = self.shape();
+        let d = PyDict::new(py);
+        if self.images {
+            d.set_item("rgb", self.render(py)?)?;
+            let mut depth = Vec::with_capacity(n * h * w);
+            for world in &self.worlds {
+                depth.extend(
+                    world.frame().depth[..h * w]
+                        .iter()
+                        .map(|&z| z.min(self.far)),
+                );
+            }
+            d.set_item("depth", PyArray1::from_vec(py, depth).reshape([n, h, w])?)?;
+        }
+        let mut salience = Vec::with_capacity(n * 256);
+        let mut state = Vec::with_capacity(n);
+        for world in &self.worlds {
+            let s = &world.salience().salience;
+            salience.extend_from_slice(s);
+            state.push(i64::from(marta_cognition::state::encode(s)));
+        }
+        d.set_item(
+            "salience",
+            PyArray1::from_vec(py, salience).reshape([n, 16, 16])?,
+        )?;
+        d.set_item("state", PyArray1::from_vec(py, state))?;
+        Ok(d)
+    }
+
+    /// The infos, one array per key: `episode`, `step`, the world's reward terms,
+    /// `winner` (-1 for none), `end` (a list of names or None), `on_target`, `in_view`.
+    fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let col = |f: &dyn Fn(&World) -> f32| -> Vec<f32> { self.worlds.iter().map(f).collect() };
+        d.set_item(
+            "episode",
+            PyArray1::from_vec(py, self.worlds.iter().map(World::episode).collect()),
+        )?;
+        d.set_item(
+            "step",
+            PyArray1::from_vec(py, self.worlds.iter().map(|w| w.judgement().step).collect()),
+        )?;
+        d.set_item(
+            "actuator",
+            PyArray1::from_vec(py, col(&|w| w.judgement().terms.actuator)),
+        )?;
+        d.set_item(
+            "top_down",
+            PyArray1::from_vec(py, col(&|w| w.judgement().terms.top_down)),
+        )?;
+        d.set_item(
+            "penalty",
+            PyArray1::from_vec(py, col(&|w| w.judgement().terms.penalty)),
+        )?;
+        let winners: Vec<i32> = self
+            .worlds
+            .iter()
+            .map(|w| {
+                let s = w.salience();
+                if s.flags & salience_flags::WINNER != 0 {
+                    s.winner_cell as i32
+                } else {
+                    -1
+                }
+            })
+            .collect();
+        d.set_item("winner", PyArray1::from_vec(py, winners))?;
+        let ends = PyList::new(
+            py,
+            self.worlds
+                .iter()
+                .map(|w| w.judgement().end.map(EpisodeEnd::name)),
+        )?;
+        d.set_item("end", ends)?;
+        let truth = self
+            .worlds
+            .iter()
+            .map(World::on_target)
+            .collect::<anyhow::Result<Vec<_>>>()
+            .map_err(|e| exception(&e))?;
+        d.set_item(
+            "in_view",
+            PyArray1::from_vec(py, truth.iter().map(|t| t.0).collect()),
+        )?;
+        d.set_item(
+            "on_target",
+            PyArray1::from_vec(py, truth.iter().map(|t| t.1).collect()),
+        )?;
+        Ok(d)
+    }
+}
