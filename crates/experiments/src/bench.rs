@@ -96,9 +96,50 @@ pub fn render(batches: usize) -> Result<Vec<RenderFigure>> {
                 fig.adapter
             );
             out.push(fig);
+            render_batched(&mut r, &cfg, batches)?;
         }
     }
     Ok(out)
+}
+
+/// Aggregate frames/s of batches of 4 and 16 different views in one submission.
+fn render_batched(r: &mut Renderer, cfg: &SimConfig, batches: usize) -> Result<()> {
+    let res = cfg.camera.width;
+    for n in [4usize, 16] {
+        let worlds: Vec<(World, Vec<marta_sim::SceneBox>)> = (0..n)
+            .map(|k| {
+                let mut w = World::new(cfg, 1 + k as u64);
+                w.step(JointTargets {
+                    yaw: 0.1 * k as f32 - 0.4,
+                    pitch: 0.2,
+                });
+                let mut scene = Vec::new();
+                w.scene(&mut scene);
+                (w, scene)
+            })
+            .collect();
+        let scenes: Vec<marta_sim::Scene> = worlds
+            .iter()
+            .map(|(w, s)| marta_sim::Scene {
+                boxes: s,
+                camera: &w.info().camera,
+            })
+            .collect();
+        let mut frames: Vec<marta_sim::Image> =
+            (0..n).map(|_| marta_sim::Image::new(res, res)).collect();
+        let per = (200_000 / (res * res * n as u32) as usize).clamp(10, 200);
+        let secs = time_median(batches, per, || {
+            let mut outs: Vec<_> = frames.iter_mut().map(|f| f.view_mut()).collect();
+            r.render_batch(&scenes, &mut outs).map_err(Into::into)
+        })?;
+        println!(
+            "render  {:>6} {:>3}²  {:>8.0} frames/s  in batches of {n} (one submission, one readback)",
+            r.backend_name(),
+            res,
+            n as f64 / secs,
+        );
+    }
+    Ok(())
 }
 
 /// Median cost of one agent step of physics (all sub-steps and the Pioneer), seconds.

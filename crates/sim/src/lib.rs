@@ -11,7 +11,9 @@ pub mod scene;
 pub mod world;
 
 pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
-pub use render::{Image, ImageMut, Intrinsics, RenderError, Renderer, prepare_headless_process};
+pub use render::{
+    Image, ImageMut, Intrinsics, RenderError, Renderer, Scene, prepare_headless_process,
+};
 pub use scene::{SceneBox, object_id};
 pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World, head_chain};
 

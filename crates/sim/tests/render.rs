@@ -215,3 +215,66 @@ fn too_many_boxes_is_an_error_not_a_panic() {
     let scene = vec![b; marta_sim::render::MAX_BOXES + 1];
     assert!(r.render(&scene, &rapier3d::math::Pose::IDENTITY).is_err());
 }
+
+/// N different worlds (seeds, head poses) rendered in one batch give, frame by frame,
+/// the bits that rendering each alone gives; a second, smaller batch reuses the layers.
+#[test]
+fn a_batch_of_1_3_or_16_scenes_renders_each_as_if_alone() {
+    for b in backends() {
+        for res in [64, 128] {
+            let cfg = config(res);
+            let worlds: Vec<(World, Vec<SceneBox>)> = (0..16)
+                .map(|k| looking(&cfg, 100 + k, 0.1 * k as f32 - 0.8, 0.05 * (k % 5) as f32))
+                .collect();
+            let mut alone = renderer(&cfg, b);
+            let singles: Vec<marta_sim::Image> = worlds
+                .iter()
+                .map(|(w, s)| alone.render(s, &w.info().camera).unwrap().clone())
+                .collect();
+            let mut batched = renderer(&cfg, b);
+            for n in [1usize, 16, 3] {
+                let scenes: Vec<marta_sim::Scene> = worlds[..n]
+                    .iter()
+                    .map(|(w, s)| marta_sim::Scene {
+                        boxes: s,
+                        camera: &w.info().camera,
+                    })
+                    .collect();
+                let mut frames: Vec<marta_sim::Image> =
+                    (0..n).map(|_| marta_sim::Image::new(res, res)).collect();
+                let mut outs: Vec<marta_sim::ImageMut> =
+                    frames.iter_mut().map(|f| f.view_mut()).collect();
+                batched.render_batch(&scenes, &mut outs).unwrap();
+                for (k, (f, single)) in frames.iter().zip(&singles).enumerate() {
+                    let what = format!("{b:?} {res}² batch of {n}, scene {k}");
+                    assert!(f.rgb == single.rgb, "{what}: colour differs");
+                    assert!(f.ids == single.ids, "{what}: ids differ");
+                    assert!(
+                        f.depth
+                            .iter()
+                            .zip(&single.depth)
+                            .all(|(x, y)| x.to_bits() == y.to_bits()),
+                        "{what}: depth differs"
+                    );
+                }
+            }
+            assert_ne!(singles[0].rgb, singles[15].rgb, "the scenes differ");
+        }
+    }
+}
+
+#[test]
+fn a_batch_with_more_frames_than_scenes_or_small_frames_is_an_error() {
+    let cfg = config(64);
+    let mut r = renderer(&cfg, Backend::Gl);
+    let (w, s) = looking(&cfg, 1, 0.0, 0.2);
+    let scene = marta_sim::Scene {
+        boxes: &s,
+        camera: &w.info().camera,
+    };
+    let mut a = marta_sim::Image::new(64, 64);
+    let mut small = marta_sim::Image::new(32, 32);
+    let mut outs = vec![a.view_mut(), small.view_mut()];
+    assert!(r.render_batch(&[scene], &mut outs).is_err());
+    assert!(r.render_batch(&[scene, scene], &mut outs).is_err());
+}

@@ -4,7 +4,10 @@
 //! Everything the renderer needs per frame (textures, the readback buffer, the
 //! instance buffer and the output [`Image`]) is allocated once, in [`Renderer::new`].
 
+mod batch;
 mod camera;
+
+pub use batch::Scene;
 
 pub use camera::{Intrinsics, view_matrix};
 
@@ -151,6 +154,8 @@ pub struct Renderer {
     map_state: Arc<AtomicU8>,
     frame_size: (u32, u32),
     frame: Image,
+    /// The layers of [`Renderer::render_batch`], made on its first call.
+    batch: Option<batch::Batch>,
 }
 
 /// The backends to try for a setting, in order of preference.
@@ -273,6 +278,7 @@ impl Renderer {
             map_state: Arc::new(AtomicU8::new(0)),
             frame_size: (w, h),
             frame: Image::new(w, h),
+            batch: None,
         })
     }
 
@@ -305,7 +311,7 @@ impl Renderer {
         &mut self,
         scene: &[SceneBox],
         camera: &Pose,
-        out: ImageMut<'_>,
+        mut out: ImageMut<'_>,
     ) -> Result<(), RenderError> {
         let n = (self.frame_size.0 * self.frame_size.1) as usize;
         if out.rgb.len() < 3 * n || out.depth.len() < n || out.ids.len() < n {
@@ -313,19 +319,43 @@ impl Renderer {
                 "the output buffers hold fewer than {n} pixels"
             )));
         }
-        self.upload(scene, camera)?;
+        let uniform = self.prepare(scene, camera)?;
+        self.queue
+            .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
+        self.queue
+            .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
         let mut enc = self.device.create_command_encoder(&Default::default());
-        self.encode_pass(&mut enc);
-        self.encode_copies(&mut enc);
+        self.encode_pass_into(
+            &mut enc,
+            &self.bind_group,
+            &self.instance_buf,
+            self.instances.len() as u32,
+            &self.color_view,
+            &self.aux_view,
+        );
+        self.encode_copies_of(
+            &mut enc,
+            &self.color_tex,
+            &self.aux_tex,
+            0,
+            &self.readback,
+            0,
+        );
         self.queue.submit(Some(enc.finish()));
-        self.map_readback()?;
-        let r = self.unpack(out);
+        self.map_buffer(&self.readback)?;
+        let r = (|| {
+            let data = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            self.unpack_from(&data, &mut out)
+        })();
         self.readback.unmap();
         r
     }
 
-    /// Writes the instances and the camera uniform.
-    fn upload(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<(), RenderError> {
+    /// The instances of `scene` (in `self.instances`) and the camera uniform.
+    fn prepare(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<CameraUniform, RenderError> {
         if scene.len() > MAX_BOXES {
             return Err(RenderError::TooManyBoxes(scene.len()));
         }
@@ -341,20 +371,41 @@ impl Renderer {
         }));
         let view = view_matrix(camera);
         let light = Vec3::new(0.3, 0.5, 0.8).normalize();
-        let uniform = CameraUniform {
+        Ok(CameraUniform {
             view_proj: (self.intrinsics.projection() * view).to_cols_array_2d(),
             view: view.to_cols_array_2d(),
             light: [light.x, light.y, light.z, 0.0],
-        };
-        self.queue
-            .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
-        self.queue
-            .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
-        Ok(())
+        })
     }
 
-    /// The one render pass: colour (id in alpha) and linear depth.
-    fn encode_pass(&self, enc: &mut wgpu::CommandEncoder) {
+    /// Writes `scene`'s uniform and instances into the given buffers; returns the
+    /// instance count.
+    fn write_scene(
+        &mut self,
+        scene: &[SceneBox],
+        camera: &Pose,
+        camera_buf: &wgpu::Buffer,
+        instance_buf: &wgpu::Buffer,
+    ) -> Result<u32, RenderError> {
+        let uniform = self.prepare(scene, camera)?;
+        self.queue
+            .write_buffer(camera_buf, 0, bytemuck::bytes_of(&uniform));
+        self.queue
+            .write_buffer(instance_buf, 0, bytemuck::cast_slice(&self.instances));
+        Ok(self.instances.len() as u32)
+    }
+
+    /// The one render pass of a frame: colour (id in alpha) and linear depth.
+    #[allow(clippy::too_many_arguments)]
+    fn encode_pass_into(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        bind_group: &wgpu::BindGroup,
+        instance_buf: &wgpu::Buffer,
+        count: u32,
+        color_view: &wgpu::TextureView,
+        aux_view: &wgpu::TextureView,
+    ) {
         let target = |view, clear| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
@@ -375,10 +426,7 @@ impl Renderer {
         };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("camera"),
-            color_attachments: &[
-                target(&self.color_view, SKY),
-                target(&self.aux_view, no_hit),
-            ],
+            color_attachments: &[target(color_view, SKY), target(aux_view, no_hit)],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.depth_view,
                 depth_ops: Some(wgpu::Operations {
@@ -392,13 +440,21 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, self.instance_buf.slice(..));
-        pass.draw(0..36, 0..self.instances.len() as u32);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_vertex_buffer(0, instance_buf.slice(..));
+        pass.draw(0..36, 0..count);
     }
 
-    /// Copies both targets into the one readback buffer.
-    fn encode_copies(&self, enc: &mut wgpu::CommandEncoder) {
+    /// Copies layer `layer` of both targets into `readback` at `base`.
+    fn encode_copies_of(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        color_tex: &wgpu::Texture,
+        aux_tex: &wgpu::Texture,
+        layer: u32,
+        readback: &wgpu::Buffer,
+        base: u64,
+    ) {
         let (w, h) = self.frame_size;
         let size = wgpu::Extent3d {
             width: w,
@@ -406,15 +462,24 @@ impl Renderer {
             depth_or_array_layers: 1,
         };
         for (tex, offset, row) in [
-            (&self.color_tex, 0, self.color_row),
-            (&self.aux_tex, self.aux_offset, self.aux_row),
+            (color_tex, 0, self.color_row),
+            (aux_tex, self.aux_offset, self.aux_row),
         ] {
             enc.copy_texture_to_buffer(
-                tex.as_image_copy(),
+                wgpu::TexelCopyTextureInfo {
+                    texture: tex,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: 0,
+                        y: 0,
+                        z: layer,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
                 wgpu::TexelCopyBufferInfo {
-                    buffer: &self.readback,
+                    buffer: readback,
                     layout: wgpu::TexelCopyBufferLayout {
-                        offset,
+                        offset: base + offset,
                         bytes_per_row: Some(row),
                         rows_per_image: Some(h),
                     },
@@ -424,15 +489,13 @@ impl Renderer {
         }
     }
 
-    /// Maps the readback buffer and waits for it.
-    fn map_readback(&self) -> Result<(), RenderError> {
+    /// Maps `buffer` for reading and waits for it.
+    fn map_buffer(&self, buffer: &wgpu::Buffer) -> Result<(), RenderError> {
         self.map_state.store(0, Ordering::SeqCst);
         let state = Arc::clone(&self.map_state);
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                state.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
-            });
+        buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            state.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
+        });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Readback(e.to_string()))?;
@@ -444,16 +507,15 @@ impl Renderer {
         Ok(())
     }
 
-    /// Unpacks the mapped rows into the output: rgb and id from the colour target,
+    /// Unpacks one frame's rows into the output: rgb and id from the colour target,
     /// depth bits from the auxiliary one.
-    fn unpack(&self, out: ImageMut<'_>) -> Result<(), RenderError> {
-        let data = self
-            .readback
-            .get_mapped_range(..)
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+    fn unpack_from(&self, data: &[u8], out: &mut ImageMut<'_>) -> Result<(), RenderError> {
         let (cr, ar) = (self.color_row as usize, self.aux_row as usize);
         let aux0 = self.aux_offset as usize;
         let (w, h) = (self.frame_size.0 as usize, self.frame_size.1 as usize);
+        if data.len() < aux0 + ar * h {
+            return Err(RenderError::Readback("the readback is too short".into()));
+        }
         for y in 0..h {
             let crow = &data[y * cr..y * cr + 4 * w];
             let rgb = &mut out.rgb[3 * w * y..3 * w * (y + 1)];

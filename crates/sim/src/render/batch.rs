@@ -1,0 +1,206 @@
+//! Many scenes in one submission: each scene is drawn by its own render pass into its
+//! own layer of two array textures (colour with the id in alpha, linear depth bits),
+//! every layer is copied into one readback buffer, and the buffer is mapped once. A
+//! layer's pass is the single renderer's pass with that scene's uniform and instances,
+//! so each frame has the bits that rendering its scene alone gives.
+
+use super::{
+    CameraUniform, ImageMut, Instance, MAX_BOXES, RenderError, Renderer, SceneBox, padded,
+};
+use rapier3d::math::Pose;
+
+/// One scene of a batch: its boxes and the camera that sees them.
+#[derive(Debug, Clone, Copy)]
+pub struct Scene<'a> {
+    /// The boxes.
+    pub boxes: &'a [SceneBox],
+    /// The camera pose.
+    pub camera: &'a Pose,
+}
+
+/// The per-layer resources of a batch of `capacity` scenes.
+pub(super) struct Batch {
+    capacity: usize,
+    color_tex: wgpu::Texture,
+    aux_tex: wgpu::Texture,
+    layers: Vec<Layer>,
+    readback: wgpu::Buffer,
+    /// Bytes one layer takes in the readback buffer.
+    layer_bytes: u64,
+}
+
+struct Layer {
+    camera_buf: wgpu::Buffer,
+    instance_buf: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    color_view: wgpu::TextureView,
+    aux_view: wgpu::TextureView,
+}
+
+impl Batch {
+    fn new(r: &Renderer, capacity: usize) -> Self {
+        let (w, h) = r.frame_size;
+        let texture = |format, label| {
+            r.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: capacity as u32,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let color_tex = texture(wgpu::TextureFormat::Rgba8Unorm, "batch color");
+        let aux_tex = texture(wgpu::TextureFormat::R32Uint, "batch linear depth");
+        let layout = r.pipeline.get_bind_group_layout(0);
+        let layer_view = |tex: &wgpu::Texture, k: usize| {
+            tex.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: k as u32,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let layers = (0..capacity)
+            .map(|k| {
+                let camera_buf = r.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("batch camera"),
+                    size: std::mem::size_of::<CameraUniform>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let instance_buf = r.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("batch instances"),
+                    size: (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let bind_group = r.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("batch camera"),
+                    layout: &layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: camera_buf.as_entire_binding(),
+                    }],
+                });
+                Layer {
+                    camera_buf,
+                    instance_buf,
+                    bind_group,
+                    color_view: layer_view(&color_tex, k),
+                    aux_view: layer_view(&aux_tex, k),
+                }
+            })
+            .collect();
+        let layer_bytes = r.aux_offset + u64::from(r.aux_row) * u64::from(h);
+        let readback = r.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("batch readback"),
+            size: layer_bytes * capacity as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        debug_assert_eq!(layer_bytes % u64::from(padded(1)), 0);
+        Self {
+            capacity,
+            color_tex,
+            aux_tex,
+            layers,
+            readback,
+            layer_bytes,
+        }
+    }
+}
+
+impl Renderer {
+    /// Renders every scene in one submission with one readback, scene k into
+    /// `outs[k]`; each frame has the bits [`Renderer::render`] gives its scene alone.
+    pub fn render_batch(
+        &mut self,
+        scenes: &[Scene<'_>],
+        outs: &mut [ImageMut<'_>],
+    ) -> Result<(), RenderError> {
+        if scenes.len() != outs.len() {
+            return Err(RenderError::Readback(format!(
+                "{} scenes for {} output frames",
+                scenes.len(),
+                outs.len()
+            )));
+        }
+        let n = (self.frame_size.0 * self.frame_size.1) as usize;
+        if outs
+            .iter()
+            .any(|o| o.rgb.len() < 3 * n || o.depth.len() < n || o.ids.len() < n)
+        {
+            return Err(RenderError::Readback(format!(
+                "an output frame holds fewer than {n} pixels"
+            )));
+        }
+        if scenes.is_empty() {
+            return Ok(());
+        }
+        if self.batch.as_ref().is_none_or(|b| b.capacity < scenes.len()) {
+            self.batch = Some(Batch::new(self, scenes.len()));
+        }
+        let Some(batch) = self.batch.take() else {
+            return Ok(());
+        };
+        let r = self.draw_batch(&batch, scenes, outs);
+        self.batch = Some(batch);
+        r
+    }
+
+    fn draw_batch(
+        &mut self,
+        batch: &Batch,
+        scenes: &[Scene<'_>],
+        outs: &mut [ImageMut<'_>],
+    ) -> Result<(), RenderError> {
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        for (k, (scene, layer)) in scenes.iter().zip(&batch.layers).enumerate() {
+            let count = self.write_scene(
+                scene.boxes,
+                scene.camera,
+                &layer.camera_buf,
+                &layer.instance_buf,
+            )?;
+            self.encode_pass_into(
+                &mut enc,
+                &layer.bind_group,
+                &layer.instance_buf,
+                count,
+                &layer.color_view,
+                &layer.aux_view,
+            );
+            self.encode_copies_of(
+                &mut enc,
+                &batch.color_tex,
+                &batch.aux_tex,
+                k as u32,
+                &batch.readback,
+                batch.layer_bytes * k as u64,
+            );
+        }
+        self.queue.submit(Some(enc.finish()));
+        self.map_buffer(&batch.readback)?;
+        let result = (|| {
+            let data = batch
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for (k, out) in outs.iter_mut().enumerate() {
+                let start = (batch.layer_bytes * k as u64) as usize;
+                let end = start + batch.layer_bytes as usize;
+                self.unpack_from(&data[start..end], out)?;
+            }
+            Ok(())
+        })();
+        batch.readback.unmap();
+        result
+    }
+}
