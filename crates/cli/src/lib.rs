@@ -99,6 +99,10 @@ struct CurriculumArgs {
     /// Override the curriculum's transport.
     #[arg(long, value_parser = parse_transport)]
     transport: Option<Transport>,
+    /// Train the seeds' runs in this process, this many worlds stepped together
+    /// (with --seeds; the files are those of separate runs).
+    #[arg(long, default_value_t = 1)]
+    batch: u32,
     #[command(flatten)]
     record: RecordFlags,
 }
@@ -335,6 +339,10 @@ struct StudyArgs {
     /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
     #[arg(long, conflicts_with = "resume")]
     force: bool,
+    /// Train the curricula in this process, this many worlds stepped together (the
+    /// files are those of separate runs).
+    #[arg(long, default_value_t = 1)]
+    batch: u32,
 }
 
 #[derive(clap::Args)]
@@ -407,6 +415,7 @@ fn run(cli: Cli) -> Result<()> {
         force: cli.force,
         set: Vec::new(),
         transport: None,
+        batch: 1,
         record: RecordFlags::default(),
     }));
     match command {
@@ -449,6 +458,7 @@ fn study_cmd(a: StudyArgs) -> Result<()> {
         scenarios: a.scenarios,
         resume: a.resume,
         force: a.force,
+        batch: a.batch,
     }
     .run()?;
     print!("{}", o.page);
@@ -568,6 +578,7 @@ fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
         resume: a.resume,
         force: a.force,
         part: curriculum::Part::All,
+        batch: a.batch,
     }
     .run()?;
     print!("{}", o.summary);

@@ -123,6 +123,38 @@ impl StageResult {
     }
 }
 
+/// The result of a stage its folder already holds whole (with `resume`), if so.
+pub(crate) fn completed(
+    cfg: &StageConfig,
+    dir: &Path,
+    from: Option<&Path>,
+    arm: &'static str,
+    resume: bool,
+) -> Result<Option<StageResult>> {
+    let memory = crate::run::memory_path(dir, cfg.stage);
+    if !(resume && dir.join("config.toml").exists() && memory.exists()) {
+        return Ok(None);
+    }
+    let done = crate::run::RunDir::open(cfg, dir, from, true)?.done;
+    if done.len() != cfg.training.episodes as usize {
+        return Ok(None);
+    }
+    tracing::info!(stage = cfg.stage.number(), arm, "already complete");
+    let outcome = TrainOutcome {
+        episodes: done,
+        memory,
+        steps_per_second: f64::NAN,
+        restarts: 0,
+    };
+    Ok(Some(StageResult {
+        arm,
+        stage: cfg.stage,
+        outcome,
+        dir: dir.to_path_buf(),
+        seconds: 0.0,
+    }))
+}
+
 fn train_stage(
     cfg: &StageConfig,
     dir: &Path,
@@ -131,29 +163,11 @@ fn train_stage(
     arm: &'static str,
     resume: bool,
 ) -> Result<StageResult> {
-    let t = Instant::now();
-    let memory = crate::run::memory_path(dir, cfg.stage);
-    let started = dir.join("config.toml").exists();
-    if resume && started && memory.exists() {
-        let done = crate::run::RunDir::open(cfg, dir, from, true)?.done;
-        if done.len() == cfg.training.episodes as usize {
-            tracing::info!(stage = cfg.stage.number(), arm, "already complete");
-            let outcome = TrainOutcome {
-                episodes: done,
-                memory,
-                steps_per_second: f64::NAN,
-                restarts: 0,
-            };
-            return Ok(StageResult {
-                arm,
-                stage: cfg.stage,
-                outcome,
-                dir: dir.to_path_buf(),
-                seconds: 0.0,
-            });
-        }
+    if let Some(r) = completed(cfg, dir, from, arm, resume)? {
+        return Ok(r);
     }
-    let resume = resume && started;
+    let t = Instant::now();
+    let resume = resume && dir.join("config.toml").exists();
     let outcome = crate::train::run_on(cfg, dir, from, transport, resume)?;
     Ok(StageResult {
         arm,
@@ -374,41 +388,68 @@ impl ChildRun {
     }
 }
 
-/// Runs `seeds` curricula in parallel processes (`<out>/seed-<k>/`) and returns the
-/// summary over seeds (mean ± standard deviation of the last-20 means), also written
-/// to `<out>/summary.md`.
-pub fn run_seeds(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Result<String> {
+/// The child runs of `seeds` curricula (`<out>/seed-<k>/`); a started one is an error
+/// without `resume`.
+fn seed_runs(base: &ChildRun, first: u64, seeds: u32, resume: bool) -> Result<Vec<ChildRun>> {
+    (0..u64::from(seeds))
+        .map(|k| {
+            let run = ChildRun {
+                seed: first + k,
+                out: base.out.join(format!("seed-{}", first + k)),
+                ..base.clone()
+            };
+            if run.started() && !resume {
+                return Err(InputError(format!(
+                    "{}: holds a run; use --resume to continue it",
+                    run.out.display()
+                ))
+                .into());
+            }
+            Ok(run)
+        })
+        .collect()
+}
+
+/// Runs `seeds` curricula (`<out>/seed-<k>/`): in parallel processes, or with
+/// `batch` above 1 in this process, their runs trained in batches of that many
+/// worlds. Returns the summary over seeds (mean ± standard deviation of the last-20
+/// means), also written to `<out>/summary.md`.
+pub fn run_seeds(
+    base: &ChildRun,
+    first: u64,
+    seeds: u32,
+    resume: bool,
+    batch: u32,
+) -> Result<String> {
     let out = &base.out;
     let _lock = crate::folder::claim(out, crate::folder::Reuse::from_flags(resume, false))?;
     let started = Instant::now();
-    let mut children = Vec::new();
-    for k in 0..u64::from(seeds) {
-        let run = ChildRun {
-            seed: first + k,
-            out: out.join(format!("seed-{}", first + k)),
-            ..base.clone()
-        };
-        if run.started() && !resume {
-            return Err(InputError(format!(
-                "{}: holds a run; use --resume to continue it",
-                run.out.display()
-            ))
-            .into());
+    let runs = seed_runs(base, first, seeds, resume)?;
+    if batch > 1 {
+        crate::batch::curricula(&runs, batch as usize)?;
+    } else {
+        let mut children = Vec::new();
+        for run in &runs {
+            children.push((
+                run.seed,
+                run.command()?
+                    .spawn()
+                    .context("cannot start a curriculum process")?,
+            ));
         }
-        children.push((
-            first + k,
-            run.command()?
-                .spawn()
-                .context("cannot start a curriculum process")?,
-        ));
-    }
-    for (seed, mut c) in children {
-        let st = c.wait()?;
-        if !st.success() {
-            anyhow::bail!("the curriculum of seed {seed} failed ({st})");
+        for (seed, mut c) in children {
+            let st = c.wait()?;
+            if !st.success() {
+                anyhow::bail!("the curriculum of seed {seed} failed ({st})");
+            }
         }
     }
     let seconds = started.elapsed().as_secs_f64();
+    seeds_summary(out, first, seeds, seconds)
+}
+
+/// Writes the summary over seeds into `<out>/summary.md` and returns it.
+fn seeds_summary(out: &Path, first: u64, seeds: u32, seconds: f64) -> Result<String> {
     let mut text = format!(
         "# Curriculum summary, {seeds} seeds ({first}..{})\n\n| arm | stage | mean reward, last 20 | mean steps, last 20 |\n|---|---|---|---|\n",
         first + u64::from(seeds) - 1
@@ -460,6 +501,9 @@ pub struct CurriculumRequest {
     pub force: bool,
     /// The part to run (one seed only); only the whole writes figures and claims.
     pub part: Part,
+    /// Train the seeds' runs in this process in batches of this many worlds (1: each
+    /// seed in its own process).
+    pub batch: u32,
 }
 
 /// What a curriculum left: its folder, its summary, figures and claims.
@@ -495,6 +539,7 @@ impl CurriculumRequest {
         if !(1..=64).contains(&self.seeds) {
             return Err(InputError(format!("seeds = {}: use 1 to 64", self.seeds)).into());
         }
+        check_batch(self.batch, self.seeds, self.part, self.transport)?;
         if self.part != Part::All {
             if self.seeds > 1 {
                 return Err(InputError("a part of a curriculum is one seed's".into()).into());
@@ -519,7 +564,7 @@ impl CurriculumRequest {
                 overrides: self.set.clone(),
                 transport: self.transport,
             };
-            run_seeds(&base, first, self.seeds, self.resume)?
+            run_seeds(&base, first, self.seeds, self.resume, self.batch)?
         } else {
             let (results, seconds) = run(&cfg, &stages, self.resume)?;
             summary(&results, seconds)
@@ -534,5 +579,30 @@ impl CurriculumRequest {
             claims_table,
             all_claims_hold,
         })
+    }
+}
+
+/// `--batch` is 1 to 64, batches the runs of several seeds, and trains in this
+/// process.
+fn check_batch(batch: u32, seeds: u32, part: Part, transport: Option<Transport>) -> Result<()> {
+    let bad = |m: String| Err(InputError(m).into());
+    if !(1..=64).contains(&batch) {
+        return bad(format!("batch = {batch}: use 1 to 64"));
+    }
+    if batch == 1 {
+        return Ok(());
+    }
+    if seeds < 2 || part != Part::All {
+        return bad(
+            "--batch trains the runs of several seeds together: use it with --seeds 2 or more"
+                .into(),
+        );
+    }
+    match transport {
+        None | Some(Transport::Inproc) => Ok(()),
+        Some(t) => bad(format!(
+            "--batch trains in this process; it cannot run on the {} transport",
+            t.name()
+        )),
     }
 }

@@ -5,6 +5,7 @@
 
 pub mod actors;
 pub mod attention_view;
+pub mod batch;
 pub mod bench;
 pub mod claims;
 pub mod config;

@@ -358,6 +358,7 @@ pub fn run(
     curriculum: &Path,
     scenarios: &Path,
     resume: bool,
+    batch: u32,
 ) -> Result<(String, f64)> {
     let started = Instant::now();
     let _lock = claim_folder(cfg, resume)?;
@@ -365,6 +366,9 @@ pub fn run(
         .into_iter()
         .filter(|j| !j.done())
         .collect();
+    if batch != 1 {
+        train_batched(cfg, &mut pending, batch)?;
+    }
     let per_run = u64::from(cfg.episodes.unwrap_or(200)) * 5;
     let total = per_run * variants.len() as u64 * u64::from(cfg.seeds);
     let bars = MultiProgress::new();
@@ -424,6 +428,31 @@ pub fn run(
     let seconds = started.elapsed().as_secs_f64();
     let page = write(cfg, variants, seconds)?;
     Ok((page, seconds))
+}
+
+/// Trains every pending curriculum in this process, in batches of `batch` worlds;
+/// what is left to run is the validation.
+fn train_batched(cfg: &StudyConfig, pending: &mut Vec<Job>, batch: u32) -> Result<()> {
+    if !(2..=64).contains(&batch) {
+        return Err(crate::InputError(format!("batch = {batch}: use 1 to 64")).into());
+    }
+    if cfg.transport != Transport::Inproc {
+        return Err(crate::InputError(format!(
+            "--batch trains in this process; the study's transport is {}",
+            cfg.transport.name()
+        ))
+        .into());
+    }
+    let runs: Vec<ChildRun> = pending
+        .iter()
+        .filter_map(|j| match j {
+            Job::Train(r) => Some(r.clone()),
+            Job::Validate { .. } => None,
+        })
+        .collect();
+    crate::batch::curricula(&runs, batch as usize)?;
+    pending.retain(|j| matches!(j, Job::Validate { .. }));
+    Ok(())
 }
 
 /// Passes the stop on to the running jobs, waits for them, and reports what was kept.
@@ -828,6 +857,9 @@ pub struct StudyRequest {
     pub resume: bool,
     /// Replace what the folder holds, after moving it aside.
     pub force: bool,
+    /// Train the curricula in this process in batches of this many worlds (1: each
+    /// curriculum in its own process).
+    pub batch: u32,
 }
 
 /// What a study left.
@@ -861,7 +893,14 @@ impl StudyRequest {
     pub fn run(&self) -> Result<StudyOutcome> {
         let (cfg, variants, curriculum) = self.resolve()?;
         let _lock = crate::folder::claim_if_forced(&cfg.out, self.force)?;
-        let (page, seconds) = run(&cfg, &variants, &curriculum, &self.scenarios, self.resume)?;
+        let (page, seconds) = run(
+            &cfg,
+            &variants,
+            &curriculum,
+            &self.scenarios,
+            self.resume,
+            self.batch,
+        )?;
         Ok(StudyOutcome {
             runs: variants.len() as u32 * cfg.seeds,
             out: cfg.out,

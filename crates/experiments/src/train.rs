@@ -205,7 +205,7 @@ pub fn run_resumable(
         }
         busy += t.elapsed();
         total_steps += u64::from(s.steps);
-        let memory = agent.cognition.cognition().memory();
+        let memory = agent.mind.cognition.cognition().memory();
         memory.save(&checkpoint_path(out, episode))?;
         dir.finish_episode(s, memory.len())?;
         crate::progress::advance(&progress, &s, rate(total_steps, busy));
@@ -214,7 +214,12 @@ pub fn run_resumable(
     dir.sync()?;
     recorder.close()?;
     let memory_path = memory_path(out, cfg.stage);
-    agent.cognition.cognition().memory().save(&memory_path)?;
+    agent
+        .mind
+        .cognition
+        .cognition()
+        .memory()
+        .save(&memory_path)?;
     Ok(TrainOutcome {
         episodes: dir.done,
         memory: memory_path,

@@ -114,7 +114,7 @@ pub fn set_marta_command(program: PathBuf, args: Vec<String>) {
 
 /// Runs a curriculum as `marta curriculum` does; returns the run folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, episodes = None, seed = None, seeds = 1, transport = None, set = None, part = "all", resume = false, force = false))]
+#[pyo3(signature = (config, out = None, *, episodes = None, seed = None, seeds = 1, transport = None, set = None, part = "all", resume = false, force = false, batch = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn curriculum(
     py: Python<'_>,
@@ -128,6 +128,7 @@ pub fn curriculum(
     part: &str,
     resume: bool,
     force: bool,
+    batch: u32,
 ) -> PyResult<PathBuf> {
     existing(&config)?;
     let request = marta_experiments::curriculum::CurriculumRequest {
@@ -141,13 +142,14 @@ pub fn curriculum(
         resume,
         force,
         part: parsed(part)?,
+        batch,
     };
     Ok(detached(py, || request.run())?.out)
 }
 
 /// Runs a study locally as `marta study` does; returns the study folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from("configs/validate"), resume = false, force = false))]
+#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from("configs/validate"), resume = false, force = false, batch = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn study(
     py: Python<'_>,
@@ -158,6 +160,7 @@ pub fn study(
     scenarios: PathBuf,
     resume: bool,
     force: bool,
+    batch: u32,
 ) -> PyResult<PathBuf> {
     existing(&config)?;
     existing(&scenarios)?;
@@ -169,6 +172,7 @@ pub fn study(
         scenarios,
         resume,
         force,
+        batch,
     };
     Ok(detached(py, || request.run())?.out)
 }
@@ -264,6 +268,7 @@ impl StudyPlan {
             scenarios: PathBuf::new(),
             resume,
             force,
+            batch: 1,
         };
         let open = || -> anyhow::Result<StudyPlan> {
             let (cfg, variants, curriculum) = request.resolve()?;

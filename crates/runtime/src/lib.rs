@@ -10,7 +10,7 @@ pub mod messages;
 
 pub use codelet::{Codelet, CodeletError};
 pub use graph::{Actor, GRAPH, Topic};
-pub use lockstep::{EpisodeSummary, Lockstep};
+pub use lockstep::{EpisodeSummary, Lockstep, Mind};
 pub use messages::{
     AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience, StepLog,
 };

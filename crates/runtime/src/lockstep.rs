@@ -129,10 +129,11 @@ impl EpisodeSummary {
     }
 }
 
-/// The three codelets and the messages between them, called directly.
-pub struct Lockstep<S, A, C> {
-    /// The simulator codelet.
-    pub sim: S,
+/// Attention, cognition and the messages of the ring, for a sim stepped elsewhere:
+/// by a [`Lockstep`] alone, or with other worlds in a batch. One episode is
+/// [`Mind::begin`], then the sim on [`Mind::sim_io`] and [`Mind::think`] in turn until
+/// `think` returns the summary.
+pub struct Mind<A, C> {
     /// The attention codelet.
     pub attention: A,
     /// The cognition codelet.
@@ -144,13 +145,13 @@ pub struct Lockstep<S, A, C> {
     command: Box<Command>,
     control: Box<AttentionControl>,
     log: Box<StepLog>,
+    summary: EpisodeSummary,
 }
 
-impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> {
+impl<A: AttentionCodelet, C: CognitionCodelet> Mind<A, C> {
     /// Wires the codelets; `goal_distance` goes into the step-0 control.
-    pub fn new(sim: S, attention: A, cognition: C, goal_distance: f32) -> Self {
+    pub fn new(attention: A, cognition: C, goal_distance: f32) -> Self {
         Self {
-            sim,
             attention,
             cognition,
             goal_distance,
@@ -160,6 +161,53 @@ impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> 
             command: Command::boxed(),
             control: AttentionControl::boxed(),
             log: StepLog::boxed(),
+            summary: EpisodeSummary::new(0),
+        }
+    }
+
+    /// Sets up `episode`: the sim's next command begins it with the world seed `seed`.
+    pub fn begin(&mut self, episode: u32, seed: u64) {
+        *self.command = Command::begin(episode, seed);
+        *self.control = AttentionControl::initial(episode, self.goal_distance);
+        self.summary = EpisodeSummary::new(episode);
+    }
+
+    /// The sim's input (the command) and outputs (the frame and the body).
+    pub fn sim_io(&mut self) -> (&Command, &mut Frame, &mut Body) {
+        (&self.command, &mut self.frame, &mut self.body)
+    }
+
+    /// After the sim: attention, then cognition, then `on_step` with the step's log,
+    /// frame and salience; the episode's summary when it ended with this step.
+    pub fn think(
+        &mut self,
+        mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
+    ) -> Result<Option<EpisodeSummary>, CodeletError> {
+        self.attention
+            .process((&self.frame, &self.control), &mut self.salience)?;
+        self.cognition.process(
+            (&self.salience, &self.body),
+            (&mut self.command, &mut self.control, &mut self.log),
+        )?;
+        on_step(&self.log, &self.frame, &self.salience);
+        Ok(self.summary.add(&self.log)?.then_some(self.summary))
+    }
+}
+
+/// The three codelets and the messages between them, called directly.
+pub struct Lockstep<S, A, C> {
+    /// The simulator codelet.
+    pub sim: S,
+    /// Attention, cognition and the messages.
+    pub mind: Mind<A, C>,
+}
+
+impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> {
+    /// Wires the codelets; `goal_distance` goes into the step-0 control.
+    pub fn new(sim: S, attention: A, cognition: C, goal_distance: f32) -> Self {
+        Self {
+            sim,
+            mind: Mind::new(attention, cognition, goal_distance),
         }
     }
 
@@ -170,24 +218,13 @@ impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> 
         seed: u64,
         mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<EpisodeSummary, CodeletError> {
-        *self.command = Command::begin(episode, seed);
-        *self.control = AttentionControl::initial(episode, self.goal_distance);
-        self.sim
-            .process(&self.command, (&mut self.frame, &mut self.body))?;
-        let mut summary = EpisodeSummary::new(episode);
+        self.mind.begin(episode, seed);
         loop {
-            self.attention
-                .process((&self.frame, &self.control), &mut self.salience)?;
-            self.cognition.process(
-                (&self.salience, &self.body),
-                (&mut self.command, &mut self.control, &mut self.log),
-            )?;
-            on_step(&self.log, &self.frame, &self.salience);
-            if summary.add(&self.log)? {
+            let (command, frame, body) = self.mind.sim_io();
+            self.sim.process(command, (frame, body))?;
+            if let Some(summary) = self.mind.think(&mut on_step)? {
                 return Ok(summary);
             }
-            self.sim
-                .process(&self.command, (&mut self.frame, &mut self.body))?;
         }
     }
 }

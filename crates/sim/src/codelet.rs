@@ -7,26 +7,24 @@ use crate::scene::SceneBox;
 use crate::world::{JointTargets, World};
 use marta_runtime::messages::{Body, Command, CommandKind, Frame, Message, Phase, body_flags};
 use marta_runtime::{Codelet, CodeletError};
+use rapier3d::math::Pose;
 
-/// The world, its renderer and the joint targets the commands move.
-pub struct SimCodelet {
+/// One world as the commands move it: the physics, the joint targets and the scene
+/// to draw. The sim codelet renders it alone; a [`crate::WorldBatch`] renders many.
+pub struct Rig {
     world: World,
-    renderer: Renderer,
     targets: JointTargets,
     scene: Vec<SceneBox>,
 }
 
-impl SimCodelet {
-    /// Builds the world and the renderer (the first episode starts with a `Begin`).
-    pub fn new(config: &SimConfig) -> Result<Self, RenderError> {
-        let renderer = Renderer::new(&config.camera, &config.render)?;
-        let world = World::new(config, 0);
-        Ok(Self {
-            world,
-            renderer,
+impl Rig {
+    /// The world of `config` (the first episode starts with a `Begin`).
+    pub fn new(config: &SimConfig) -> Self {
+        Self {
+            world: World::new(config, 0),
             targets: JointTargets::default(),
             scene: Vec::with_capacity(64),
-        })
+        }
     }
 
     /// The world.
@@ -34,9 +32,29 @@ impl SimCodelet {
         &self.world
     }
 
-    /// The renderer.
-    pub fn renderer(&self) -> &Renderer {
-        &self.renderer
+    /// Checks and applies the command, then writes everything but the images into
+    /// `frame` and `body`; returns the camera pose the images are drawn from.
+    pub fn advance(
+        &mut self,
+        cmd: &Command,
+        frame: &mut Frame,
+        body: &mut Body,
+    ) -> Result<Pose, CodeletError> {
+        cmd.check()?;
+        let phase = self.apply(cmd)?;
+        let camera = self.observe(frame, body);
+        let (episode, step) = match phase {
+            Phase::Begin => (cmd.header.episode, 0),
+            Phase::Step => (cmd.header.episode, cmd.header.step + 1),
+        };
+        frame.stamp_phase(episode, step, phase);
+        body.stamp_phase(episode, step, phase);
+        Ok(camera)
+    }
+
+    /// The boxes of the world as last advanced.
+    pub fn scene(&self) -> &[SceneBox] {
+        &self.scene
     }
 
     /// Applies the command to the world; returns the phase of the frame it makes.
@@ -60,14 +78,15 @@ impl SimCodelet {
                 Ok(Phase::Step)
             }
             CommandKind::Shutdown => Err(CodeletError::failed(
-                Self::NAME,
+                SimCodelet::NAME,
                 "a shutdown command cannot be processed",
             )),
         }
     }
 
-    /// Writes the body's state and the camera's view into the messages.
-    fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Result<(), CodeletError> {
+    /// Writes the body's state and the camera's pose into the messages and gathers
+    /// the scene.
+    fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Pose {
         let info = self.world.info();
         body.flags = if info.fell { body_flags::FELL } else { 0 };
         body.limit = marta_vocab::OptionalCode::code(info.limit);
@@ -86,17 +105,45 @@ impl SimCodelet {
         ];
         frame.pioneer = [info.pioneer.x, info.pioneer.y, info.pioneer.heading];
         self.world.scene(&mut self.scene);
-        let (w, h) = self.renderer.size();
-        frame.width = w;
-        frame.height = h;
-        let out = ImageMut {
-            rgb: &mut frame.rgb,
-            depth: &mut frame.depth,
-            ids: &mut frame.ids,
-        };
-        self.renderer
-            .render_into(&self.scene, &c, out)
-            .map_err(|e| CodeletError::failed(Self::NAME, e))
+        c
+    }
+}
+
+/// The frame's images, to render into.
+pub(crate) fn images(frame: &mut Frame, (w, h): (u32, u32)) -> ImageMut<'_> {
+    frame.width = w;
+    frame.height = h;
+    ImageMut {
+        rgb: &mut frame.rgb,
+        depth: &mut frame.depth,
+        ids: &mut frame.ids,
+    }
+}
+
+/// The world, its renderer and the joint targets the commands move.
+pub struct SimCodelet {
+    rig: Rig,
+    renderer: Renderer,
+}
+
+impl SimCodelet {
+    /// Builds the world and the renderer (the first episode starts with a `Begin`).
+    pub fn new(config: &SimConfig) -> Result<Self, RenderError> {
+        let renderer = Renderer::new(&config.camera, &config.render)?;
+        Ok(Self {
+            rig: Rig::new(config),
+            renderer,
+        })
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        self.rig.world()
+    }
+
+    /// The renderer.
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
     }
 }
 
@@ -110,15 +157,10 @@ impl Codelet for SimCodelet {
         cmd: &Command,
         (frame, body): (&mut Frame, &mut Body),
     ) -> Result<(), CodeletError> {
-        cmd.check()?;
-        let phase = self.apply(cmd)?;
-        self.observe(frame, body)?;
-        let (episode, step) = match phase {
-            Phase::Begin => (cmd.header.episode, 0),
-            Phase::Step => (cmd.header.episode, cmd.header.step + 1),
-        };
-        frame.stamp_phase(episode, step, phase);
-        body.stamp_phase(episode, step, phase);
-        Ok(())
+        let camera = self.rig.advance(cmd, frame, body)?;
+        let size = self.renderer.size();
+        self.renderer
+            .render_into(self.rig.scene(), &camera, images(frame, size))
+            .map_err(|e| CodeletError::failed(Self::NAME, e))
     }
 }

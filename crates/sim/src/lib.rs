@@ -4,12 +4,15 @@
 //! [`Renderer::render`] draws Marta's camera view of it into colour, linear depth and
 //! object-id buffers.
 
+pub mod batch;
 pub mod codelet;
 pub mod config;
 pub mod render;
 pub mod scene;
 pub mod world;
 
+pub use batch::{BatchError, WorldBatch, WorldIo};
+pub use codelet::Rig;
 pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
 pub use render::{
     Image, ImageMut, Intrinsics, RenderError, Renderer, Scene, prepare_headless_process,

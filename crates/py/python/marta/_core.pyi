@@ -205,9 +205,11 @@ def curriculum(
     part: str = "all",
     resume: bool = False,
     force: bool = False,
+    batch: int = 1,
 ) -> str:
     """Runs a curriculum as ``marta curriculum`` does (``part``: ``"all"``, or one
-    task of it: ``"stage1"``, ``"reuse"``, ``"scratch"``); returns the run folder."""
+    task of it: ``"stage1"``, ``"reuse"``, ``"scratch"``; ``batch``: train several
+    seeds' runs here, that many worlds together); returns the run folder."""
 
 def study(
     config: str,
@@ -218,8 +220,10 @@ def study(
     scenarios: str = "configs/validate",
     resume: bool = False,
     force: bool = False,
+    batch: int = 1,
 ) -> str:
-    """Runs a study locally as ``marta study`` does; returns the study folder."""
+    """Runs a study locally as ``marta study`` does (``batch``: train the curricula
+    here, that many worlds together); returns the study folder."""
 
 def validate(
     source: str,

@@ -35,7 +35,8 @@ def curriculum(config: Pathish = "configs/curriculum.toml", out: Pathish | None 
                **options) -> Run:
     """Runs the curriculum (stage 1, then stages 2 and 3 with reuse and from scratch),
     as ``marta curriculum`` does, and returns the run. Options: ``episodes``, ``seed``,
-    ``seeds`` (several in parallel, into ``seed-<k>/``), ``transport``, ``set``,
+    ``seeds`` (several in parallel, into ``seed-<k>/``), ``batch`` (train the seeds'
+    runs in this process, that many worlds stepped together), ``transport``, ``set``,
     ``resume`` and ``force``. The folder gets the figures and ``claims.md``."""
     out = _core.curriculum(_path(config, "config"), None if out is None else _path(out, "out"),
                            **options)
@@ -96,7 +97,8 @@ def study(config: Pathish = "configs/study.toml", out: Pathish | None = None, *,
     parallel processes here; ``backend="ray"`` runs them as Ray tasks, one curriculum
     arm per task, and gathers every task's folder into the study folder (``address``:
     None starts a local Ray, ``"auto"`` or a URL joins a cluster). Options: ``seeds``,
-    ``episodes``, ``scenarios``, ``resume``, ``force``."""
+    ``episodes``, ``scenarios``, ``resume``, ``force`` and, locally, ``batch`` (train
+    the curricula in this process, that many worlds stepped together)."""
     config = _path(config, "config")
     out = None if out is None else _path(out, "out")
     if "scenarios" in options:

@@ -144,7 +144,11 @@ impl Renderer {
         if scenes.is_empty() {
             return Ok(());
         }
-        if self.batch.as_ref().is_none_or(|b| b.capacity < scenes.len()) {
+        if self
+            .batch
+            .as_ref()
+            .is_none_or(|b| b.capacity < scenes.len())
+        {
             self.batch = Some(Batch::new(self, scenes.len()));
         }
         let Some(batch) = self.batch.take() else {

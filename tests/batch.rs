@@ -1,0 +1,167 @@
+//! Training in batches: many runs in one process, their worlds stepped together, give
+//! the very files of the same runs trained apart; runs of different stages share a
+//! batch, runs of different cameras cannot, and bad batch settings are exit 2.
+
+#![allow(clippy::unwrap_used)]
+
+use marta_e2e::{marta, repo, temp};
+use marta_experiments::batch::{BatchRun, train};
+use marta_experiments::config::StageConfig;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The files of a stage folder that a run computes (not its wall-clock figures).
+const STAGE_FILES: [&str; 2] = ["metrics.csv", "config.toml"];
+
+/// Every stage folder's files of `run`, by relative path.
+fn stage_files(run: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    for (dir, stage) in [
+        ("stage1", 1),
+        ("reuse-stage2", 2),
+        ("reuse-stage3", 3),
+        ("scratch-stage2", 2),
+        ("scratch-stage3", 3),
+    ] {
+        let memory = format!("stage{stage}.qmem");
+        for f in STAGE_FILES.iter().copied().chain([memory.as_str()]) {
+            let p = run.join(dir).join(f);
+            let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            out.push((format!("{dir}/{f}"), bytes));
+        }
+    }
+    out
+}
+
+fn curriculum(out: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(marta())
+        .env("MARTA_BACKEND", "gl")
+        .arg("curriculum")
+        .arg(repo("configs/curriculum.toml"))
+        .args(["--episodes", "5", "--seeds", "3", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_batched_training_of_3_seeds_is_byte_identical_to_3_separate_runs() {
+    let base = temp("batch", "seeds");
+    let apart = base.join("apart");
+    let together = base.join("together");
+    let o = curriculum(&apart, &["--transport", "inproc"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = curriculum(&together, &["--batch", "3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for seed in 1..=3 {
+        let dir = format!("seed-{seed}");
+        let (a, b) = (
+            stage_files(&apart.join(&dir)),
+            stage_files(&together.join(&dir)),
+        );
+        assert_eq!(a.len(), b.len());
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            assert!(
+                x == y,
+                "seed {seed}: {name} differs between apart and batched"
+            );
+        }
+        assert!(together.join(&dir).join("claims.md").exists());
+    }
+    assert!(together.join("summary.md").exists());
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+#[test]
+fn bad_batch_settings_are_exit_2_with_a_message() {
+    let base = temp("batch", "bad");
+    for (args, says) in [
+        (&["--batch", "0"][..], "batch = 0"),
+        (&["--batch", "65"][..], "batch = 65"),
+        (
+            &["--batch", "2", "--transport", "processes"][..],
+            "transport",
+        ),
+    ] {
+        let o = curriculum(&base.join("x"), args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    let o = Command::new(marta())
+        .arg("curriculum")
+        .arg(repo("configs/curriculum.toml"))
+        .args(["--batch", "2", "--out"])
+        .arg(base.join("y"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds"));
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+fn stage(n: u8, seed: u64, episodes: u32) -> StageConfig {
+    let mut c = StageConfig::load(&repo(&format!("configs/stage{n}.toml"))).unwrap();
+    c.training.seed = seed;
+    c.training.episodes = episodes;
+    c.render.backend = marta_sim::Backend::Gl;
+    c
+}
+
+fn run(cfg: StageConfig, out: PathBuf) -> BatchRun {
+    BatchRun {
+        cfg,
+        out,
+        from: None,
+        resume: false,
+    }
+}
+
+/// Stages 1 and 3 in one batch (other worlds and actions; stage 3 given stage 1's
+/// camera), against each run trained alone.
+#[test]
+fn runs_of_different_stages_share_a_batch_and_keep_their_bits() {
+    let base = temp("batch", "stages");
+    let first = stage(1, 4, 6);
+    let mut third = stage(3, 9, 6);
+    third.camera = first.camera.clone();
+    let cfgs = [first, third];
+    let batch: Vec<_> = cfgs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| run(c.clone(), base.join(format!("batch-{k}"))))
+        .collect();
+    let outcomes = train(&batch).unwrap();
+    assert_eq!(outcomes.len(), 2);
+    for (k, c) in cfgs.iter().enumerate() {
+        let alone = base.join(format!("alone-{k}"));
+        marta_experiments::train::run(c, &alone, None).unwrap();
+        for f in ["metrics.csv", &format!("stage{}.qmem", c.stage)] {
+            let a = std::fs::read(alone.join(f)).unwrap();
+            let b = std::fs::read(base.join(format!("batch-{k}")).join(f)).unwrap();
+            assert!(a == b, "stage {}: {f} differs", c.stage);
+        }
+    }
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+/// A batch is one camera: stages 1 and 2 as they are (64² and 128²) are an input
+/// error (exit 2 on the command line), not a panic. (The curriculum and the study
+/// batch runs of one camera together, so they never build such a batch.)
+#[test]
+fn a_batch_of_two_resolutions_is_an_input_error() {
+    let base = temp("batch", "mixed");
+    let e = train(&[
+        run(stage(1, 1, 2), base.join("a")),
+        run(stage(2, 1, 2), base.join("b")),
+    ])
+    .err()
+    .unwrap();
+    assert!(
+        e.downcast_ref::<marta_experiments::InputError>().is_some(),
+        "{e:#}"
+    );
+    assert!(e.to_string().contains("128×128"), "{e}");
+    let _ = std::fs::remove_dir_all(&base);
+}
