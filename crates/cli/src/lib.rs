@@ -368,7 +368,7 @@ enum BenchWhat {
     Render,
     Physics,
     Latency,
-    Transports,
+    Pipeline,
     Record,
 }
 
@@ -667,8 +667,8 @@ fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
     if matches!(what, BenchWhat::All | BenchWhat::Latency) {
         bench::latency(2000)?;
     }
-    if matches!(what, BenchWhat::All | BenchWhat::Transports) {
-        bench::transports(batches.clamp(1, 5), 10)?;
+    if matches!(what, BenchWhat::All | BenchWhat::Pipeline) {
+        bench::pipeline(batches.clamp(1, 5), 10)?;
     }
     if matches!(what, BenchWhat::All | BenchWhat::Record) {
         bench::record(batches.clamp(1, 7), 100)?;

@@ -138,7 +138,6 @@ pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
     let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
     let progress = crate::progress::bar(runs[0].cfg.stage, total, 0);
     progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let started = Instant::now();
     crate::interrupt::catch();
     while lanes.iter().any(|l| l.running) {
@@ -148,7 +147,7 @@ pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
             .collect();
         worlds.process(&mut io)?;
         drop(io);
-        think_all(&mut lanes, threads)?;
+        think_all(&mut lanes)?;
         progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
     }
     progress.finish_and_clear();
@@ -173,27 +172,40 @@ pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
 }
 
 /// One agent step of every running lane, the lanes split over the cores.
-fn think_all(lanes: &mut [Lane], threads: usize) -> Result<()> {
-    let step = |lanes: &mut [Lane]| -> Result<()> {
-        for l in lanes.iter_mut().filter(|l| l.running) {
+fn think_all(lanes: &mut [Lane]) -> Result<()> {
+    each_mut(lanes, |l| {
+        if l.running {
             l.think()
                 .with_context(|| format!("the run in {}", l.out.display()))?;
         }
         Ok(())
-    };
-    if threads < 2 || lanes.len() < 2 {
-        return step(lanes);
+    })
+    .map(drop)
+}
+
+/// `f` on every item, the items split over the cores; the results in order.
+pub fn each_mut<T: Send, R: Send>(
+    items: &mut [T],
+    f: impl Fn(&mut T) -> Result<R> + Sync,
+) -> Result<Vec<R>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores < 2 || items.len() < 2 {
+        return items.iter_mut().map(f).collect();
     }
-    let chunk = lanes.len().div_ceil(threads);
+    let (f, n, chunk) = (&f, items.len(), items.len().div_ceil(cores));
     std::thread::scope(|s| {
-        let handles: Vec<_> = lanes
+        let handles: Vec<_> = items
             .chunks_mut(chunk)
-            .map(|c| s.spawn(move || step(c)))
+            .map(|c| s.spawn(move || c.iter_mut().map(f).collect::<Result<Vec<R>>>()))
             .collect();
-        handles.into_iter().try_for_each(|h| {
-            h.join()
-                .map_err(|_| anyhow::anyhow!("a run of the batch panicked"))?
-        })
+        let mut out = Vec::with_capacity(n);
+        for h in handles {
+            let part = h
+                .join()
+                .map_err(|_| anyhow::anyhow!("a thread of the batch panicked"))?;
+            out.extend(part?);
+        }
+        Ok(out)
     })
 }
 

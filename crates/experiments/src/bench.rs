@@ -167,25 +167,35 @@ pub fn physics(batches: usize) -> Result<f64> {
     Ok(results[0])
 }
 
-/// Steps/s of a short training run per transport, side by side: `rounds` rounds, each
-/// running inproc, threads and processes in turn; medians per transport.
-pub fn transports(rounds: usize, episodes: u32) -> Result<()> {
+/// The whole pipeline (physics, render, attention, cognition): steps/s of a short
+/// stage-1 training per resolution and transport, side by side (`rounds` rounds, each
+/// running inproc, threads and processes in turn; medians), then the aggregate
+/// steps/s of batches of 1, 4 and 16 worlds at 64² in one process.
+pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
     use crate::config::StageConfig;
     use crate::train::Transport;
-    let base = StageConfig::default();
-    for res in [64u32, 256] {
+    let mut base = StageConfig::default();
+    base.training.episodes = episodes;
+    let at = |res: u32| {
         let mut cfg = base.clone();
         cfg.camera.width = res;
         cfg.camera.height = res;
-        cfg.training.episodes = episodes;
+        cfg
+    };
+    let r = Renderer::new(&base.camera, &base.render)?;
+    println!(
+        "pipeline on {} ({}), {episodes}-episode stage-1 runs, median of {rounds}",
+        r.backend_name(),
+        r.adapter_info().name
+    );
+    drop(r);
+    let order = [Transport::Inproc, Transport::Threads, Transport::Processes];
+    for res in [64u32, 128, 256] {
+        let cfg = at(res);
         let mut rates: Vec<Vec<f64>> = vec![Vec::new(); 3];
-        let order = [Transport::Inproc, Transport::Threads, Transport::Processes];
         for round in 0..rounds {
             for (k, t) in order.iter().enumerate() {
-                let dir = std::env::temp_dir().join(format!(
-                    "marta-bench-{}-{res}-{round}-{k}",
-                    std::process::id()
-                ));
+                let dir = bench_dir(&format!("{res}-{round}-{k}"));
                 let o = match t {
                     Transport::Inproc => crate::train::run(&cfg, &dir, None)?,
                     t => crate::launcher::run(&cfg, &dir, None, *t, None)?,
@@ -197,14 +207,65 @@ pub fn transports(rounds: usize, episodes: u32) -> Result<()> {
         let med: Vec<f64> = rates.iter_mut().map(|r| median(r)).collect();
         for (k, t) in order.iter().enumerate() {
             println!(
-                "lockstep {res:>3}²  {:<9} {:>6.0} steps/s  ({:>5.1}% of inproc)",
-                format!("{t:?}").to_lowercase(),
+                "pipeline {res:>3}²  {:<9} {:>6.0} steps/s  ({:>5.1}% of inproc)  runs {}",
+                t.name(),
                 med[k],
-                100.0 * med[k] / med[0]
+                100.0 * med[k] / med[0],
+                spread(&rates[k])
             );
         }
     }
+    let mut one = 0.0;
+    for n in [1usize, 4, 16] {
+        let mut rates = Vec::new();
+        for round in 0..rounds {
+            rates.push(batch_rate(&at(64), n, round)?);
+        }
+        let med = median(&mut rates);
+        if n == 1 {
+            one = med;
+        }
+        println!(
+            "pipeline  64²  batch {n:>2}  {med:>6.0} steps/s aggregate  ({:.2}× batch 1)  runs {}",
+            med / one,
+            spread(&rates)
+        );
+    }
     Ok(())
+}
+
+/// A fresh folder for one benchmark run.
+fn bench_dir(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("marta-bench-{}-{name}", std::process::id()))
+}
+
+/// The lowest and highest of the samples, as `lo–hi`.
+fn spread(samples: &[f64]) -> String {
+    let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = samples.iter().copied().fold(0.0, f64::max);
+    format!("{lo:.0}–{hi:.0}")
+}
+
+/// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained in one batch, over
+/// the batch's stepping time (as a lone run's rate is over its episodes).
+fn batch_rate(cfg: &crate::config::StageConfig, n: usize, round: usize) -> Result<f64> {
+    let runs: Vec<_> = (0..n)
+        .map(|k| {
+            let mut c = cfg.clone();
+            c.training.seed = k as u64 + 1;
+            crate::batch::BatchRun {
+                cfg: c,
+                out: bench_dir(&format!("batch{n}-{round}-{k}")),
+                from: None,
+                resume: false,
+            }
+        })
+        .collect();
+    let outcomes = crate::batch::train(&runs)?;
+    for r in &runs {
+        let _ = std::fs::remove_dir_all(&r.out);
+    }
+    Ok(outcomes.iter().map(|o| o.steps_per_second).sum())
 }
 
 /// Round-trip latency over iceoryx2 between two threads: a small message out and back,

@@ -1,12 +1,13 @@
 //! Many worlds at once from Python: `marta._core.VectorEnv` steps N independent
-//! environments of one stage, in parallel over the cores with the GIL released, and
-//! hands back their observations stacked into one numpy array per key. Autoreset is
+//! environments of one stage as one batch of worlds (physics and attention over the
+//! cores, every frame in one render submission) with the GIL released, and hands back
+//! their observations stacked into one numpy array per key. Autoreset is
 //! Gymnasium's "next step" rule: the step after an episode ends resets that world.
 
 use crate::entry::exception;
 use crate::env::{action_id, stage_config};
 use marta_cognition::EpisodeEnd;
-use marta_experiments::env::Env as World;
+use marta_experiments::env::{EnvBatch, EnvLane as World, Move};
 use marta_runtime::messages::salience_flags;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -24,55 +25,10 @@ struct Outcome {
     truncated: bool,
 }
 
-/// Runs `f` on every world, the worlds split over the cores; results in world order.
-fn each<T: Send>(
-    worlds: &mut [World],
-    f: impl Fn(usize, &mut World) -> anyhow::Result<T> + Sync,
-) -> anyhow::Result<Vec<T>> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let per = worlds.len().div_ceil(cores.min(worlds.len()).max(1));
-    if per >= worlds.len() {
-        // One chunk: no thread to start.
-        return worlds
-            .iter_mut()
-            .enumerate()
-            .map(|(i, w)| f(i, w))
-            .collect();
-    }
-    let f = &f;
-    let parts: Vec<anyhow::Result<Vec<T>>> = std::thread::scope(|s| {
-        let handles: Vec<_> = worlds
-            .chunks_mut(per)
-            .enumerate()
-            .map(|(c, chunk)| {
-                s.spawn(move || {
-                    chunk
-                        .iter_mut()
-                        .enumerate()
-                        .map(|(k, w)| f(c * per + k, w))
-                        .collect::<anyhow::Result<Vec<T>>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a world's thread panicked")))
-            })
-            .collect()
-    });
-    let mut out = Vec::with_capacity(worlds.len());
-    for p in parts {
-        out.extend(p?);
-    }
-    Ok(out)
-}
-
 /// N independent worlds of one stage.
 #[pyclass(module = "marta._core")]
 pub struct VectorEnv {
-    worlds: Vec<World>,
+    batch: EnvBatch,
     autoreset: Vec<bool>,
     far: f32,
     images: bool,
@@ -102,13 +58,10 @@ impl VectorEnv {
                 "far = {far}: must be a positive number of metres"
             )));
         }
-        let worlds = (0..num_envs)
-            .map(|_| World::new(&cfg))
-            .collect::<anyhow::Result<Vec<_>>>()
-            .map_err(|e| exception(&e))?;
+        let batch = EnvBatch::new(&vec![cfg; num_envs]).map_err(|e| exception(&e))?;
         Ok(Self {
             autoreset: vec![false; num_envs],
-            worlds,
+            batch,
             far,
             images,
         })
@@ -117,13 +70,13 @@ impl VectorEnv {
     /// Worlds in the batch.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.worlds.len()
+        self.autoreset.len()
     }
 
     /// Actions in this stage.
     #[getter]
     fn actions(&self) -> usize {
-        self.worlds[0].config().stage.actions()
+        self.batch.lanes()[0].config().stage.actions()
     }
 
     /// Image height and width, pixels.
@@ -141,7 +94,7 @@ impl VectorEnv {
     /// The largest value of the salience map.
     #[getter]
     fn salience_max(&self) -> f32 {
-        self.worlds[0].config().attention.ior.m_max
+        self.batch.lanes()[0].config().attention.ior.m_max
     }
 
     /// Begins every world's next episode; with `seed`, world i begins episode 1 of
@@ -152,16 +105,15 @@ impl VectorEnv {
         py: Python<'py>,
         seed: Option<u64>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-        let worlds = &mut self.worlds;
-        py.detach(|| {
-            each(worlds, |i, w| {
-                if let Some(s) = seed {
-                    w.set_seed(s.wrapping_add(i as u64));
-                }
-                w.reset(seed.map(|_| 1)).map(|_| ())
-            })
-        })
-        .map_err(|e| exception(&e))?;
+        if let Some(s) = seed {
+            for (i, w) in self.batch.lanes_mut().iter_mut().enumerate() {
+                w.set_seed(s.wrapping_add(i as u64));
+            }
+        }
+        let moves = vec![Move::Reset(seed.map(|_| 1)); self.autoreset.len()];
+        let batch = &mut self.batch;
+        py.detach(|| batch.step(&moves))
+            .map_err(|e| exception(&e))?;
         self.autoreset.fill(false);
         Ok((self.observations(py)?, self.infos(py)?))
     }
@@ -181,14 +133,14 @@ impl VectorEnv {
         Bound<'py, PyAny>,
         Bound<'py, PyDict>,
     )> {
-        let n = self.worlds.len();
+        let n = self.autoreset.len();
         if actions.len() != n {
             return Err(PyValueError::new_err(format!(
                 "actions has {} entries for {n} worlds",
                 actions.len()
             )));
         }
-        let stage = self.worlds[0].config().stage;
+        let stage = self.batch.lanes()[0].config().stage;
         let ids = actions
             .as_array()
             .iter()
@@ -197,28 +149,40 @@ impl VectorEnv {
                 action_id(stage, a).map_err(|e| PyValueError::new_err(format!("world {i}: {e}")))
             })
             .collect::<PyResult<Vec<_>>>()?;
-        let (worlds, autoreset) = (&mut self.worlds, &self.autoreset);
-        let outcomes = py
-            .detach(|| {
-                each(worlds, |i, w| {
-                    if autoreset[i] {
-                        w.reset(None)?;
-                        return Ok(Outcome {
-                            reward: 0.0,
-                            terminated: false,
-                            truncated: false,
-                        });
-                    }
-                    let j = w.step(ids[i])?;
+        let moves: Vec<Move> = ids
+            .iter()
+            .zip(&self.autoreset)
+            .map(|(&a, &reset)| {
+                if reset {
+                    Move::Reset(None)
+                } else {
+                    Move::Act(a)
+                }
+            })
+            .collect();
+        let batch = &mut self.batch;
+        let judgements = py
+            .detach(|| batch.step(&moves))
+            .map_err(|e| exception(&e))?;
+        let outcomes: Vec<Outcome> = judgements
+            .iter()
+            .zip(&moves)
+            .map(|(j, m)| match m {
+                Move::Reset(_) => Outcome {
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: false,
+                },
+                Move::Act(_) => {
                     let truncated = j.end == Some(EpisodeEnd::MaxSteps);
-                    Ok(Outcome {
+                    Outcome {
                         reward: j.terms.actuator + j.terms.top_down + j.terms.penalty,
                         terminated: j.end.is_some() && !truncated,
                         truncated,
-                    })
-                })
+                    }
+                }
             })
-            .map_err(|e| exception(&e))?;
+            .collect();
         for (flag, o) in self.autoreset.iter_mut().zip(&outcomes) {
             *flag = o.terminated || o.truncated;
         }
@@ -237,31 +201,31 @@ impl VectorEnv {
     /// Every world's camera image, stacked: uint8 (N, H, W, 3).
     fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (h, w) = self.shape();
-        let mut rgb = Vec::with_capacity(self.worlds.len() * h * w * 3);
-        for world in &self.worlds {
+        let mut rgb = Vec::with_capacity(self.autoreset.len() * h * w * 3);
+        for world in self.batch.lanes() {
             rgb.extend_from_slice(&world.frame().rgb[..h * w * 3]);
         }
         Ok(PyArray1::from_vec(py, rgb)
-            .reshape([self.worlds.len(), h, w, 3])?
+            .reshape([self.autoreset.len(), h, w, 3])?
             .into_any())
     }
 }
 
 impl VectorEnv {
     fn shape(&self) -> (usize, usize) {
-        let c = &self.worlds[0].config().camera;
+        let c = &self.batch.lanes()[0].config().camera;
         (c.height as usize, c.width as usize)
     }
 
     /// The observations stacked, one array per key, each world copied once into it.
     fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let n = self.worlds.len();
+        let n = self.autoreset.len();
         let (h, w) = self.shape();
         let d = PyDict::new(py);
         if self.images {
             d.set_item("rgb", self.render(py)?)?;
             let mut depth = Vec::with_capacity(n * h * w);
-            for world in &self.worlds {
+            for world in self.batch.lanes() {
                 depth.extend(
                     world.frame().depth[..h * w]
                         .iter()
@@ -272,7 +236,7 @@ impl VectorEnv {
         }
         let mut salience = Vec::with_capacity(n * 256);
         let mut state = Vec::with_capacity(n);
-        for world in &self.worlds {
+        for world in self.batch.lanes() {
             let s = &world.salience().salience;
             salience.extend_from_slice(s);
             state.push(i64::from(marta_cognition::state::encode(s)));
@@ -289,14 +253,22 @@ impl VectorEnv {
     /// `winner` (-1 for none), `end` (a list of names or None), `on_target`, `in_view`.
     fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let col = |f: &dyn Fn(&World) -> f32| -> Vec<f32> { self.worlds.iter().map(f).collect() };
+        let col =
+            |f: &dyn Fn(&World) -> f32| -> Vec<f32> { self.batch.lanes().iter().map(f).collect() };
         d.set_item(
             "episode",
-            PyArray1::from_vec(py, self.worlds.iter().map(World::episode).collect()),
+            PyArray1::from_vec(py, self.batch.lanes().iter().map(World::episode).collect()),
         )?;
         d.set_item(
             "step",
-            PyArray1::from_vec(py, self.worlds.iter().map(|w| w.judgement().step).collect()),
+            PyArray1::from_vec(
+                py,
+                self.batch
+                    .lanes()
+                    .iter()
+                    .map(|w| w.judgement().step)
+                    .collect(),
+            ),
         )?;
         d.set_item(
             "actuator",
@@ -311,7 +283,8 @@ impl VectorEnv {
             PyArray1::from_vec(py, col(&|w| w.judgement().terms.penalty)),
         )?;
         let winners: Vec<i32> = self
-            .worlds
+            .batch
+            .lanes()
             .iter()
             .map(|w| {
                 let s = w.salience();
@@ -325,13 +298,15 @@ impl VectorEnv {
         d.set_item("winner", PyArray1::from_vec(py, winners))?;
         let ends = PyList::new(
             py,
-            self.worlds
+            self.batch
+                .lanes()
                 .iter()
                 .map(|w| w.judgement().end.map(EpisodeEnd::name)),
         )?;
         d.set_item("end", ends)?;
         let truth = self
-            .worlds
+            .batch
+            .lanes()
             .iter()
             .map(World::on_target)
             .collect::<anyhow::Result<Vec<_>>>()

@@ -141,9 +141,20 @@ impl Renderer {
                 "an output frame holds fewer than {n} pixels"
             )));
         }
-        if scenes.is_empty() {
-            return Ok(());
+        // An array texture has at most this many layers: larger batches go in parts.
+        let most = self.device.limits().max_texture_array_layers.max(1) as usize;
+        for (scenes, outs) in scenes.chunks(most).zip(outs.chunks_mut(most)) {
+            self.render_part(scenes, outs)?;
         }
+        Ok(())
+    }
+
+    /// One submission of at most as many scenes as an array texture has layers.
+    fn render_part(
+        &mut self,
+        scenes: &[Scene<'_>],
+        outs: &mut [ImageMut<'_>],
+    ) -> Result<(), RenderError> {
         if self
             .batch
             .as_ref()
