@@ -564,10 +564,17 @@ fn open_device(
     let backend = resolve_backend(render)?;
     let adapter = pick_adapter(backend)?;
     let info = adapter.get_info();
+    let reason = match backend {
+        // On llvmpipe the two backends measured within run-to-run noise of each
+        // other at 64² to 256², so auto has no resolution rule.
+        Backend::Auto => "auto: a hardware GPU over a software one, then Vulkan over GL",
+        Backend::Vulkan | Backend::Gl => "as set",
+    };
     tracing::info!(
         backend = ?info.backend,
         adapter = %info.name,
         driver = %info.driver,
+        reason,
         "renderer adapter"
     );
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
