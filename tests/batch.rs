@@ -73,6 +73,59 @@ fn a_batched_training_of_3_seeds_is_byte_identical_to_3_separate_runs() {
     std::fs::remove_dir_all(&base).unwrap();
 }
 
+/// Ctrl-C during a batched curriculum stops every run between episodes (exit 130), and
+/// `--resume` finishes them into the files of an uninterrupted batched run.
+#[test]
+fn a_batched_curriculum_stopped_by_ctrl_c_resumes_to_the_same_files() {
+    let base = temp("batch", "resume");
+    let (whole, stopped) = (base.join("whole"), base.join("stopped"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(marta());
+        c.env("MARTA_BACKEND", "gl")
+            .arg("curriculum")
+            .arg(repo("configs/curriculum.toml"))
+            .args(["--episodes", "4", "--seeds", "2", "--batch", "2", "--out"])
+            .arg(out)
+            .args(extra)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped());
+        c
+    };
+    let o = run(&whole, &[]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let child = run(&stopped, &[]).spawn().unwrap();
+    let first = stopped.join("seed-1").join("stage1");
+    marta_e2e::wait_for("a first episode", marta_e2e::CHILD_LIMIT, || {
+        marta_e2e::rows(&first) >= 1
+    });
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(marta_e2e::rows(&first) < 4, "the stop came after stage 1");
+    let o = run(&stopped, &["--resume"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for seed in 1..=2 {
+        let dir = format!("seed-{seed}");
+        let (a, b) = (
+            stage_files(&whole.join(&dir)),
+            stage_files(&stopped.join(&dir)),
+        );
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            assert!(x == y, "seed {seed}: {name} differs after the resume");
+        }
+    }
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
 #[test]
 fn bad_batch_settings_are_exit_2_with_a_message() {
     let base = temp("batch", "bad");
