@@ -124,16 +124,22 @@ impl Lane {
     }
 }
 
-/// Trains every run on one batch of worlds, with the runs' worlds stepped together;
-/// every run must have the same camera. Returns each run's outcome, in order.
-pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
-    let configs: Vec<_> = runs.iter().map(|r| r.cfg.sim()).collect();
-    let mut worlds = WorldBatch::new(&configs).map_err(|e| match e {
+/// The batch of worlds of these stage configs; worlds of several cameras are bad
+/// input.
+pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Result<WorldBatch> {
+    let sims: Vec<_> = cfgs.map(StageConfig::sim).collect();
+    WorldBatch::new(&sims).map_err(|e| match e {
         e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
             anyhow::Error::from(InputError(e.to_string()))
         }
         e => anyhow::Error::from(e),
-    })?;
+    })
+}
+
+/// Trains every run on one batch of worlds, with the runs' worlds stepped together;
+/// every run must have the same camera. Returns each run's outcome, in order.
+pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
+    let mut worlds = world_batch(runs.iter().map(|r| &r.cfg))?;
     let mut lanes = runs.iter().map(Lane::open).collect::<Result<Vec<_>>>()?;
     let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
     let progress = crate::progress::bar(runs[0].cfg.stage, total, 0);

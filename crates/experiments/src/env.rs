@@ -253,13 +253,7 @@ impl EnvBatch {
         for c in cfgs {
             c.validate().map_err(|e| crate::InputError(e.to_string()))?;
         }
-        let sims: Vec<_> = cfgs.iter().map(StageConfig::sim).collect();
-        let worlds = WorldBatch::new(&sims).map_err(|e| match e {
-            e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
-                anyhow::Error::from(crate::InputError(e.to_string()))
-            }
-            e => anyhow::Error::from(e),
-        })?;
+        let worlds = crate::batch::world_batch(cfgs.iter())?;
         let lanes = cfgs.iter().map(EnvLane::new).collect::<Result<_>>()?;
         Ok(Self { worlds, lanes })
     }
