@@ -114,11 +114,23 @@ fn no_library_depends_on_the_cli_or_the_python_module() {
 #[test]
 fn the_vocabulary_depends_on_no_marta_crate() {
     let g = graph();
+    // marta-hack holds no code: it only fixes the dependencies' features.
     assert!(
         deps(&g, "marta-vocab")
             .iter()
-            .all(|d| !d.starts_with("marta-"))
+            .all(|d| !d.starts_with("marta-") || d == "marta-hack")
     );
+}
+
+#[test]
+fn every_workspace_crate_shares_the_hack_crates_features() {
+    let g = graph();
+    for (p, ds) in g.iter().filter(|(p, _)| *p != "marta-hack") {
+        assert!(
+            ds.iter().any(|(d, _)| d == "marta-hack"),
+            "{p} lacks marta-hack, so its build compiles dependencies a second time"
+        );
+    }
 }
 
 #[test]
