@@ -126,6 +126,24 @@ fn running(child: Child, out: &Path) -> (Child, Vec<u32>) {
 }
 
 #[test]
+fn a_run_that_records_nothing_runs_no_recorder_actor() {
+    let out = temp("no-recorder");
+    let child = train_with(&out, "processes", 8, &["--record", "none"]);
+    wait_for("an episode", Duration::from_secs(120), || rows(&out) >= 1);
+    let launcher = child.id();
+    for actor in ["sim", "attention", "cognition"] {
+        assert!(actor_pid(launcher, actor).is_some(), "{actor} does not run");
+    }
+    assert_eq!(
+        actor_pid(launcher, "recorder"),
+        None,
+        "an idle recorder runs"
+    );
+    finish(child);
+    assert_eq!(rows(&out), 8);
+}
+
+#[test]
 fn a_run_after_a_killed_run_starts_cleanly() {
     let out = temp("killed");
     let (mut child, pids) = running(train(&out, "processes", 50), &out);

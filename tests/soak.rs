@@ -201,7 +201,8 @@ fn soak() {
                 let child = train(&dir, "processes", episodes, seed, false)
                     .spawn()
                     .unwrap();
-                let victim = ["sim", "attention", "cognition", "recorder"][rng.below(4) as usize];
+                // It records nothing, so it runs no recorder (recording.rs kills that one).
+                let victim = ["sim", "attention", "cognition"][rng.below(3) as usize];
                 let at = rng.below(episodes as u64 - 1) as usize + 1;
                 let t0 = Instant::now();
                 while rows(&dir) < at && t0.elapsed() < Duration::from_secs(120) {

@@ -58,6 +58,7 @@ pub fn run(
     };
     let mut actors = start(
         transport,
+        &Actor::CODELETS,
         &args,
         &config_file,
         Clock::Free(period),

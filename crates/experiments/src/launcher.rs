@@ -69,9 +69,10 @@ pub fn actor_command(
     c
 }
 
-/// Starts the graph's codelet actors on `transport`.
+/// Starts the codelet actors `codelets` on `transport`.
 pub fn start(
     transport: Transport,
+    codelets: &[Actor],
     args: &ActorArgs,
     config_file: &Path,
     clock: Clock,
@@ -81,10 +82,7 @@ pub fn start(
         Transport::Processes => {
             let program = crate::marta_program()?;
             let command = |a: Actor| actor_command(&program, a, args, config_file, clock, stats);
-            Ok(Actors::spawn(
-                &Spawn::Processes(&command),
-                &Actor::CODELETS,
-            )?)
+            Ok(Actors::spawn(&Spawn::Processes(&command), codelets)?)
         }
         Transport::Threads => {
             let (a, dir) = (args.clone(), stats.map(Path::to_path_buf));
@@ -96,7 +94,7 @@ pub fn start(
                 }
                 Ok(())
             });
-            Ok(Actors::spawn(&Spawn::Threads(body), &Actor::CODELETS)?)
+            Ok(Actors::spawn(&Spawn::Threads(body), codelets)?)
         }
         Transport::Inproc => bail!("the inproc transport has no launcher"),
     }
@@ -129,7 +127,7 @@ impl Ports {
         let ep = Endpoint::for_actor(run, Actor::Launcher, Delivery::Lossless)?;
         let commands = ep.outbox::<Command>()?;
         let mut logs = ep.inbox::<StepLog>()?;
-        logs.set_spin(Duration::ZERO);
+        logs.set_spin(marta_runtime::spin::Spin::never());
         let hellos = ep.inbox::<Hello>()?;
         Ok(Self {
             ep,
@@ -147,9 +145,9 @@ enum Episode {
     Restart(&'static str),
 }
 
-/// Runs one episode: sends its `Begin`, sums the step logs until the last, then waits
-/// for the recorder to say the episode's file is final. Only then is it done, so
-/// that a restart never skips an episode whose recording was cut.
+/// Runs one episode: sends its `Begin`, sums the step logs until the last, then, when
+/// the run records, waits for the recorder to say the episode's file is final. Only
+/// then is it done, so that a restart never skips an episode whose recording was cut.
 fn episode(
     cfg: &StageConfig,
     ports: &Ports,
@@ -170,6 +168,9 @@ fn episode(
     })?;
     if let Some(why) = ended {
         return Ok(Episode::Restart(why));
+    }
+    if !cfg.record.active() {
+        return Ok(Episode::Done(summary));
     }
     let settled = until(ports, &ports.hellos, actors, |h| {
         Ok(h.check().is_ok()
@@ -215,14 +216,16 @@ fn start_lockstep(
     out: &Path,
     ports: &Ports,
 ) -> Result<Actors> {
+    let codelets = Actor::codelets(args.config.record.active());
     let mut actors = start(
         transport,
+        codelets,
         args,
         &out.join("config.toml"),
         Clock::Lockstep,
         None,
     )?;
-    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, &Actor::CODELETS, STARTUP) {
+    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, codelets, STARTUP) {
         actors.stop();
         return Err(e.into());
     }

@@ -113,6 +113,16 @@ impl Actor {
         Actor::Recorder,
     ];
 
+    /// The codelets a lockstep run starts: without the recorder when nothing is
+    /// recorded, so that no idle actor wakes on every step.
+    pub fn codelets(recording: bool) -> &'static [Actor] {
+        if recording {
+            &Self::CODELETS
+        } else {
+            &Self::CODELETS[..3]
+        }
+    }
+
     /// Its entry in [`GRAPH`].
     pub fn spec(self) -> &'static ActorSpec {
         &GRAPH[self as usize]
@@ -217,6 +227,14 @@ mod tests {
         for a in Actor::CODELETS {
             assert!(a.writes(Topic::Hello), "{a:?} must say hello");
         }
+    }
+
+    #[test]
+    fn a_run_that_records_nothing_starts_no_recorder() {
+        assert_eq!(Actor::codelets(true), Actor::CODELETS);
+        assert!(!Actor::codelets(false).contains(&Actor::Recorder));
+        let ring = [Actor::Sim, Actor::Attention, Actor::Cognition];
+        assert_eq!(Actor::codelets(false), ring);
     }
 
     #[test]

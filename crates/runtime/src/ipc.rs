@@ -4,6 +4,7 @@
 
 use crate::graph::{Actor, Topic};
 use crate::messages::Message;
+use crate::spin::Spin;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -191,8 +192,14 @@ pub enum Delivery {
     LatestWins,
 }
 
-/// How long a receiver yields before it blocks on the event.
-const SPIN: Duration = Duration::from_micros(60);
+/// Longest a lockstep receiver yields before it blocks on the event; how long it
+/// actually does is learned from its waits ([`Spin`]). A whole 64² step's wait fits:
+/// on a 2-core virtual machine a blocked wake-up costs tens of µs per hop, and
+/// spinning through the wait took processes from 86% to 109% of inproc.
+pub const SPIN_CAP: Duration = Duration::from_millis(2);
+/// Environment variable that sets the spin cap in µs (0: always block at once, for
+/// many runs sharing few cores).
+pub const SPIN_CAP_ENV: &str = "MARTA_SPIN_CAP_US";
 
 /// Receive buffer of every subscriber.
 const BUFFER: usize = 16;
@@ -398,7 +405,7 @@ impl Endpoint {
             listener,
             service,
             dropped: 0,
-            spin: SPIN,
+            spin: std::cell::Cell::new(Spin::new(spin_cap())),
         })
     }
 
@@ -479,7 +486,7 @@ pub struct Inbox<T: Message + ZeroCopySend + std::fmt::Debug> {
     listener: iceoryx2::port::listener::Listener<ipc::Service>,
     service: String,
     dropped: u64,
-    spin: Duration,
+    spin: std::cell::Cell<Spin>,
 }
 
 /// A received message, still in shared memory.
@@ -506,10 +513,10 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
         Ok(newest)
     }
 
-    /// Sets how long `receive_timeout` yields before it blocks (0: block at once, for
+    /// Sets how `receive_timeout` spins before it blocks ([`Spin::never`] for
     /// receivers off the critical path such as the launcher and the recorder).
-    pub fn set_spin(&mut self, spin: Duration) {
-        self.spin = spin;
+    pub fn set_spin(&mut self, spin: Spin) {
+        self.spin.set(spin);
     }
 
     /// Messages `latest` skipped.
@@ -529,17 +536,24 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
         stop: Option<&std::sync::atomic::AtomicBool>,
     ) -> Result<Received<T>, IpcError> {
         let start = Instant::now();
-        // A reply that is already on its way (a few µs of work downstream) is caught by
-        // yielding; a longer wait blocks on the event and costs no CPU.
-        while start.elapsed() < self.spin {
+        // A reply that comes within the learned budget is caught by yielding; a longer
+        // wait blocks on the event and costs no CPU.
+        let mut spin = self.spin.get();
+        let budget = spin.budget();
+        let mut got = |s: Received<T>| -> Result<Received<T>, IpcError> {
+            spin.observe(start.elapsed());
+            self.spin.set(spin);
+            Ok(s)
+        };
+        while start.elapsed() < budget {
             if let Some(s) = self.try_receive()? {
-                return Ok(s);
+                return got(s);
             }
             std::thread::yield_now();
         }
         loop {
             if let Some(s) = self.try_receive()? {
-                return Ok(s);
+                return got(s);
             }
             if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
                 || endpoint.interrupted()
@@ -567,4 +581,12 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
             }
         }
     }
+}
+
+/// The spin cap: [`SPIN_CAP`] unless [`SPIN_CAP_ENV`] sets it.
+fn spin_cap() -> Duration {
+    std::env::var(SPIN_CAP_ENV)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .map_or(SPIN_CAP, Duration::from_micros)
 }

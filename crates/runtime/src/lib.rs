@@ -7,6 +7,7 @@ pub mod codelet;
 pub mod graph;
 pub mod lockstep;
 pub mod messages;
+pub mod spin;
 
 pub use codelet::{Codelet, CodeletError};
 pub use graph::{Actor, GRAPH, Topic};

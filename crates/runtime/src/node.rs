@@ -469,7 +469,7 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
     let mut frames = node.ep.inbox::<Frame>()?;
     let mut salience = node.ep.inbox::<Salience>()?;
     let mut logs = node.ep.inbox::<StepLog>()?;
-    logs.set_spin(Duration::ZERO);
+    logs.set_spin(crate::spin::Spin::never());
     node.hello(Actor::Recorder)?;
     let failed = |e: String| NodeError::Hook(format!("recorder: {e}"));
     let stamp = |h: &crate::messages::Header| (h.episode, h.step);
