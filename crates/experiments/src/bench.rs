@@ -96,10 +96,45 @@ pub fn render(batches: usize) -> Result<Vec<RenderFigure>> {
                 fig.adapter
             );
             out.push(fig);
+            for (what, boxes) in [("scene", &scene[..]), ("no boxes", &[][..])] {
+                let t = phases(&mut r, boxes, &cam, 200)?;
+                println!(
+                    "  where a frame goes ({what:>8}): record {:5.1} µs  submit {:6.1} µs  wait {:6.1} µs  unpack {:5.1} µs  (medians of 200)",
+                    t.record.as_secs_f64() * 1e6,
+                    t.submit.as_secs_f64() * 1e6,
+                    t.wait.as_secs_f64() * 1e6,
+                    t.unpack.as_secs_f64() * 1e6,
+                );
+            }
             render_batched(&mut r, &cfg, batches)?;
         }
     }
     Ok(out)
+}
+
+/// The median of each phase of `n` frames of `boxes` (the scene, or none: what a frame
+/// costs without geometry).
+fn phases(
+    r: &mut Renderer,
+    boxes: &[marta_sim::SceneBox],
+    cam: &marta_sim::math::Pose,
+    n: usize,
+) -> Result<marta_sim::FrameTimes> {
+    let mut all = Vec::with_capacity(n);
+    for _ in 0..n {
+        r.render(boxes, cam)?;
+        all.push(r.frame_times());
+    }
+    let med = |f: fn(&marta_sim::FrameTimes) -> std::time::Duration| {
+        let mut v: Vec<f64> = all.iter().map(|t| f(t).as_secs_f64()).collect();
+        std::time::Duration::from_secs_f64(median(&mut v))
+    };
+    Ok(marta_sim::FrameTimes {
+        record: med(|t| t.record),
+        submit: med(|t| t.submit),
+        wait: med(|t| t.wait),
+        unpack: med(|t| t.unpack),
+    })
 }
 
 /// Aggregate frames/s of batches of 4 and 16 different views in one submission.
@@ -174,7 +209,8 @@ pub fn physics(batches: usize) -> Result<f64> {
 pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
     use crate::config::StageConfig;
     use crate::train::Transport;
-    let mut base = StageConfig::default();
+    // The pipeline alone: recording has its own benchmark (`bench record`).
+    let mut base = StageConfig::default().without_recording_at_all();
     base.training.episodes = episodes;
     let at = |res: u32| {
         let mut cfg = base.clone();
@@ -184,7 +220,7 @@ pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
     };
     let r = Renderer::new(&base.camera, &base.render)?;
     println!(
-        "pipeline on {} ({}), {episodes}-episode stage-1 runs, median of {rounds}",
+        "pipeline on {} ({}), {episodes}-episode stage-1 runs recording nothing, median of {rounds}",
         r.backend_name(),
         r.adapter_info().name
     );

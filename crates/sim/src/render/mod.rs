@@ -124,6 +124,20 @@ struct CameraUniform {
     light: [f32; 4],
 }
 
+/// Where the last frame's time went, on the calling thread (the driver's own threads
+/// do the drawing inside `submit` on GL and inside `wait` on Vulkan).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameTimes {
+    /// Instances, uniforms and the command encoder.
+    pub record: std::time::Duration,
+    /// `queue.submit`.
+    pub submit: std::time::Duration,
+    /// Mapping the readback buffer: waiting for the GPU.
+    pub wait: std::time::Duration,
+    /// Unpacking the readback into the output buffers.
+    pub unpack: std::time::Duration,
+}
+
 /// Rows of a buffer copy are padded to this many bytes.
 const ROW_ALIGN: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
 
@@ -152,6 +166,7 @@ pub struct Renderer {
     aux_offset: u64,
     instances: Vec<Instance>,
     map_state: Arc<AtomicU8>,
+    times: FrameTimes,
     frame_size: (u32, u32),
     frame: Image,
     /// The layers of [`Renderer::render_batch`], made on its first call.
@@ -276,6 +291,7 @@ impl Renderer {
             aux_offset: targets.aux_offset,
             instances: Vec::with_capacity(MAX_BOXES),
             map_state: Arc::new(AtomicU8::new(0)),
+            times: FrameTimes::default(),
             frame_size: (w, h),
             frame: Image::new(w, h),
             batch: None,
@@ -319,6 +335,7 @@ impl Renderer {
                 "the output buffers hold fewer than {n} pixels"
             )));
         }
+        let t0 = std::time::Instant::now();
         let uniform = self.prepare(scene, camera)?;
         self.queue
             .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
@@ -341,8 +358,11 @@ impl Renderer {
             &self.readback,
             0,
         );
+        let t1 = std::time::Instant::now();
         self.queue.submit(Some(enc.finish()));
+        let t2 = std::time::Instant::now();
         self.map_buffer(&self.readback)?;
+        let t3 = std::time::Instant::now();
         let r = (|| {
             let data = self
                 .readback
@@ -351,7 +371,19 @@ impl Renderer {
             self.unpack_from(&data, &mut out)
         })();
         self.readback.unmap();
+        self.times = FrameTimes {
+            record: t1 - t0,
+            submit: t2 - t1,
+            wait: t3 - t2,
+            unpack: t3.elapsed(),
+        };
         r
+    }
+
+    /// Where the last single frame's time went ([`Renderer::render`] and
+    /// [`Renderer::render_into`]).
+    pub fn frame_times(&self) -> FrameTimes {
+        self.times
     }
 
     /// The instances of `scene` (in `self.instances`) and the camera uniform.
@@ -517,31 +549,14 @@ impl Renderer {
             return Err(RenderError::Readback("the readback is too short".into()));
         }
         for y in 0..h {
-            let crow = &data[y * cr..y * cr + 4 * w];
-            let rgb = &mut out.rgb[3 * w * y..3 * w * (y + 1)];
-            let ids = &mut out.ids[y * w..(y + 1) * w];
-            for ((dst, id), src) in rgb
-                .chunks_exact_mut(3)
-                .zip(ids.iter_mut())
-                .zip(crow.chunks_exact(4))
-            {
-                dst.copy_from_slice(&src[..3]);
-                *id = u16::from(src[3]);
-            }
-            let arow = &data[aux0 + y * ar..aux0 + y * ar + 4 * w];
-            let depth = &mut out.depth[y * w..(y + 1) * w];
-            match bytemuck::try_cast_slice::<u8, u32>(arow) {
-                Ok(px) => depth
-                    .iter_mut()
-                    .zip(px)
-                    .for_each(|(d, p)| *d = f32::from_bits(*p)),
-                Err(_) => depth
-                    .iter_mut()
-                    .zip(arow.chunks_exact(4))
-                    .for_each(|(d, p)| {
-                        *d = f32::from_bits(u32::from_le_bytes([p[0], p[1], p[2], p[3]]))
-                    }),
-            }
+            unpack_color_row(
+                &data[y * cr..y * cr + 4 * w],
+                &mut out.rgb[3 * w * y..3 * w * (y + 1)],
+                &mut out.ids[y * w..(y + 1) * w],
+            );
+            // The target holds the f32's bits in native byte order: a plain copy.
+            let depth: &mut [u8] = bytemuck::cast_slice_mut(&mut out.depth[y * w..(y + 1) * w]);
+            depth.copy_from_slice(&data[aux0 + y * ar..aux0 + y * ar + 4 * w]);
         }
         Ok(())
     }
@@ -554,6 +569,39 @@ impl Renderer {
     /// The last rendered frame.
     pub fn frame(&self) -> &Image {
         &self.frame
+    }
+}
+
+/// Splits one row of rgba8 pixels into rgb bytes and ids (alpha). Four pixels at a
+/// time as words: three u32 stores of rgb instead of twelve byte stores.
+fn unpack_color_row(src: &[u8], rgb: &mut [u8], ids: &mut [u16]) {
+    let mut s = src.chunks_exact(16);
+    let mut d = rgb.chunks_exact_mut(12);
+    let mut i = ids.chunks_exact_mut(4);
+    for ((s4, d4), i4) in (&mut s).zip(&mut d).zip(&mut i) {
+        let p =
+            |k: usize| u32::from_le_bytes([s4[4 * k], s4[4 * k + 1], s4[4 * k + 2], s4[4 * k + 3]]);
+        let (p0, p1, p2, p3) = (p(0), p(1), p(2), p(3));
+        let words = [
+            (p0 & 0x00ff_ffff) | (p1 << 24),
+            ((p1 >> 8) & 0xffff) | (p2 << 16),
+            ((p2 >> 16) & 0xff) | (p3 << 8),
+        ];
+        for (dst, w) in d4.chunks_exact_mut(4).zip(words) {
+            dst.copy_from_slice(&w.to_le_bytes());
+        }
+        for (id, px) in i4.iter_mut().zip([p0, p1, p2, p3]) {
+            *id = (px >> 24) as u16;
+        }
+    }
+    let (s, d, i) = (s.remainder(), d.into_remainder(), i.into_remainder());
+    for ((px, dst), id) in s
+        .chunks_exact(4)
+        .zip(d.chunks_exact_mut(3))
+        .zip(i.iter_mut())
+    {
+        dst.copy_from_slice(&px[..3]);
+        *id = u16::from(px[3]);
     }
 }
 
@@ -760,6 +808,24 @@ pub fn prepare_headless_process() {
         #[allow(unsafe_code)]
         unsafe {
             std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unpack_color_row;
+
+    #[test]
+    fn word_unpacking_equals_pixel_by_pixel_unpacking_at_every_width() {
+        for w in [1usize, 3, 4, 5, 64, 67] {
+            let src: Vec<u8> = (0..4 * w).map(|k| (k * 37 + 11) as u8).collect();
+            let (mut rgb, mut ids) = (vec![0u8; 3 * w], vec![0u16; w]);
+            unpack_color_row(&src, &mut rgb, &mut ids);
+            for (k, px) in src.chunks_exact(4).enumerate() {
+                assert_eq!(&rgb[3 * k..3 * k + 3], &px[..3], "width {w}, pixel {k}");
+                assert_eq!(ids[k], u16::from(px[3]), "width {w}, pixel {k}");
+            }
         }
     }
 }
