@@ -49,9 +49,13 @@ py-test: py-deps
 	$(PYTHON) -m pip install -q --force-reinstall --no-deps $(WHEELS)/marta-*.whl
 	cd /tmp && $(PYTHON) -m pytest -q $(CURDIR)/crates/py/tests
 
+# cargo hakari verify: crates/hack still holds every build's features (cargo install
+# cargo-hakari; after a dependency change, cargo hakari generate).
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
+	@if cargo hakari --version >/dev/null 2>&1; then $(CARGO) hakari verify; \
+	else echo "cargo-hakari is not installed; skipping cargo hakari verify"; fi
 
 bench:
 	$(CARGO) run --release -- bench
