@@ -201,18 +201,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     // loaded machine, where every lockstep hop waits for a core.
     let (episodes, short) = (40, ["--set", "cognition.max_steps=50"]);
     let (child, actors) = running(train_with(&out, "processes", episodes, &short), &out);
-    let launcher = child.id();
-    Command::new("kill")
-        .args(["-INT", &launcher.to_string()])
-        .status()
-        .unwrap();
-    let out_put = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
-    assert_eq!(
-        out_put.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out_put.stderr)
-    );
+    let out_put = marta_e2e::interrupt(child);
     assert!(String::from_utf8_lossy(&out_put.stderr).contains("interrupted during episode"));
     // Every actor is gone, the metrics parse and the checkpoint loads.
     for pid in actors {

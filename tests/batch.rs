@@ -33,6 +33,18 @@ fn stage_files(run: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// Checks that seeds 1..=`seeds` of two multi-seed runs have the same stage files.
+fn same_stage_files(a: &Path, b: &Path, seeds: u32, how: &str) {
+    for seed in 1..=seeds {
+        let dir = format!("seed-{seed}");
+        let (x, y) = (stage_files(&a.join(&dir)), stage_files(&b.join(&dir)));
+        assert_eq!(x.len(), y.len());
+        for ((name, p), (_, q)) in x.iter().zip(&y) {
+            assert!(p == q, "seed {seed}: {name} differs {how}");
+        }
+    }
+}
+
 fn curriculum(out: &Path, extra: &[&str]) -> std::process::Output {
     Command::new(marta())
         .env("MARTA_BACKEND", "gl")
@@ -54,20 +66,9 @@ fn a_batched_training_of_3_seeds_is_byte_identical_to_3_separate_runs() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = curriculum(&together, &["--batch", "3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_stage_files(&apart, &together, 3, "between apart and batched");
     for seed in 1..=3 {
-        let dir = format!("seed-{seed}");
-        let (a, b) = (
-            stage_files(&apart.join(&dir)),
-            stage_files(&together.join(&dir)),
-        );
-        assert_eq!(a.len(), b.len());
-        for ((name, x), (_, y)) in a.iter().zip(&b) {
-            assert!(
-                x == y,
-                "seed {seed}: {name} differs between apart and batched"
-            );
-        }
-        assert!(together.join(&dir).join("claims.md").exists());
+        assert!(together.join(format!("seed-{seed}/claims.md")).exists());
     }
     assert!(together.join("summary.md").exists());
     std::fs::remove_dir_all(&base).unwrap();
@@ -98,31 +99,11 @@ fn a_batched_curriculum_stopped_by_ctrl_c_resumes_to_the_same_files() {
     marta_e2e::wait_for("a first episode", marta_e2e::CHILD_LIMIT, || {
         marta_e2e::rows(&first) >= 1
     });
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let o = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
-    assert_eq!(
-        o.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    marta_e2e::interrupt(child);
     assert!(marta_e2e::rows(&first) < 4, "the stop came after stage 1");
     let o = run(&stopped, &["--resume"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for seed in 1..=2 {
-        let dir = format!("seed-{seed}");
-        let (a, b) = (
-            stage_files(&whole.join(&dir)),
-            stage_files(&stopped.join(&dir)),
-        );
-        for ((name, x), (_, y)) in a.iter().zip(&b) {
-            assert!(x == y, "seed {seed}: {name} differs after the resume");
-        }
-    }
+    same_stage_files(&whole, &stopped, 2, "after the resume");
     std::fs::remove_dir_all(&base).unwrap();
 }
 

@@ -304,17 +304,7 @@ fn ctrl_c_leaves_finalised_recordings() {
         let k = rows(&run);
         k >= 1 && part(k + 1).exists()
     });
-    Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    marta_e2e::interrupt(child);
     let done = rows(&run) as u32;
     for k in 1..=done {
         let rec = Recording::open(&recording(&run, k)).unwrap();

@@ -101,6 +101,24 @@ pub fn wait_for(what: &str, timeout: std::time::Duration, mut f: impl FnMut() ->
 /// the suite.
 pub const CHILD_LIMIT: std::time::Duration = std::time::Duration::from_secs(300);
 
+/// Sends Ctrl-C (SIGINT) to `child`, waits for it as [`finish`] does, and checks that
+/// it stopped on an episode (exit 130); returns what it printed.
+pub fn interrupt(child: std::process::Child) -> std::process::Output {
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success(), "SIGINT could not be sent");
+    let out = finish(child, CHILD_LIMIT);
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// Waits for `child` like `wait_with_output`, but kills it and fails, with what it
 /// printed, when it runs past `limit`.
 pub fn finish(mut child: std::process::Child, limit: std::time::Duration) -> std::process::Output {

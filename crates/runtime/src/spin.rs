@@ -36,12 +36,12 @@ impl Spin {
 
     /// How long to spin before blocking on the next wait.
     pub fn budget(&self) -> Duration {
-        let want = self.typical_us * MARGIN + SLACK_US;
-        let cap = self.cap.as_secs_f64() * 1e6;
-        if self.cap.is_zero() || want > cap {
+        // The slack makes `want` positive, so a zero cap never spins.
+        let want = Duration::from_secs_f64((self.typical_us * MARGIN + SLACK_US) / 1e6);
+        if want > self.cap {
             Duration::ZERO
         } else {
-            Duration::from_secs_f64(want / 1e6)
+            want
         }
     }
 
