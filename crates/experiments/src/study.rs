@@ -406,7 +406,11 @@ pub fn run(
                 let (job, _, b) = running.remove(k);
                 b.finish_and_clear();
                 bars.remove(&b);
-                check(&job, status)?;
+                if let Err(e) = check(&job, status) {
+                    // No job may outlive the study: a resume would race with it.
+                    halt(running);
+                    return Err(e);
+                }
             }
         }
         for (job, _, b) in &running {
@@ -457,6 +461,15 @@ fn train_batched(cfg: &StudyConfig, pending: &mut Vec<Job>, batch: u32) -> Resul
 
 /// Passes the stop on to the running jobs, waits for them, and reports what was kept.
 fn stop(running: Vec<(Job, Child, ProgressBar)>) -> Result<(String, f64)> {
+    halt(running);
+    Err(crate::Interrupted(
+        "the study was stopped; every finished episode is kept; run it again with --resume to continue".into(),
+    )
+    .into())
+}
+
+/// Sends the running jobs Ctrl-C and waits until every one has ended.
+fn halt(running: Vec<(Job, Child, ProgressBar)>) {
     for (_, child, _) in &running {
         if let Ok(pid) = i32::try_from(child.id()) {
             // Gone already is fine: it finished or got the same Ctrl-C.
@@ -469,10 +482,6 @@ fn stop(running: Vec<(Job, Child, ProgressBar)>) -> Result<(String, f64)> {
     for (_, mut child, _) in running {
         let _ = child.wait();
     }
-    Err(crate::Interrupted(
-        "the study was stopped; every finished episode is kept; run it again with --resume to continue".into(),
-    )
-    .into())
 }
 
 fn check(job: &Job, status: ExitStatus) -> Result<()> {
