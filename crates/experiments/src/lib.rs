@@ -7,6 +7,7 @@ pub mod actors;
 pub mod attention_view;
 pub mod batch;
 pub mod bench;
+pub mod bootstrap;
 pub mod claims;
 pub mod config;
 pub mod curriculum;
