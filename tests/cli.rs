@@ -278,3 +278,66 @@ fn a_headless_run_prints_no_wayland_error_and_no_colour_codes_into_a_pipe() {
         assert!(!err.contains('\u{1b}'), "colour codes in a pipe: {err}");
     }
 }
+
+/// Every value of every reading the study varies is accepted by `config check`, and a
+/// value outside them is refused with exit 2, naming the key.
+#[test]
+fn config_check_accepts_every_reading_and_names_a_bad_one() {
+    let readings: [(&str, &[&str]); 7] = [
+        ("curiosity_mode", &["reward", "choice", "off"]),
+        ("curiosity_scope", &["episode", "state", "memory"]),
+        ("motor_reward", &["emerge", "toward"]),
+        ("attentional_actions", &["fovea", "winner-fovea"]),
+        ("top_down_credit", &["every-step", "on-action"]),
+        ("goals", &["config", "winner"]),
+        ("limits", &["end", "clamp"]),
+    ];
+    let stage3 = std::fs::read_to_string(repo_file("configs/stage3.toml")).unwrap();
+    let dir = temp_dir("readings");
+    let with = |key: &str, value: &str| {
+        let line = stage3
+            .lines()
+            .find(|l| l.starts_with(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("stage3.toml sets {key}"));
+        let path = dir.join(format!("{key}-{value}.toml"));
+        std::fs::write(&path, stage3.replace(line, &format!("{key} = \"{value}\""))).unwrap();
+        marta(&["config", "check", path.to_str().unwrap()], &[])
+    };
+    for (key, values) in readings {
+        for value in values {
+            let out = with(key, value);
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success(),
+                "{key} = {value}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(
+                text.contains(&format!("{key} = \"{value}\"")),
+                "{key} = {value}: {text}"
+            );
+        }
+        let out = with(key, "sometimes");
+        assert_eq!(out.status.code(), Some(2), "{key} = sometimes");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(key), "{key}");
+    }
+    for (edit, value, ok) in [
+        ("top_down_gain = 4.0", "top_down_gain = 1.0", true),
+        ("top_down_gain = 4.0", "top_down_gain = -1.0", false),
+        ("fov_deg = 60.0", "fov_deg = 45.0", true),
+        ("fov_deg = 60.0", "fov_deg = 400.0", false),
+    ] {
+        let path = dir.join("numbers.toml");
+        std::fs::write(&path, stage3.replacen(edit, value, 1)).unwrap();
+        let out = marta(&["config", "check", path.to_str().unwrap()], &[]);
+        assert_eq!(out.status.success(), ok, "{value}");
+        if !ok {
+            assert_eq!(out.status.code(), Some(2), "{value}");
+            let key = value.split(' ').next().unwrap();
+            assert!(
+                String::from_utf8_lossy(&out.stderr).contains(key),
+                "{value}"
+            );
+        }
+    }
+}

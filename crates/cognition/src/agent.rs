@@ -6,7 +6,7 @@
 use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope};
 use crate::decision;
 use crate::learning;
-use crate::memory::ProceduralMemory;
+use crate::memory::{self, ProceduralMemory};
 use crate::reward::RewardTerms;
 use crate::state;
 use crate::{ConfigError, MAX_ACTIONS, Mode, SALIENCE_CELLS};
@@ -147,6 +147,12 @@ impl Agent {
             Mode::Test | Mode::Random => self.memory.row(s).is_none(),
         };
         let mut row = self.recall(s);
+        if new_row && self.mode == Mode::Test {
+            // Test mode acts on an unseen state through a fresh row, drawn as training
+            // draws one, that is never stored.
+            let fresh = memory::fresh_values(self.actions, self.cfg.init_max, &mut self.rng);
+            row.iter_mut().zip(fresh).for_each(|(v, f)| *v = f);
+        }
         let reward = self.credit(terms, new_row, end, s, &mut row);
         let (tried, curiosity) = self.curiosity(s);
         let choice = match end {
@@ -209,13 +215,14 @@ impl Agent {
         terms
     }
 
-    /// The actions tried this episode (in `s`, or anywhere by the scope), and the
-    /// curiosity drive's activation.
+    /// The actions already tried (anywhere this episode, in `s` this episode, or in
+    /// `s` since its row was made, by the scope), and the curiosity drive's activation.
     fn curiosity(&self, s: u16) -> (u32, f32) {
         let tried = match (self.cfg.curiosity_scope, self.tried[s as usize]) {
             (CuriosityScope::Episode, _) => self.tried_in_episode,
             (CuriosityScope::State, (g, mask)) if g == self.generation => mask,
             (CuriosityScope::State, _) => 0,
+            (CuriosityScope::Memory, _) => self.memory.tried(s).unwrap_or(0),
         };
         let untried = self.actions - (tried & ((1u32 << self.actions) - 1)).count_ones() as usize;
         let c = if self.curious() {
@@ -260,7 +267,8 @@ impl Agent {
         )
     }
 
-    /// Records that action `index` was tried in `s` (and in this episode).
+    /// Records that action `index` was tried in `s` (in this episode, and in the
+    /// memory's row when the memory learns).
     fn mark_tried(&mut self, s: u16, index: usize) {
         let mask = match self.tried[s as usize] {
             (g, mask) if g == self.generation => mask,
@@ -268,5 +276,8 @@ impl Agent {
         };
         self.tried[s as usize] = (self.generation, mask | (1 << index));
         self.tried_in_episode |= 1 << index;
+        if self.mode.learns() {
+            self.memory.mark_tried(s, index);
+        }
     }
 }

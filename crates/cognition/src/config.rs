@@ -46,8 +46,15 @@ pub struct CognitionConfig {
     pub goal_distance: f32,
     /// How the curiosity drive acts: on the choice, on the reward, or not at all.
     pub curiosity_mode: CuriosityMode,
-    /// Where an action counts as tried: in this state, or anywhere, this episode.
+    /// Where an action counts as tried: anywhere this episode, in this state this
+    /// episode, or in this state since its row was made.
     pub curiosity_scope: CuriosityScope,
+    /// What the motor reward looks at: the winner after the move, or before it.
+    pub motor_reward: MotorReward,
+    /// Which head moves actions 11–14 make (stage 3).
+    pub attentional_actions: AttentionalActions,
+    /// When a top-down hit is credited: after every action, or only a top-down one.
+    pub top_down_credit: TopDownCredit,
     /// Where volition's goals come from.
     pub goals: GoalSource,
     /// What an action that would pass a joint limit does to the episode.
@@ -58,24 +65,64 @@ pub struct CognitionConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CuriosityMode {
-    /// When the decision maker exploits, with probability c it picks an untried action.
+    /// An action that was untried when chosen earns +c (the authors' code).
     #[default]
-    Choice,
-    /// An action that was untried when chosen earns +c.
     Reward,
+    /// When the decision maker exploits, with probability c it picks an untried action.
+    Choice,
     /// No curiosity.
     Off,
 }
 
-/// Where an action counts as already tried this episode.
+/// Where an action counts as already tried.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CuriosityScope {
-    /// In the current state (the paper's text).
+    /// Anywhere in the current episode (the authors' code).
     #[default]
-    State,
-    /// Anywhere in the episode (the authors' code).
     Episode,
+    /// In the current state during this episode (the text's "in a particular state").
+    State,
+    /// In the current state since its row was made, kept with the memory across
+    /// episodes and stages (the text's "each new scheme not found in the memory").
+    Memory,
+}
+
+/// What the motor reward of a head move looks at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MotorReward {
+    /// After the move, the winner lies in the half the head moved toward; a still
+    /// head is paid for a winner in the centre (the paper's figure, the authors' code).
+    #[default]
+    Emerge,
+    /// The winner is in the centre after the action, or the head moved toward the
+    /// half where the winner was before it (an earlier reading).
+    Toward,
+}
+
+/// Which head moves the attentional actions 11–14 make.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AttentionalActions {
+    /// 11 yaw toward the fovea's region, 12 yaw away, 13 pitch toward, 14 pitch away;
+    /// no move while the fovea is the centre (the authors' code).
+    #[default]
+    Fovea,
+    /// 11/12 yaw/pitch toward the winner, 13/14 yaw/pitch toward the fovea's region
+    /// (an earlier reading).
+    WinnerFovea,
+}
+
+/// When the top-down reward is credited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TopDownCredit {
+    /// After every action while a map is emphasised.
+    #[default]
+    EveryStep,
+    /// Only after a top-down action (15–17).
+    OnAction,
 }
 
 /// Where volition's goals come from.
@@ -117,8 +164,11 @@ impl Default for CognitionConfig {
             top_down_threshold: 0.5,
             goal_color: [125.0, 14.0, 11.0],
             goal_distance: 1.5,
-            curiosity_mode: CuriosityMode::Choice,
-            curiosity_scope: CuriosityScope::State,
+            curiosity_mode: CuriosityMode::Reward,
+            curiosity_scope: CuriosityScope::Episode,
+            motor_reward: MotorReward::Emerge,
+            attentional_actions: AttentionalActions::Fovea,
+            top_down_credit: TopDownCredit::EveryStep,
             goals: GoalSource::Config,
             limits: LimitRule::End,
         }

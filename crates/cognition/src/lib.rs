@@ -17,7 +17,8 @@ pub mod task;
 
 pub use agent::{Act, Agent};
 pub use config::{
-    CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource, LimitRule,
+    AttentionalActions, CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource,
+    LimitRule, MotorReward, TopDownCredit,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};

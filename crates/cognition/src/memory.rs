@@ -1,19 +1,20 @@
 //! Procedural memory M_P: one Q-row per state seen, saved in a versioned binary file.
 //!
-//! File format, version 1 (all integers little-endian):
+//! File format, version 2 (all integers little-endian):
 //!
 //! | bytes | field |
 //! |---|---|
 //! | 8 | magic `MARTAPM\0` |
-//! | 4 | format version (u32) = 1 |
+//! | 4 | format version (u32) = 2 |
 //! | 1 | stage the memory was trained in (1–3) |
 //! | 4 | actions per row (u32): 10 or 17 |
 //! | 4 | number of rows (u32) |
-//! | rows × (2 + 4·actions) | state (u16), then the Q-values (f32) in action order |
+//! | rows × (6 + 4·actions) | state (u16), the Q-values (f32) in action order, then the bitmask (u32) of the actions tried in the state since its row was made |
 //! | 4 | CRC-32 of every byte before it |
 //!
-//! Rows are stored in the order they were created, so a save → load round trip gives
-//! the same bits and the same iteration order.
+//! Version 1 files (no bitmask) still load, with nothing tried. Rows are stored in
+//! the order they were created, so a save → load round trip gives the same bits and
+//! the same iteration order.
 
 use marta_vocab::Stage;
 use rand::RngExt;
@@ -23,8 +24,10 @@ use std::path::{Path, PathBuf};
 
 /// The file's magic bytes.
 pub const MAGIC: &[u8; 8] = b"MARTAPM\0";
-/// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format version this build writes.
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest format version this build reads.
+pub const OLDEST_VERSION: u32 = 1;
 const NO_ROW: u32 = u32::MAX;
 const HEADER: usize = 8 + 4 + 1 + 4 + 4;
 
@@ -46,7 +49,7 @@ pub enum MemoryError {
         path: PathBuf,
     },
     /// Written by another format version.
-    #[error("{}: format version {found}, but this build reads version {FORMAT_VERSION}", path.display())]
+    #[error("{}: format version {found}, but this build reads versions {OLDEST_VERSION} to {FORMAT_VERSION}", path.display())]
     WrongVersion {
         /// The file.
         path: PathBuf,
@@ -90,6 +93,8 @@ pub struct ProceduralMemory {
     states: Vec<u16>,
     /// Q-values, `actions` per row.
     values: Vec<f32>,
+    /// Per row: the bitmask of the actions tried in its state since it was made.
+    tried: Vec<u32>,
 }
 
 impl ProceduralMemory {
@@ -101,6 +106,7 @@ impl ProceduralMemory {
             index: vec![NO_ROW; 1 << 16],
             states: Vec::new(),
             values: Vec::new(),
+            tried: Vec::new(),
         }
     }
 
@@ -143,22 +149,32 @@ impl ProceduralMemory {
         (i != NO_ROW).then(move || &mut self.values[i as usize * n..(i as usize + 1) * n])
     }
 
-    /// Recall: the row of `state`, creating it with values uniform in `[0, init_max)`
-    /// from `rng` if the state is new. Returns whether a row was created.
+    /// The bitmask of the actions tried in `state` since its row was made, if seen.
+    pub fn tried(&self, state: u16) -> Option<u32> {
+        let i = self.index[state as usize];
+        (i != NO_ROW).then(|| self.tried[i as usize])
+    }
+
+    /// Records that action `index` was tried in `state` (a state without a row is
+    /// left alone).
+    pub fn mark_tried(&mut self, state: u16, index: usize) {
+        let i = self.index[state as usize];
+        if i != NO_ROW {
+            self.tried[i as usize] |= 1 << index;
+        }
+    }
+
+    /// Recall: the row of `state`, creating it with [`fresh_values`] if the state is
+    /// new. Returns whether a row was created.
     pub fn recall_or_create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
         if self.index[state as usize] != NO_ROW {
             return false;
         }
         self.index[state as usize] = self.states.len() as u32;
         self.states.push(state);
-        for _ in 0..self.actions {
-            let v = if init_max > 0.0 {
-                rng.random_range(0.0..init_max)
-            } else {
-                0.0
-            };
-            self.values.push(v);
-        }
+        self.values
+            .extend(fresh_values(self.actions, init_max, rng));
+        self.tried.push(0);
         true
     }
 
@@ -181,7 +197,7 @@ impl ProceduralMemory {
 
     /// The file bytes (see the module docs).
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::with_capacity(HEADER + self.states.len() * (2 + 4 * self.actions) + 4);
+        let mut b = Vec::with_capacity(HEADER + self.states.len() * (6 + 4 * self.actions) + 4);
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         b.push(self.stage.number());
@@ -192,6 +208,7 @@ impl ProceduralMemory {
             for v in &self.values[k * self.actions..(k + 1) * self.actions] {
                 b.extend_from_slice(&v.to_le_bytes());
             }
+            b.extend_from_slice(&self.tried[k].to_le_bytes());
         }
         let crc = crc32fast::hash(&b);
         b.extend_from_slice(&crc.to_le_bytes());
@@ -214,7 +231,7 @@ impl ProceduralMemory {
         let u32_at =
             |i: usize| u32::from_le_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
         let version = u32_at(8);
-        if version != FORMAT_VERSION {
+        if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(MemoryError::WrongVersion {
                 path: p(),
                 found: version,
@@ -234,7 +251,8 @@ impl ProceduralMemory {
                 });
             }
         };
-        let expected = HEADER + rows * (2 + 4 * actions) + 4;
+        let mask_bytes = if version >= 2 { 4 } else { 0 };
+        let expected = HEADER + rows * (2 + 4 * actions + mask_bytes) + 4;
         if bytes.len() != expected {
             return Err(MemoryError::Truncated {
                 path: p(),
@@ -265,6 +283,12 @@ impl ProceduralMemory {
                 ]));
                 i += 4;
             }
+            m.tried.push(if mask_bytes > 0 {
+                i += 4;
+                u32_at(i - 4)
+            } else {
+                0
+            });
         }
         Ok(m)
     }
@@ -314,6 +338,23 @@ impl ProceduralMemory {
         m.grow(stage, stage.actions());
         Ok(m)
     }
+}
+
+/// The values of a fresh Q-row of `actions` values, uniform in `[0, init_max)` from
+/// `rng`: how a new row is made in training, and how test mode acts on a state it has
+/// never seen (without storing it).
+pub fn fresh_values(
+    actions: usize,
+    init_max: f32,
+    rng: &mut StdRng,
+) -> impl Iterator<Item = f32> + '_ {
+    (0..actions).map(move |_| {
+        if init_max > 0.0 {
+            rng.random_range(0.0..init_max)
+        } else {
+            0.0
+        }
+    })
 }
 
 /// The temporary file a save writes before renaming.

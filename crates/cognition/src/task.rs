@@ -3,10 +3,10 @@
 //! (the actuator rule, top-down, the penalty); and when the episode ends. The terms
 //! that only the learner can judge (a new row, curiosity) are [`Agent`](crate::Agent)'s.
 
-use crate::config::{CognitionConfig, GoalSource, LimitRule};
+use crate::config::{AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit};
 use crate::reward::{self, RewardTerms};
 use crate::{Decision, Goals, Observation, WinnerInfo};
-use marta_vocab::{ActionId, Emphasis, EpisodeEnd, Region};
+use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, Region};
 
 /// What the last action was, for judging its outcome.
 #[derive(Debug, Clone, Copy)]
@@ -129,16 +129,21 @@ impl Task {
         };
         let winner = obs.winner.map(|w| w.cell);
         if reward::actuator_on_winner(
+            self.cfg.motor_reward,
             last.action,
             last.winner,
             winner,
-            last.yaw,
-            last.pitch,
+            (last.yaw, last.pitch),
             self.fovea,
         ) {
             terms.actuator = 1.0;
         }
+        let credited = match self.cfg.top_down_credit {
+            TopDownCredit::EveryStep => true,
+            TopDownCredit::OnAction => last.action.group() == ActionGroup::TopDown,
+        };
         if self.cfg.volition
+            && credited
             && self.emphasis.is_some()
             && obs
                 .top_down_at_winner
@@ -191,8 +196,6 @@ impl Task {
     /// The neck and head steps of `action`; it moves the fovea or sets the emphasis.
     fn effect(&mut self, action: ActionId, winner: Option<WinnerInfo>) -> (f32, f32) {
         let step = self.cfg.neck_step;
-        let toward_yaw = |left: bool| if left { step } else { -step };
-        let toward_pitch = |up: bool| if up { -step } else { step };
         match action.get() {
             2 => (-step, 0.0),
             3 => (step, 0.0),
@@ -202,22 +205,47 @@ impl Task {
                 self.fovea = Region::ALL[action.index() - 5];
                 (0.0, 0.0)
             }
-            11 => (winner.map_or(0.0, |w| toward_yaw(w.cell % 16 < 8)), 0.0),
-            12 => (0.0, winner.map_or(0.0, |w| toward_pitch(w.cell / 16 < 8))),
-            13 => match self.fovea {
-                Region::TopLeft | Region::BottomLeft => (step, 0.0),
-                Region::TopRight | Region::BottomRight => (-step, 0.0),
-                Region::Centre => (0.0, 0.0),
-            },
-            14 => match self.fovea {
-                Region::TopLeft | Region::TopRight => (0.0, -step),
-                Region::BottomLeft | Region::BottomRight => (0.0, step),
-                Region::Centre => (0.0, 0.0),
-            },
+            11..=14 => self.attentional(action.get(), winner),
             15 => self.emphasise(Emphasis::Color),
             16 => self.emphasise(Emphasis::Distance),
             17 => self.emphasise(Emphasis::Region),
             _ => (0.0, 0.0),
+        }
+    }
+
+    /// The head step of attentional action `id` (11–14) under the configured reading.
+    fn attentional(&self, id: u8, winner: Option<WinnerInfo>) -> (f32, f32) {
+        let step = self.cfg.neck_step;
+        // The yaw and pitch that turn the view toward the fovea's region (none from the
+        // centre): left is +yaw, up is −pitch. `0.0 - x` keeps a zero positive.
+        let (fovea_yaw, fovea_pitch) = match self.fovea {
+            Region::TopLeft => (step, -step),
+            Region::TopRight => (-step, -step),
+            Region::BottomLeft => (step, step),
+            Region::BottomRight => (-step, step),
+            Region::Centre => (0.0, 0.0),
+        };
+        match (self.cfg.attentional_actions, id) {
+            (AttentionalActions::Fovea, 11) => (fovea_yaw, 0.0),
+            (AttentionalActions::Fovea, 12) => (0.0 - fovea_yaw, 0.0),
+            (AttentionalActions::Fovea, 13) => (0.0, fovea_pitch),
+            (AttentionalActions::Fovea, _) => (0.0, 0.0 - fovea_pitch),
+            (AttentionalActions::WinnerFovea, 11) => {
+                let left = |w: WinnerInfo| w.cell % 16 < 8;
+                (
+                    winner.map_or(0.0, |w| if left(w) { step } else { -step }),
+                    0.0,
+                )
+            }
+            (AttentionalActions::WinnerFovea, 12) => {
+                let up = |w: WinnerInfo| w.cell / 16 < 8;
+                (
+                    0.0,
+                    winner.map_or(0.0, |w| if up(w) { -step } else { step }),
+                )
+            }
+            (AttentionalActions::WinnerFovea, 13) => (fovea_yaw, 0.0),
+            (AttentionalActions::WinnerFovea, _) => (0.0, fovea_pitch),
         }
     }
 

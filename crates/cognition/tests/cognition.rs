@@ -146,63 +146,106 @@ const RIGHT_BOTTOM: usize = 14 * 16 + 13;
 const CENTRE: usize = 8 * 16 + 8;
 
 #[test]
-fn motor_reward_triggers_and_non_triggers() {
+fn motor_reward_toward_pays_a_move_toward_the_winner_before_it() {
+    let t = MotorReward::Toward;
     // The winner in the centre after the action.
-    assert!(motor_on_winner(None, Some(CENTRE), 0.0, 0.0));
+    assert!(motor_on_winner(t, None, Some(CENTRE), 0.0, 0.0));
     // A yaw step toward the winner's half (left is positive yaw).
-    assert!(motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), 0.1, 0.0));
-    assert!(!motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), -0.1, 0.0));
-    assert!(motor_on_winner(Some(RIGHT_BOTTOM), None, -0.1, 0.0));
+    assert!(motor_on_winner(t, Some(LEFT_TOP), Some(LEFT_TOP), 0.1, 0.0));
+    assert!(!motor_on_winner(
+        t,
+        Some(LEFT_TOP),
+        Some(LEFT_TOP),
+        -0.1,
+        0.0
+    ));
+    assert!(motor_on_winner(t, Some(RIGHT_BOTTOM), None, -0.1, 0.0));
     // A pitch step toward it (up is negative pitch).
-    assert!(motor_on_winner(Some(LEFT_TOP), None, 0.0, -0.1));
-    assert!(motor_on_winner(Some(RIGHT_BOTTOM), None, 0.0, 0.1));
-    assert!(!motor_on_winner(Some(RIGHT_BOTTOM), None, 0.0, -0.1));
+    assert!(motor_on_winner(t, Some(LEFT_TOP), None, 0.0, -0.1));
+    assert!(motor_on_winner(t, Some(RIGHT_BOTTOM), None, 0.0, 0.1));
+    assert!(!motor_on_winner(t, Some(RIGHT_BOTTOM), None, 0.0, -0.1));
     // Staying still off-centre earns nothing; with no winner nothing either.
-    assert!(!motor_on_winner(Some(LEFT_TOP), Some(LEFT_TOP), 0.0, 0.0));
-    assert!(!motor_on_winner(None, None, 0.1, 0.1));
+    assert!(!motor_on_winner(
+        t,
+        Some(LEFT_TOP),
+        Some(LEFT_TOP),
+        0.0,
+        0.0
+    ));
+    assert!(!motor_on_winner(t, None, None, 0.1, 0.1));
+}
+
+/// The bug of the earlier reading: looking down was paid whenever the winner was in the
+/// lower half before the move, which is where Marta's own body is.
+#[test]
+fn motor_reward_emerge_judges_the_winner_after_the_move() {
+    let e = MotorReward::Emerge;
+    let bottom = 12 * 16 + 8; // lower half, right of the centre columns
+    // Pitch down (+) with the winner in the lower half before but the upper half after.
+    assert!(!motor_on_winner(e, Some(bottom), Some(LEFT_TOP), 0.0, 0.1));
+    assert!(motor_on_winner(
+        MotorReward::Toward,
+        Some(bottom),
+        Some(LEFT_TOP),
+        0.0,
+        0.1
+    ));
+    // The winner emerges in the half the head moved toward: down → rows 8–15, up →
+    // rows 0–7, left (+yaw) → columns 0–7, right → columns 8–15.
+    assert!(motor_on_winner(e, None, Some(bottom), 0.0, 0.1));
+    assert!(motor_on_winner(e, None, Some(LEFT_TOP), 0.0, -0.1));
+    assert!(motor_on_winner(e, None, Some(LEFT_TOP), 0.1, 0.0));
+    assert!(!motor_on_winner(e, None, Some(LEFT_TOP), -0.1, 0.0));
+    assert!(motor_on_winner(e, None, Some(RIGHT_BOTTOM), -0.1, 0.0));
+    // A still head is paid for a centred winner only; no winner, no pay.
+    assert!(motor_on_winner(e, Some(LEFT_TOP), Some(CENTRE), 0.0, 0.0));
+    assert!(!motor_on_winner(e, Some(CENTRE), Some(LEFT_TOP), 0.0, 0.0));
+    assert!(!motor_on_winner(e, Some(LEFT_TOP), None, 0.1, 0.0));
 }
 
 #[test]
 fn virtual_reward_triggers_and_non_triggers() {
+    let e = MotorReward::Emerge;
+    let still = (0.0, 0.0);
     assert!(actuator_on_winner(
+        e,
         id(6),
         None,
         Some(LEFT_TOP),
-        0.0,
-        0.0,
+        still,
         Region::TopLeft
     ));
     assert!(!actuator_on_winner(
+        e,
         id(6),
         None,
         Some(RIGHT_BOTTOM),
-        0.0,
-        0.0,
+        still,
         Region::TopLeft
     ));
     assert!(actuator_on_winner(
+        e,
         id(10),
         None,
         Some(CENTRE),
-        0.0,
-        0.0,
+        still,
         Region::Centre
     ));
     assert!(!actuator_on_winner(
+        e,
         id(9),
         None,
         None,
-        0.0,
-        0.0,
+        still,
         Region::BottomRight
     ));
     // Top-down actions have no actuator rule.
     assert!(!actuator_on_winner(
+        e,
         id(15),
         Some(CENTRE),
         Some(CENTRE),
-        0.0,
-        0.0,
+        still,
         Region::Centre
     ));
 }
@@ -338,6 +381,55 @@ fn top_down_reward_needs_an_emphasis_and_a_map_value_of_0_5() {
 }
 
 #[test]
+fn top_down_credit_on_action_pays_only_after_a_top_down_action() {
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    fn hit(l: &[f32; 256]) -> Observation<'_> {
+        Observation {
+            top_down_at_winner: Some(1.0),
+            ..obs(l, Some(CENTRE))
+        }
+    }
+    // The memory picks 15 (emphasise colour) in state s, then 1 (stay) in state t.
+    let t = encode(&salience(Some(LEFT_TOP)));
+    let lt = salience(Some(LEFT_TOP));
+    for (credit, after_stay) in [
+        (TopDownCredit::EveryStep, 1.0),
+        (TopDownCredit::OnAction, 0.0),
+    ] {
+        let cfg = CognitionConfig {
+            volition: true,
+            top_down_credit: credit,
+            epsilon_start: 0.0,
+            epsilon_end: 0.0,
+            ..Default::default()
+        };
+        let mut m = forcing(3, s, 15);
+        m.recall_or_create(t, 0.0, &mut StdRng::seed_from_u64(0));
+        m.row_mut(t).unwrap()[0] = 1.0;
+        let mut c = Cognition::new(&cfg, st(3), m, Mode::Train).unwrap();
+        c.begin_episode(1, 10, 1);
+        assert_eq!(c.step(&hit(&l)).command.unwrap().action, id(15));
+        let r = c
+            .step(&Observation {
+                top_down_at_winner: Some(1.0),
+                ..obs(&lt, Some(CENTRE))
+            })
+            .clone();
+        assert_eq!(
+            r.reward.top_down, 1.0,
+            "{credit:?}: after the top-down action"
+        );
+        assert_eq!(r.command.unwrap().action, id(1));
+        assert_eq!(
+            c.step(&hit(&l)).reward.top_down,
+            after_stay,
+            "{credit:?}: after a stay"
+        );
+    }
+}
+
+#[test]
 fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
     let l = salience(Some(CENTRE));
     let none = salience(None);
@@ -422,12 +514,13 @@ fn terminal_steps_do_not_bootstrap() {
 }
 
 #[test]
-fn attentional_actions_move_toward_the_winner_and_the_fovea() {
+fn attentional_actions_winner_fovea_move_toward_the_winner_and_the_fovea() {
     let l = salience(Some(RIGHT_BOTTOM));
     let s = encode(&l);
     let cfg = CognitionConfig {
         volition: true,
         neck_step: 0.05,
+        attentional_actions: AttentionalActions::WinnerFovea,
         ..Default::default()
     };
     for (action, yaw, pitch) in [
@@ -447,6 +540,57 @@ fn attentional_actions_move_toward_the_winner_and_the_fovea() {
         assert_eq!(cmd.goals.region, Region::Centre);
         assert_eq!(cmd.goals.distance, cfg.goal_distance);
         assert_eq!(cmd.goals.color, cfg.goal_color);
+    }
+}
+
+/// The default reading: 11/12 yaw toward/away from the fovea's region, 13/14 pitch
+/// toward/away; nothing moves while the fovea is the centre, whatever the winner.
+#[test]
+fn attentional_actions_fovea_move_toward_and_away_from_the_fovea_region() {
+    let l = salience(Some(RIGHT_BOTTOM));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        volition: true,
+        neck_step: 0.05,
+        epsilon_start: 0.0,
+        epsilon_end: 0.0,
+        ..Default::default()
+    };
+    assert_eq!(cfg.attentional_actions, AttentionalActions::Fovea);
+    // The fovea starts in the centre: no move, and a still head's zeros stay positive.
+    for action in 11..=14 {
+        let mut c = forced(3, s, action, cfg.clone());
+        let cmd = c.step(&obs(&l, Some(RIGHT_BOTTOM))).command.unwrap();
+        assert_eq!(cmd.yaw_delta.to_bits(), 0, "action {action}");
+        assert_eq!(cmd.pitch_delta.to_bits(), 0, "action {action}");
+    }
+    // Fovea on quadrant 0 (top-left, action 6), then each attentional action.
+    for (action, yaw, pitch) in [
+        (11, 0.05, 0.0),
+        (12, -0.05, 0.0),
+        (13, 0.0, -0.05),
+        (14, 0.0, 0.05),
+    ] {
+        let mut m = ProceduralMemory::new(st(3), 17);
+        let other = encode(&salience(Some(LEFT_TOP)));
+        for (state, a) in [(other, 6u8), (s, action)] {
+            m.recall_or_create(state, 0.0, &mut StdRng::seed_from_u64(0));
+            m.row_mut(state).unwrap()[a as usize - 1] = 1.0;
+        }
+        let mut c = Cognition::new(&cfg, st(3), m, Mode::Train).unwrap();
+        c.begin_episode(1, 10, 1);
+        let l0 = salience(Some(LEFT_TOP));
+        assert_eq!(
+            c.step(&obs(&l0, Some(LEFT_TOP))).command.unwrap().fovea,
+            Region::TopLeft
+        );
+        let cmd = c.step(&obs(&l, Some(RIGHT_BOTTOM))).command.unwrap();
+        assert_eq!(cmd.action, id(action));
+        assert_eq!(
+            (cmd.yaw_delta, cmd.pitch_delta),
+            (yaw, pitch),
+            "action {action}"
+        );
     }
 }
 
@@ -519,7 +663,7 @@ fn bad_files_get_clear_errors_naming_the_file() {
         ("magic", b"NOTMARTA and more bytes here".to_vec()),
         ("version", {
             let mut b = good.clone();
-            b[8] = 2;
+            b[8] = 3;
             b
         }),
         ("corrupt", {
@@ -537,7 +681,7 @@ fn bad_files_get_clear_errors_naming_the_file() {
         match (name, &err) {
             ("truncated", MemoryError::Truncated { .. })
             | ("empty" | "magic", MemoryError::BadMagic { .. })
-            | ("version", MemoryError::WrongVersion { found: 2, .. })
+            | ("version", MemoryError::WrongVersion { found: 3, .. })
             | ("corrupt", MemoryError::Corrupt { .. }) => {}
             _ => panic!("{name}: unexpected {err:?}"),
         }
@@ -615,6 +759,40 @@ fn test_mode_is_greedy_and_does_not_learn() {
     let other = salience(Some(LEFT_TOP));
     assert!(c.step(&obs(&other, Some(LEFT_TOP))).new_row);
     assert_eq!(c.into_memory(), m);
+}
+
+/// The bug of the earlier rule: an unseen state acted on a row of zeros, so test mode
+/// always stayed there, and an empty memory never moved.
+#[test]
+fn test_mode_acts_at_random_on_unseen_states_without_storing_them() {
+    let run = |seed: u64| {
+        let m = ProceduralMemory::new(st(1), 10);
+        let mut c = Cognition::new(&CognitionConfig::default(), st(1), m, Mode::Test).unwrap();
+        c.begin_episode(1, 200, seed);
+        let actions: Vec<u8> = (0..200)
+            .map(|i| {
+                let cell = [LEFT_TOP, RIGHT_BOTTOM, CENTRE][i % 3];
+                let l = salience(Some(cell));
+                let r = c.step(&obs(&l, Some(cell))).clone();
+                assert!(r.new_row, "every state stays unseen");
+                assert_eq!(r.epsilon, 0.0);
+                assert_eq!(r.choice, Some(Choice::Exploit));
+                assert!(r.q_values[..10].iter().all(|v| (0.0..0.01).contains(v)));
+                r.command.unwrap().action.get()
+            })
+            .collect();
+        assert!(c.memory().is_empty(), "nothing is stored");
+        actions
+    };
+    let a = run(3);
+    let moved = a.iter().filter(|&&x| x != 1).count();
+    let distinct: std::collections::BTreeSet<u8> = a.iter().copied().collect();
+    assert!(
+        moved > 100 && distinct.len() == 10,
+        "{moved} moves, {distinct:?}"
+    );
+    assert_eq!(a, run(3), "the same seed gives the same actions");
+    assert_ne!(a, run(4));
 }
 
 #[test]
@@ -711,8 +889,14 @@ fn curiosity_mode_off_never_makes_a_curious_choice_or_reward() {
         off.iter()
             .all(|r| r.curiosity == 0.0 && r.reward.curiosity == 0.0)
     );
-    // The default (on the choice) makes curious choices in the same setting.
-    let on = choices(CognitionConfig::default(), 200);
+    // On the choice, curiosity makes curious choices in the same setting.
+    let on = choices(
+        CognitionConfig {
+            curiosity_mode: CuriosityMode::Choice,
+            ..CognitionConfig::default()
+        },
+        200,
+    );
     assert!(on.iter().any(|r| r.choice == Some(Choice::Curious)));
     assert!(on.iter().all(|r| r.reward.curiosity == 0.0));
 }
@@ -742,15 +926,21 @@ fn curiosity_mode_reward_pays_c_for_an_untried_action_and_never_picks() {
 
 #[test]
 fn curiosity_scope_episode_counts_an_action_tried_in_any_state() {
+    // On the choice, so that the three steps in state a try different actions.
     let cfg = CognitionConfig {
         curiosity: true,
+        curiosity_mode: CuriosityMode::Choice,
         epsilon_start: 0.0,
         epsilon_end: 0.0,
         ..CognitionConfig::default()
     };
     let a = salience(Some(CENTRE));
     let b = salience(Some(LEFT_TOP));
-    for scope in [CuriosityScope::State, CuriosityScope::Episode] {
+    for scope in [
+        CuriosityScope::State,
+        CuriosityScope::Episode,
+        CuriosityScope::Memory,
+    ] {
         let mut c = cognition(
             2,
             CognitionConfig {
@@ -765,13 +955,82 @@ fn curiosity_scope_episode_counts_an_action_tried_in_any_state() {
         assert!(tried.len() >= 2, "{tried:?}");
         let r = c.step(&obs(&b, Some(LEFT_TOP))).clone();
         let untried = match scope {
-            CuriosityScope::State => 10,
+            CuriosityScope::State | CuriosityScope::Memory => 10,
             CuriosityScope::Episode => 10 - tried.len(),
         };
         assert_eq!(r.curiosity, decision::curiosity(untried, 10), "{scope:?}");
     }
     // Two or more tried actions make the two scopes differ (8 untried: 0.8, not 1).
     assert_eq!(decision::curiosity(8, 10), 0.8);
+}
+
+/// `memory` scope: what was tried in a state stays tried across episodes and a save
+/// and load, so curiosity falls in a state as its actions are tried, not per episode.
+#[test]
+fn curiosity_scope_memory_keeps_the_tried_actions_with_the_row() {
+    let cfg = CognitionConfig {
+        curiosity: true,
+        curiosity_scope: CuriosityScope::Memory,
+        ..CognitionConfig::default()
+    };
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let mut c = cognition(2, cfg.clone());
+    let first: std::collections::BTreeSet<u8> = (0..4)
+        .map(|_| c.step(&obs(&l, Some(CENTRE))).command.unwrap().action.get())
+        .collect();
+    let mask = c.memory().tried(s).unwrap();
+    assert_eq!(mask.count_ones() as usize, first.len());
+    // A new episode (and a save → load) keeps the mask, so curiosity starts lower.
+    let d = temp("tried");
+    c.memory().save(&d.join("m.qmem")).unwrap();
+    let m = ProceduralMemory::load(&d.join("m.qmem")).unwrap();
+    assert_eq!(m.tried(s), Some(mask));
+    let mut c = Cognition::new(&cfg, st(2), m, Mode::Train).unwrap();
+    c.begin_episode(2, 10, 43);
+    let r = c.step(&obs(&l, Some(CENTRE))).clone();
+    assert_eq!(r.curiosity, decision::curiosity(10 - first.len(), 10));
+    // The episode scope starts every episode afresh.
+    let mut e = cognition(
+        2,
+        CognitionConfig {
+            curiosity_scope: CuriosityScope::Episode,
+            ..cfg
+        },
+    );
+    assert_eq!(e.step(&obs(&l, Some(CENTRE))).curiosity, 1.0);
+    // Test mode marks nothing.
+    let m = forcing(2, s, 4);
+    let mut t = Cognition::new(&CognitionConfig::default(), st(2), m, Mode::Test).unwrap();
+    t.begin_episode(1, 10, 1);
+    t.step(&obs(&l, Some(CENTRE)));
+    assert_eq!(t.memory().tried(s), Some(0));
+}
+
+/// A memory file of format version 1 (before the tried masks) still loads, with
+/// nothing tried, and is written back as version 2.
+#[test]
+fn a_version_1_memory_file_still_loads() {
+    let m = sample_memory();
+    let mut v1 = Vec::new();
+    let v2 = m.to_bytes();
+    v1.extend_from_slice(&v2[..8]);
+    v1.extend_from_slice(&1u32.to_le_bytes());
+    v1.extend_from_slice(&v2[12..21]);
+    let row = 2 + 4 * 10;
+    for k in 0..m.len() {
+        let at = 21 + k * (row + 4);
+        v1.extend_from_slice(&v2[at..at + row]);
+    }
+    let crc = crc32fast::hash(&v1);
+    v1.extend_from_slice(&crc.to_le_bytes());
+    let back = ProceduralMemory::from_bytes(&v1, std::path::Path::new("old.qmem")).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(
+        u32::from_le_bytes(back.to_bytes()[8..12].try_into().unwrap()),
+        2
+    );
+    assert!(m.states().iter().all(|&s| back.tried(s) == Some(0)));
 }
 
 #[test]

@@ -34,6 +34,10 @@ pub struct Variant {
     /// Dotted stage-file keys and their values (`stage<k>.` limits a key to stage k).
     #[serde(default)]
     pub set: toml::Table,
+    /// Seeds of this variant, when not the study's `seeds` (the default reading runs
+    /// over more seeds, so that its claims carry narrow intervals).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<u32>,
 }
 
 /// The study file.
@@ -76,6 +80,29 @@ impl Default for StudyConfig {
             out: "runs/study".into(),
             variant: Vec::new(),
         }
+    }
+}
+
+impl StudyConfig {
+    /// The seeds `v` runs over.
+    pub fn seeds_of(&self, v: &Variant) -> u32 {
+        v.seeds.unwrap_or(self.seeds)
+    }
+
+    /// The fewest seeds of any variant.
+    fn fewest_seeds(&self) -> u32 {
+        self.variant
+            .iter()
+            .map(|v| self.seeds_of(v))
+            .min()
+            .unwrap_or(self.seeds)
+    }
+
+    /// The run folders of `v`, one per seed.
+    pub fn seed_dirs(&self, v: &Variant) -> Vec<PathBuf> {
+        (0..u64::from(self.seeds_of(v)))
+            .map(|k| seed_dir(&self.out, &v.name, self.first_seed + k))
+            .collect()
     }
 }
 
@@ -140,9 +167,13 @@ pub fn parse(text: &str, path: &Path) -> Result<(StudyConfig, Vec<Checked>), Con
     if cfg.variant.is_empty() {
         return Err(bad("no [[variant]]".into()));
     }
-    if !(1..=64).contains(&cfg.seeds) || cfg.validation_seeds > cfg.seeds {
+    let seeds_ok = |n: u32| (1..=64).contains(&n);
+    if !seeds_ok(cfg.seeds)
+        || !cfg.variant.iter().all(|v| seeds_ok(cfg.seeds_of(v)))
+        || cfg.validation_seeds > cfg.fewest_seeds()
+    {
         return Err(bad(
-            "`seeds` must lie in 1..=64 and `validation_seeds` in 0..=seeds".into(),
+            "`seeds` (of the study and of each variant) must lie in 1..=64 and `validation_seeds` in 0..=seeds".into(),
         ));
     }
     let mut checked = Vec::new();
@@ -264,7 +295,7 @@ pub struct PlannedRun {
 pub fn plan(cfg: &StudyConfig, variants: &[Checked]) -> Vec<PlannedRun> {
     let mut runs = Vec::new();
     for v in variants {
-        for k in 0..u64::from(cfg.seeds) {
+        for k in 0..u64::from(cfg.seeds_of(&v.variant)) {
             let seed = cfg.first_seed + k;
             runs.push(PlannedRun {
                 variant: v.variant.name.clone(),
@@ -307,13 +338,11 @@ fn episodes_in(dir: &Path) -> u64 {
 }
 
 /// Episodes written so far under `out` (the progress of every curriculum).
-fn episodes_done(out: &Path, variants: &[Checked], cfg: &StudyConfig) -> u64 {
+fn episodes_done(variants: &[Checked], cfg: &StudyConfig) -> u64 {
     variants
         .iter()
-        .flat_map(|v| {
-            (0..u64::from(cfg.seeds))
-                .map(move |k| episodes_in(&seed_dir(out, &v.variant.name, cfg.first_seed + k)))
-        })
+        .flat_map(|v| cfg.seed_dirs(&v.variant))
+        .map(|d| episodes_in(&d))
         .sum()
 }
 
@@ -370,7 +399,11 @@ pub fn run(
         train_batched(cfg, &mut pending, batch)?;
     }
     let per_run = u64::from(cfg.episodes.unwrap_or(200)) * 5;
-    let total = per_run * variants.len() as u64 * u64::from(cfg.seeds);
+    let runs: u64 = variants
+        .iter()
+        .map(|v| u64::from(cfg.seeds_of(&v.variant)))
+        .sum();
+    let total = per_run * runs;
     let bars = MultiProgress::new();
     let bar = styled(bars.add(ProgressBar::new(total)), "{prefix:>32}");
     bar.set_prefix("study");
@@ -421,7 +454,7 @@ pub fn run(
         if running.is_empty() && !pending.is_empty() && !pending.iter().any(Job::ready) {
             anyhow::bail!("the study's validation found no finished curriculum");
         }
-        bar.set_position(episodes_done(&cfg.out, variants, cfg).min(total));
+        bar.set_position(episodes_done(variants, cfg).min(total));
         bar.set_message(format!(
             "episodes, {} running, {} waiting",
             running.len(),
@@ -499,11 +532,8 @@ fn check(job: &Job, status: ExitStatus) -> Result<()> {
 }
 
 /// The claims of one variant over its seeds.
-fn variant_claims(cfg: &StudyConfig, name: &str) -> Result<Vec<claims::Outcome>> {
-    let seeds: Vec<PathBuf> = (0..u64::from(cfg.seeds))
-        .map(|k| seed_dir(&cfg.out, name, cfg.first_seed + k))
-        .collect();
-    claims::measure(&seeds)
+fn variant_claims(cfg: &StudyConfig, v: &Variant) -> Result<Vec<claims::Outcome>> {
+    claims::measure(&cfg.seed_dirs(v))
 }
 
 /// The validation verdicts of one variant, per validated seed.
@@ -534,7 +564,7 @@ pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
             Ok(TableRow {
                 variant: name.clone(),
                 settings: v.overrides.iter().map(Override::to_arg).collect(),
-                claims: variant_claims(cfg, name)?,
+                claims: variant_claims(cfg, &v.variant)?,
                 validation: variant_verdicts(cfg, name)?,
             })
         })
@@ -543,16 +573,11 @@ pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
 
 /// Writes `study.md` and `study.png`; returns the page.
 pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
-    let mut s = format!(
-        "# Study: {} variants × {} seeds\n\n",
-        variants.len(),
-        cfg.seeds
-    );
+    let mut s = format!("# Study: {}\n\n", seeds_line(cfg, variants));
     let _ = writeln!(
         s,
-        "Claims hold when the mean over seeds is ordered as claimed and at least {} of {} seeds agree (means of the last {} episodes). Validation: {} episodes per experiment on the first {} seed(s).\n",
-        claims::needed(cfg.seeds as usize),
-        cfg.seeds,
+        "Claims hold when the mean over seeds is ordered as claimed and at least {:.0}% of the seeds agree (means of the last {} episodes), and, over 10 seeds or more, when the 95% bootstrap interval of the mean difference excludes zero. Validation: {} episodes per experiment on the first {} seed(s).\n",
+        claims::AGREEING_SHARE * 100.0,
         claims::LAST,
         cfg.validation_episodes,
         cfg.validation_seeds
@@ -654,11 +679,10 @@ pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
         for (pane, dir) in layout {
             let mut series = Vec::new();
             for (i, v) in variants.iter().enumerate() {
-                let seeds = (0..u64::from(cfg.seeds))
-                    .map(|k| {
-                        let d = seed_dir(&cfg.out, &v.variant.name, cfg.first_seed + k);
-                        Curve::read(&d.join(dir).join("metrics.csv")).map(|c| c.steps)
-                    })
+                let seeds = cfg
+                    .seed_dirs(&v.variant)
+                    .iter()
+                    .map(|d| Curve::read(&d.join(dir).join("metrics.csv")).map(|c| c.steps))
                     .collect::<Result<Vec<_>>>()?;
                 series.push(Series {
                     label: v.variant.name.clone(),
@@ -681,13 +705,6 @@ pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// The readings whose default the study chooses (the paper's text admits each), with
-/// their values, the stage files' first.
-pub const OPEN_READINGS: [(&str, [&str; 2]); 2] = [
-    ("cognition.curiosity_mode", ["choice", "reward"]),
-    ("cognition.curiosity_scope", ["state", "episode"]),
-];
-
 /// Reads the study recorded in `dir` (its `study.toml`), with its variants checked.
 pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
     let path = dir.join("study.toml");
@@ -709,68 +726,6 @@ pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
     Ok((cfg, variants))
 }
 
-/// The variant that differs from the defaults in `key = value` alone, or the
-/// defaults' variant when `value` is the default.
-fn variant_for<'a>(
-    variants: &'a [Checked],
-    key: &str,
-    value: &str,
-    default: &str,
-) -> Option<&'a Checked> {
-    variants.iter().find(|v| {
-        if value == default {
-            v.overrides.is_empty()
-        } else {
-            v.overrides.len() == 1
-                && v.overrides[0].key == key
-                && v.overrides[0].value.as_str() == Some(value)
-        }
-    })
-}
-
-/// The rule for defaults applied to the study: for each open reading, the claims each
-/// value holds, and the value the rule picks (more claims; a tie keeps the first).
-pub fn rule_for_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
-    let mut t = String::from(
-        "| setting | value | variant | claims held | picked |\n|---|---|---|---|---|\n",
-    );
-    for (key, values) in OPEN_READINGS {
-        let mut counts: Vec<(&str, Option<&str>, usize)> = Vec::new();
-        for value in values {
-            let Some(v) = variant_for(variants, key, value, values[0]) else {
-                counts.push((value, None, 0));
-                continue;
-            };
-            let held = variant_claims(cfg, &v.variant.name)?
-                .iter()
-                .filter(|o| o.holds)
-                .count();
-            counts.push((value, Some(v.variant.name.as_str()), held));
-        }
-        // The most claims; on a tie the first value (the reverse index is larger).
-        let best = counts
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.1.is_some())
-            .max_by_key(|(i, c)| (c.2, std::cmp::Reverse(*i)))
-            .map(|(_, c)| c.0);
-        for (value, name, held) in &counts {
-            let _ = writeln!(
-                t,
-                "| `{key}` | `{value}` | {} | {} | {} |",
-                name.unwrap_or("not in the study"),
-                if name.is_some() {
-                    format!("{held}/8")
-                } else {
-                    "—".into()
-                },
-                if best == Some(*value) { "**yes**" } else { "" }
-            );
-        }
-    }
-    Ok(t)
-}
-
 /// The study's part of the results page: its table, its figure (copied into `img`)
 /// and the rule for defaults applied to it.
 pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
@@ -785,7 +740,7 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
         .split_once('\n')
         .map_or("", |(_, rest)| rest)
         .trim();
-    let mut s = format!("\n## The study: every reading over {} seeds\n\n", cfg.seeds);
+    let mut s = format!("\n## The study: {}\n\n", seeds_line(&cfg, &variants));
     let _ = writeln!(
         s,
         "Made by `marta study` (`configs/study.toml`) into {}.\n",
@@ -793,8 +748,7 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
     );
     s += body;
     s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
-    s += "## The rule for defaults\n\nWhere the paper's text is explicit, the default follows it (`limits = end`, a small stage-1\nfield of view). Where the text admits several readings (curiosity mode and scope), the default\nis the value under which more claims hold over the study's seeds; a tie keeps the first value.\n\n";
-    s += &rule_for_defaults(&cfg, &variants)?;
+    s += RULE_FOR_DEFAULTS;
     s += &defaults_in_use(&cfg, &variants)?;
     s += &unreproduced(&cfg, &variants)?;
     Ok(s)
@@ -808,28 +762,62 @@ fn reading<T: Serialize>(v: &T) -> String {
         .unwrap_or_default()
 }
 
-/// What the study's default variant ran with, for the open readings.
+/// How the defaults were chosen, for the results page.
+const RULE_FOR_DEFAULTS: &str = "## The rule for defaults\n\nA default follows the paper's text where the text is explicit (`limits = end`, a small stage-1\nfield of view, no curiosity in stage 1, a reward for each new row, α, γ and the ε schedule). Where\nthe text admits several readings, the authors' public experiment code decides (curiosity through\nthe reward, counted over the episode; the motor reward on the winner after the move; the\nattentional actions relative to the fovea; the head reset to 0/0). Where both are silent the choice\nis ours. No default was chosen by its results: every other reading is a variant above.\n";
+
+/// What the study's default variant ran with: every reading, from its stage-3 file.
 fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
     let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
         return Ok(String::new());
     };
     let file = seed_dir(&cfg.out, &default.variant.name, cfg.first_seed)
-        .join("reuse-stage2")
+        .join("reuse-stage3")
         .join("config.toml");
-    let c = crate::config::StageConfig::load(&file)?.cognition;
+    let stage = crate::config::StageConfig::load(&file)?;
+    let c = &stage.cognition;
+    let readings = [
+        ("curiosity_mode", reading(&c.curiosity_mode)),
+        ("curiosity_scope", reading(&c.curiosity_scope)),
+        ("motor_reward", reading(&c.motor_reward)),
+        ("attentional_actions", reading(&c.attentional_actions)),
+        ("top_down_credit", reading(&c.top_down_credit)),
+        ("goals", reading(&c.goals)),
+        ("limits", reading(&c.limits)),
+    ];
+    let listed: Vec<String> = readings
+        .iter()
+        .map(|(k, v)| format!("`{k} = \"{v}\"`"))
+        .collect();
     Ok(format!(
-        "\nThe `{}` variant ran with `curiosity_mode = \"{}\"` and `curiosity_scope = \"{}\"`, the values of the stage files.\n",
+        "\nThe `{}` variant ran with {}, `top_down_gain = {}` and `start_pitch = {}`, the values of the stage files.\n",
         default.variant.name,
-        reading(&c.curiosity_mode),
-        reading(&c.curiosity_scope)
+        listed.join(", "),
+        stage.attention.top_down_gain,
+        stage.world.marta.start_pitch
     ))
+}
+
+/// `12 variants: default over 20 seeds, the others over 5`.
+fn seeds_line(cfg: &StudyConfig, variants: &[Checked]) -> String {
+    let counts: Vec<String> = variants
+        .iter()
+        .map(|v| format!("{} over {}", v.variant.name, cfg.seeds_of(&v.variant)))
+        .collect();
+    let all_same = variants
+        .iter()
+        .all(|v| cfg.seeds_of(&v.variant) == cfg.seeds);
+    if all_same {
+        format!("{} variants × {} seeds", variants.len(), cfg.seeds)
+    } else {
+        format!("{} variants (seeds: {})", variants.len(), counts.join(", "))
+    }
 }
 
 /// The claims that no variant makes hold.
 fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
     let mut held = [false; claims::CLAIMS.len()];
     for v in variants {
-        for (i, o) in variant_claims(cfg, &v.variant.name)?.iter().enumerate() {
+        for (i, o) in variant_claims(cfg, &v.variant)?.iter().enumerate() {
             held[i] |= o.holds;
         }
     }
@@ -888,9 +876,14 @@ impl StudyRequest {
     /// The study's settings and variants with this request's overrides, and the
     /// curriculum file.
     pub fn resolve(&self) -> Result<(StudyConfig, Vec<Checked>, PathBuf)> {
-        let (mut cfg, variants, curriculum) = load(&self.config)?;
-        cfg.seeds = self.seeds.unwrap_or(cfg.seeds);
-        cfg.validation_seeds = cfg.validation_seeds.min(cfg.seeds);
+        let (mut cfg, mut variants, curriculum) = load(&self.config)?;
+        if let Some(n) = self.seeds {
+            // `--seeds` sets every variant's seeds.
+            cfg.seeds = n;
+            cfg.variant.iter_mut().for_each(|v| v.seeds = None);
+            variants.iter_mut().for_each(|v| v.variant.seeds = None);
+        }
+        cfg.validation_seeds = cfg.validation_seeds.min(cfg.fewest_seeds());
         cfg.episodes = self.episodes.or(cfg.episodes);
         if let Some(o) = &self.out {
             cfg.out = o.clone();
@@ -911,7 +904,7 @@ impl StudyRequest {
             self.batch,
         )?;
         Ok(StudyOutcome {
-            runs: variants.len() as u32 * cfg.seeds,
+            runs: variants.iter().map(|v| cfg.seeds_of(&v.variant)).sum(),
             out: cfg.out,
             page,
             seconds,

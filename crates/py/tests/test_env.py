@@ -176,6 +176,27 @@ def test_an_agent_starts_from_a_memory_and_tests_it(tmp_path):
     assert (agent.memory()[0] == states).all()  # frozen: no new rows in test mode
 
 
+def test_an_empty_memory_in_test_mode_moves_at_random_and_stores_nothing():
+    # The bug of the earlier rule: an unseen state acted on a row of zeros, so an empty
+    # memory took action 0 (stay) on every step and never moved.
+    def episode(seed):
+        agent = marta.Agent(1, mode="test", seed=seed)
+        env = marta.Env(1, images=False)
+        obs, info = env.reset(seed=seed)
+        actions = []
+        while (action := agent.act(obs, info)) is not None:
+            assert agent.last["new_row"] and agent.last["choice"] == "exploit"
+            actions.append(int(action))
+            obs, *_, info = env.step(action)
+        assert len(agent.memory()[0]) == 0  # nothing stored
+        return actions
+
+    first = episode(5)
+    assert len(set(first)) > 2 and sum(a != 0 for a in first) > len(first) // 2, first
+    assert episode(5) == first  # the fresh rows come from the run's seed
+    assert episode(6) != first
+
+
 def test_bad_arguments_are_clear_exceptions(tmp_path):
     with pytest.raises(ValueError, match="stage 4"):
         marta.Env(4)

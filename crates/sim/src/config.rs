@@ -242,7 +242,7 @@ impl Default for MartaConfig {
         Self {
             yaw_limits: [-1.4, 1.4],
             pitch_limits: [-0.4, 0.6],
-            start_pitch: 0.2,
+            start_pitch: 0.0,
             joint_noise: 0.02,
             servo_gain: 12.0,
             max_speed: 4.0,
