@@ -91,7 +91,7 @@ pub fn code<T: TryFrom<u32, Error = marta_vocab::CodeError>>(
     })
 }
 
-/// The first 16 bytes of every message.
+/// The first 24 bytes of every message (six `u32`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
