@@ -111,6 +111,9 @@ pub struct Header {
     pub reserved: u32,
 }
 
+// The header's documented size.
+const _: () = assert!(std::mem::size_of::<Header>() == 24);
+
 /// Where a message stands in its episode: the first message of an episode says so
 /// explicitly, and every actor begins its episode on it.
 #[repr(u32)]
