@@ -6,8 +6,11 @@
 //! introduced. Stage 3 was pinned again when volition's goals became fixed by the
 //! config (the Pioneer's red as rendered, 1.5 m, the centre) instead of following the
 //! winner. The whole-file hashes of `metrics.csv` were pinned when the `r_curiosity`
-//! column joined the diagnostics. A change that moves any of them changes what a run
-//! computes.
+//! column joined the diagnostics. Every hash was pinned again when the defaults took
+//! the authors' readings (curiosity through the reward, counted over the episode; the
+//! head reset to pitch 0; the motor reward on the winner after the move; actions
+//! 11–14 relative to the fovea) and the memory file took its tried-action masks
+//! (format version 2). A change that moves any of them changes what a run computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -22,18 +25,18 @@ use std::path::Path;
 const STAGE1_20: [(&str, &str); 2] = [
     (
         "metrics.csv",
-        "ea799d844752b1ef3a739fff5b2f1edaaf7f359b354debe3cea4f0d4aed0b6a3",
+        "f3c53b428d979e2ab2d4d465a13fc71a39c3c1b0ec41dd6feea36c6e2b67d357",
     ),
     (
         "stage1.qmem",
-        "e5857a3adf8d8f1184d318acbdf8f5cbb0578cb038def4d3322fd356d106064e",
+        "05849e6772cf71cf8b4e9932b6526312e7e253d3265d299c3f6f3a94231ed18f",
     ),
 ];
 
 /// The whole `metrics.csv` of the stage-1 run, diagnostic columns included.
 const STAGE1_20_METRICS: [(&str, &str); 1] = [(
     "metrics.csv",
-    "42dfaffff7d673ab7df2885a030f8a7a16fffba09906efc0782dd8a518a45de2",
+    "f0f33eebd5d5365369a95e82a7b762fce3171a416c809546c2e94733ef658d54",
 )];
 
 /// Every stage folder's files of the default curriculum, seed 1 (stage 3 pinned with
@@ -41,43 +44,43 @@ const STAGE1_20_METRICS: [(&str, &str); 1] = [(
 const CURRICULUM: [(&str, &str); 10] = [
     (
         "stage1/metrics.csv",
-        "afa91eb4f19b4e7adb4f7d87e7b3aaf836905bd064ab73728723c0f5bbdd11fe",
+        "c5f360a7371b9d3b9298fa85c12e6f7f986fb7640075b94288f57893fffdff15",
     ),
     (
         "stage1/stage1.qmem",
-        "f7d1aaed68ba26ec73940637ad335456560bc7a829ac557c43ad19cae69608bf",
+        "a6d8340f85a39640c753ef9f6d62d79b67b63e82a363e11f05c436a63c6fb115",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "c723a48454828129a349fa55251791aeb7c4a5c4228565b9343078367aa75bda",
+        "ef90d4683f7dc9227679752f03a9623876354f9f8160bc5d2c2ce71542789713",
     ),
     (
         "reuse-stage2/stage2.qmem",
-        "05c71c21ff3735aaac01451c6e47a227ee06cbdf83c6cc4dc4ef9a8234515719",
+        "afcbba75205eeea75b447386279f5c67e4907c8e48fedbaf60d113f7fd016c35",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "bda65e08f89803885a9d5f9635fe285089e6e030eed50e6503ce4aae181f11a0",
+        "20796e5e2259ee53e8c72d49f27113b3cdf778f1be564ceca1367a17f1e297bf",
     ),
     (
         "reuse-stage3/stage3.qmem",
-        "dd8131b787f7d0cb39edf9b706da01f722475b6140546f759360b5449c5da23d",
+        "3d4230a0780d991daa6ef14968d3708f70d449387cd1d700c72d031a1e6e107e",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "1742a875218952d694e404b09b80fa96d5b01d2d5e7a0a8ad7e209ce3adfb205",
+        "54561e2306f57e7f8179732bd278784a398a512860e3e50fcddbfdef99bdab06",
     ),
     (
         "scratch-stage2/stage2.qmem",
-        "955c5b7bbd8c4a18f8f16fc2ede4064743429191bab4ec2af080bf1d11abe216",
+        "2dabeccd71346794c1fb63f6d6cf001f1a9092a154888c46726eb084c2c9935a",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "80b8d7a4c3f70b5fc892b0ec7ffe683693515ab1b00679411a49f82317c3041e",
+        "ca44ef38ac3a0e08168c3c0e0b81fb954e1c68c6cff270f2eeff64c1b825eb0b",
     ),
     (
         "scratch-stage3/stage3.qmem",
-        "81436a6ac441b5dc4962e43e91e3df405e145252a81a3fff54ccc22029742ed6",
+        "7f98688dd1a49f8f3c15492e437e280286174374c73862461e1d5b0e6ccd77aa",
     ),
 ];
 
@@ -85,23 +88,23 @@ const CURRICULUM: [(&str, &str); 10] = [
 const CURRICULUM_METRICS: [(&str, &str); 5] = [
     (
         "stage1/metrics.csv",
-        "98955e63b0e89852a46e35f004e6e004101fada3e17e5e841fc1ad45e71dccbc",
+        "fc8eaddd530b4e9edd76fefae0c59ce8404eb79da2fa7765df1be85531432e00",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "4eb04f5195757b0aa7a1b292756d9e9f9f551141de11e6416a86363c95c360e5",
+        "ef116b08d706ebe2c019738395fcf6c584eddc42b96a17de5f83b9e2eaf63c93",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "19db3570d09042d10099340224b5b863cb427e1d928af2e07435adebbbcd044d",
+        "cd3c821888e6d8dfd18e018bf619f0c878d352790cef8fe89327d80bdc673c17",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "9217b365c01c5d2b0a69f4122ed452a7ab8af2d595967da7131fadcbc1787d92",
+        "ea2d2a51e1ca20ce9b5f0fb3d0c083f6f9461d1b83a102b0c72281ec481de23d",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "afb2cd2c8dc82ac217e3563a5d8b03fea3e903c2baacd233a19b31fde2ac323c",
+        "a365c8815da43086ae81284557c4cf44f5fa13b186c9723a291b55eeb516b930",
     ),
 ];
 
