@@ -59,7 +59,13 @@ pub fn render(batches: usize) -> Result<Vec<RenderFigure>> {
             let mut cfg = SimConfig::default();
             cfg.camera.width = res;
             cfg.camera.height = res;
-            let mut r = match Renderer::new(&cfg.camera, &RenderConfig { backend }) {
+            let mut r = match Renderer::new(
+                &cfg.camera,
+                &RenderConfig {
+                    backend,
+                    ..Default::default()
+                },
+            ) {
                 Ok(r) => r,
                 Err(e) => {
                     println!("{backend:?}: not present ({e})");

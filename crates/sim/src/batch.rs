@@ -55,7 +55,10 @@ impl WorldBatch {
             let describe = |c: &SimConfig| {
                 format!(
                     "{}×{} px, {}° fov, backend {:?}",
-                    c.camera.width, c.camera.height, c.camera.fov_deg, c.render.backend
+                    c.camera.width,
+                    c.camera.height,
+                    c.camera.fov_deg,
+                    c.render.pin.unwrap_or(c.render.backend)
                 )
                 .to_lowercase()
             };

@@ -393,12 +393,34 @@ impl std::str::FromStr for Backend {
     }
 }
 
+impl Backend {
+    /// Its name as the files and `MARTA_BACKEND` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Vulkan => "vulkan",
+            Self::Gl => "gl",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The renderer's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderConfig {
     /// The backend; the environment variable `MARTA_BACKEND` overrides it.
     pub backend: Backend,
+    /// The backend a stored [`crate::RenderIdentity`] pins (a resumed run, a verified
+    /// recording), after [`crate::RenderIdentity::choose`] checked it against what was
+    /// asked for; it beats `MARTA_BACKEND`. Never read from or written to a file.
+    #[serde(skip)]
+    pub pin: Option<Backend>,
 }
 
 #[cfg(test)]

@@ -15,7 +15,8 @@ pub use batch::{BatchError, WorldBatch, WorldIo};
 pub use codelet::Rig;
 pub use config::{Backend, CameraConfig, InvalidValue, SimConfig};
 pub use render::{
-    FrameTimes, Image, ImageMut, Intrinsics, RenderError, Renderer, Scene, prepare_headless_process,
+    FrameTimes, IdentityError, Image, ImageMut, Intrinsics, RenderError, RenderIdentity, Renderer,
+    Scene, prepare_headless_process,
 };
 pub use scene::{SceneBox, object_id};
 pub use world::{BlockInfo, JointTargets, PioneerState, StepInfo, World, head_chain};

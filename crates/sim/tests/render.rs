@@ -20,7 +20,13 @@ fn backends() -> Vec<Backend> {
     let cam = config(64).camera;
     let mut found = Vec::new();
     for b in [Backend::Gl, Backend::Vulkan] {
-        match Renderer::new(&cam, &RenderConfig { backend: b }) {
+        match Renderer::new(
+            &cam,
+            &RenderConfig {
+                backend: b,
+                ..Default::default()
+            },
+        ) {
             Ok(r) => {
                 eprintln!("{b:?}: {:?}", r.adapter_info());
                 found.push(b)
@@ -42,7 +48,14 @@ fn backends() -> Vec<Backend> {
 }
 
 fn renderer(cfg: &SimConfig, b: Backend) -> Renderer {
-    Renderer::new(&cfg.camera, &RenderConfig { backend: b }).expect("renderer")
+    Renderer::new(
+        &cfg.camera,
+        &RenderConfig {
+            backend: b,
+            ..Default::default()
+        },
+    )
+    .expect("renderer")
 }
 
 /// A world whose head was driven toward (yaw, pitch) for 5 steps, and its scene.

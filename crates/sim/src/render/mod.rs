@@ -6,8 +6,10 @@
 
 mod batch;
 mod camera;
+mod identity;
 
 pub use batch::Scene;
+pub use identity::{IdentityError, RenderIdentity};
 
 pub use camera::{Intrinsics, view_matrix};
 
@@ -182,8 +184,12 @@ fn backends_for(backend: Backend) -> Vec<wgpu::Backends> {
     }
 }
 
-/// The backend setting after the `MARTA_BACKEND` override.
+/// The backend setting after the `MARTA_BACKEND` override; a pin (see
+/// [`RenderConfig::pin`]) beats both.
 pub fn resolve_backend(config: &RenderConfig) -> Result<Backend, RenderError> {
+    if let Some(p) = config.pin {
+        return Ok(p);
+    }
     match std::env::var(BACKEND_ENV) {
         Ok(v) if !v.is_empty() => v
             .parse::<Backend>()
@@ -306,6 +312,11 @@ impl Renderer {
     /// The backend in use, lower-case (`vulkan`, `gl`, ...).
     pub fn backend_name(&self) -> String {
         format!("{:?}", self.info.backend).to_lowercase()
+    }
+
+    /// The backend and adapter in use, as a run or a recording stores them.
+    pub fn identity(&self) -> RenderIdentity {
+        RenderIdentity::of(&self.info)
     }
 
     /// The camera's intrinsics (resolution and focal length).
@@ -613,6 +624,7 @@ fn open_device(
     let adapter = pick_adapter(backend)?;
     let info = adapter.get_info();
     let reason = match backend {
+        _ if render.pin.is_some() => "the backend stored with the run or recording",
         // On llvmpipe the two backends measured within run-to-run noise of each
         // other at 64² to 256², so auto has no resolution rule.
         Backend::Auto => "auto: a hardware GPU over a software one, then Vulkan over GL",
