@@ -225,6 +225,24 @@ impl Recording {
             .ok_or_else(|| self.invalid(format!("metadata `marta.{key}` is missing or unreadable")))
     }
 
+    /// The renderer backend and adapter that rendered the episode (`marta.backend`
+    /// and `marta.adapter`); `None` for a file recorded before they were stored.
+    pub fn render_identity(&self) -> Result<Option<marta_sim::RenderIdentity>, ReadError> {
+        let m = self.metadata("marta")?;
+        let Some(backend) = m.get("backend") else {
+            return Ok(None);
+        };
+        let adapter = m.get("adapter").map_or("", String::as_str);
+        marta_sim::RenderIdentity::from_fields(backend, adapter, &self.path)
+            .map(Some)
+            .map_err(|e| match e {
+                marta_sim::IdentityError::Invalid { reason, .. } => {
+                    self.invalid(format!("metadata `marta`: {reason}"))
+                }
+                e => self.invalid(e.to_string()),
+            })
+    }
+
     /// The attachment `name` (`config.toml`, `memory.qmem`).
     pub fn attachment(&self, name: &str) -> Result<Vec<u8>, ReadError> {
         let index = self

@@ -89,6 +89,8 @@ pub struct EpisodeMeta {
     pub memory: Vec<u8>,
     /// The transport that ran it.
     pub transport: String,
+    /// The renderer backend and adapter that rendered it, when the run stores them.
+    pub render: Option<marta_sim::RenderIdentity>,
 }
 
 /// What a recorder did.
@@ -459,6 +461,12 @@ impl Writer {
             ("lossy", s.lossy.to_string()),
         ]
         .into_iter()
+        .chain(meta.render.iter().flat_map(|r| {
+            [
+                ("backend", r.backend.name().to_string()),
+                ("adapter", r.adapter.clone()),
+            ]
+        }))
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }

@@ -1,6 +1,7 @@
 //! The writer on its own: a file being written holds every finished chunk (a killed
 //! recorder loses at most the chunk it was filling), a finished file holds every step
-//! and reads back, and lossy recording drops and counts rather than waits.
+//! and reads back, names the renderer that made it, and lossy recording drops and
+//! counts rather than waits.
 
 #![allow(clippy::unwrap_used)]
 
@@ -146,4 +147,26 @@ fn lossy_recording_drops_and_counts_instead_of_waiting() {
         r.metadata("marta.end").unwrap()["dropped"],
         stats.dropped.to_string()
     );
+}
+
+#[test]
+fn a_file_names_the_renderer_that_made_it_and_an_older_one_names_none() {
+    let id = marta_sim::RenderIdentity {
+        backend: marta_sim::Backend::Gl,
+        adapter: "llvmpipe (LLVM 15.0.6, 256 bits)".into(),
+    };
+    for (name, render) in [("identity", Some(id)), ("no-identity", None)] {
+        let dir = temp(name);
+        let mut rec = Recorder::new(spec(&dir, 1 << 20)).unwrap();
+        rec.begin(EpisodeMeta {
+            episode: 1,
+            render: render.clone(),
+            ..EpisodeMeta::default()
+        })
+        .unwrap();
+        rec.finish().unwrap();
+        let r = Recording::open(&dir.join("stage1-ep1.mcap")).unwrap();
+        assert_eq!(r.render_identity().unwrap(), render);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
