@@ -511,8 +511,8 @@ fn replay_cmd(a: ReplayArgs) -> Result<()> {
         let v = replay::verify(&rec, a.memory.as_deref())?;
         match v.mismatch {
             None => println!(
-                "verified: all {} recorded steps match the re-simulation bit for bit",
-                v.steps
+                "verified on {}: all {} recorded steps match the re-simulation bit for bit",
+                v.renderer, v.steps
             ),
             Some((step, why)) => {
                 anyhow::bail!("step {step} does not match the re-simulation: {why}")

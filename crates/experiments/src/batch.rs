@@ -50,8 +50,8 @@ struct Lane {
 
 impl Lane {
     fn open(run: &BatchRun) -> Result<Self> {
-        let cfg = &run.cfg;
-        let dir = RunDir::open(cfg, &run.out, run.from.as_deref(), run.resume)?;
+        let dir = RunDir::open(&run.cfg, &run.out, run.from.as_deref(), run.resume)?;
+        let cfg = &dir.config(&run.cfg);
         let memory = start_memory(cfg, dir.start_memory.as_deref())?;
         let attention = AttentionCodelet::new(&cfg.attention)?;
         let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
@@ -139,8 +139,9 @@ pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Re
 /// Trains every run on one batch of worlds, with the runs' worlds stepped together;
 /// every run must have the same camera. Returns each run's outcome, in order.
 pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
-    let mut worlds = world_batch(runs.iter().map(|r| &r.cfg))?;
     let mut lanes = runs.iter().map(Lane::open).collect::<Result<Vec<_>>>()?;
+    // The lanes' configs are pinned to the renderers their folders store.
+    let mut worlds = world_batch(lanes.iter().map(|l| &l.cfg))?;
     let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
     let progress = crate::progress::bar(runs[0].cfg.stage, total, 0);
     progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
@@ -349,8 +350,11 @@ pub fn curricula(runs: &[ChildRun], width: usize) -> Result<f64> {
                             .map(|r| r.outcome.memory.clone())
                     })
                     .flatten();
+                // Every stage renders on stage 1's backend.
+                let mut cfg = s[stage].clone();
+                crate::run::pin_to_stored(&mut cfg, &c.out.join("stage1"))?;
                 jobs.push(StageJob {
-                    cfg: s[stage].clone(),
+                    cfg,
                     dir: c.out.join(format!("{arm}-stage{}", s[stage].stage)),
                     from,
                     arm,
@@ -369,7 +373,7 @@ pub fn curricula(runs: &[ChildRun], width: usize) -> Result<f64> {
         rs.sort_by_key(|r| (r.arm == "scratch" && r.stage != Stage::One, r.stage));
         write_atomic(
             &cfg.out.join("summary.md"),
-            crate::curriculum::summary(&rs, seconds).as_bytes(),
+            crate::curriculum::summary(&rs, seconds)?.as_bytes(),
         )?;
         crate::report::figures(&cfg.out, Stage::Three, 60)?;
         crate::claims::write(&cfg.out)?;

@@ -276,6 +276,12 @@ pub fn run_part(
         resume,
     )?;
     let memory1 = first.outcome.memory.clone();
+    // Every stage renders on stage 1's backend, even when another one appeared since.
+    let mut stages = stages.clone();
+    for s in &mut stages[1..] {
+        crate::run::pin_to_stored(s, &first.dir)?;
+    }
+    let stages = &stages;
     let reuse = || arm(cfg, stages, "reuse", Some(&memory1), resume);
     let scratch = || arm(cfg, stages, "scratch", None, resume);
     let mut results = vec![first];
@@ -299,14 +305,14 @@ pub fn run_part(
     if part == Part::All {
         write_atomic(
             &out.join("summary.md"),
-            summary(&results, seconds).as_bytes(),
+            summary(&results, seconds)?.as_bytes(),
         )?;
     }
     Ok((results, seconds))
 }
 
-/// The run's summary in Markdown.
-pub fn summary(results: &[StageResult], seconds: f64) -> String {
+/// The run's summary in Markdown, naming the renderer its stages store.
+pub fn summary(results: &[StageResult], seconds: f64) -> Result<String> {
     let mut s = String::from(
         "# Curriculum summary\n\n| arm | stage | episodes | mean reward, last 20 | mean steps, last 20 | steps/s | wall s |\n|---|---|---|---|---|---|---|\n",
     );
@@ -324,7 +330,20 @@ pub fn summary(results: &[StageResult], seconds: f64) -> String {
         );
     }
     s += &format!("\nTotal wall time: {seconds:.1} s.\n");
-    s
+    let dirs: Vec<(String, PathBuf)> = results
+        .iter()
+        .map(|r| (dir_name(&r.dir), r.dir.clone()))
+        .collect();
+    s += &crate::run::renderer_line(&dirs)?;
+    Ok(s)
+}
+
+/// The last component of a folder, for a summary.
+fn dir_name(dir: &Path) -> String {
+    dir.file_name().map_or_else(
+        || dir.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 /// The stage folders of a curriculum run, in table order, with their arm and stage.
@@ -473,6 +492,15 @@ fn seeds_summary(out: &Path, first: u64, seeds: u32, seconds: f64) -> Result<Str
     }
     text +=
         &format!("\n± is the standard deviation over seeds. Total wall time: {seconds:.1} s.\n");
+    let dirs: Vec<(String, PathBuf)> = (0..u64::from(seeds))
+        .flat_map(|k| {
+            let seed = out.join(format!("seed-{}", first + k));
+            STAGE_DIRS
+                .iter()
+                .map(move |(d, _, _)| (format!("seed-{}/{d}", first + k), seed.join(d)))
+        })
+        .collect();
+    text += &crate::run::renderer_line(&dirs)?;
     write_atomic(&out.join("summary.md"), text.as_bytes())?;
     Ok(text)
 }
@@ -546,7 +574,7 @@ impl CurriculumRequest {
             }
             let (results, seconds) = run_part(&cfg, &stages, self.part, self.resume)?;
             return Ok(CurriculumOutcome {
-                summary: summary(&results, seconds),
+                summary: summary(&results, seconds)?,
                 out: cfg.out,
                 figures: Vec::new(),
                 claims: PathBuf::new(),
@@ -567,7 +595,7 @@ impl CurriculumRequest {
             run_seeds(&base, first, self.seeds, self.resume, self.batch)?
         } else {
             let (results, seconds) = run(&cfg, &stages, self.resume)?;
-            summary(&results, seconds)
+            summary(&results, seconds)?
         };
         let figures = crate::report::figures(&cfg.out, Stage::Three, 60)?;
         let (claims, claims_table, all_claims_hold) = crate::claims::write(&cfg.out)?;

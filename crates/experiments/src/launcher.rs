@@ -46,6 +46,10 @@ pub fn actor_command(
         .args(["actor", actor.name(), "--run", &args.run, "--config"])
         .arg(config_file)
         .stdin(Stdio::null());
+    // The config file cannot hold the pin; the variable carries it to the process.
+    if let Some(b) = args.config.render.pin {
+        c.env(marta_sim::render::BACKEND_ENV, b.name());
+    }
     // Cognition loads and writes the memory; the recorder stores it with each file.
     if matches!(actor, Actor::Cognition | Actor::Recorder) {
         if let Some(m) = &args.memory {
@@ -243,6 +247,7 @@ pub fn run_resumable(
     resume: bool,
 ) -> Result<TrainOutcome> {
     let mut dir = RunDir::open(cfg, out, from, resume)?;
+    let cfg = &dir.config(cfg);
     let run_id = unique_run_id("r");
     let cleaned = clean_dead_nodes();
     if cleaned > 0 {

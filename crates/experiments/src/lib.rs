@@ -80,6 +80,7 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || e.is::<marta_attention::ConfigError>()
             || e.is::<InputError>()
             || e.is::<marta_cognition::ConfigError>()
+            || e.is::<marta_sim::IdentityError>()
             || matches!(
                 e.downcast_ref::<marta_sim::RenderError>(),
                 Some(marta_sim::RenderError::BadBackendEnv(_))

@@ -27,19 +27,26 @@ pub struct RunRecorder {
     run: PathBuf,
     start_memory: Option<PathBuf>,
     transport: String,
+    render: Option<marta_sim::RenderIdentity>,
     episode: Option<(EpisodeSummary, usize)>,
 }
 
 impl RunRecorder {
     /// The recorder of the run in `run`, whose first episode starts from
     /// `start_memory` (none: an empty memory). It records nothing when the settings
-    /// select no episode and no live view.
+    /// select no episode and no live view. Each file stores the renderer of the run
+    /// folder's `backend.toml`, when it has one.
     pub fn new(
         cfg: &StageConfig,
         run: &Path,
         start_memory: Option<PathBuf>,
         transport: &str,
     ) -> anyhow::Result<Self> {
+        let render = if cfg.record.active() {
+            crate::run::stored_identity(run)?
+        } else {
+            None
+        };
         let rec = if cfg.record.active() {
             Some(Recorder::new(RecorderSpec {
                 settings: cfg.record.clone(),
@@ -58,6 +65,7 @@ impl RunRecorder {
             run: run.to_path_buf(),
             start_memory,
             transport: transport.into(),
+            render,
             episode: None,
         })
     }
@@ -97,6 +105,7 @@ impl RunRecorder {
             config: toml::to_string_pretty(&self.cfg)?,
             memory: memory.to_bytes(),
             transport: self.transport.clone(),
+            render: self.render.clone(),
         };
         if let Some(rec) = self.rec.as_mut() {
             rec.begin(meta)?;

@@ -56,6 +56,10 @@ pub fn summary(rec: &Recording) -> Result<String> {
         get(&meta, "world_seed"),
         get(&meta, "transport"),
     )?;
+    match rec.render_identity().map_err(bad)? {
+        Some(id) => writeln!(out, "rendered with {id}")?,
+        None => writeln!(out, "rendered with an unrecorded backend (an older file)")?,
+    }
     writeln!(
         out,
         "recorded steps {}, dropped {}, complete {}; {} chunks of {} bytes",
@@ -122,6 +126,8 @@ pub struct Verdict {
     pub steps: usize,
     /// The first step that differs, and how.
     pub mismatch: Option<(u32, String)>,
+    /// The renderer backend and adapter that re-rendered the episode.
+    pub renderer: String,
 }
 
 /// What the re-simulation gave at one step.
@@ -130,10 +136,23 @@ struct Resimulated {
     rgb: Vec<u8>,
 }
 
+/// The stage configuration to re-simulate the recording with: its own, pinned to the
+/// renderer that recorded it (refused, naming both backends, when another one is asked
+/// for or it is missing here). A file recorded before the renderer was stored is
+/// re-simulated on whatever is asked for.
+pub fn resim_config(rec: &Recording) -> Result<StageConfig> {
+    let mut cfg = config(rec)?;
+    if let Some(id) = rec.render_identity().map_err(bad)? {
+        cfg.render.pin = Some(id.choose(&cfg.render, rec.path())?);
+    }
+    Ok(cfg)
+}
+
 /// Re-simulates the recorded episode from its seed, configuration and memory (or
-/// `memory`, a `.qmem` file to use instead) and compares every recorded step.
+/// `memory`, a `.qmem` file to use instead), on the renderer that recorded it, and
+/// compares every recorded step.
 pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
-    let cfg = config(rec)?;
+    let cfg = resim_config(rec)?;
     let episode: u32 = rec.meta("episode").map_err(bad)?;
     let world_seed: u64 = rec.meta("world_seed").map_err(bad)?;
     let start = match memory {
@@ -156,7 +175,10 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
         });
     })?;
     let recorded = rec.steps().map_err(bad)?;
-    Ok(compare(&recorded, &again))
+    Ok(Verdict {
+        renderer: agent.sim.renderer().identity().to_string(),
+        ..compare(&recorded, &again)
+    })
 }
 
 fn compare(recorded: &[RecordedStep], again: &[Resimulated]) -> Verdict {
@@ -167,6 +189,7 @@ fn compare(recorded: &[RecordedStep], again: &[Resimulated]) -> Verdict {
             return Verdict {
                 steps: recorded.len(),
                 mismatch: Some((k, why)),
+                renderer: String::new(),
             };
         };
         if a.step != r.step_bytes {
@@ -175,6 +198,7 @@ fn compare(recorded: &[RecordedStep], again: &[Resimulated]) -> Verdict {
             return Verdict {
                 steps: recorded.len(),
                 mismatch: Some((k, why)),
+                renderer: String::new(),
             };
         }
         if let Some(f) = &r.frame
@@ -184,12 +208,14 @@ fn compare(recorded: &[RecordedStep], again: &[Resimulated]) -> Verdict {
             return Verdict {
                 steps: recorded.len(),
                 mismatch: Some((k, why)),
+                renderer: String::new(),
             };
         }
     }
     Verdict {
         steps: recorded.len(),
         mismatch: None,
+        renderer: String::new(),
     }
 }
 

@@ -169,11 +169,18 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<Str
     Ok(t)
 }
 
-/// The backend and adapter that the run's stage-1 config resolves to on this machine.
+/// The backend and adapter that made the run's stage 1 (its `backend.toml`); for a
+/// run made before it was stored, what its config resolves to on this machine.
 fn backend(run: &Path) -> Result<String> {
-    let cfg = crate::config::StageConfig::load(&run.join("stage1").join("config.toml"))?;
-    let r = marta_sim::Renderer::new(&cfg.camera, &cfg.render)?;
-    Ok(format!("{} ({})", r.backend_name(), r.adapter_info().name))
+    let stage1 = run.join("stage1");
+    if let Some(id) = crate::run::stored_identity(&stage1)? {
+        return Ok(id.to_string());
+    }
+    let cfg = crate::config::StageConfig::load(&stage1.join("config.toml"))?;
+    let id = marta_sim::RenderIdentity::probe(&cfg.render)?;
+    Ok(format!(
+        "{id} (not stored with the run: what this machine picks)"
+    ))
 }
 
 /// Writes the results page of `run` to `page`, copying the figures beside it into

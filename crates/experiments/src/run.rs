@@ -1,6 +1,7 @@
-//! A stage's run folder: the resolved `config.toml`, `metrics.csv` (one row per
-//! episode, appended and flushed as each episode ends), one checkpoint per episode
-//! and, at the end, `stage<N>.qmem`.
+//! A stage's run folder: the resolved `config.toml`, `backend.toml` (the renderer
+//! backend and adapter that made the run), `metrics.csv` (one row per episode,
+//! appended and flushed as each episode ends), one checkpoint per episode and, at the
+//! end, `stage<N>.qmem`.
 
 use crate::InputError;
 use crate::config::StageConfig;
@@ -9,6 +10,7 @@ use crate::viz::write_atomic;
 use anyhow::{Context, Result};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
+use marta_sim::RenderIdentity;
 use marta_vocab::Stage;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -23,6 +25,60 @@ pub fn checkpoint_path(dir: &Path, episode: u32) -> PathBuf {
 /// The final memory of a stage's run.
 pub fn memory_path(dir: &Path, stage: Stage) -> PathBuf {
     dir.join(format!("stage{stage}.qmem"))
+}
+
+/// The file of a run folder that names the renderer that made the run.
+pub const BACKEND_FILE: &str = "backend.toml";
+
+/// The renderer stored in the run folder `run` (its `backend.toml`); `None` for a
+/// folder made before it was stored. An unreadable file is bad input, naming it.
+pub fn stored_identity(run: &Path) -> Result<Option<RenderIdentity>> {
+    let path = run.join(BACKEND_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(
+                InputError(format!("{}: cannot read the file: {e}", path.display())).into(),
+            );
+        }
+    };
+    Ok(Some(RenderIdentity::from_toml(&text, &path)?))
+}
+
+/// Writes `backend.toml` into `run`, atomically.
+pub fn store_identity(run: &Path, id: &RenderIdentity) -> Result<()> {
+    write_atomic(&run.join(BACKEND_FILE), id.to_toml().as_bytes())
+}
+
+/// Pins `cfg` to the renderer stored in the run folder `run`, after checking that the
+/// user asks for it or for nothing specific (an error naming both backends and the
+/// file otherwise); returns what is stored. A folder without one leaves `cfg` as it is.
+pub fn pin_to_stored(cfg: &mut StageConfig, run: &Path) -> Result<Option<RenderIdentity>> {
+    let Some(id) = stored_identity(run)? else {
+        return Ok(None);
+    };
+    cfg.render.pin = Some(id.choose(&cfg.render, &run.join(BACKEND_FILE))?);
+    Ok(Some(id))
+}
+
+/// One line naming the renderers that made the run folders `dirs` (`label`, folder):
+/// one backend when they agree, each folder's otherwise; empty when none stores one.
+pub fn renderer_line(dirs: &[(String, PathBuf)]) -> Result<String> {
+    let mut found: Vec<(String, RenderIdentity)> = Vec::new();
+    for (label, dir) in dirs {
+        if let Some(id) = stored_identity(dir)? {
+            found.push((label.clone(), id));
+        }
+    }
+    let Some((_, first)) = found.first() else {
+        return Ok(String::new());
+    };
+    if found.iter().all(|(_, id)| id == first) {
+        return Ok(format!("Rendered with {first}.\n"));
+    }
+    let each: Vec<String> = found.iter().map(|(l, id)| format!("{l}: {id}")).collect();
+    Ok(format!("Rendered with {}.\n", each.join("; ")))
 }
 
 /// Removes every `checkpoint-*.qmem` in `dir`.
@@ -52,6 +108,9 @@ pub struct RunDir {
     pub start_memory: Option<PathBuf>,
     /// This process's lock on the folder.
     pub lock: crate::folder::FolderLock,
+    /// The renderer that made the run (`backend.toml`); `None` for a resumed folder
+    /// made before it was stored.
+    pub render: Option<RenderIdentity>,
 }
 
 impl RunDir {
@@ -66,11 +125,14 @@ impl RunDir {
         if resume {
             return Self::reopen(cfg, out, from);
         }
+        // The adapter the run's renderers will open, found before anything is written.
+        let render = RenderIdentity::probe(&cfg.render)?;
         let lock = crate::folder::claim(out, crate::folder::Reuse::New)?;
         write_atomic(
             &out.join("config.toml"),
             toml::to_string_pretty(cfg)?.as_bytes(),
         )?;
+        store_identity(out, &render)?;
         remove_checkpoints(out);
         let path = out.join("metrics.csv");
         let file =
@@ -84,6 +146,7 @@ impl RunDir {
             done: Vec::new(),
             start_memory: from.map(Path::to_path_buf),
             lock,
+            render: Some(render),
         })
     }
 
@@ -104,6 +167,8 @@ impl RunDir {
         if !path.exists() {
             return Err(not_a_run("no metrics.csv").into());
         }
+        // The run goes on with the bits of its own renderer, or not at all.
+        let render = pin_to_stored(&mut cfg.clone(), out)?;
         // Only a folder that holds a run gets a lock file.
         let lock = crate::folder::lock(out)?;
         let done: Vec<EpisodeSummary> = metrics::read(&path)?
@@ -130,7 +195,18 @@ impl RunDir {
             done,
             start_memory,
             lock,
+            render,
         })
+    }
+
+    /// `cfg` pinned to the renderer that made the run, so that every renderer of the
+    /// run (in this process or an actor's) opens that backend.
+    pub fn config(&self, cfg: &StageConfig) -> StageConfig {
+        let mut c = cfg.clone();
+        if let Some(id) = &self.render {
+            c.render.pin = Some(id.backend);
+        }
+        c
     }
 
     /// The checkpoint of the last finished episode (the memory a restart loads).

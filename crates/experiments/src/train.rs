@@ -174,6 +174,7 @@ pub fn run_resumable(
     resume: bool,
 ) -> Result<TrainOutcome> {
     let mut dir = RunDir::open(cfg, out, from, resume)?;
+    let cfg = &dir.config(cfg);
     let memory = start_memory(cfg, dir.start_memory.as_deref())?;
     let mut agent = inproc_agent(cfg, memory, Mode::Train)?;
     let episodes = cfg.training.episodes;

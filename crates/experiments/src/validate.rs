@@ -343,6 +343,10 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
             .map(|d| d.join("config.toml"))
             .filter(|p| source.is_dir() && p.exists());
         let (mut scenario, mut stage) = load_scenario(&f, own.as_deref())?;
+        // Rendered on the backend that trained the memory (refused for another).
+        if let Some(run) = memory.parent() {
+            crate::run::pin_to_stored(&mut stage, run)?;
+        }
         if let Some(e) = episodes {
             scenario.episodes = e;
             stage.training.episodes = e;
