@@ -376,6 +376,40 @@ fn replay_verify_passes_and_names_the_step_when_the_memory_is_swapped() {
     assert!(file.with_extension("panel.png").exists());
 }
 
+/// A recording verifies on the renderer that made it: recorded on GL, `--verify` with no
+/// `MARTA_BACKEND` renders on the stored GL (where lavapipe is installed, auto would
+/// pick Vulkan); an explicit other backend is refused with exit 2, naming both
+/// backends and the file.
+#[test]
+fn replay_verify_renders_on_the_recorded_backend_and_refuses_another() {
+    let run = temp("backend");
+    let mut t = train(&run, "inproc", 1, &["--record", "1"]);
+    t.env("MARTA_BACKEND", "gl");
+    ok(t);
+    let file = recording(&run, 1);
+    let stored = Recording::open(&file).unwrap().render_identity().unwrap();
+    assert_eq!(stored.map(|id| id.backend), Some(marta_sim::Backend::Gl));
+    let mut auto = marta(&["replay", "--verify", file.to_str().unwrap()]);
+    auto.env_remove("MARTA_BACKEND");
+    let text = String::from_utf8_lossy(&ok(auto).stdout).into_owned();
+    assert!(
+        text.contains("rendered with gl (") && text.contains("verified on gl ("),
+        "{text}"
+    );
+    let mut other = marta(&["replay", "--verify", file.to_str().unwrap()]);
+    other.env("MARTA_BACKEND", "vulkan");
+    let out = other.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stage1-ep1.mcap")
+            && err.contains("rendered with gl")
+            && err.contains("MARTA_BACKEND asks for vulkan"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&run);
+}
+
 #[test]
 fn a_truncated_empty_or_foreign_file_is_exit_2() {
     let dir = temp("bad");

@@ -508,3 +508,92 @@ fn the_metrics_explain_each_episode_choices_reward_terms_and_limits() {
     }
     assert!(limits > 0, "no episode of 8 ended on a limit");
 }
+
+/// `marta train … --resume`, its backend as asked for by `env` (name, value; an
+/// empty value removes it).
+fn resume(out: &Path, env: &[(&str, &str)]) -> std::process::Output {
+    let mut c = Process::new(marta_e2e::marta());
+    c.args(["train", repo("configs/stage1.toml").to_str().unwrap()])
+        .args([
+            "--episodes",
+            "2",
+            "--transport",
+            "inproc",
+            "--resume",
+            "--out",
+        ])
+        .arg(out)
+        .env("RUST_LOG", "warn")
+        .env_remove("MARTA_BACKEND");
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// A run goes on with the bits of its own renderer: made on GL, `--resume` with no
+/// `MARTA_BACKEND` stays on the stored GL; an explicit other backend, or a stored one
+/// this machine lacks, is refused with exit 2 naming both backends and the file, and
+/// nothing is written.
+#[test]
+fn resume_renders_on_the_stored_backend_and_refuses_another() {
+    let out = temp("backend");
+    let st = Process::new(marta_e2e::marta())
+        .args(["train", repo("configs/stage1.toml").to_str().unwrap()])
+        .args(["--episodes", "2", "--transport", "inproc", "--out"])
+        .arg(&out)
+        .env("RUST_LOG", "warn")
+        .env("MARTA_BACKEND", "gl")
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let stored = marta_experiments::run::stored_identity(&out)
+        .unwrap()
+        .unwrap();
+    assert_eq!(stored.backend, marta_sim::Backend::Gl);
+    let files = |d: &Path| {
+        ["metrics.csv", "backend.toml", "stage1.qmem"].map(|f| std::fs::read(d.join(f)).unwrap())
+    };
+    let before = files(&out);
+    let o = resume(&out, &[("MARTA_BACKEND", "vulkan")]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("backend.toml")
+            && err.contains("rendered with gl")
+            && err.contains("MARTA_BACKEND asks for vulkan"),
+        "{err}"
+    );
+    assert_eq!(files(&out), before);
+    let o = resume(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(files(&out), before);
+    // A run made on Vulkan, resumed where Vulkan is missing: auto would render on GL.
+    let text = std::fs::read_to_string(out.join("backend.toml")).unwrap();
+    std::fs::write(
+        out.join("backend.toml"),
+        text.replace("backend = \"gl\"", "backend = \"vulkan\""),
+    )
+    .unwrap();
+    let o = resume(
+        &out,
+        &[
+            ("VK_ICD_FILENAMES", "/nonexistent.json"),
+            ("VK_DRIVER_FILES", "/nonexistent.json"),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("backend.toml")
+            && err.contains("rendered with vulkan")
+            && err.contains("not available here")
+            && err.contains("auto would render with gl"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
