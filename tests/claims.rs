@@ -1,5 +1,5 @@
 //! `marta claims` on small synthetic runs: "holds" and "fails" by the per-seed rule,
-//! and bad input.
+//! the interval rule from 10 seeds, no verdict under 5 seeds, and bad input.
 
 #![allow(clippy::unwrap_used)]
 
@@ -103,7 +103,7 @@ fn one_disagreeing_seed_of_five_still_holds_two_do_not() {
     let refs: Vec<&Path> = runs.iter().map(|p| p.as_path()).collect();
     let (code, text) = claims(&refs);
     assert_eq!(code, Some(1), "{text}");
-    assert_eq!(verdict(&text, 4), "fails", "{text}");
+    assert!(verdict(&text, 4).starts_with("fails ("), "{text}");
     assert!(text.contains("| 4 |") && text.contains("3/5"), "{text}");
     assert_eq!(verdict(&text, 6), "**holds**", "{text}");
     assert_eq!(verdict(&text, 3), "**holds**", "{text}");
@@ -125,16 +125,94 @@ fn a_mean_in_the_wrong_order_fails_even_when_most_seeds_agree() {
     let (code, text) = claims(&refs);
     assert_eq!(code, Some(1));
     assert!(text.contains("4/5"), "{text}");
-    assert_eq!(verdict(&text, 8), "fails", "{text}");
+    assert_eq!(
+        verdict(&text, 8),
+        "fails (the means are not ordered as claimed)",
+        "{text}"
+    );
 }
 
 #[test]
-fn fewer_than_five_seeds_cannot_make_a_claim_hold() {
+fn one_seed_gives_the_direction_and_no_verdict_never_fails() {
     let root = temp("claims", "few");
-    seed(&root, PAPER);
+    // Claim 4 points the other way in this seed.
+    let mut against4 = PAPER;
+    against4[2].1 = 250;
+    seed(&root, against4);
     let (code, text) = claims(&[&root]);
-    assert_eq!(code, Some(1));
-    assert_eq!(verdict(&text, 1), "fails (fewer than 5 seeds)", "{text}");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(!text.contains("fail"), "{text}");
+    assert_eq!(
+        verdict(&text, 1),
+        "direction agrees; a verdict needs 5 seeds",
+        "{text}"
+    );
+    assert_eq!(
+        verdict(&text, 4),
+        "direction disagrees; a verdict needs 5 seeds",
+        "{text}"
+    );
+    // The mean difference is printed, without an interval over one seed.
+    assert!(text.contains("+50.0 (no interval under 5 seeds)"), "{text}");
+    assert!(text.contains("150.0 > 100.0"), "{text}");
+    assert!(text.contains("no verdict with 1 seed(s)"), "{text}");
+}
+
+/// Ten seeds of the paper's figures, but claim 1 (reuse stage 2 above stage 1 in
+/// reward) is ahead by `win` in eight seeds and behind by `lose` in two.
+fn ten_seeds(root: &Path, win: f32, lose: f32) -> Vec<std::path::PathBuf> {
+    (0..10)
+        .map(|k| {
+            let mut f = PAPER;
+            f[1].0 = if k < 8 { f[0].0 + win } else { f[0].0 - lose };
+            let dir = root.join(format!("seed-{k}"));
+            seed(&dir, f);
+            dir
+        })
+        .collect()
+}
+
+/// The difference column of claim `n`.
+fn difference(text: &str, n: u8) -> String {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("| {n} |")))
+        .unwrap();
+    line.split('|').nth(5).unwrap().trim().to_string()
+}
+
+#[test]
+fn from_ten_seeds_eight_agreeing_seeds_need_an_interval_above_zero() {
+    let root = temp("claims", "wide");
+    ten_seeds(&root, 1.0, 3.0);
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("| 8/10 |"), "{text}");
+    assert_eq!(
+        verdict(&text, 1),
+        "fails (the 95% interval of the difference reaches 0)",
+        "{text}"
+    );
+    // The mean is ordered as claimed (+0.2) but the interval spans 0.
+    let d = difference(&text, 1);
+    assert!(d.starts_with("+0.2 [-"), "{d}");
+    assert!(text.contains("1 of 8 claims fail"), "{text}");
+    for n in 2..=8 {
+        assert_eq!(verdict(&text, n), "**holds**", "{text}");
+    }
+}
+
+#[test]
+fn from_ten_seeds_eight_agreeing_seeds_with_an_interval_above_zero_hold() {
+    let root = temp("claims", "narrow");
+    ten_seeds(&root, 10.0, 1.0);
+    let (code, text) = claims(&[&root]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("| 8/10 |"), "{text}");
+    assert_eq!(verdict(&text, 1), "**holds**", "{text}");
+    let d = difference(&text, 1);
+    assert!(d.starts_with("+7.8 [+"), "{d}");
+    assert!(text.contains("all 8 claims hold"), "{text}");
 }
 
 #[test]

@@ -469,8 +469,15 @@ fn study_cmd(a: StudyArgs) -> Result<()> {
 
 fn claims_cmd(runs: &[PathBuf]) -> Result<()> {
     let outcomes = claims::measure(&claims::seed_folders(runs)?)?;
-    print!("{}", claims::table(&outcomes));
-    let failing = outcomes.iter().filter(|o| !o.holds).count();
+    print!("{}", claims::page(&outcomes));
+    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
+    if seeds < claims::MIN_SEEDS {
+        anyhow::bail!(
+            "no verdict with {seeds} seed(s): a verdict needs {} seeds",
+            claims::MIN_SEEDS
+        );
+    }
+    let failing = outcomes.iter().filter(|o| !o.holds()).count();
     if failing > 0 {
         anyhow::bail!("{failing} of {} claims fail", outcomes.len());
     }

@@ -122,42 +122,58 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
 
 /// What each claim found, in words, with how the compared episodes ended.
 fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<String> {
+    use crate::claims::Verdict;
     let mut t = String::new();
-    let held: Vec<String> = outcomes
-        .iter()
-        .filter(|o| o.holds)
-        .map(|o| o.claim.number.to_string())
-        .collect();
-    writeln!(
-        t,
-        "Claims that hold: {}. Claims that fail: {}.\n",
-        if held.is_empty() {
+    let numbers = |f: &dyn Fn(&crate::claims::Outcome) -> bool| {
+        let v: Vec<String> = outcomes
+            .iter()
+            .filter(|o| f(o))
+            .map(|o| o.claim.number.to_string())
+            .collect();
+        if v.is_empty() {
             "none".into()
         } else {
-            held.join(", ")
-        },
-        outcomes.len() - held.len()
-    )?;
-    for o in outcomes.iter().filter(|o| !o.holds) {
+            v.join(", ")
+        }
+    };
+    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
+    if seeds < crate::claims::MIN_SEEDS {
+        writeln!(
+            t,
+            "No verdict with {seeds} seed(s): a verdict needs {} seeds. The direction agrees for claims {}; it disagrees for claims {}.\n",
+            crate::claims::MIN_SEEDS,
+            numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: true }),
+            numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: false }),
+        )?;
+    } else {
+        writeln!(
+            t,
+            "Claims that hold: {}. Claims that fail: {}.\n",
+            numbers(&|o| o.holds()),
+            outcomes.iter().filter(|o| !o.holds()).count()
+        )?;
+    }
+    for o in outcomes.iter().filter(|o| !o.holds()) {
         let (a, b) = o.means();
         let c = o.claim;
         let greater = last_rows(runs, c.greater)?;
         let smaller = last_rows(runs, c.smaller)?;
-        let seeds = o.per_seed.len();
-        let why = if seeds < crate::claims::MIN_SEEDS {
-            format!("fewer than {} seeds", crate::claims::MIN_SEEDS)
-        } else if a <= b {
-            "the means are not ordered as claimed".into()
-        } else {
-            format!("{} seeds must agree", crate::claims::needed(seeds))
+        let found = match o.verdict {
+            Verdict::Fails(f) => format!("fails ({})", f.why()),
+            Verdict::NoVerdict { agrees } => format!(
+                "has no verdict (the direction {})",
+                if agrees { "agrees" } else { "disagrees" }
+            ),
+            Verdict::Holds => "holds".into(),
         };
         writeln!(
             t,
-            "- Claim {} ({} > {}, {:?}) fails ({why}): {a:.1} against {b:.1}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {} ({}); of {}, {}.",
+            "- Claim {} ({} > {}, {:?}) {found}: {a:.1} against {b:.1}, a difference of {}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {} ({}); of {}, {}.",
             c.number,
             c.greater,
             c.smaller,
             c.measure,
+            o.show_difference(),
             o.agreeing(),
             c.greater,
             ends(&greater.iter().collect::<Vec<_>>()),
@@ -223,13 +239,8 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
         "![a step of stage 3 with the learned memory](img/panel.png)\n"
     )?;
     writeln!(p, "## The paper's claims\n")?;
-    writeln!(
-        p,
-        "Means of the last {} episodes; a claim holds when the mean over seeds is ordered as\nclaimed and at least 4 of every 5 seeds agree, over at least {} seeds.\n",
-        crate::claims::LAST,
-        crate::claims::MIN_SEEDS
-    )?;
     let outcomes = crate::claims::measure(&runs)?;
+    writeln!(p, "{}\n", crate::claims::rule(runs.len()))?;
     p += &crate::claims::table(&outcomes);
     writeln!(p)?;
     p += &verdicts(&runs, &outcomes)?;

@@ -550,10 +550,8 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
     );
     let _ = writeln!(
         s,
-        "Claims hold when the mean over seeds is ordered as claimed and at least {} of {} seeds agree (means of the last {} episodes). Validation: {} episodes per experiment on the first {} seed(s).\n",
-        claims::needed(cfg.seeds as usize),
-        cfg.seeds,
-        claims::LAST,
+        "{} Validation: {} episodes per experiment on the first {} seed(s).\n",
+        claims::rule(cfg.seeds as usize),
         cfg.validation_episodes,
         cfg.validation_seeds
     );
@@ -566,12 +564,18 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
             claims: outcomes,
             validation: verdicts,
         } = row;
-        let held = outcomes.iter().filter(|o| o.holds).count();
+        let held = outcomes.iter().filter(|o| o.holds()).count();
         let cells: Vec<String> = outcomes
             .iter()
             .map(|o| {
                 let (a, b) = o.means();
-                format!("{} {a:.0}/{b:.0}", if o.holds { "✓" } else { "✗" })
+                let mark = match o.verdict {
+                    claims::Verdict::Holds => "✓",
+                    claims::Verdict::Fails(_) => "✗",
+                    claims::Verdict::NoVerdict { agrees: true } => "↑",
+                    claims::Verdict::NoVerdict { agrees: false } => "↓",
+                };
+                format!("{mark} {a:.0}/{b:.0}")
             })
             .collect();
         let settings = if settings.is_empty() {
@@ -626,7 +630,11 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
             }
         }
     }
-    s += "\nEach claim cell: ✓ holds or ✗ fails, then the two means compared (greater side / smaller side).\n";
+    let _ = writeln!(
+        s,
+        "\nEach claim cell: ✓ holds or ✗ fails (under {} seeds, no verdict: ↑ or ↓, whether the mean difference points the claimed way), then the two means compared (greater side / smaller side).",
+        claims::MIN_SEEDS
+    );
     s += &details;
     let _ = writeln!(s, "\nWall time of this invocation: {seconds:.0} s.");
     write_atomic(&cfg.out.join("study.md"), s.as_bytes())?;
@@ -743,7 +751,7 @@ pub fn rule_for_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<Stri
             };
             let held = variant_claims(cfg, &v.variant.name)?
                 .iter()
-                .filter(|o| o.holds)
+                .filter(|o| o.holds())
                 .count();
             counts.push((value, Some(v.variant.name.as_str()), held));
         }
@@ -830,7 +838,7 @@ fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
     let mut held = [false; claims::CLAIMS.len()];
     for v in variants {
         for (i, o) in variant_claims(cfg, &v.variant.name)?.iter().enumerate() {
-            held[i] |= o.holds;
+            held[i] |= o.holds();
         }
     }
     let none: Vec<String> = claims::CLAIMS

@@ -227,7 +227,14 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
             d.set_item("smaller_mean", smaller)?;
             d.set_item("seeds_agreeing", o.agreeing())?;
             d.set_item("seeds", o.per_seed.len())?;
-            d.set_item("holds", o.holds)?;
+            d.set_item("holds", o.holds())?;
+            d.set_item("verdict", o.verdict.show().trim_matches('*'))?;
+            let (difference, low, high) = o
+                .difference
+                .map_or((f64::NAN, f64::NAN, f64::NAN), |i| (i.mean, i.low, i.high));
+            d.set_item("difference", difference)?;
+            d.set_item("difference_low", low)?;
+            d.set_item("difference_high", high)?;
             Ok(d)
         })
         .collect()

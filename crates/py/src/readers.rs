@@ -171,10 +171,10 @@ pub fn study_table<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, P
         let d = PyDict::new(py);
         d.set_item("variant", &r.variant)?;
         d.set_item("settings", r.settings.join(", "))?;
-        d.set_item("claims_held", r.claims.iter().filter(|o| o.holds).count())?;
+        d.set_item("claims_held", r.claims.iter().filter(|o| o.holds()).count())?;
         for (k, o) in r.claims.iter().enumerate() {
             let (greater, smaller) = o.means();
-            d.set_item(format!("claim_{}", k + 1), o.holds)?;
+            d.set_item(format!("claim_{}", k + 1), o.holds())?;
             d.set_item(format!("claim_{}_greater", k + 1), greater)?;
             d.set_item(format!("claim_{}_smaller", k + 1), smaller)?;
         }

@@ -238,7 +238,9 @@ def validate(
 def claims(runs: Sequence[str]) -> list[dict[str, Any]]:
     """The paper's claims on curriculum folders: ``claim``, ``greater``, ``smaller``,
     ``measure``, ``greater_mean``, ``smaller_mean``, ``seeds_agreeing``, ``seeds``,
-    ``holds``."""
+    ``holds``, ``verdict`` (as ``marta claims`` words it), ``difference``,
+    ``difference_low`` and ``difference_high`` (the mean paired difference and its 95%
+    bootstrap interval over seeds)."""
 
 def cli(argv: Sequence[str]) -> int:
     """Runs the command line (program name first); returns its exit code."""

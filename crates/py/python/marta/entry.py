@@ -60,7 +60,8 @@ def validate(source: Pathish, **options):
 def claims(*runs: Pathish):
     """The paper's claims measured on curriculum folders (one per seed, or a folder of
     ``seed-*`` runs), as ``marta claims`` does: a pandas DataFrame, one row per claim,
-    with the two means compared, how many seeds agree, and whether it holds."""
+    with the two means compared, the mean difference and its 95% bootstrap interval, how
+    many seeds agree, the verdict and whether it holds."""
     import pandas as pd
 
     if not runs:
