@@ -9,10 +9,24 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::io::Write;
 use std::path::Path;
 
-/// The header of `metrics.csv`.
-pub const METRICS_HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
+/// The columns before `actions`, which files written before it had alone.
+macro_rules! columns_before_actions {
+    () => {
+        "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
 explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,r_penalty,\
-limit,last_action,emphasis,goal";
+limit,last_action,emphasis,goal"
+    };
+}
+
+/// The header of `metrics.csv`.
+pub const METRICS_HEADER: &str = concat!(columns_before_actions!(), ",actions");
+
+/// The header of a `metrics.csv` written before the `actions` column: it still reads,
+/// with the actions unknown.
+pub const HEADER_WITHOUT_ACTIONS: &str = columns_before_actions!();
+
+/// Actions counted per episode, by id − 1.
+pub const ACTIONS: usize = marta_vocab::ActionId::MAX as usize;
 
 /// One episode's row.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,6 +86,35 @@ pub struct MetricsRow {
     pub emphasis: String,
     /// The same: the emphasised map's goal (`color=r/g/b`, `distance=d`, `region=r`).
     pub goal: String,
+    /// Actions taken, by id − 1, as 17 counts joined by `/`; `None` in a file written
+    /// before the column.
+    #[serde(
+        default,
+        serialize_with = "counts_text",
+        deserialize_with = "counts_from_text"
+    )]
+    pub actions: Option<[u32; ACTIONS]>,
+}
+
+fn counts_text<S: Serializer>(c: &Option<[u32; ACTIONS]>, s: S) -> Result<S::Ok, S::Error> {
+    let text = c.map_or(String::new(), |c| {
+        c.iter().map(u32::to_string).collect::<Vec<_>>().join("/")
+    });
+    s.serialize_str(&text)
+}
+
+fn counts_from_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[u32; ACTIONS]>, D::Error> {
+    let text = String::deserialize(d)?;
+    if text.is_empty() {
+        return Ok(None);
+    }
+    let bad = || serde::de::Error::custom(format!("`{text}` is not {ACTIONS} counts joined by /"));
+    let counts: Vec<u32> = text
+        .split('/')
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    counts.try_into().map(Some).map_err(|_| bad())
 }
 
 fn limit_name<S: Serializer>(l: &Option<JointLimit>, s: S) -> Result<S::Ok, S::Error> {
@@ -162,10 +205,12 @@ impl MetricsRow {
             } else {
                 String::new()
             },
+            actions: Some(s.actions),
         })
     }
 
-    /// The episode summary it records (the end-of-episode goal is not in the row).
+    /// The episode summary it records (the end-of-episode goal is not in the row;
+    /// unknown action counts read as zero).
     pub fn summary(&self) -> EpisodeSummary {
         let count = |share: f32| (share * self.steps as f32).round() as u32;
         EpisodeSummary {
@@ -188,6 +233,7 @@ impl MetricsRow {
                 self.r_curiosity,
                 self.r_penalty,
             ],
+            actions: self.actions.unwrap_or_default(),
             last_action: self.last_action.and_then(ActionId::new),
             limit: self.limit,
             ..EpisodeSummary::new(self.episode)
@@ -255,7 +301,8 @@ pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, 
     let header = r
         .headers()
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    if header.iter().collect::<Vec<_>>().join(",") != METRICS_HEADER {
+    let header = header.iter().collect::<Vec<_>>().join(",");
+    if header != METRICS_HEADER && header != HEADER_WITHOUT_ACTIONS {
         return Err(InputError(format!(
             "{}: not a marta metrics file (its header is not `{METRICS_HEADER}`)",
             path.display()
@@ -302,6 +349,8 @@ mod tests {
         s.limit = Some(JointLimit::PitchHigh);
         s.emphasis = Some(Emphasis::Distance);
         s.goal = (marta_vocab::Region::Centre, 1.5, [217.0, 20.0, 15.0]);
+        s.actions[0] = 100;
+        (s.actions[11], s.actions[16]) = (15, 5);
         let row = MetricsRow::new(Stage::Two, &s, 99).unwrap();
         let mut w = MetricsWriter::new(Vec::new());
         w.write_header().unwrap();
@@ -310,7 +359,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500\n"
+                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5\n"
             )
         );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
@@ -320,6 +369,7 @@ mod tests {
         let back = read(&p).unwrap();
         assert_eq!(back[0].summary().end, Some(EpisodeEnd::JointLimit));
         assert_eq!(back[0].summary().choices, [30, 60, 30]);
+        assert_eq!(back[0].summary().actions, s.actions);
         assert_eq!(
             back[0],
             MetricsRow {
@@ -330,11 +380,21 @@ mod tests {
         assert_eq!(back[0].reward, 12.0);
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,\n"),
+            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2 is malformed"), "{e}");
+        std::fs::write(
+            &p,
+            format!("{METRICS_HEADER}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2\n"),
+        )
+        .unwrap();
+        let e = read(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2 is malformed") && e.contains("17 counts"),
+            "{e}"
+        );
         std::fs::write(&p, "a,b\n").unwrap();
         assert!(
             read(&p)
@@ -343,5 +403,16 @@ mod tests {
                 .contains("not a marta metrics file")
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_written_before_the_actions_column_reads_with_the_actions_unknown() {
+        let text = format!(
+            "{HEADER_WITHOUT_ACTIONS}\n1,1,40,3.5,2,0.3000,max-steps,2,0.5000,0.5000,0.0000,1,2,0,0,0,0.5,,,,\n"
+        );
+        let rows = parse(text.as_bytes(), Path::new("old.csv")).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!((rows[0].steps, rows[0].actions), (40, None));
+        assert_eq!(rows[0].summary().actions, [0; ACTIONS]);
     }
 }

@@ -106,10 +106,14 @@ impl RunDir {
         }
         // Only a folder that holds a run gets a lock file.
         let lock = crate::folder::lock(out)?;
-        let done: Vec<EpisodeSummary> = metrics::read(&path)?
-            .iter()
-            .map(MetricsRow::summary)
-            .collect();
+        let rows = metrics::read(&path)?;
+        if rows.iter().any(|r| r.actions.is_none()) {
+            return Err(not_a_run(
+                "its metrics.csv was written before the `actions` column; it cannot be resumed",
+            )
+            .into());
+        }
+        let done: Vec<EpisodeSummary> = rows.iter().map(MetricsRow::summary).collect();
         let start_memory = if done.is_empty() {
             from.map(Path::to_path_buf)
         } else {

@@ -101,6 +101,7 @@ def python_run(stage, episodes, seed):
         terms = {k: f32(0) for k in ("new_row", "motor", "virtual", "top_down", "curiosity",
                                      "penalty")}
         last = None
+        actions = [0] * 17
         while True:
             action = agent.act(obs, info)
             r = agent.last["reward_terms"]
@@ -117,6 +118,7 @@ def python_run(stage, episodes, seed):
             if action is None:
                 break
             choices[agent.last["choice"]] += 1
+            actions[action] += 1
             steps += 1
             last = action
             obs, _, terminated, truncated, info = env.step(action)
@@ -132,6 +134,7 @@ def python_run(stage, episodes, seed):
             "limit": info["limit"] if on_limit else None,
             "last_action": last + 1 if on_limit else None,
             "emphasis": (info["emphasis"] or "none") if on_limit else None,
+            "actions": "/".join(map(str, actions)),
         })
     return rows, agent
 

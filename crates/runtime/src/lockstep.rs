@@ -64,6 +64,8 @@ pub struct EpisodeSummary {
     pub end: Option<EpisodeEnd>,
     /// Choices made: explore, exploit, curious.
     pub choices: [u32; 3],
+    /// Actions taken, by id − 1 (the 17 of the paper's figure).
+    pub actions: [u32; ActionId::MAX as usize],
     /// Reward by term: new row, motor, virtual, top-down, curiosity, penalty.
     pub terms: [f32; 6],
     /// The last action taken (none before the first).
@@ -87,6 +89,7 @@ impl EpisodeSummary {
             epsilon: 0.0,
             end: None,
             choices: [0; 3],
+            actions: [0; ActionId::MAX as usize],
             terms: [0.0; 6],
             last_action: None,
             limit: None,
@@ -123,7 +126,9 @@ impl EpisodeSummary {
         if let Some(c) = optional::<Choice>(NAME, "choice", log.choice)? {
             self.choices[c as usize] += 1;
         }
-        self.last_action = Some(code::<ActionId>(NAME, "action", log.action)?);
+        let action = code::<ActionId>(NAME, "action", log.action)?;
+        self.actions[action.index()] += 1;
+        self.last_action = Some(action);
         self.steps += 1;
         Ok(false)
     }
@@ -226,5 +231,27 @@ impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> 
                 return Ok(summary);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_summary_counts_each_action_taken() {
+        let mut log = StepLog::boxed();
+        let mut s = EpisodeSummary::new(1);
+        for a in [3, 3, 12, 1] {
+            log.action = a;
+            assert!(!s.add(&log).unwrap());
+        }
+        log.action = 0;
+        log.end = EpisodeEnd::MaxSteps as u32;
+        assert!(s.add(&log).unwrap());
+        assert_eq!(s.steps, 4);
+        let mut expected = [0; ActionId::MAX as usize];
+        (expected[0], expected[2], expected[11]) = (1, 2, 1);
+        assert_eq!(s.actions, expected);
     }
 }
