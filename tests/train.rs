@@ -253,7 +253,12 @@ fn a_shortened_curriculum_runs_end_to_end_through_the_cli() {
         StageConfig::load(&d.join("config.toml")).unwrap();
     }
     // The main job ends with its figures and claims.
-    for f in ["plots/results.png", "plots/panel.png", "claims.md"] {
+    for f in [
+        "plots/results.png",
+        "plots/actions.png",
+        "plots/panel.png",
+        "claims.md",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let stdout = String::from_utf8_lossy(&st.stdout);
@@ -391,6 +396,7 @@ fn several_seeds_run_in_parallel_and_are_summarised_together() {
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(out.join("plots/results.png").exists());
+    assert!(out.join("plots/actions.png").exists());
     // The report wrote the validation table the run lacked.
     let table = std::fs::read_to_string(out.join("validation.md")).unwrap();
     assert!(table.contains("| 3B |"), "{table}");

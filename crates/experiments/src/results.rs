@@ -120,7 +120,8 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     Ok(t)
 }
 
-/// What each claim found, in words, with how the compared episodes ended.
+/// What the claims found, in words; for each that fails (or, without a verdict, points
+/// the other way), with how the compared episodes ended.
 fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<String> {
     use crate::claims::Verdict;
     let mut t = String::new();
@@ -153,7 +154,11 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::claims::Outcome]) -> Result<Str
             outcomes.iter().filter(|o| !o.holds()).count()
         )?;
     }
-    for o in outcomes.iter().filter(|o| !o.holds()) {
+    // The claims that fail, or without a verdict point the other way.
+    let explained = |o: &&crate::claims::Outcome| {
+        !o.holds() && o.verdict != Verdict::NoVerdict { agrees: true }
+    };
+    for o in outcomes.iter().filter(explained) {
         let (a, b) = o.means();
         let c = o.claim;
         let greater = last_rows(runs, c.greater)?;
@@ -199,7 +204,7 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
     let dir = page.parent().unwrap_or(Path::new("."));
     let img = dir.join("img");
     std::fs::create_dir_all(&img).with_context(|| format!("cannot create {}", img.display()))?;
-    for name in ["results.png", "panel.png"] {
+    for name in ["results.png", "actions.png", "panel.png"] {
         let from = run.join("plots").join(name);
         let bytes = std::fs::read(&from)
             .with_context(|| format!("{}: run `marta report` first", from.display()))?;
@@ -233,6 +238,14 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
     writeln!(
         p,
         "Bold lines are a 10-episode moving average (with several seeds, their mean, and a band of ± one\nstandard deviation over seeds; with one, faint lines are the episodes); top: each stage reusing\nthe previous stage's memory, bottom: stages 2 and 3 from scratch.\n"
+    )?;
+    writeln!(
+        p,
+        "![the share of each action and how episodes ended, over training](img/actions.png)\n"
+    )?;
+    writeln!(
+        p,
+        "Per stage folder, all seeds together, in bins of episodes: left, the share of each action\ntaken (by id; grey keeps the head still, blues and greens move it, oranges move the fovea,\nreds follow attention, purples set a top-down emphasis); right, how the episodes ended.\n"
     )?;
     writeln!(
         p,

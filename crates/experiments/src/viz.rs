@@ -272,3 +272,61 @@ pub fn tile(images: &[Vec<u8>], side: u32, cols: u32) -> (u32, u32, Vec<u8>) {
     }
     (w, h, out)
 }
+
+/// Height of the title band over each row of [`tile_titled`].
+pub const TITLE_BAND: u32 = 30;
+
+/// Tiles square RGB images like [`tile`], with `titles[k]` centred in a band over
+/// image `k`.
+pub fn tile_titled(
+    images: &[Vec<u8>],
+    titles: &[&str],
+    side: u32,
+    cols: u32,
+) -> Result<(u32, u32, Vec<u8>)> {
+    crate::report::register_font();
+    // Each tile grows by the band on top; the images go in below it.
+    let tall = side + TITLE_BAND;
+    let framed: Vec<Vec<u8>> = images
+        .iter()
+        .map(|img| {
+            let mut out = vec![255u8; (side * tall * 3) as usize];
+            out[(side * TITLE_BAND * 3) as usize..].copy_from_slice(img);
+            out
+        })
+        .collect();
+    let gap = 6;
+    let rows = (framed.len() as u32).div_ceil(cols);
+    let (w, h) = (
+        cols * side + (cols + 1) * gap,
+        rows * tall + (rows + 1) * gap,
+    );
+    let mut out = vec![255u8; (w * h * 3) as usize];
+    for (k, img) in framed.iter().enumerate() {
+        let (tx, ty) = (k as u32 % cols, k as u32 / cols);
+        let (x0, y0) = (gap + tx * (side + gap), gap + ty * (tall + gap));
+        for y in 0..tall {
+            let dst = (((y0 + y) * w + x0) * 3) as usize;
+            let src = (y * side * 3) as usize;
+            out[dst..dst + (side * 3) as usize]
+                .copy_from_slice(&img[src..src + (side * 3) as usize]);
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut out, (w, h)).into_drawing_area();
+        let style = TextStyle::from(("sans-serif", 20).into_font())
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+        for (k, title) in titles.iter().enumerate().take(framed.len()) {
+            let (tx, ty) = (k as u32 % cols, k as u32 / cols);
+            let x = gap + tx * (side + gap) + side / 2;
+            let y = gap + ty * (tall + gap) + TITLE_BAND / 2;
+            root.draw(&Text::new(*title, (x as i32, y as i32), &style))?;
+        }
+        root.present()?;
+    }
+    Ok((w, h, out))
+}
