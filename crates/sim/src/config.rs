@@ -192,6 +192,10 @@ pub struct PioneerConfig {
     pub avoid_gain: f32,
     /// Fixed start pose `[x, y, heading]`; absent: a random pose in the arena.
     pub start: Option<[f32; 3]>,
+    /// Per-episode jitter of the start `[metres, degrees]`: each episode moves the
+    /// Pioneer by up to ± the first in x and in y and turns it by up to ± the second,
+    /// drawn from the episode's seed; absent: no jitter (training never sets it).
+    pub jitter: Option<[f32; 2]>,
 }
 
 impl Default for PioneerConfig {
@@ -201,6 +205,7 @@ impl Default for PioneerConfig {
             sonar_range: 1.0,
             avoid_gain: 1.0,
             start: None,
+            jitter: None,
         }
     }
 }
@@ -214,6 +219,10 @@ impl PioneerConfig {
             for (i, v) in s.iter().enumerate() {
                 check_range(&format!("world.pioneer.start[{i}]"), *v, -100.0, 100.0)?;
             }
+        }
+        if let Some([metres, degrees]) = self.jitter {
+            check_range("world.pioneer.jitter[0]", metres, 0.0, 1.0)?;
+            check_range("world.pioneer.jitter[1]", degrees, 0.0, 180.0)?;
         }
         Ok(())
     }
@@ -443,6 +452,23 @@ mod tests {
             c.validate().map_err(|e| e.key),
             Err("world.arena_size".into())
         );
+    }
+
+    #[test]
+    fn pioneer_jitter_out_of_range_is_rejected() {
+        for (jitter, key) in [
+            ([-0.1, 15.0], "world.pioneer.jitter[0]"),
+            ([2.0, 15.0], "world.pioneer.jitter[0]"),
+            ([0.1, 200.0], "world.pioneer.jitter[1]"),
+            ([0.1, f32::NAN], "world.pioneer.jitter[1]"),
+        ] {
+            let mut c = SimConfig::default();
+            c.world.pioneer.jitter = Some(jitter);
+            assert_eq!(c.validate().map_err(|e| e.key), Err(key.into()));
+        }
+        let mut c = SimConfig::default();
+        c.world.pioneer.jitter = Some([0.1, 15.0]);
+        assert_eq!(c.validate(), Ok(()));
     }
 
     #[test]

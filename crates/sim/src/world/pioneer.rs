@@ -78,17 +78,25 @@ fn sensing() -> InteractionGroups {
 }
 
 impl Pioneer {
-    /// Places the Pioneer at its configured start, or at random in the free arena.
+    /// Places the Pioneer at its configured start, or at random in the free arena, then
+    /// jitters it when the configuration asks.
     pub fn build(
         cfg: &WorldConfig,
         blocks: &[BlockInfo],
         rng: &mut StdRng,
         physics: &mut Physics,
     ) -> Self {
-        let (x, y, heading) = match cfg.pioneer.start {
+        let (mut x, mut y, mut heading) = match cfg.pioneer.start {
             Some([x, y, h]) => (x, y, h),
             None => random_start(cfg, blocks, rng),
         };
+        // Drawn only when asked for, so that a world without jitter keeps its bits.
+        if let Some([metres, degrees]) = cfg.pioneer.jitter {
+            let turn = degrees.to_radians();
+            x += rng.random_range(-metres..=metres);
+            y += rng.random_range(-metres..=metres);
+            heading = wrap_angle(heading + rng.random_range(-turn..=turn));
+        }
         let state = PioneerState {
             x,
             y,
