@@ -91,9 +91,7 @@ mod tests {
     #[test]
     fn the_interval_matches_the_normal_approximation_on_a_known_case() {
         for (n, excludes) in [(400usize, true), (25, false)] {
-            let xs: Vec<f64> = (0..n)
-                .map(|i| if i % 5 < 3 { 1.0 } else { -1.0 })
-                .collect();
+            let xs: Vec<f64> = (0..n).map(|i| if i % 5 < 3 { 1.0 } else { -1.0 }).collect();
             let i = mean(&xs, 7).unwrap();
             assert!((i.mean - 0.2).abs() < 1e-12, "{i:?}");
             let half = 1.96 * (0.96 / n as f64).sqrt();
