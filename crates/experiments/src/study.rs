@@ -605,18 +605,24 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
         for (k, rows) in verdicts.iter().enumerate() {
             let _ = writeln!(
                 details,
-                "\nValidation, seed {}:\n\n| exp | metric | learned | random | empty | verdict |\n|---|---|---|---|---|---|",
+                "\nValidation, seed {}:\n\n| exp | judged on | learned | random | still (reference) | unseen | difference [95%] | verdict |\n|---|---|---|---|---|---|---|---|",
                 cfg.first_seed + k as u64
             );
             for r in rows {
                 let _ = writeln!(
                     details,
-                    "| {} | {:?} | {:.3} | {:.3} | {:.3} | {} |",
+                    "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |",
                     r.experiment,
-                    r.metric,
+                    r.judged,
                     r.learned,
                     r.random,
-                    r.empty,
+                    r.still,
+                    r.unseen,
+                    if r.difference.is_empty() {
+                        "—"
+                    } else {
+                        &r.difference
+                    },
                     if r.pass {
                         "as expected"
                     } else {
