@@ -312,7 +312,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
             "validate",
             out.to_str().unwrap(),
             "--episodes",
-            "1",
+            "2",
             "--scenarios",
             repo("configs/validate").to_str().unwrap(),
         ])
@@ -320,7 +320,27 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         .output()
         .unwrap();
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let printed = String::from_utf8_lossy(&v.stdout);
     let table = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    // Every named column, printed and written.
+    for text in [&*printed, &table] {
+        for column in [
+            "judged on",
+            "threshold",
+            "learned [95%]",
+            "random",
+            "stage 1 memory",
+            "stage 2 memory",
+            "still (reference)",
+            "unseen",
+            "difference [95%]",
+            "verdict",
+            "gaze error (°)",
+            "synchrony",
+        ] {
+            assert!(text.contains(column), "{column} missing: {text}");
+        }
+    }
     for exp in ["1A", "1B", "1C", "2A", "2B", "2C", "3A", "3B"] {
         let row = table
             .lines()
@@ -328,12 +348,28 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
             .unwrap_or_else(|| panic!("{exp} missing"));
         assert!(row.contains("expected"), "{row}");
     }
+    // 2A and 3A ran the earlier stages' memories beside the learned one.
+    for (exp, policy) in [
+        ("2A", "stage 1 memory"),
+        ("3A", "stage 1 memory"),
+        ("3A", "stage 2 memory"),
+    ] {
+        assert!(
+            table.contains(&format!("| {exp} | {policy} | 2 |")),
+            "{exp} {policy}: {table}"
+        );
+    }
     // The baselines ran beside the learned memory, on the same scenarios.
     let rows = marta_experiments::validate::read_rows(&out.join("validation.csv")).unwrap();
     assert_eq!(rows.len(), 8);
     assert!(
         rows.iter()
-            .any(|r| r.learned.is_finite() && r.random.is_finite() && r.empty.is_finite()),
+            .all(|r| r.unseen.is_finite() && !r.judged.is_empty()),
+        "{rows:?}"
+    );
+    assert!(
+        rows.iter()
+            .any(|r| r.learned.is_finite() && r.random.is_finite() && r.still.is_finite()),
         "{rows:?}"
     );
     for args in [
@@ -350,6 +386,56 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
             "{args:?}: {}",
             String::from_utf8_lossy(&bad.stderr)
         );
+    }
+}
+
+#[test]
+fn a_bad_scenario_file_is_exit_2_naming_the_file_and_the_key() {
+    let dir = temp("bad-scenario");
+    let source = dir.join("run");
+    std::fs::create_dir_all(&source).unwrap();
+    let stage = repo("configs/stage1.toml");
+    let good = std::fs::read_to_string(repo("configs/validate/1B.toml"))
+        .unwrap()
+        .replace("\"../stage1.toml\"", &format!("{stage:?}"));
+    for (edit, key) in [
+        (
+            ("jitter = [0.1, 15.0]", "jitter = [0.1, 400.0]"),
+            "pioneer.jitter[1]",
+        ),
+        (
+            ("at_least = 0.3", "at_least = 0.3\nat_most = 0.9"),
+            "judge[0].at_least",
+        ),
+        (
+            ("measure = \"on_target_in_view\"", "measure = \"on_targit\""),
+            "on_targit",
+        ),
+        (
+            (
+                "versus = \"on_target_after_left\"",
+                "against = [\"stage2\"]",
+            ),
+            "judge[0].against",
+        ),
+        (("speed = 0.1", "speed = -1.0"), "pioneer.speed"),
+    ] {
+        let scenarios = dir.join("scenarios");
+        let _ = std::fs::remove_dir_all(&scenarios);
+        std::fs::create_dir_all(&scenarios).unwrap();
+        let file = scenarios.join("1B.toml");
+        assert!(good.contains(edit.0), "{edit:?}");
+        std::fs::write(&file, good.replace(edit.0, edit.1)).unwrap();
+        let out = Process::new(marta_e2e::marta())
+            .args(["validate", source.to_str().unwrap(), "--scenarios"])
+            .arg(&scenarios)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{edit:?}: {err}");
+        assert!(err.contains(file.to_str().unwrap()), "{edit:?}: {err}");
+        assert!(err.contains(key), "{edit:?} should name {key}: {err}");
     }
 }
 
