@@ -303,7 +303,7 @@ pub enum ConfigKind {
     Stage,
     /// A curriculum (`stages = […]`).
     Curriculum,
-    /// A validation scenario (`experiment` and `expect`).
+    /// A validation scenario (`experiment` and `[[judge]]`).
     Scenario,
     /// A study (`[[variant]]`).
     Study,
@@ -314,7 +314,7 @@ impl ConfigKind {
     pub fn of(table: &toml::Table) -> Self {
         if table.contains_key("variant") {
             Self::Study
-        } else if table.contains_key("experiment") || table.contains_key("expect") {
+        } else if table.contains_key("experiment") || table.contains_key("judge") {
             Self::Scenario
         } else if table.contains_key("stages") {
             Self::Curriculum
