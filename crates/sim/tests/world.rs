@@ -225,25 +225,25 @@ fn pioneer_stays_in_the_arena_and_never_overlaps_a_block_over_10000_steps() {
 #[test]
 fn a_jittered_start_differs_by_seed_within_its_bounds_and_repeats_by_seed() {
     let mut cfg = config();
-    cfg.world.pioneer.start = Some([0.8, 0.0, 1.5708]);
+    cfg.world.pioneer.start = Some([0.8, 0.0, 1.2]);
     cfg.world.pioneer.jitter = Some([0.1, 15.0]);
-    let start = |seed: u64| {
-        let mut w = World::new(&cfg, 0);
+    let start = |cfg: &SimConfig, seed: u64| {
+        let mut w = World::new(cfg, 0);
         w.reset(seed).pioneer
     };
-    let (a, b) = (start(11), start(12));
+    let (a, b) = (start(&cfg, 11), start(&cfg, 12));
     assert_ne!((a.x, a.y, a.heading), (b.x, b.y, b.heading), "{a:?} {b:?}");
     for p in [a, b] {
         assert!((p.x - 0.8).abs() <= 0.1 + 1e-6, "{p:?}");
         assert!(p.y.abs() <= 0.1 + 1e-6, "{p:?}");
         assert!(
-            (p.heading - 1.5708).abs() <= 15f32.to_radians() + 1e-5,
+            (p.heading - 1.2).abs() <= 15f32.to_radians() + 1e-5,
             "{p:?}"
         );
     }
-    assert_eq!(start(11), a, "the same seed gives the same start");
+    assert_eq!(start(&cfg, 11), a, "the same seed gives the same start");
     // Without jitter the start is the configured pose, whatever the seed.
     cfg.world.pioneer.jitter = None;
-    let fixed = start(11);
-    assert_eq!((fixed.x, fixed.y, fixed.heading), (0.8, 0.0, 1.5708));
+    let fixed = start(&cfg, 11);
+    assert_eq!((fixed.x, fixed.y, fixed.heading), (0.8, 0.0, 1.2));
 }
