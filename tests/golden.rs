@@ -10,7 +10,8 @@
 //! the authors' readings (curiosity through the reward, counted over the episode; the
 //! head reset to pitch 0; the motor reward on the winner after the move; actions
 //! 11–14 relative to the fovea) and the memory file took its tried-action masks
-//! (format version 2). A change that moves any of them changes what a run computes.
+//! (format version 2); the whole-file hashes once more when `metrics.csv` gained its
+//! `actions` column. A change that moves any of them changes what a run computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -36,7 +37,7 @@ const STAGE1_20: [(&str, &str); 2] = [
 /// The whole `metrics.csv` of the stage-1 run, diagnostic columns included.
 const STAGE1_20_METRICS: [(&str, &str); 1] = [(
     "metrics.csv",
-    "f0f33eebd5d5365369a95e82a7b762fce3171a416c809546c2e94733ef658d54",
+    "7277d9334ada5b17f82500c23af6753c33b9bc4e5a52f8a7f510a7a4847a6117",
 )];
 
 /// Every stage folder's files of the default curriculum, seed 1 (stage 3 pinned with
@@ -88,23 +89,23 @@ const CURRICULUM: [(&str, &str); 10] = [
 const CURRICULUM_METRICS: [(&str, &str); 5] = [
     (
         "stage1/metrics.csv",
-        "fc8eaddd530b4e9edd76fefae0c59ce8404eb79da2fa7765df1be85531432e00",
+        "2da6534dd3aad7bb28998444a825eb384feba3c887903dab294ffa37fea0d1e9",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "ef116b08d706ebe2c019738395fcf6c584eddc42b96a17de5f83b9e2eaf63c93",
+        "5667b92adafc0b1e18139bc9e8074e84fcd175db47c77f3ff3fcdf2a136db88d",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "cd3c821888e6d8dfd18e018bf619f0c878d352790cef8fe89327d80bdc673c17",
+        "e4a286464b256705522e23ff99aacb5dacc651286083bd97b1e1f6f20bfd719e",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "ea2d2a51e1ca20ce9b5f0fb3d0c083f6f9461d1b83a102b0c72281ec481de23d",
+        "f3684504827c1f1e75ab94f55c4b6e1aec22d95c2e9204d83cbdceaa3d2d1232",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "a365c8815da43086ae81284557c4cf44f5fa13b186c9723a291b55eeb516b930",
+        "b71ecef9f5b5de7c23545c9120840f74a2b3a71bce172e2945858fce99781287",
     ),
 ];
 
