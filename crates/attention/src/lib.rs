@@ -68,7 +68,7 @@ impl Default for TopDown {
     fn default() -> Self {
         Self {
             emphasis: None,
-            goal_color: [125.0, 14.0, 11.0],
+            goal_color: [139.0, 15.0, 12.0],
             goal_distance: 1.0,
             goal_region: Region::Centre,
         }

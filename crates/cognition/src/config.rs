@@ -162,7 +162,7 @@ impl Default for CognitionConfig {
             max_steps: 500,
             penalty: -10.0,
             top_down_threshold: 0.5,
-            goal_color: [125.0, 14.0, 11.0],
+            goal_color: [139.0, 15.0, 12.0],
             goal_distance: 1.5,
             curiosity_mode: CuriosityMode::Reward,
             curiosity_scope: CuriosityScope::Episode,

@@ -66,7 +66,7 @@ fn output<'py>(py: Python<'py>, out: &Output) -> PyResult<Bound<'py, PyDict>> {
 fn control_of(control: Option<&Bound<'_, PyDict>>) -> PyResult<TopDown> {
     let mut c = TopDown {
         emphasis: None,
-        goal_color: [125.0, 14.0, 11.0],
+        goal_color: [139.0, 15.0, 12.0],
         goal_distance: 1.5,
         goal_region: marta_attention::Region::Centre,
     };

@@ -91,7 +91,7 @@ pub(crate) fn parse_region(s: &str) -> PyResult<Region> {
 /// `combined`, `attentional`, `salience` (16, 16 each), `winner` (cell index or
 /// None), `winner_top_down` and `winner_moving`.
 #[pyfunction]
-#[pyo3(signature = (rgb, depth, emphasis = None, goal_color = (125.0, 14.0, 11.0), goal_distance = 1.5, goal_region = "centre"))]
+#[pyo3(signature = (rgb, depth, emphasis = None, goal_color = (139.0, 15.0, 12.0), goal_distance = 1.5, goal_region = "centre"))]
 fn attention<'py>(
     py: Python<'py>,
     rgb: PyReadonlyArray3<'py, u8>,

@@ -66,7 +66,7 @@ def attention(
     rgb: npt.NDArray[np.uint8],
     depth: npt.NDArray[np.float32],
     emphasis: Optional[str] = None,
-    goal_color: Tuple[float, float, float] = (125.0, 14.0, 11.0),
+    goal_color: Tuple[float, float, float] = (139.0, 15.0, 12.0),
     goal_distance: float = 1.5,
     goal_region: str = "centre",
 ) -> AttentionResult:
