@@ -11,7 +11,8 @@
 //! head reset to pitch 0; the motor reward on the winner after the move; actions
 //! 11–14 relative to the fovea) and the memory file took its tried-action masks
 //! (format version 2); the whole-file hashes once more when `metrics.csv` gained its
-//! `actions` column. A change that moves any of them changes what a run computes.
+//! `actions` column, and stage 3's when the colour goal was measured again from
+//! the start pose at pitch 0. A change that moves any of them changes what a run computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -61,11 +62,11 @@ const CURRICULUM: [(&str, &str); 10] = [
     ),
     (
         "reuse-stage3/metrics.csv",
-        "20796e5e2259ee53e8c72d49f27113b3cdf778f1be564ceca1367a17f1e297bf",
+        "9dba0d9ef17939cdf11e4e89a86d18e293f2d62a37c7d0a1573b1fc6a1960f65",
     ),
     (
         "reuse-stage3/stage3.qmem",
-        "3d4230a0780d991daa6ef14968d3708f70d449387cd1d700c72d031a1e6e107e",
+        "202908a2e6e07a7ca668d82be497e8029bdfacdf653d0e9bc088b5ab2b09663e",
     ),
     (
         "scratch-stage2/metrics.csv",
@@ -77,11 +78,11 @@ const CURRICULUM: [(&str, &str); 10] = [
     ),
     (
         "scratch-stage3/metrics.csv",
-        "ca44ef38ac3a0e08168c3c0e0b81fb954e1c68c6cff270f2eeff64c1b825eb0b",
+        "d85d84d12433eda685ce1202a55f8d02f9c3a24afdee71caa9a838a74069ed79",
     ),
     (
         "scratch-stage3/stage3.qmem",
-        "7f98688dd1a49f8f3c15492e437e280286174374c73862461e1d5b0e6ccd77aa",
+        "662ea951ad9faad4a2b2d78a00e86a46bcec1eec126fc3554c1a445adcfa5e13",
     ),
 ];
 
@@ -97,7 +98,7 @@ const CURRICULUM_METRICS: [(&str, &str); 5] = [
     ),
     (
         "reuse-stage3/metrics.csv",
-        "e4a286464b256705522e23ff99aacb5dacc651286083bd97b1e1f6f20bfd719e",
+        "9173a314fb9d48df0c6d19aa78332f64527d62b096bd6aab444f7fa265798c72",
     ),
     (
         "scratch-stage2/metrics.csv",
@@ -105,7 +106,7 @@ const CURRICULUM_METRICS: [(&str, &str); 5] = [
     ),
     (
         "scratch-stage3/metrics.csv",
-        "b71ecef9f5b5de7c23545c9120840f74a2b3a71bce172e2945858fce99781287",
+        "c733de8e8a792c8e53309f73b5e739a39d74da6020f333bb8612ee05386b7430",
     ),
 ];
 
