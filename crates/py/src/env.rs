@@ -253,7 +253,9 @@ impl Env {
         terms.set_item("penalty", j.terms.penalty)?;
         d.set_item("reward_terms", terms)?;
         let winner = s.flags & salience_flags::WINNER != 0;
-        d.set_item("winner", winner.then_some(s.winner_cell))?;
+        // -1 for no salience, as VectorEnv: an int that is sometimes None cannot be
+        // batched by Gymnasium's vector wrappers.
+        d.set_item("winner", if winner { i64::from(s.winner_cell) } else { -1 })?;
         d.set_item(
             "winner_top_down",
             winner && s.flags & salience_flags::WINNER_TOP_DOWN != 0,

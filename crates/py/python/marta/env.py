@@ -55,14 +55,14 @@ class Env(_Base):
 
     Action: ``Discrete(10)`` in stages 1 and 2, ``Discrete(17)`` in stage 3; action
     ``k`` is the paper's action id ``k + 1`` (0 stays, 1/2 turn the neck, 3/4 tilt the
-    head, 5–9 move the fovea, 10–13 move toward the winner or the fovea, 14–16
+    head, 5–9 move the fovea, 10–13 move the head relative to the fovea's region, 14–16
     emphasise colour, distance or region).
 
     ``reset(seed=s)`` begins episode 1 of the run with seed ``s``; ``reset()`` begins
     the next episode of the same run, so episode ``e`` is ``marta train``'s episode
     ``e`` (``options={"episode": e}`` jumps to it). An episode is terminated by a fall,
     a joint limit or too long without salience, and truncated after ``max_steps``
-    (500). ``info`` has the step, the world's ``reward_terms``, the ``winner`` cell,
+    (500). ``info`` has the step, the world's ``reward_terms``, the ``winner`` cell (-1 for none),
     the ``end``, the ground truth (``on_target``, ``in_view``), the head's ``yaw`` and
     ``pitch``, the ``fovea``, the ``emphasis``, volition's ``goal`` and the ``limit``.
     """
