@@ -251,19 +251,26 @@ pub fn salience_overlay(frame_rgb: &[u8], side: u32, salience: &[f32; 256]) -> V
     out
 }
 
+/// The gap between tiles, pixels.
+const GAP: u32 = 6;
+
 /// Tiles square RGB images of side `side` into a grid `cols` wide, with a gap.
 pub fn tile(images: &[Vec<u8>], side: u32, cols: u32) -> (u32, u32, Vec<u8>) {
-    let gap = 6;
+    tile_rect(images, side, side, cols)
+}
+
+/// Tiles RGB images `side` wide and `tall` high into a grid `cols` wide, with a gap.
+fn tile_rect(images: &[Vec<u8>], side: u32, tall: u32, cols: u32) -> (u32, u32, Vec<u8>) {
     let rows = (images.len() as u32).div_ceil(cols);
     let (w, h) = (
-        cols * side + (cols + 1) * gap,
-        rows * side + (rows + 1) * gap,
+        cols * side + (cols + 1) * GAP,
+        rows * tall + (rows + 1) * GAP,
     );
     let mut out = vec![255u8; (w * h * 3) as usize];
     for (k, img) in images.iter().enumerate() {
         let (tx, ty) = (k as u32 % cols, k as u32 / cols);
-        let (x0, y0) = (gap + tx * (side + gap), gap + ty * (side + gap));
-        for y in 0..side {
+        let (x0, y0) = (GAP + tx * (side + GAP), GAP + ty * (tall + GAP));
+        for y in 0..tall {
             let dst = (((y0 + y) * w + x0) * 3) as usize;
             let src = (y * side * 3) as usize;
             out[dst..dst + (side * 3) as usize]
@@ -295,23 +302,7 @@ pub fn tile_titled(
             out
         })
         .collect();
-    let gap = 6;
-    let rows = (framed.len() as u32).div_ceil(cols);
-    let (w, h) = (
-        cols * side + (cols + 1) * gap,
-        rows * tall + (rows + 1) * gap,
-    );
-    let mut out = vec![255u8; (w * h * 3) as usize];
-    for (k, img) in framed.iter().enumerate() {
-        let (tx, ty) = (k as u32 % cols, k as u32 / cols);
-        let (x0, y0) = (gap + tx * (side + gap), gap + ty * (tall + gap));
-        for y in 0..tall {
-            let dst = (((y0 + y) * w + x0) * 3) as usize;
-            let src = (y * side * 3) as usize;
-            out[dst..dst + (side * 3) as usize]
-                .copy_from_slice(&img[src..src + (side * 3) as usize]);
-        }
-    }
+    let (w, h, mut out) = tile_rect(&framed, side, tall, cols);
     {
         let root = BitMapBackend::with_buffer(&mut out, (w, h)).into_drawing_area();
         let style = TextStyle::from(("sans-serif", 20).into_font())
@@ -322,8 +313,8 @@ pub fn tile_titled(
             ));
         for (k, title) in titles.iter().enumerate().take(framed.len()) {
             let (tx, ty) = (k as u32 % cols, k as u32 / cols);
-            let x = gap + tx * (side + gap) + side / 2;
-            let y = gap + ty * (tall + gap) + TITLE_BAND / 2;
+            let x = GAP + tx * (side + GAP) + side / 2;
+            let y = GAP + ty * (tall + GAP) + TITLE_BAND / 2;
             root.draw(&Text::new(*title, (x as i32, y as i32), &style))?;
         }
         root.present()?;
