@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used)]
 
 use marta_e2e::{marta, repo, temp};
-use marta_experiments::batch::{BatchRun, train};
-use marta_experiments::config::StageConfig;
+use marta_experiments::running::batch::{BatchRun, train};
+use marta_experiments::store::config::StageConfig;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -170,7 +170,7 @@ fn runs_of_different_stages_share_a_batch_and_keep_their_bits() {
     assert_eq!(outcomes.len(), 2);
     for (k, c) in cfgs.iter().enumerate() {
         let alone = base.join(format!("alone-{k}"));
-        marta_experiments::train::run(c, &alone, None).unwrap();
+        marta_experiments::running::train::run(c, &alone, None).unwrap();
         for f in ["metrics.csv", &format!("stage{}.qmem", c.stage)] {
             let a = std::fs::read(alone.join(f)).unwrap();
             let b = std::fs::read(base.join(format!("batch-{k}")).join(f)).unwrap();
@@ -193,7 +193,8 @@ fn a_batch_of_two_resolutions_is_an_input_error() {
     .err()
     .unwrap();
     assert!(
-        e.downcast_ref::<marta_experiments::InputError>().is_some(),
+        e.downcast_ref::<marta_experiments::store::InputError>()
+            .is_some(),
         "{e:#}"
     );
     assert!(e.to_string().contains("128×128"), "{e}");

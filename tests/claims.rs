@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use marta_e2e::{marta, temp};
-use marta_experiments::metrics::{MetricsRow, MetricsWriter};
+use marta_experiments::store::metrics::{MetricsRow, MetricsWriter};
 use marta_runtime::EpisodeSummary;
 use marta_vocab::{EpisodeEnd, Stage};
 use std::path::Path;

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use marta_e2e::repo;
-use marta_experiments::config::{Override, StageConfig};
+use marta_experiments::store::config::{Override, StageConfig};
 use marta_sim::{JointTargets, Renderer, World, object_id};
 
 fn stage3() -> StageConfig {

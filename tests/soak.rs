@@ -269,7 +269,7 @@ fn soak() {
                         "curriculum twin",
                     );
                 }
-                marta_experiments::curriculum::STAGE_DIRS
+                marta_experiments::running::curriculum::STAGE_DIRS
                     .iter()
                     .all(|(d, _, _)| files(&dir.join(d)) == files(&twin_dir.join(d)))
             }

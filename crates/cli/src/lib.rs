@@ -3,19 +3,16 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use marta_experiments::actors::{self, ActorArgs};
-use marta_experiments::config::{Override, StageConfig};
-use marta_experiments::train::{self, Transport};
-use marta_experiments::{
-    InputError, attention_view, bench, claims, curriculum, exit_code, free, render, replay, report,
-    study, validate,
-};
+use marta_experiments::hosting::agent::Transport;
+use marta_experiments::running::{curriculum, study, validate};
+use marta_experiments::store::config::Override;
+use marta_experiments::store::{InputError, exit_code};
 use marta_runtime::graph::Actor;
-use marta_runtime::node::Clock;
 use marta_vocab::Stage;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Duration;
+
+mod dispatch;
 
 #[derive(Parser)]
 #[command(
@@ -71,7 +68,7 @@ enum Command {
 #[derive(clap::Args)]
 struct CurriculumArgs {
     /// The curriculum file.
-    #[arg(default_value = "configs/curriculum.toml")]
+    #[arg(default_value = curriculum::DEFAULT_FILE)]
     config: PathBuf,
     /// Override every stage's episodes.
     #[arg(long)]
@@ -126,7 +123,7 @@ struct RecordFlags {
 impl RecordFlags {
     /// The flags as overrides of the stage files.
     fn overrides(&self) -> Result<Vec<Override>> {
-        let o = marta_experiments::record::overrides(
+        let o = marta_experiments::hosting::record::overrides(
             self.record.as_deref(),
             self.record_lossy,
             self.live.as_deref(),
@@ -162,7 +159,7 @@ struct ValidateArgs {
     #[arg(long, default_value = "all")]
     experiment: String,
     /// The scenario folder.
-    #[arg(long, default_value = "configs/validate")]
+    #[arg(long, default_value = validate::SCENARIOS)]
     scenarios: PathBuf,
     /// Override the episodes per experiment (100 in the paper).
     #[arg(long)]
@@ -188,7 +185,7 @@ struct ReportArgs {
     #[arg(long)]
     step: Option<u32>,
     /// Scenario folder for the validation table, written when the run has none yet.
-    #[arg(long, default_value = "configs/validate")]
+    #[arg(long, default_value = validate::SCENARIOS)]
     scenarios: PathBuf,
     /// Episodes per validation experiment, when the table is written here.
     #[arg(long)]
@@ -319,7 +316,7 @@ struct FreeArgs {
 #[derive(clap::Args)]
 struct StudyArgs {
     /// The study file.
-    #[arg(default_value = "configs/study.toml")]
+    #[arg(default_value = study::DEFAULT_FILE)]
     config: PathBuf,
     /// Override the seeds per variant.
     #[arg(long)]
@@ -331,7 +328,7 @@ struct StudyArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// The validation scenarios.
-    #[arg(long, default_value = "configs/validate")]
+    #[arg(long, default_value = validate::SCENARIOS)]
     scenarios: PathBuf,
     /// Continue a stopped study in its folder.
     #[arg(long)]
@@ -404,285 +401,6 @@ fn parse_stage(s: &str) -> Result<Stage, String> {
         .ok_or_else(|| format!("`{s}`: use 1, 2 or 3"))
 }
 
-fn run(cli: Cli) -> Result<()> {
-    let command = cli.command.unwrap_or(Command::Curriculum(CurriculumArgs {
-        config: "configs/curriculum.toml".into(),
-        episodes: None,
-        out: None,
-        seed: None,
-        seeds: 1,
-        resume: cli.resume,
-        force: cli.force,
-        set: Vec::new(),
-        transport: None,
-        batch: 1,
-        record: RecordFlags::default(),
-    }));
-    match command {
-        Command::Curriculum(a) => curriculum_cmd(a),
-        Command::Validate(a) => validate_cmd(a),
-        Command::Report(a) => report_cmd(a),
-        Command::Render(a) => {
-            let r = render::run(&StageConfig::load(&a.config)?, &a.out, a.seed, a.steps)?;
-            println!("rendered with {} backend:", r.backend);
-            print_files(&r.files);
-            Ok(())
-        }
-        Command::Attention(a) => {
-            let cfg = StageConfig::load(&a.config)?;
-            print_files(&attention_view::run(&cfg, &a.out, a.seed, a.steps)?);
-            Ok(())
-        }
-        Command::Train(a) => train_cmd(a),
-        Command::Actor(a) => actor_cmd(a),
-        Command::Free(a) => free_cmd(a),
-        Command::Bench(a) => bench_cmd(a.what, a.batches),
-        Command::Claims(a) => claims_cmd(&a.runs),
-        Command::Study(a) => study_cmd(a),
-        Command::Replay(a) => replay_cmd(a),
-        Command::Config {
-            command: ConfigCommand::Check { config },
-        } => {
-            print!("{}", marta_experiments::config::check(&config)?);
-            Ok(())
-        }
-    }
-}
-
-fn study_cmd(a: StudyArgs) -> Result<()> {
-    let o = study::StudyRequest {
-        config: a.config,
-        seeds: a.seeds,
-        episodes: a.episodes,
-        out: a.out,
-        scenarios: a.scenarios,
-        resume: a.resume,
-        force: a.force,
-        batch: a.batch,
-    }
-    .run()?;
-    print!("{}", o.page);
-    println!("study of {} runs in {:.0} s:", o.runs, o.seconds);
-    print_files(&[o.out.join("study.md"), o.out.join("study.png")]);
-    Ok(())
-}
-
-fn claims_cmd(runs: &[PathBuf]) -> Result<()> {
-    let outcomes = claims::measure(&claims::seed_folders(runs)?)?;
-    print!("{}", claims::page(&outcomes));
-    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
-    if seeds < claims::MIN_SEEDS {
-        anyhow::bail!(
-            "no verdict with {seeds} seed(s): a verdict needs {} seeds",
-            claims::MIN_SEEDS
-        );
-    }
-    let failing = outcomes.iter().filter(|o| !o.holds()).count();
-    if failing > 0 {
-        anyhow::bail!("{failing} of {} claims fail", outcomes.len());
-    }
-    println!("all {} claims hold", outcomes.len());
-    Ok(())
-}
-
-/// The end of the main job: the figures and the claims of the run, and where they are.
-fn finish_curriculum(o: &curriculum::CurriculumOutcome) {
-    println!("results:");
-    print_files(&o.figures);
-    print!("{}", o.claims_table);
-    println!(
-        "  {} ({})",
-        o.claims.display(),
-        if o.all_claims_hold {
-            "all claims hold"
-        } else {
-            "not every claim holds"
-        }
-    );
-}
-
-/// With `--force`: the output folder, claimed after its old content was moved aside.
-fn print_files(files: &[PathBuf]) {
-    for f in files {
-        println!("  {}", f.display());
-    }
-}
-
-fn replay_cmd(a: ReplayArgs) -> Result<()> {
-    let rec = replay::open(&a.file)?;
-    print!("{}", replay::summary(&rec)?);
-    if let Some(dir) = &a.png {
-        print_files(&replay::export_png(&rec, dir, a.step)?);
-    }
-    if a.verify {
-        let v = replay::verify(&rec, a.memory.as_deref())?;
-        match v.mismatch {
-            None => println!(
-                "verified on {}: all {} recorded steps match the re-simulation bit for bit",
-                v.renderer, v.steps
-            ),
-            Some((step, why)) => {
-                anyhow::bail!("step {step} does not match the re-simulation: {why}")
-            }
-        }
-    }
-    Ok(())
-}
-
-fn report_cmd(a: ReportArgs) -> Result<()> {
-    if let Some(file) = &a.recording {
-        let rec = replay::open(file)?;
-        let (w, h, rgb) = replay::panel(&rec, a.step)?;
-        let out = file.with_extension("panel.png");
-        marta_experiments::viz::write_png(&out, w, h, &rgb, 1)?;
-        print_files(&[out]);
-        return Ok(());
-    }
-    let Some(run) = &a.run else {
-        return Err(InputError("name a run folder or --recording".into()).into());
-    };
-    print_files(&report::write_all(
-        run,
-        a.stage,
-        a.step.unwrap_or(60),
-        &a.scenarios,
-        a.validation_episodes,
-    )?);
-    if let Some(page) = a.results {
-        marta_experiments::results::write_page(run, &page, &a.made_by, a.study.as_deref())?;
-        println!("  {}", page.display());
-    }
-    Ok(())
-}
-
-fn validate_cmd(a: ValidateArgs) -> Result<()> {
-    let (target, verdicts) = validate::ValidateRequest {
-        source: a.source,
-        experiment: a.experiment,
-        scenarios: a.scenarios,
-        episodes: a.episodes,
-        force: a.force,
-    }
-    .run()?;
-    print!("{}", validate::table(&verdicts));
-    println!("written to {}", target.display());
-    Ok(())
-}
-
-fn curriculum_cmd(mut a: CurriculumArgs) -> Result<()> {
-    a.set.extend(a.record.overrides()?);
-    if !(1..=64).contains(&a.seeds) {
-        return Err(InputError(format!("--seeds {}: use 1 to 64", a.seeds)).into());
-    }
-    let o = curriculum::CurriculumRequest {
-        config: a.config,
-        set: a.set,
-        episodes: a.episodes,
-        seed: a.seed,
-        seeds: a.seeds,
-        out: a.out,
-        transport: a.transport,
-        resume: a.resume,
-        force: a.force,
-        part: curriculum::Part::All,
-        batch: a.batch,
-    }
-    .run()?;
-    print!("{}", o.summary);
-    println!("run folder: {}", o.out.display());
-    finish_curriculum(&o);
-    Ok(())
-}
-
-fn train_cmd(mut a: TrainArgs) -> Result<()> {
-    a.set.extend(a.record.overrides()?);
-    let (cfg, o) = train::TrainRequest {
-        config: a.config,
-        set: a.set,
-        seed: a.seed,
-        episodes: a.episodes,
-        from: a.from,
-        out: a.out,
-        transport: a.transport,
-        resume: a.resume,
-        force: a.force,
-    }
-    .run()?;
-    println!("{}", train::describe(cfg.stage, &o));
-    Ok(())
-}
-
-fn actor_cmd(a: ActorCmd) -> Result<()> {
-    actors::check_run_id(&a.run)?;
-    marta_runtime::supervise::stop_with_launcher()?;
-    let args = ActorArgs {
-        run: a.run,
-        config: StageConfig::load(&a.config)?,
-        memory: a.memory,
-        checkpoints: a.checkpoints,
-    };
-    match a.clock {
-        ClockArg::Lockstep => {
-            actors::run(a.kind, &args, Clock::Lockstep, None)?;
-        }
-        ClockArg::Free => {
-            let file = a
-                .stats
-                .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
-            let period = Duration::from_micros(a.period_us.max(1));
-            let s = actors::run(a.kind, &args, Clock::Free(period), None)?;
-            free::write_stats(&file, &s)?;
-        }
-    }
-    Ok(())
-}
-
-fn free_cmd(a: FreeArgs) -> Result<()> {
-    let cfg = StageConfig::load(&a.config)?;
-    let (seconds, period_ms, speed) = (a.seconds, a.period_ms, a.speed);
-    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite()) {
-        return Err(
-            InputError("--seconds, --period-ms and --speed must be positive".into()).into(),
-        );
-    }
-    let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
-    let threads = match a.transport {
-        Transport::Threads => true,
-        Transport::Processes => false,
-        Transport::Inproc => {
-            return Err(
-                InputError("free-running needs --transport threads or processes".into()).into(),
-            );
-        }
-    };
-    let stats = free::run(&cfg, &a.out, seconds, period, threads)?;
-    println!(
-        "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
-        period.as_secs_f64() * 1000.0
-    );
-    print!("{}", free::table(&stats));
-    Ok(())
-}
-
-fn bench_cmd(what: BenchWhat, batches: usize) -> Result<()> {
-    if matches!(what, BenchWhat::All | BenchWhat::Render) {
-        bench::render(batches)?;
-    }
-    if matches!(what, BenchWhat::All | BenchWhat::Physics) {
-        bench::physics(batches)?;
-    }
-    if matches!(what, BenchWhat::All | BenchWhat::Latency) {
-        bench::latency(2000)?;
-    }
-    if matches!(what, BenchWhat::All | BenchWhat::Pipeline) {
-        bench::pipeline(batches.clamp(1, 5), 10)?;
-    }
-    if matches!(what, BenchWhat::All | BenchWhat::Record) {
-        bench::record(batches.clamp(1, 7), 100)?;
-    }
-    Ok(())
-}
-
 /// Runs the command line on `args` (the program name first): parses them, runs the
 /// command, prints an error, and returns the exit code.
 pub fn main_with<I, T>(args: I) -> u8
@@ -708,7 +426,7 @@ where
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
-    match run(cli) {
+    match dispatch::run(cli) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -1,8 +1,9 @@
 //! The entry points: the same library calls as the command line's, with its errors
 //! as Python exceptions.
 
-use marta_experiments::config::Override;
-use marta_experiments::train::{TrainRequest, Transport};
+use marta_experiments::hosting::agent::Transport;
+use marta_experiments::running::train::TrainRequest;
+use marta_experiments::store::config::Override;
 use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -12,7 +13,7 @@ use std::path::PathBuf;
 /// `ValueError`, a stop by Ctrl-C `KeyboardInterrupt`, anything else `RuntimeError`.
 pub fn exception(e: &anyhow::Error) -> PyErr {
     let text = format!("{e:#}");
-    match marta_experiments::exit_code(e) {
+    match marta_experiments::store::exit_code(e) {
         2 => PyValueError::new_err(text),
         130 => PyKeyboardInterrupt::new_err(text),
         _ => PyRuntimeError::new_err(text),
@@ -46,7 +47,7 @@ pub fn train(
     }
     let transport: Transport = transport
         .parse()
-        .map_err(|e: marta_experiments::InputError| PyValueError::new_err(e.0))?;
+        .map_err(|e: marta_experiments::store::InputError| PyValueError::new_err(e.0))?;
     let request = TrainRequest {
         config,
         set: overrides(set)?,
@@ -67,7 +68,7 @@ fn detached<T: Send>(
     py: Python<'_>,
     work: impl FnOnce() -> anyhow::Result<T> + Send,
 ) -> PyResult<T> {
-    marta_experiments::interrupt::clear();
+    marta_experiments::store::interrupt::clear();
     let done = py.detach(work);
     let pending = py.check_signals();
     let value = done.map_err(|e| exception(&e))?;
@@ -95,9 +96,11 @@ fn existing(p: &std::path::Path) -> PyResult<()> {
     }
 }
 
-fn parsed<T: std::str::FromStr<Err = marta_experiments::InputError>>(s: &str) -> PyResult<T> {
+fn parsed<T: std::str::FromStr<Err = marta_experiments::store::InputError>>(
+    s: &str,
+) -> PyResult<T> {
     s.parse()
-        .map_err(|e: marta_experiments::InputError| PyValueError::new_err(e.0))
+        .map_err(|e: marta_experiments::store::InputError| PyValueError::new_err(e.0))
 }
 
 /// Runs the command line (`argv` with the program name first); returns its exit code.
@@ -109,7 +112,10 @@ pub fn cli(py: Python<'_>, argv: Vec<String>) -> u8 {
 /// Sets how child runs and actors start the command line (`python -m marta`).
 #[pyfunction]
 pub fn set_marta_command(program: PathBuf, args: Vec<String>) {
-    marta_experiments::set_marta_command(program, args.into_iter().map(Into::into).collect());
+    marta_experiments::hosting::set_marta_command(
+        program,
+        args.into_iter().map(Into::into).collect(),
+    );
 }
 
 /// Runs a curriculum as `marta curriculum` does; returns the run folder.
@@ -131,7 +137,7 @@ pub fn curriculum(
     batch: u32,
 ) -> PyResult<PathBuf> {
     existing(&config)?;
-    let request = marta_experiments::curriculum::CurriculumRequest {
+    let request = marta_experiments::commands::curriculum::CurriculumRequest {
         config,
         set: overrides(set)?,
         episodes,
@@ -149,7 +155,7 @@ pub fn curriculum(
 
 /// Runs a study locally as `marta study` does; returns the study folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from("configs/validate"), resume = false, force = false, batch = 1))]
+#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), resume = false, force = false, batch = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn study(
     py: Python<'_>,
@@ -164,7 +170,7 @@ pub fn study(
 ) -> PyResult<PathBuf> {
     existing(&config)?;
     existing(&scenarios)?;
-    let request = marta_experiments::study::StudyRequest {
+    let request = marta_experiments::commands::study::StudyRequest {
         config,
         seeds,
         episodes,
@@ -180,7 +186,7 @@ pub fn study(
 /// Validates a run folder or memory file as `marta validate` does; returns the table
 /// file written.
 #[pyfunction]
-#[pyo3(signature = (source, *, experiment = "all".to_string(), scenarios = PathBuf::from("configs/validate"), episodes = None, force = false))]
+#[pyo3(signature = (source, *, experiment = "all".to_string(), scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), episodes = None, force = false))]
 pub fn validate(
     py: Python<'_>,
     source: PathBuf,
@@ -191,7 +197,7 @@ pub fn validate(
 ) -> PyResult<PathBuf> {
     existing(&source)?;
     existing(&scenarios)?;
-    let request = marta_experiments::validate::ValidateRequest {
+    let request = marta_experiments::running::validate::ValidateRequest {
         source,
         experiment,
         scenarios,
@@ -208,7 +214,7 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
     for r in &runs {
         existing(r)?;
     }
-    use marta_experiments::claims;
+    use marta_experiments::running::claims;
     let outcomes = detached(py, || claims::measure(&claims::seed_folders(&runs)?))?;
     outcomes
         .iter()
@@ -244,12 +250,12 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
 /// planned, and `study.md` written from what the scheduler gathered.
 #[pyclass(module = "marta._core")]
 pub struct StudyPlan {
-    cfg: marta_experiments::study::StudyConfig,
-    variants: Vec<marta_experiments::study::Checked>,
+    cfg: marta_experiments::running::study::StudyConfig,
+    variants: Vec<marta_experiments::running::study::Checked>,
     curriculum: PathBuf,
     _locks: (
-        Option<marta_experiments::folder::FolderLock>,
-        marta_experiments::folder::FolderLock,
+        Option<marta_experiments::store::folder::FolderLock>,
+        marta_experiments::store::folder::FolderLock,
     ),
 }
 
@@ -267,7 +273,7 @@ impl StudyPlan {
         force: bool,
     ) -> PyResult<Self> {
         existing(&config)?;
-        let request = marta_experiments::study::StudyRequest {
+        let request = marta_experiments::commands::study::StudyRequest {
             config,
             seeds,
             episodes,
@@ -279,8 +285,8 @@ impl StudyPlan {
         };
         let open = || -> anyhow::Result<StudyPlan> {
             let (cfg, variants, curriculum) = request.resolve()?;
-            let forced = marta_experiments::folder::claim_if_forced(&cfg.out, force)?;
-            let lock = marta_experiments::study::claim_folder(&cfg, resume)?;
+            let forced = marta_experiments::store::folder::claim_if_forced(&cfg.out, force)?;
+            let lock = marta_experiments::running::study::schedule::claim_folder(&cfg, resume)?;
             Ok(StudyPlan {
                 cfg,
                 variants,
@@ -323,7 +329,7 @@ impl StudyPlan {
 
     /// The runs: dicts of `variant`, `seed`, `out`, `set` and `validate`.
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        marta_experiments::study::plan(&self.cfg, &self.variants)
+        marta_experiments::running::study::plan(&self.cfg, &self.variants)
             .into_iter()
             .map(|r| {
                 let d = PyDict::new(py);
@@ -340,7 +346,7 @@ impl StudyPlan {
 
     /// Writes `study.md` and `study.png` from the gathered runs; returns the page.
     fn write(&self, seconds: f64) -> PyResult<String> {
-        marta_experiments::study::write(&self.cfg, &self.variants, seconds)
+        marta_experiments::presenting::study::write(&self.cfg, &self.variants, seconds)
             .map_err(|e| exception(&e))
     }
 }

@@ -9,7 +9,7 @@ mod readers;
 mod vector;
 
 use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
-use marta_experiments::config::StageConfig;
+use marta_experiments::store::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};

@@ -7,7 +7,7 @@
 use crate::entry::exception;
 use crate::env::{action_id, stage_config};
 use marta_cognition::EpisodeEnd;
-use marta_experiments::env::{EnvBatch, EnvLane as World, Move};
+use marta_experiments::running::env::{EnvBatch, EnvLane as World, Move};
 use marta_runtime::messages::salience_flags;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;

@@ -1,0 +1,333 @@
+//! What each command of the `marta` command line does once its flags are parsed: the
+//! checks of flags that only the command line has, the call, and every line it prints
+//! to `out` (standard output for the command line). The command line itself only
+//! parses flags and calls these.
+
+use crate::commands::curriculum::{CurriculumOutcome, CurriculumRequest};
+use crate::commands::study::StudyRequest;
+use crate::hosting::actors::{self, ActorArgs};
+use crate::hosting::agent::Transport;
+use crate::hosting::free;
+use crate::presenting::{attention_view, render, replay as pictures, report, results, viz};
+use crate::running::train::{self, TrainRequest};
+use crate::running::validate::{self, ValidateRequest};
+use crate::running::{bench, claims, config_check, replay};
+use crate::store::InputError;
+use crate::store::config::StageConfig;
+use anyhow::Result;
+use marta_runtime::graph::Actor;
+use marta_runtime::node::Clock;
+use marta_vocab::Stage;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Prints each file on its own indented line.
+pub fn files(out: &mut dyn Write, files: &[PathBuf]) -> Result<()> {
+    for f in files {
+        writeln!(out, "  {}", f.display())?;
+    }
+    Ok(())
+}
+
+/// `marta curriculum`: checks `--seeds` before anything is moved aside, runs the
+/// curriculum, and prints its summary, its folder, its figures and its claims.
+pub fn curriculum(out: &mut dyn Write, request: CurriculumRequest) -> Result<()> {
+    if !(1..=64).contains(&request.seeds) {
+        return Err(InputError(format!("--seeds {}: use 1 to 64", request.seeds)).into());
+    }
+    let o = request.run()?;
+    write!(out, "{}", o.summary)?;
+    writeln!(out, "run folder: {}", o.out.display())?;
+    finish_curriculum(out, &o)
+}
+
+/// The end of the main job: the figures and the claims of the run, and where they are.
+fn finish_curriculum(out: &mut dyn Write, o: &CurriculumOutcome) -> Result<()> {
+    writeln!(out, "results:")?;
+    files(out, &o.figures)?;
+    write!(out, "{}", o.claims_table)?;
+    writeln!(
+        out,
+        "  {} ({})",
+        o.claims.display(),
+        if o.all_claims_hold {
+            "all claims hold"
+        } else {
+            "not every claim holds"
+        }
+    )?;
+    Ok(())
+}
+
+/// `marta study`: runs the study and prints its page, its size and its files.
+pub fn study(out: &mut dyn Write, request: StudyRequest) -> Result<()> {
+    let o = request.run()?;
+    write!(out, "{}", o.page)?;
+    writeln!(out, "study of {} runs in {:.0} s:", o.runs, o.seconds)?;
+    files(out, &[o.out.join("study.md"), o.out.join("study.png")])
+}
+
+/// `marta claims`: prints the claims page of the runs; an error unless there are
+/// enough seeds for a verdict and every claim holds.
+pub fn claims(out: &mut dyn Write, runs: &[PathBuf]) -> Result<()> {
+    let outcomes = claims::measure(&claims::seed_folders(runs)?)?;
+    write!(out, "{}", claims::page(&outcomes))?;
+    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
+    if seeds < claims::MIN_SEEDS {
+        anyhow::bail!(
+            "no verdict with {seeds} seed(s): a verdict needs {} seeds",
+            claims::MIN_SEEDS
+        );
+    }
+    let failing = outcomes.iter().filter(|o| !o.holds()).count();
+    if failing > 0 {
+        anyhow::bail!("{failing} of {} claims fail", outcomes.len());
+    }
+    writeln!(out, "all {} claims hold", outcomes.len())?;
+    Ok(())
+}
+
+/// `marta replay`: prints what the recording holds; with `png`, writes one step's
+/// pictures there; with `verify`, re-simulates the episode (from `memory` when given).
+pub fn replay(
+    out: &mut dyn Write,
+    file: &Path,
+    png: Option<&Path>,
+    step: Option<u32>,
+    verify: bool,
+    memory: Option<&Path>,
+) -> Result<()> {
+    let rec = replay::open(file)?;
+    write!(out, "{}", replay::summary(&rec)?)?;
+    if let Some(dir) = png {
+        files(out, &pictures::export_png(&rec, dir, step)?)?;
+    }
+    if verify {
+        let v = replay::verify(&rec, memory)?;
+        match v.mismatch {
+            None => writeln!(
+                out,
+                "verified on {}: all {} recorded steps match the re-simulation bit for bit",
+                v.renderer, v.steps
+            )?,
+            Some((step, why)) => {
+                anyhow::bail!("step {step} does not match the re-simulation: {why}")
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What `marta report` draws, as its flags say.
+#[derive(Debug, Clone)]
+pub struct ReportRequest {
+    /// The curriculum run folder.
+    pub run: Option<PathBuf>,
+    /// Draw the panel from this recording instead.
+    pub recording: Option<PathBuf>,
+    /// The stage of the panel.
+    pub stage: Stage,
+    /// The step of the panel (default [`report::PANEL_STEP`]; for a recording, its
+    /// last step).
+    pub step: Option<u32>,
+    /// Scenario folder for the validation table.
+    pub scenarios: PathBuf,
+    /// Episodes per validation experiment, when the table is written here.
+    pub validation_episodes: Option<u32>,
+    /// Also write the results page here.
+    pub results: Option<PathBuf>,
+    /// The command that made the run, for the results page.
+    pub made_by: String,
+    /// A finished study folder to add to the results page.
+    pub study: Option<PathBuf>,
+}
+
+/// `marta report`: the panel of a recording's step into `<recording>.panel.png`, or a
+/// run's figures and validation table (and with `results`, the results page); prints
+/// the files written.
+pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
+    if let Some(file) = &r.recording {
+        let rec = replay::open(file)?;
+        let (w, h, rgb) = pictures::panel(&rec, r.step)?;
+        let png = file.with_extension("panel.png");
+        viz::write_png(&png, w, h, &rgb, 1)?;
+        return files(out, &[png]);
+    }
+    let Some(run) = &r.run else {
+        return Err(InputError("name a run folder or --recording".into()).into());
+    };
+    files(
+        out,
+        &report::write_all(
+            run,
+            r.stage,
+            r.step.unwrap_or(report::PANEL_STEP),
+            &r.scenarios,
+            r.validation_episodes,
+        )?,
+    )?;
+    if let Some(page) = &r.results {
+        results::write_page(run, page, &r.made_by, r.study.as_deref())?;
+        writeln!(out, "  {}", page.display())?;
+    }
+    Ok(())
+}
+
+/// `marta validate`: runs the experiments and prints the table and where it went.
+pub fn validate(out: &mut dyn Write, request: &ValidateRequest) -> Result<()> {
+    let (target, verdicts) = request.run()?;
+    write!(out, "{}", validate::table(&verdicts))?;
+    writeln!(out, "written to {}", target.display())?;
+    Ok(())
+}
+
+/// `marta train`: trains the stage and prints one line about the run.
+pub fn train(out: &mut dyn Write, request: &TrainRequest) -> Result<()> {
+    let (cfg, o) = request.run()?;
+    writeln!(out, "{}", train::describe(cfg.stage, &o))?;
+    Ok(())
+}
+
+/// `marta render`: renders the world and prints the backend and the pictures.
+pub fn render(out: &mut dyn Write, config: &Path, dir: &Path, seed: u64, steps: u32) -> Result<()> {
+    let r = render::run(&StageConfig::load(config)?, dir, seed, steps)?;
+    writeln!(out, "rendered with {} backend:", r.backend)?;
+    files(out, &r.files)
+}
+
+/// `marta attention`: runs attention on rendered frames and prints the pictures.
+pub fn attention(
+    out: &mut dyn Write,
+    config: &Path,
+    dir: &Path,
+    seed: u64,
+    steps: u32,
+) -> Result<()> {
+    let cfg = StageConfig::load(config)?;
+    files(out, &attention_view::run(&cfg, dir, seed, steps)?)
+}
+
+/// `marta config check`: prints the file with every value resolved.
+pub fn config_check(out: &mut dyn Write, config: &Path) -> Result<()> {
+    write!(out, "{}", config_check::check(config)?)?;
+    Ok(())
+}
+
+/// One actor of a run, as `marta actor` starts it.
+#[derive(Debug, Clone)]
+pub struct ActorRequest {
+    /// Which actor.
+    pub kind: Actor,
+    /// The run id that names the services.
+    pub run: String,
+    /// The stage file.
+    pub config: PathBuf,
+    /// Cognition: the memory to start from.
+    pub memory: Option<PathBuf>,
+    /// Cognition: the folder of the checkpoints.
+    pub checkpoints: Option<PathBuf>,
+    /// Free-running (tick at `period_us`) rather than lockstep.
+    pub free: bool,
+    /// Free-running: the tick period, µs.
+    pub period_us: u64,
+    /// Free-running: where to write the tick and message counts.
+    pub stats: Option<PathBuf>,
+}
+
+/// `marta actor`: runs one actor until its launcher stops it.
+pub fn actor(a: ActorRequest) -> Result<()> {
+    actors::check_run_id(&a.run)?;
+    marta_runtime::supervise::stop_with_launcher()?;
+    let args = ActorArgs {
+        run: a.run,
+        config: StageConfig::load(&a.config)?,
+        memory: a.memory,
+        checkpoints: a.checkpoints,
+    };
+    if a.free {
+        let file = a
+            .stats
+            .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
+        let period = Duration::from_micros(a.period_us.max(1));
+        let s = actors::run(a.kind, &args, Clock::Free(period), None)?;
+        actors::write_stats(&file, &s)?;
+    } else {
+        actors::run(a.kind, &args, Clock::Lockstep, None)?;
+    }
+    Ok(())
+}
+
+/// `marta free`: checks the timing flags, runs the actors free-running for `seconds`
+/// at `period_ms` sped up `speed` times, and prints their tick rates.
+pub fn free(
+    out: &mut dyn Write,
+    config: &Path,
+    dir: &Path,
+    (seconds, period_ms, speed): (f64, f64, f64),
+    transport: Transport,
+) -> Result<()> {
+    let cfg = StageConfig::load(config)?;
+    if !(seconds > 0.0 && seconds < 3600.0 && period_ms > 0.0 && speed > 0.0 && speed.is_finite()) {
+        return Err(
+            InputError("--seconds, --period-ms and --speed must be positive".into()).into(),
+        );
+    }
+    let period = Duration::from_secs_f64(period_ms / 1000.0 / speed);
+    let threads = match transport {
+        Transport::Threads => true,
+        Transport::Processes => false,
+        Transport::Inproc => {
+            return Err(
+                InputError("free-running needs --transport threads or processes".into()).into(),
+            );
+        }
+    };
+    let stats = free::run(&cfg, dir, seconds, period, threads)?;
+    writeln!(
+        out,
+        "free-running {seconds} s, period {:.3} ms ({period_ms} ms / speed {speed}):",
+        period.as_secs_f64() * 1000.0
+    )?;
+    write!(out, "{}", free::table(&stats))?;
+    Ok(())
+}
+
+/// What `marta bench` measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bench {
+    /// Every figure below.
+    All,
+    /// Rendering.
+    Render,
+    /// Physics.
+    Physics,
+    /// Message latency.
+    Latency,
+    /// The training pipeline on every transport.
+    Pipeline,
+    /// Recording.
+    Record,
+}
+
+/// `marta bench`: prints the figures of `what`, each over `batches` timed batches
+/// (the median is reported).
+pub fn bench(what: Bench, batches: usize) -> Result<()> {
+    let wants = |b: Bench| what == Bench::All || what == b;
+    if wants(Bench::Render) {
+        bench::render(batches)?;
+    }
+    if wants(Bench::Physics) {
+        bench::physics(batches)?;
+    }
+    if wants(Bench::Latency) {
+        bench::latency(2000)?;
+    }
+    if wants(Bench::Pipeline) {
+        bench::pipeline(batches.clamp(1, 5), 10)?;
+    }
+    if wants(Bench::Record) {
+        bench::record(batches.clamp(1, 7), 100)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! The actors of a run over iceoryx2 (`marta actor sim|attention|cognition|recorder`),
+//! each its own OS process or thread: the codelets built from the stage config, run
+//! by the graph's nodes on either clock.
+
+use crate::hosting::agent::{start_memory, world_seed};
+use crate::hosting::record::RunRecorder;
+use crate::store::config::StageConfig;
+use crate::store::run::checkpoint_path;
+use crate::store::write_atomic;
+use anyhow::{Result, bail};
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::{Cognition, Mode};
+use marta_runtime::Actor;
+use marta_runtime::ipc::{Delivery, Endpoint};
+use marta_runtime::node::{self, Clock, Node, NodeStats};
+use marta_sim::codelet::SimCodelet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// What an actor needs to know.
+#[derive(Debug, Clone)]
+pub struct ActorArgs {
+    /// Run id (in every service name).
+    pub run: String,
+    /// The stage configuration.
+    pub config: StageConfig,
+    /// Cognition: start from this memory (a checkpoint or a previous stage's file).
+    pub memory: Option<PathBuf>,
+    /// Cognition: the folder of the checkpoints written at every episode end.
+    pub checkpoints: Option<PathBuf>,
+}
+
+/// Runs one actor on `clock` until the launcher stops it; `stop` ends it from another
+/// thread.
+pub fn run(
+    actor: Actor,
+    args: &ActorArgs,
+    clock: Clock,
+    stop: Option<&AtomicBool>,
+) -> Result<NodeStats> {
+    let delivery = match clock {
+        Clock::Lockstep => Delivery::Lossless,
+        Clock::Free(_) => Delivery::LatestWins,
+    };
+    let ep = Endpoint::for_actor(&args.run, actor, delivery)?;
+    let node = Node::new(&ep, clock, stop);
+    let cfg = &args.config;
+    let seeds = |e: u32| world_seed(cfg, e);
+    Ok(match actor {
+        Actor::Sim => node::run_sim(node, &mut SimCodelet::new(&cfg.sim())?, &seeds)?,
+        Actor::Attention => node::run_attention(
+            node,
+            &mut AttentionCodelet::new(&cfg.attention)?,
+            cfg.cognition.goal_distance,
+        )?,
+        Actor::Cognition => cognition(node, args, &seeds)?,
+        Actor::Recorder => {
+            // Without a run folder (free-running), nothing is written.
+            let mut sink = match &args.checkpoints {
+                Some(run) => RunRecorder::new(cfg, run, args.memory.clone(), "actors")?,
+                None => RunRecorder::new(
+                    &cfg.without_recording_at_all(),
+                    Path::new("."),
+                    None,
+                    "actors",
+                )?,
+            };
+            let stats = node::run_recorder(node, &mut sink)?;
+            tracing::info!(run = %args.run, steps = stats.processed, "recorder finished");
+            stats
+        }
+        Actor::Launcher => bail!("the launcher is not an actor process"),
+    })
+}
+
+/// Cognition with its memory; it writes a checkpoint at every episode end.
+fn cognition(node: Node<'_>, args: &ActorArgs, seeds: &dyn Fn(u32) -> u64) -> Result<NodeStats> {
+    let cfg = &args.config;
+    let memory = start_memory(cfg, args.memory.as_deref())?;
+    let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
+    let mut codelet = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
+    let dir = args.checkpoints.clone();
+    let mut save = |c: &CognitionCodelet, log: &marta_runtime::StepLog| match &dir {
+        Some(d) => c
+            .cognition()
+            .memory()
+            .save(&checkpoint_path(d, log.header.episode))
+            .map_err(|e| e.to_string()),
+        None => Ok(()),
+    };
+    Ok(node::run_cognition(node, &mut codelet, &mut save, seeds)?)
+}
+
+/// Parses a run id: letters, digits, `-` and `_`, at most 40 characters.
+pub fn check_run_id(run: &str) -> Result<()> {
+    if run.is_empty()
+        || run.len() > 40
+        || !run
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(crate::store::InputError(format!(
+            "--run `{run}`: use 1 to 40 letters, digits, `-` or `_`"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Where a free-running actor writes its counts.
+pub fn stats_file(dir: &Path, actor: Actor) -> PathBuf {
+    dir.join(format!("free-{}.txt", actor.name()))
+}
+
+/// Writes an actor's counts to `file`.
+pub fn write_stats(file: &Path, stats: &NodeStats) -> Result<()> {
+    write_atomic(file, stats.to_line().as_bytes())
+}

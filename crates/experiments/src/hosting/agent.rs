@@ -1,0 +1,107 @@
+//! What every transport shares: the transport's name, what a training run produced,
+//! the episode seeds, the memory a run starts from, and the in-process agent.
+
+use crate::store::InputError;
+use crate::store::config::StageConfig;
+use anyhow::Result;
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::Cognition;
+use marta_cognition::Mode;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::memory::ProceduralMemory;
+use marta_runtime::{EpisodeSummary, Lockstep};
+use marta_sim::codelet::SimCodelet;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// How the codelets talk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transport {
+    /// Direct calls in one thread, no IPC.
+    Inproc,
+    /// One thread per actor, over iceoryx2.
+    Threads,
+    /// One OS process per actor, over iceoryx2, supervised.
+    Processes,
+}
+
+impl Transport {
+    /// The name the command line and the config files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Inproc => "inproc",
+            Transport::Threads => "threads",
+            Transport::Processes => "processes",
+        }
+    }
+}
+
+impl std::str::FromStr for Transport {
+    type Err = InputError;
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        match s {
+            "inproc" => Ok(Transport::Inproc),
+            "threads" => Ok(Transport::Threads),
+            "processes" => Ok(Transport::Processes),
+            _ => Err(InputError(format!(
+                "transport `{s}`: use processes, threads or inproc"
+            ))),
+        }
+    }
+}
+
+/// The world's seed for `episode` of a run (the agent's is
+/// [`marta_cognition::episode_seed`] of the run seed itself).
+pub fn world_seed(cfg: &StageConfig, episode: u32) -> u64 {
+    marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, cfg.stage, episode)
+}
+
+/// The memory a run starts from: a file, or an empty memory of the stage.
+pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<ProceduralMemory> {
+    Ok(match from {
+        Some(p) => {
+            ProceduralMemory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?
+        }
+        None => ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
+    })
+}
+
+/// The three codelets of a stage, wired for direct calls.
+pub type InprocAgent = Lockstep<SimCodelet, AttentionCodelet, CognitionCodelet>;
+
+/// Builds the codelets of `cfg` with `memory`, in `mode`.
+pub fn inproc_agent(
+    cfg: &StageConfig,
+    memory: ProceduralMemory,
+    mode: Mode,
+) -> Result<InprocAgent> {
+    let sim = SimCodelet::new(&cfg.sim())?;
+    let attention = AttentionCodelet::new(&cfg.attention)?;
+    let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, mode)?;
+    let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
+    Ok(Lockstep::new(
+        sim,
+        attention,
+        cognition,
+        cfg.cognition.goal_distance,
+    ))
+}
+
+/// Steps per second over the time spent in episodes.
+pub fn rate(steps: u64, busy: Duration) -> f64 {
+    steps as f64 / busy.as_secs_f64().max(1e-9)
+}
+
+/// What a training run produced.
+#[derive(Debug)]
+pub struct TrainOutcome {
+    /// Every episode.
+    pub episodes: Vec<EpisodeSummary>,
+    /// The memory file written.
+    pub memory: PathBuf,
+    /// Agent steps per second, wall clock.
+    pub steps_per_second: f64,
+    /// Times the supervisor restarted the actors.
+    pub restarts: u32,
+}

@@ -1,0 +1,38 @@
+//! Hosting: the processes and threads a run lives in: the launcher and its
+//! supervision, one actor per process, free-running, the recorder sink, and what every
+//! transport shares.
+
+pub mod actors;
+pub mod agent;
+pub mod free;
+pub mod launcher;
+pub mod record;
+
+/// The program (and its first arguments) that runs the `marta` command line in a
+/// child process, when it is not this executable (Python sets `python -m marta`).
+static MARTA_COMMAND: std::sync::OnceLock<(std::path::PathBuf, Vec<std::ffi::OsString>)> =
+    std::sync::OnceLock::new();
+
+/// Sets how child runs start the `marta` command line; the first setting stays.
+pub fn set_marta_command(program: std::path::PathBuf, args: Vec<std::ffi::OsString>) {
+    let _ = MARTA_COMMAND.set((program, args));
+}
+
+/// The program and first arguments that run the `marta` command line (for child runs
+/// and actors): this same executable, or what [`set_marta_command`] set.
+pub fn marta_program() -> anyhow::Result<(std::path::PathBuf, Vec<std::ffi::OsString>)> {
+    use anyhow::Context as _;
+    if let Some(set) = MARTA_COMMAND.get() {
+        return Ok(set.clone());
+    }
+    let exe = std::env::current_exe().context("cannot find the marta executable")?;
+    Ok((exe, Vec::new()))
+}
+
+/// A command that runs the `marta` command line, from [`marta_program`].
+pub fn marta_process() -> anyhow::Result<std::process::Command> {
+    let (program, args) = marta_program()?;
+    let mut c = std::process::Command::new(program);
+    c.args(args);
+    Ok(c)
+}

@@ -1,0 +1,279 @@
+//! The results page (`marta report <run> --results <page.md>`): generated from a
+//! curriculum run's files, never typed by hand. Every number on it comes from the
+//! run's `metrics.csv`, `validation.md` and plots.
+
+use crate::running::curriculum::STAGE_DIRS;
+use crate::store::metrics::{self, MetricsRow, mean_sd};
+use crate::store::run::seed_runs;
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use marta_vocab::EpisodeEnd;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Episodes at the end of a stage that the table averages.
+const LAST: usize = 20;
+
+/// "12 joint-limit, 8 max-steps": how the episodes ended.
+fn ends(rows: &[&MetricsRow]) -> String {
+    EpisodeEnd::ALL
+        .iter()
+        .filter_map(|e| {
+            let n = rows.iter().filter(|r| r.end == *e).count();
+            (n > 0).then(|| format!("{n} {}", e.name()))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One table row per arm and stage: mean ± sd over seeds of the last episodes' means.
+fn table(runs: &[std::path::PathBuf]) -> Result<String> {
+    let mut t = format!(
+        "| arm | stage | mean reward, last {LAST} | mean steps, last {LAST} | how the last {LAST} ended (all seeds) |\n|---|---|---|---|---|\n"
+    );
+    for (dir, arm, stage) in STAGE_DIRS {
+        let (mut reward, mut steps, mut all) = (Vec::new(), Vec::new(), Vec::new());
+        for r in runs {
+            let rows = metrics::read(&r.join(dir).join("metrics.csv"))?;
+            let last: Vec<MetricsRow> = rows.iter().rev().take(LAST).cloned().collect();
+            let n = last.len().max(1) as f64;
+            reward.push(last.iter().map(|r| f64::from(r.reward)).sum::<f64>() / n);
+            steps.push(last.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n);
+            all.extend(last);
+        }
+        let ((mr, sr), (ms, ss)) = (mean_sd(&reward), mean_sd(&steps));
+        let refs: Vec<&MetricsRow> = all.iter().collect();
+        writeln!(
+            t,
+            "| {arm} | {stage} | {mr:.1} ± {sr:.1} | {ms:.1} ± {ss:.1} | {} |",
+            ends(&refs)
+        )?;
+    }
+    Ok(t)
+}
+
+/// The last episodes of a stage folder over every seed.
+fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
+    let mut all = Vec::new();
+    for r in runs {
+        let rows = metrics::read(&r.join(dir).join("metrics.csv"))?;
+        all.extend(rows.into_iter().rev().take(LAST));
+    }
+    Ok(all)
+}
+
+/// "62 pitch-high, 10 pitch-low": how often each key occurs in `rows`, most first.
+fn tally(rows: &[MetricsRow], key: &dyn Fn(&MetricsRow) -> Option<String>) -> String {
+    let mut c = std::collections::BTreeMap::<String, usize>::new();
+    for k in rows.iter().filter_map(key) {
+        *c.entry(k).or_default() += 1;
+    }
+    let mut v: Vec<(String, usize)> = c.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    v.iter()
+        .map(|(k, n)| format!("{n} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The joint-limit endings of `rows` by joint and by last action.
+fn limit_causes(rows: &[MetricsRow]) -> String {
+    let joints = tally(rows, &|r| r.limit.map(|l| l.name().to_string()));
+    if joints.is_empty() {
+        return "none ended on a joint limit".into();
+    }
+    let actions = tally(rows, &|r| {
+        r.limit.and(r.last_action).map(|a| format!("a{a}"))
+    });
+    format!("its joint-limit endings were {joints}, after the actions {actions}")
+}
+
+/// Per stage folder, over the last episodes of every seed: how choices were made, the
+/// reward by term, and for the episodes that ended on a joint limit, which joint and
+/// which last action.
+fn diagnostics(runs: &[PathBuf]) -> Result<String> {
+    let mut t = String::from(
+        "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | curiosity | penalty | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (dir, arm, stage) in STAGE_DIRS {
+        let rows = last_rows(runs, dir)?;
+        let n = rows.len().max(1) as f64;
+        let mean =
+            |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
+        let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| tally(&rows, key);
+        writeln!(
+            t,
+            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} |",
+            mean(&|r| r.explore),
+            mean(&|r| r.exploit),
+            mean(&|r| r.curious),
+            mean(&|r| r.r_new_row),
+            mean(&|r| r.r_motor),
+            mean(&|r| r.r_virtual),
+            mean(&|r| r.r_top_down),
+            mean(&|r| r.r_curiosity),
+            mean(&|r| r.r_penalty),
+            count(&|r| r.limit.map(|l| l.name().to_string())),
+            count(&|r| r.limit.and(r.last_action).map(|a| format!("a{a}"))),
+        )?;
+    }
+    Ok(t)
+}
+
+/// What the claims found, in words; for each that fails (or, without a verdict, points
+/// the other way), with how the compared episodes ended.
+fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> Result<String> {
+    use crate::running::claims::Verdict;
+    let mut t = String::new();
+    let numbers = |f: &dyn Fn(&crate::running::claims::Outcome) -> bool| {
+        let v: Vec<String> = outcomes
+            .iter()
+            .filter(|o| f(o))
+            .map(|o| o.claim.number.to_string())
+            .collect();
+        if v.is_empty() {
+            "none".into()
+        } else {
+            v.join(", ")
+        }
+    };
+    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
+    if seeds < crate::running::claims::MIN_SEEDS {
+        writeln!(
+            t,
+            "No verdict with {seeds} seed(s): a verdict needs {} seeds. The direction agrees for claims {}; it disagrees for claims {}.\n",
+            crate::running::claims::MIN_SEEDS,
+            numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: true }),
+            numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: false }),
+        )?;
+    } else {
+        writeln!(
+            t,
+            "Claims that hold: {}. Claims that fail: {}.\n",
+            numbers(&|o| o.holds()),
+            outcomes.iter().filter(|o| !o.holds()).count()
+        )?;
+    }
+    // The claims that fail, or without a verdict point the other way.
+    let explained = |o: &&crate::running::claims::Outcome| {
+        !o.holds() && o.verdict != Verdict::NoVerdict { agrees: true }
+    };
+    for o in outcomes.iter().filter(explained) {
+        let (a, b) = o.means();
+        let c = o.claim;
+        let greater = last_rows(runs, c.greater)?;
+        let smaller = last_rows(runs, c.smaller)?;
+        let found = match o.verdict {
+            Verdict::Fails(f) => format!("fails ({})", f.why()),
+            Verdict::NoVerdict { agrees } => format!(
+                "has no verdict (the direction {})",
+                if agrees { "agrees" } else { "disagrees" }
+            ),
+            Verdict::Holds => "holds".into(),
+        };
+        writeln!(
+            t,
+            "- Claim {} ({} > {}, {:?}) {found}: {a:.1} against {b:.1}, a difference of {}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {} ({}); of {}, {}.",
+            c.number,
+            c.greater,
+            c.smaller,
+            c.measure,
+            o.show_difference(),
+            o.agreeing(),
+            c.greater,
+            ends(&greater.iter().collect::<Vec<_>>()),
+            limit_causes(&greater),
+            c.smaller,
+            ends(&smaller.iter().collect::<Vec<_>>()),
+        )?;
+    }
+    Ok(t)
+}
+
+/// The backend and adapter that made the run's stage 1 (its `backend.toml`); for a
+/// run made before it was stored, what its config resolves to on this machine.
+fn backend(run: &Path) -> Result<String> {
+    let stage1 = run.join("stage1");
+    if let Some(id) = crate::store::run::stored_identity(&stage1)? {
+        return Ok(id.to_string());
+    }
+    let cfg = crate::store::config::StageConfig::load(&stage1.join("config.toml"))?;
+    let id = marta_sim::RenderIdentity::probe(&cfg.render)?;
+    Ok(format!(
+        "{id} (not stored with the run: what this machine picks)"
+    ))
+}
+
+/// Writes the results page of `run` to `page`, copying the figures beside it into
+/// `img/`; `command` is the command line that made the run.
+pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) -> Result<()> {
+    let runs = seed_runs(run);
+    let dir = page.parent().unwrap_or(Path::new("."));
+    let img = dir.join("img");
+    std::fs::create_dir_all(&img).with_context(|| format!("cannot create {}", img.display()))?;
+    for name in ["results.png", "actions.png", "panel.png"] {
+        let from = run.join("plots").join(name);
+        let bytes = std::fs::read(&from)
+            .with_context(|| format!("{}: run `marta report` first", from.display()))?;
+        write_atomic(&img.join(name), &bytes)?;
+    }
+    let validation = std::fs::read_to_string(run.join("validation.md"))
+        .with_context(|| format!("{}: no validation.md", run.display()))?;
+    let mut p = String::new();
+    writeln!(p, "# Results\n")?;
+    writeln!(
+        p,
+        "Generated by `marta report {} --results {}{}` from the run made by\n`{command}`. Do not edit it by hand: regenerate it.\n",
+        run.display(),
+        page.display(),
+        study.map_or(String::new(), |s| format!(" --study {}", s.display()))
+    )?;
+    writeln!(
+        p,
+        "{} seed(s), {} as the run folder, rendered with {}. The bits of a run depend on the\nrenderer backend: Vulkan (lavapipe) and GL (llvmpipe) rasterise some edge pixels\ndifferently.\n",
+        runs.len(),
+        run.display(),
+        backend(&runs[0])?
+    )?;
+    writeln!(p, "## Learning\n")?;
+    writeln!(
+        p,
+        "± is the standard deviation over seeds (0 with one seed).\n"
+    )?;
+    p += &table(&runs)?;
+    writeln!(p, "\n![reward and steps per episode](img/results.png)\n")?;
+    writeln!(
+        p,
+        "Bold lines are a 10-episode moving average (with several seeds, their mean, and a band of ± one\nstandard deviation over seeds; with one, faint lines are the episodes); top: each stage reusing\nthe previous stage's memory, bottom: stages 2 and 3 from scratch.\n"
+    )?;
+    writeln!(
+        p,
+        "![the share of each action and how episodes ended, over training](img/actions.png)\n"
+    )?;
+    writeln!(
+        p,
+        "Per stage folder, all seeds together, in bins of episodes: left, the share of each action\ntaken (by id; grey keeps the head still, blues and greens move it, oranges move the fovea,\nreds follow attention, purples set a top-down emphasis); right, how the episodes ended.\n"
+    )?;
+    writeln!(
+        p,
+        "![a step of stage 3 with the learned memory](img/panel.png)\n"
+    )?;
+    writeln!(p, "## The paper's claims\n")?;
+    let outcomes = crate::running::claims::measure(&runs)?;
+    writeln!(p, "{}\n", crate::running::claims::rule(runs.len()))?;
+    p += &crate::running::claims::table(&outcomes);
+    writeln!(p)?;
+    p += &verdicts(&runs, &outcomes)?;
+    writeln!(p, "\n## Diagnostics\n")?;
+    writeln!(
+        p,
+        "Means per episode over the last {LAST} episodes of every seed: the share of choices that explored,\nexploited or followed curiosity; the reward by term; and, for the episodes that ended on a\njoint limit, which joint and side, and which action came last.\n"
+    )?;
+    p += &diagnostics(&runs)?;
+    writeln!(p, "\n## Validation\n")?;
+    p += validation.trim_start_matches(|c| c != '|');
+    if let Some(study) = study {
+        p += &crate::presenting::study::results_section(study, &img)?;
+    }
+    write_atomic(page, p.as_bytes())
+}

@@ -1,0 +1,317 @@
+//! The study's page and figure: `study.md`'s table of claims and verdicts per variant,
+//! `study.png`'s steps per episode, and the study's part of the results page.
+
+use crate::presenting::report::{COLORS, Series, chart};
+use crate::presenting::viz::register_font;
+use crate::presenting::viz::write_png;
+use crate::running::claims;
+use crate::running::study::{Checked, StudyConfig, Variant, open, seed_dir};
+use crate::running::validate::{VerdictRow, read_rows};
+use crate::store::config::Override;
+use crate::store::metrics::Curve;
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The claims of one variant over its seeds.
+fn variant_claims(cfg: &StudyConfig, v: &Variant) -> Result<Vec<claims::Outcome>> {
+    claims::measure(&cfg.seed_dirs(v))
+}
+
+/// The validation verdicts of one variant, per validated seed.
+fn variant_verdicts(cfg: &StudyConfig, name: &str) -> Result<Vec<Vec<VerdictRow>>> {
+    (0..u64::from(cfg.validation_seeds))
+        .map(|k| read_rows(&seed_dir(&cfg.out, name, cfg.first_seed + k).join("validation.csv")))
+        .collect()
+}
+
+/// One variant's line of the study table.
+pub struct TableRow {
+    /// The variant's name.
+    pub variant: String,
+    /// Its overrides, as `key=value` (none: the defaults).
+    pub settings: Vec<String>,
+    /// The eight claims over its seeds.
+    pub claims: Vec<claims::Outcome>,
+    /// Its validation verdicts, per validated seed.
+    pub validation: Vec<Vec<VerdictRow>>,
+}
+
+/// The study table: each variant's claims and validation, as `study.md` shows them.
+pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
+    variants
+        .iter()
+        .map(|v| {
+            let name = &v.variant.name;
+            Ok(TableRow {
+                variant: name.clone(),
+                settings: v.overrides.iter().map(Override::to_arg).collect(),
+                claims: variant_claims(cfg, &v.variant)?,
+                validation: variant_verdicts(cfg, name)?,
+            })
+        })
+        .collect()
+}
+
+/// Writes `study.md` and `study.png`; returns the page.
+pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
+    let mut s = format!("# Study: {}\n\n", seeds_line(cfg, variants));
+    let _ = writeln!(
+        s,
+        "{} Validation: {} episodes per experiment on the first {} seed(s).\n",
+        claims::rule(cfg.fewest_seeds() as usize),
+        cfg.validation_episodes,
+        cfg.validation_seeds
+    );
+    s += "| variant | settings | claims held | 1 | 2 | 3 | 4 | 5 | 6 | 7 | 8 | validation as expected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut details = String::new();
+    for (v, row) in variants.iter().zip(table(cfg, variants)?) {
+        let TableRow {
+            variant: name,
+            settings,
+            claims: outcomes,
+            validation: verdicts,
+        } = row;
+        let held = outcomes.iter().filter(|o| o.holds()).count();
+        let cells: Vec<String> = outcomes
+            .iter()
+            .map(|o| {
+                let (a, b) = o.means();
+                let mark = match o.verdict {
+                    claims::Verdict::Holds => "✓",
+                    claims::Verdict::Fails(_) => "✗",
+                    claims::Verdict::NoVerdict { agrees: true } => "↑",
+                    claims::Verdict::NoVerdict { agrees: false } => "↓",
+                };
+                format!("{mark} {a:.0}/{b:.0}")
+            })
+            .collect();
+        let settings = if settings.is_empty() {
+            "defaults".to_string()
+        } else {
+            settings
+                .iter()
+                .map(|o| format!("`{o}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let passed: Vec<String> = verdicts
+            .iter()
+            .map(|rows| {
+                let ok: Vec<&str> = rows
+                    .iter()
+                    .filter(|r| r.pass)
+                    .map(|r| r.experiment.as_str())
+                    .collect();
+                format!("{}/{} ({})", ok.len(), rows.len(), ok.join(" "))
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {name} | {settings} | {held}/8 | {} | {} |",
+            cells.join(" | "),
+            passed.join("; ")
+        );
+        let _ = writeln!(details, "\n## {name}\n\n{}\n", v.variant.about);
+        details += &claims::table(&outcomes);
+        for (k, rows) in verdicts.iter().enumerate() {
+            let _ = writeln!(
+                details,
+                "\nValidation, seed {}:\n\n| exp | judged on | learned | random | still (reference) | unseen | difference [95%] | verdict |\n|---|---|---|---|---|---|---|---|",
+                cfg.first_seed + k as u64
+            );
+            for r in rows {
+                let _ = writeln!(
+                    details,
+                    "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |",
+                    r.experiment,
+                    r.judged,
+                    r.learned,
+                    r.random,
+                    r.still,
+                    r.unseen,
+                    if r.difference.is_empty() {
+                        "—"
+                    } else {
+                        &r.difference
+                    },
+                    if r.pass {
+                        "as expected"
+                    } else {
+                        "not as expected"
+                    }
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nEach claim cell: ✓ holds or ✗ fails (under {} seeds, no verdict: ↑ or ↓, whether the mean difference points the claimed way), then the two means compared (greater side / smaller side).",
+        claims::MIN_SEEDS
+    );
+    s += &details;
+    let _ = writeln!(s, "\nWall time of this invocation: {seconds:.0} s.");
+    write_atomic(&cfg.out.join("study.md"), s.as_bytes())?;
+    figure(cfg, variants)?;
+    Ok(s)
+}
+
+/// Writes `study.png`: steps per episode of every variant (mean over seeds of the
+/// moving average), one chart per stage folder.
+pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
+    register_font();
+    let (w, h) = (1800u32, 900u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panes = root.split_evenly((2, 3));
+        let layout = [
+            (0, "stage1"),
+            (1, "reuse-stage2"),
+            (2, "reuse-stage3"),
+            (4, "scratch-stage2"),
+            (5, "scratch-stage3"),
+        ];
+        for (pane, dir) in layout {
+            let mut series = Vec::new();
+            for (i, v) in variants.iter().enumerate() {
+                let seeds = cfg
+                    .seed_dirs(&v.variant)
+                    .iter()
+                    .map(|d| Curve::read(&d.join(dir).join("metrics.csv")).map(|c| c.steps))
+                    .collect::<Result<Vec<_>>>()?;
+                series.push(Series {
+                    label: v.variant.name.clone(),
+                    color: COLORS[i % COLORS.len()],
+                    seeds,
+                });
+            }
+            chart(
+                &panes[pane],
+                &format!("Steps per episode, {dir}"),
+                "steps",
+                &series,
+                false,
+            )?;
+        }
+        root.present()?;
+    }
+    let path = cfg.out.join("study.png");
+    write_png(&path, w, h, &buf, 1)?;
+    Ok(path)
+}
+
+/// The study's part of the results page: its table, its figure (copied into `img`)
+/// and the rule for defaults applied to it.
+pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
+    let (cfg, variants) = open(dir)?;
+    let page = std::fs::read_to_string(dir.join("study.md"))
+        .with_context(|| format!("{}: the study has not finished", dir.display()))?;
+    let bytes = std::fs::read(dir.join("study.png"))
+        .with_context(|| format!("{}: no study.png", dir.display()))?;
+    write_atomic(&img.join("study.png"), &bytes)?;
+    let table_end = page.find("\n## ").unwrap_or(page.len());
+    let body = page[..table_end]
+        .split_once('\n')
+        .map_or("", |(_, rest)| rest)
+        .trim();
+    let mut s = format!("\n## The study: {}\n\n", seeds_line(&cfg, &variants));
+    let _ = writeln!(
+        s,
+        "Made by `marta study` (`configs/study.toml`) into {}.\n",
+        dir.display()
+    );
+    s += body;
+    s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
+    s += RULE_FOR_DEFAULTS;
+    s += &defaults_in_use(&cfg, &variants)?;
+    s += &unreproduced(&cfg, &variants)?;
+    Ok(s)
+}
+
+/// A setting's value as the config files write it.
+fn reading<T: Serialize>(v: &T) -> String {
+    toml::Value::try_from(v)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+/// How the defaults were chosen, for the results page.
+const RULE_FOR_DEFAULTS: &str = "## The rule for defaults\n\nA default follows the paper's text where the text is explicit (`limits = end`, a small stage-1\nfield of view, no curiosity in stage 1, a reward for each new row, α, γ and the ε schedule). Where\nthe text admits several readings, the authors' public experiment code decides (curiosity through\nthe reward, counted over the episode; the motor reward on the winner after the move; the\nattentional actions relative to the fovea; the head reset to 0/0). Where both are silent the choice\nis ours. No default was chosen by its results: every other reading is a variant above.\n";
+
+/// What the study's default variant ran with: every reading, from its stage-3 file.
+fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
+        return Ok(String::new());
+    };
+    let file = seed_dir(&cfg.out, &default.variant.name, cfg.first_seed)
+        .join("reuse-stage3")
+        .join("config.toml");
+    let stage = crate::store::config::StageConfig::load(&file)?;
+    let c = &stage.cognition;
+    let readings = [
+        ("curiosity_mode", reading(&c.curiosity_mode)),
+        ("curiosity_scope", reading(&c.curiosity_scope)),
+        ("motor_reward", reading(&c.motor_reward)),
+        ("attentional_actions", reading(&c.attentional_actions)),
+        ("top_down_credit", reading(&c.top_down_credit)),
+        ("goals", reading(&c.goals)),
+        ("limits", reading(&c.limits)),
+    ];
+    let listed: Vec<String> = readings
+        .iter()
+        .map(|(k, v)| format!("`{k} = \"{v}\"`"))
+        .collect();
+    Ok(format!(
+        "\nThe `{}` variant ran with {}, `top_down_gain = {}` and `start_pitch = {}`, the values of the stage files.\n",
+        default.variant.name,
+        listed.join(", "),
+        stage.attention.top_down_gain,
+        stage.world.marta.start_pitch
+    ))
+}
+
+/// `12 variants: default over 20 seeds, the others over 5`.
+fn seeds_line(cfg: &StudyConfig, variants: &[Checked]) -> String {
+    let counts: Vec<String> = variants
+        .iter()
+        .map(|v| format!("{} over {}", v.variant.name, cfg.seeds_of(&v.variant)))
+        .collect();
+    let all_same = variants
+        .iter()
+        .all(|v| cfg.seeds_of(&v.variant) == cfg.seeds);
+    if all_same {
+        format!("{} variants × {} seeds", variants.len(), cfg.seeds)
+    } else {
+        format!("{} variants (seeds: {})", variants.len(), counts.join(", "))
+    }
+}
+
+/// The claims that no variant makes hold.
+fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let mut held = [false; claims::CLAIMS.len()];
+    for v in variants {
+        for (i, o) in variant_claims(cfg, &v.variant)?.iter().enumerate() {
+            held[i] |= o.holds();
+        }
+    }
+    let none: Vec<String> = claims::CLAIMS
+        .iter()
+        .zip(held)
+        .filter(|(_, h)| !h)
+        .map(|(c, _)| c.number.to_string())
+        .collect();
+    Ok(if none.is_empty() {
+        "\nEvery claim holds under at least one reading.\n".into()
+    } else {
+        format!(
+            "\nNo reading makes claims {} hold; the diagnostics above give the measured cause of each failure.\n",
+            none.join(", ")
+        )
+    })
+}

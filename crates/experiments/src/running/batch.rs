@@ -1,0 +1,402 @@
+//! Many training runs in one process: each run keeps its own attention, cognition,
+//! folder and recorder, and the worlds of all runs are stepped together by one
+//! [`WorldBatch`] (physics over the cores, every frame in one render submission).
+//! Each run's files are the bytes its run alone gives: the worlds are independent and
+//! every run's steps keep their lockstep order.
+
+use crate::hosting::agent::{TrainOutcome, rate, start_memory, world_seed};
+use crate::hosting::record::RunRecorder;
+use crate::running::curriculum::{ChildRun, CurriculumConfig, StageResult};
+use crate::store::InputError;
+use crate::store::config::StageConfig;
+use crate::store::run::{RunDir, checkpoint_path, memory_path};
+use crate::store::write_atomic;
+use anyhow::{Context, Result};
+use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::codelet::CognitionCodelet;
+use marta_cognition::{Cognition, Mode};
+use marta_runtime::Mind;
+use marta_runtime::node::StepSink;
+use marta_sim::{WorldBatch, WorldIo};
+use marta_vocab::Stage;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// One run of a batch: its stage config, folder and start memory, and whether it
+/// continues a stopped run.
+#[derive(Debug, Clone)]
+pub struct BatchRun {
+    /// The stage config (its seed, episodes and everything else).
+    pub cfg: StageConfig,
+    /// The run folder.
+    pub out: PathBuf,
+    /// The memory file it starts from (none: from scratch).
+    pub from: Option<PathBuf>,
+    /// Continue the run in `out` from its checkpoint.
+    pub resume: bool,
+}
+
+/// A run in the batch while it trains.
+struct Lane {
+    cfg: StageConfig,
+    out: PathBuf,
+    dir: RunDir,
+    recorder: RunRecorder,
+    mind: Mind<AttentionCodelet, CognitionCodelet>,
+    episode: u32,
+    steps: u64,
+    running: bool,
+}
+
+impl Lane {
+    fn open(run: &BatchRun) -> Result<Self> {
+        let dir = RunDir::open(&run.cfg, &run.out, run.from.as_deref(), run.resume)?;
+        let cfg = &dir.config(&run.cfg);
+        let memory = start_memory(cfg, dir.start_memory.as_deref())?;
+        let attention = AttentionCodelet::new(&cfg.attention)?;
+        let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
+        let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
+        let recorder = RunRecorder::new(cfg, &run.out, dir.start_memory.clone(), "inproc")?;
+        let mut lane = Self {
+            cfg: cfg.clone(),
+            out: run.out.clone(),
+            episode: dir.done.len() as u32,
+            dir,
+            recorder,
+            mind: Mind::new(attention, cognition, cfg.cognition.goal_distance),
+            steps: 0,
+            running: true,
+        };
+        lane.next_episode();
+        Ok(lane)
+    }
+
+    /// Begins the next episode, or stops when every episode is done or a stop was
+    /// asked for (between episodes, as a lone run stops).
+    fn next_episode(&mut self) {
+        if self.episode >= self.cfg.training.episodes || crate::store::interrupt::requested() {
+            self.running = false;
+            return;
+        }
+        self.episode += 1;
+        self.mind
+            .begin(self.episode, world_seed(&self.cfg, self.episode));
+    }
+
+    /// After the sim: one agent step; at an episode's end, its checkpoint and row.
+    fn think(&mut self) -> Result<()> {
+        let mut failed = None;
+        let recorder = &mut self.recorder;
+        let ended = self.mind.think(|log, f, sal| {
+            if failed.is_none() {
+                failed = recorder.step(log, f, sal).err();
+            }
+        })?;
+        if let Some(e) = failed {
+            anyhow::bail!(e);
+        }
+        let Some(s) = ended else {
+            return Ok(());
+        };
+        self.steps += u64::from(s.steps);
+        let memory = self.mind.cognition.cognition().memory();
+        memory.save(&checkpoint_path(&self.out, self.episode))?;
+        self.dir.finish_episode(s, memory.len())?;
+        self.next_episode();
+        Ok(())
+    }
+
+    /// Closes the folder and the recorder; the outcome when every episode is done.
+    fn close(mut self, seconds: f64) -> Result<Option<TrainOutcome>> {
+        self.dir.sync()?;
+        self.recorder.close()?;
+        if (self.dir.done.len() as u32) < self.cfg.training.episodes {
+            return Ok(None);
+        }
+        let memory = memory_path(&self.out, self.cfg.stage);
+        self.mind.cognition.cognition().memory().save(&memory)?;
+        Ok(Some(TrainOutcome {
+            episodes: self.dir.done,
+            memory,
+            steps_per_second: rate(self.steps, std::time::Duration::from_secs_f64(seconds)),
+            restarts: 0,
+        }))
+    }
+}
+
+/// The batch of worlds of these stage configs; worlds of several cameras are bad
+/// input.
+pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Result<WorldBatch> {
+    let sims: Vec<_> = cfgs.map(StageConfig::sim).collect();
+    WorldBatch::new(&sims).map_err(|e| match e {
+        e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
+            anyhow::Error::from(InputError(e.to_string()))
+        }
+        e => anyhow::Error::from(e),
+    })
+}
+
+/// Trains every run on one batch of worlds, with the runs' worlds stepped together;
+/// every run must have the same camera. Returns each run's outcome, in order.
+pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
+    let mut lanes = runs.iter().map(Lane::open).collect::<Result<Vec<_>>>()?;
+    // The lanes' configs are pinned to the renderers their folders store.
+    let mut worlds = world_batch(lanes.iter().map(|l| &l.cfg))?;
+    let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
+    let progress = crate::store::progress::bar(runs[0].cfg.stage, total, 0);
+    progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
+    let started = Instant::now();
+    crate::store::interrupt::catch();
+    while lanes.iter().any(|l| l.running) {
+        let mut io: Vec<Option<WorldIo<'_>>> = lanes
+            .iter_mut()
+            .map(|l| l.running.then(|| l.mind.sim_io()))
+            .collect();
+        worlds.process(&mut io)?;
+        drop(io);
+        think_all(&mut lanes)?;
+        progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
+    }
+    progress.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    let mut outcomes = Vec::with_capacity(lanes.len());
+    let mut stopped = Vec::new();
+    for lane in lanes {
+        let out = lane.out.clone();
+        match lane.close(seconds)? {
+            Some(o) => outcomes.push(o),
+            None => stopped.push(out.display().to_string()),
+        }
+    }
+    if !stopped.is_empty() {
+        return Err(crate::store::Interrupted(format!(
+            "interrupted between episodes; {} can be resumed",
+            stopped.join(", ")
+        ))
+        .into());
+    }
+    Ok(outcomes)
+}
+
+/// One agent step of every running lane, the lanes split over the cores.
+fn think_all(lanes: &mut [Lane]) -> Result<()> {
+    each_mut(lanes, |l| {
+        if l.running {
+            l.think()
+                .with_context(|| format!("the run in {}", l.out.display()))?;
+        }
+        Ok(())
+    })
+    .map(drop)
+}
+
+/// `f` on every item, the items split over the cores; the results in order.
+pub fn each_mut<T: Send, R: Send>(
+    items: &mut [T],
+    f: impl Fn(&mut T) -> Result<R> + Sync,
+) -> Result<Vec<R>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores < 2 || items.len() < 2 {
+        return items.iter_mut().map(f).collect();
+    }
+    let (f, n, chunk) = (&f, items.len(), items.len().div_ceil(cores));
+    std::thread::scope(|s| {
+        let handles: Vec<_> = items
+            .chunks_mut(chunk)
+            .map(|c| s.spawn(move || c.iter_mut().map(f).collect::<Result<Vec<R>>>()))
+            .collect();
+        let mut out = Vec::with_capacity(n);
+        for h in handles {
+            let part = h
+                .join()
+                .map_err(|_| anyhow::anyhow!("a thread of the batch panicked"))?;
+            out.extend(part?);
+        }
+        Ok(out)
+    })
+}
+
+/// One stage of one curriculum arm, to train in a batch.
+struct StageJob {
+    cfg: StageConfig,
+    dir: PathBuf,
+    from: Option<PathBuf>,
+    arm: &'static str,
+}
+
+/// Trains every job (those done already are kept), in batches of up to `width` runs
+/// of one camera; the results in the jobs' order.
+fn train_stages(jobs: Vec<StageJob>, resume: bool, width: usize) -> Result<Vec<StageResult>> {
+    let mut results: Vec<Option<StageResult>> = Vec::with_capacity(jobs.len());
+    let mut pending = Vec::new();
+    for (k, j) in jobs.iter().enumerate() {
+        let done = crate::running::curriculum::completed(
+            &j.cfg,
+            &j.dir,
+            j.from.as_deref(),
+            j.arm,
+            resume,
+        )?;
+        if done.is_none() {
+            pending.push(k);
+        }
+        results.push(done);
+    }
+    // Runs of one camera share a batch.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in pending {
+        let same = |g: &Vec<usize>| {
+            let a = &jobs[g[0]].cfg;
+            a.camera == jobs[k].cfg.camera && a.render == jobs[k].cfg.render
+        };
+        match groups.iter_mut().find(|g| same(g)) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    for group in groups {
+        for chunk in group.chunks(width.max(1)) {
+            let runs: Vec<BatchRun> = chunk
+                .iter()
+                .map(|&k| BatchRun {
+                    cfg: jobs[k].cfg.clone(),
+                    out: jobs[k].dir.clone(),
+                    from: jobs[k].from.clone(),
+                    resume: resume && jobs[k].dir.join("config.toml").exists(),
+                })
+                .collect();
+            let t = Instant::now();
+            let outcomes = train(&runs)?;
+            let seconds = t.elapsed().as_secs_f64();
+            for (&k, outcome) in chunk.iter().zip(outcomes) {
+                results[k] = Some(StageResult {
+                    arm: jobs[k].arm,
+                    stage: jobs[k].cfg.stage,
+                    outcome,
+                    dir: jobs[k].dir.clone(),
+                    seconds,
+                });
+            }
+        }
+    }
+    results
+        .into_iter()
+        .map(|r| r.ok_or_else(|| anyhow::anyhow!("a stage of the batch was not trained")))
+        .collect()
+}
+
+/// One curriculum of a batch: its config and stage files, as the child run it
+/// stands for loads them.
+fn load_curriculum(run: &ChildRun) -> Result<(CurriculumConfig, [StageConfig; 3])> {
+    let (mut cfg, mut stages) = CurriculumConfig::load(&run.config, &run.overrides)?;
+    for s in &mut stages {
+        s.training.episodes = run.episodes.unwrap_or(s.training.episodes);
+        s.training.seed = run.seed;
+    }
+    cfg.out = run.out.clone();
+    // What ran: lockstep calls in this process.
+    cfg.transport = crate::hosting::agent::Transport::Inproc;
+    Ok((cfg, stages))
+}
+
+/// The curricula of a batch, trained: each one's config and stage results (stage 1,
+/// then the reuse arm, then the scratch arm, as its summary lists them), the locks on
+/// their folders, and the wall time.
+pub struct Trained {
+    /// Each curriculum's config and its stages' results.
+    pub runs: Vec<(CurriculumConfig, Vec<StageResult>)>,
+    /// The folders' locks, held until the folders are finished.
+    pub locks: Vec<crate::store::folder::FolderLock>,
+    /// The wall time of the training, seconds.
+    pub seconds: f64,
+}
+
+/// Trains whole curricula (each one as its child run would, into its own folder: the
+/// stage folders), every stage of every curriculum in batches of up to `width` runs:
+/// stage 1 of all, then stage 2 of both arms of all, then stage 3. What a finished
+/// folder gets besides (summary, figures, claims) is the caller's.
+pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
+    let started = Instant::now();
+    let mut items = Vec::with_capacity(runs.len());
+    let mut locks = Vec::with_capacity(runs.len());
+    for run in runs {
+        let (cfg, stages) = load_curriculum(run)?;
+        let resume = run.started();
+        locks.push(crate::store::folder::claim(
+            &cfg.out,
+            crate::store::folder::Reuse::from_flags(resume, false),
+        )?);
+        write_atomic(
+            &cfg.out.join("curriculum.toml"),
+            toml::to_string_pretty(&cfg)?.as_bytes(),
+        )?;
+        items.push((cfg, stages, resume));
+    }
+    let resume = runs.iter().any(ChildRun::started);
+    let first = train_stages(
+        items
+            .iter()
+            .map(|(c, s, _)| StageJob {
+                cfg: s[0].clone(),
+                dir: c.out.join("stage1"),
+                from: None,
+                arm: "reuse",
+            })
+            .collect(),
+        resume,
+        width,
+    )?;
+    let arms = |c: &CurriculumConfig| {
+        if c.scratch {
+            vec!["reuse", "scratch"]
+        } else {
+            vec!["reuse"]
+        }
+    };
+    let mut results: Vec<Vec<StageResult>> = first.into_iter().map(|r| vec![r]).collect();
+    for stage in 1..3 {
+        let mut jobs = Vec::new();
+        let mut owner = Vec::new();
+        for (i, (c, s, _)) in items.iter().enumerate() {
+            for arm in arms(c) {
+                // With reuse, a stage starts from the memory of the stage before.
+                let from = (arm == "reuse")
+                    .then(|| {
+                        results[i]
+                            .iter()
+                            .find(|r| r.arm == "reuse" && r.stage == s[stage - 1].stage)
+                            .map(|r| r.outcome.memory.clone())
+                    })
+                    .flatten();
+                // Every stage renders on stage 1's backend.
+                let mut cfg = s[stage].clone();
+                crate::store::run::pin_to_stored(&mut cfg, &c.out.join("stage1"))?;
+                jobs.push(StageJob {
+                    cfg,
+                    dir: c.out.join(format!("{arm}-stage{}", s[stage].stage)),
+                    from,
+                    arm,
+                });
+                owner.push(i);
+            }
+        }
+        for (i, r) in owner.into_iter().zip(train_stages(jobs, resume, width)?) {
+            results[i].push(r);
+        }
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    let runs = items
+        .into_iter()
+        .zip(results)
+        .map(|((cfg, _, _), mut rs)| {
+            // The summary lists stage 1, then the reuse arm, then the scratch arm.
+            rs.sort_by_key(|r| (r.arm == "scratch" && r.stage != Stage::One, r.stage));
+            (cfg, rs)
+        })
+        .collect();
+    Ok(Trained {
+        runs,
+        locks,
+        seconds,
+    })
+}

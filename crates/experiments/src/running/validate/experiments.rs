@@ -1,0 +1,197 @@
+//! Running the experiments: the memory to test, each policy's episodes, and the verdicts of a scenario folder.
+
+use super::*;
+
+/// The memory to test for `stage`, from a run folder (a curriculum's or a stage's) or
+/// a memory file.
+pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
+    if source.is_file() {
+        let m = ProceduralMemory::load(source).map_err(|e| InputError(e.to_string()))?;
+        return Ok((m.stage() == stage).then(|| source.to_path_buf()));
+    }
+    if !source.is_dir() {
+        return Err(InputError(format!(
+            "{}: neither a run folder nor a memory file",
+            source.display()
+        ))
+        .into());
+    }
+    let name = format!("stage{stage}.qmem");
+    let candidates = [
+        source
+            .join(if stage == Stage::One {
+                "stage1".into()
+            } else {
+                format!("reuse-stage{stage}")
+            })
+            .join(&name),
+        source.join(&name),
+    ];
+    Ok(candidates.into_iter().find(|p| p.exists()))
+}
+
+/// The stage's configuration as validation runs it: the seed of the run, mixed, so that
+/// the episodes are not the training episodes, and the same for every policy.
+pub(super) fn validation_config(stage: &StageConfig) -> StageConfig {
+    let mut cfg = stage.clone();
+    cfg.training.seed ^= 0xA11D;
+    cfg
+}
+
+/// Half the field of view of `cfg`'s camera, radians (the smaller of the two axes).
+pub fn half_fov(cfg: &StageConfig) -> f64 {
+    let vertical = f64::from(cfg.camera.fov_deg).to_radians();
+    let aspect = f64::from(cfg.camera.width) / f64::from(cfg.camera.height);
+    let horizontal = 2.0 * ((vertical / 2.0).tan() * aspect).atan();
+    vertical.min(horizontal) / 2.0
+}
+
+/// Runs `scenario`'s episodes with `policy` (`memory` for the learned and earlier
+/// memories, in test mode).
+pub fn run_policy(
+    scenario: &Scenario,
+    stage: &StageConfig,
+    policy: Policy,
+    memory: Option<&Path>,
+) -> Result<Sample> {
+    let cfg = validation_config(stage);
+    let half = half_fov(&cfg);
+    let mut episodes = Vec::with_capacity(scenario.episodes as usize);
+    if policy == Policy::Still {
+        let mut env = crate::running::env::Env::new(&cfg)?;
+        for episode in 1..=scenario.episodes {
+            let mut t = Tracker::new(half);
+            let mut j = env.reset(Some(episode))?;
+            loop {
+                t.judged(j.step, j.terms.actuator, j.terms.top_down, j.terms.penalty);
+                if j.end.is_some() {
+                    break;
+                }
+                t.act(env.frame(), env.salience(), None)?;
+                j = env.step(ActionId::STAY)?;
+            }
+            episodes.push(t.finish());
+        }
+        return Ok(Sample { policy, episodes });
+    }
+    let (m, mode) = match (policy, memory) {
+        (Policy::Random, _) => (
+            ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
+            Mode::Random,
+        ),
+        (_, Some(p)) => (
+            ProceduralMemory::load_for_stage(p, cfg.stage)
+                .map_err(|e| InputError(e.to_string()))?,
+            Mode::Test,
+        ),
+        (_, None) => {
+            return Err(InputError(format!("{}: no memory to test", policy.label())).into());
+        }
+    };
+    let mut lockstep = crate::hosting::agent::inproc_agent(&cfg, m, mode)?;
+    for episode in 1..=scenario.episodes {
+        let mut t = Tracker::new(half);
+        let mut bad = None;
+        let seed = crate::hosting::agent::world_seed(&cfg, episode);
+        lockstep.run_episode(episode, seed, |log, frame, sal| {
+            if bad.is_some() {
+                return;
+            }
+            t.judged(log.header.step, log.reward[1], log.reward[2], log.reward[4]);
+            if log.end == 0
+                && let Err(e) = t.act(frame, sal, Some(log.new_row != 0))
+            {
+                bad = Some(e);
+            }
+        })?;
+        if let Some(e) = bad {
+            return Err(e.into());
+        }
+        episodes.push(t.finish());
+    }
+    Ok(Sample { policy, episodes })
+}
+
+/// Runs one experiment: the learned memory, the random policy, the still reference
+/// and the earlier memories its criteria name (found in `source`, a run folder).
+pub fn run_experiment(
+    scenario: Scenario,
+    stage: &StageConfig,
+    memory: &Path,
+    source: &Path,
+) -> Result<Verdict> {
+    let learned = run_policy(&scenario, stage, Policy::Learned, Some(memory))?;
+    let mut others = vec![
+        run_policy(&scenario, stage, Policy::Random, None)?,
+        run_policy(&scenario, stage, Policy::Still, None)?,
+    ];
+    let mut earlier: Vec<Stage> = scenario
+        .judge
+        .iter()
+        .flat_map(|c| &c.against)
+        .filter_map(|b| match b.policy() {
+            Policy::Earlier(s) => Some(s),
+            _ => None,
+        })
+        .collect();
+    earlier.sort();
+    earlier.dedup();
+    for s in earlier {
+        match memory_for(source, s)? {
+            Some(p) => others.push(run_policy(&scenario, stage, Policy::Earlier(s), Some(&p))?),
+            None => tracing::warn!(
+                experiment = %scenario.experiment,
+                stage = s.number(),
+                "no memory of this earlier stage to compare with; its comparison fails"
+            ),
+        }
+    }
+    Ok(Verdict::judge(scenario, learned, others))
+}
+
+/// Runs the experiments in `dir` whose names match `which` (`all` or e.g. `1A`).
+pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Result<Vec<Verdict>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read the scenario folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    if episodes == Some(0) {
+        return Err(InputError("--episodes 0: use at least 1".into()).into());
+    }
+    let mut verdicts = Vec::new();
+    let mut matched = false;
+    for f in files {
+        let (scenario, named) = load_scenario(&f, None)?;
+        if which != "all" && !scenario.experiment.eq_ignore_ascii_case(which) {
+            continue;
+        }
+        matched = true;
+        let Some(memory) = memory_for(source, named.stage)? else {
+            tracing::warn!(experiment = %scenario.experiment, stage = named.stage.number(), "no memory for this stage; skipped");
+            continue;
+        };
+        // A run folder's memory is tested under the settings it was trained with.
+        let own = memory
+            .parent()
+            .map(|d| d.join("config.toml"))
+            .filter(|p| source.is_dir() && p.exists());
+        let (mut scenario, mut stage) = load_scenario(&f, own.as_deref())?;
+        // Rendered on the backend that trained the memory (refused for another).
+        if let Some(run) = memory.parent() {
+            crate::store::run::pin_to_stored(&mut stage, run)?;
+        }
+        if let Some(e) = episodes {
+            scenario.episodes = e;
+            stage.training.episodes = e;
+        }
+        let v = run_experiment(scenario, &stage, &memory, source)?;
+        tracing::info!(experiment = %v.scenario.experiment, pass = v.pass, "validated");
+        verdicts.push(v);
+    }
+    if !matched {
+        return Err(InputError(format!("no experiment `{which}` in {}", dir.display())).into());
+    }
+    Ok(verdicts)
+}

@@ -1,0 +1,260 @@
+//! The verdicts as text: the Markdown table, `validation.csv`'s rows, where a table goes, and `marta validate`'s request.
+
+use super::*;
+
+/// A number with three decimals (one from 10 up), or a dash when it has no value.
+pub(super) fn num(x: f64) -> String {
+    if x.is_nan() {
+        "—".to_string()
+    } else if x.abs() >= 10.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+/// A mean with its interval, `0.620 [0.520, 0.710]`.
+pub(super) fn with_interval(i: Option<Interval>) -> String {
+    i.map_or("—".into(), |i| {
+        format!("{} [{}, {}]", num(i.mean), num(i.low), num(i.high))
+    })
+}
+
+/// The mean of `m` over a sample, or a dash.
+pub(super) fn mean_of(s: Option<&Sample>, m: Measure) -> String {
+    num(s.and_then(|s| s.mean(m)).map_or(f64::NAN, |i| i.mean))
+}
+
+/// The comparisons of a check, `vs random −0.12 [−0.20, −0.05] ✓`.
+pub(super) fn comparisons(c: &Check) -> String {
+    if c.comparisons.is_empty() {
+        return "—".into();
+    }
+    c.comparisons
+        .iter()
+        .map(|k| {
+            format!(
+                "vs {}: {} {}",
+                k.against,
+                k.difference.map_or("— (not run)".into(), |d| d.show(3)),
+                if k.holds { "✓" } else { "✗" }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+pub(super) fn verdict_word(pass: bool) -> &'static str {
+    if pass {
+        "**as expected**"
+    } else {
+        "not as expected"
+    }
+}
+
+/// The verdicts as Markdown: one row per judged measure (the learned memory's mean and
+/// interval, the threshold, the baselines, the still reference, the unseen share and
+/// the paired differences), then every policy's measures, then the thresholds' reasons.
+pub fn table(verdicts: &[Verdict]) -> String {
+    let mut s = String::from(
+        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | still (reference) | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for v in verdicts {
+        let unseen = mean_of(Some(&v.learned), Measure::Unseen);
+        for c in &v.checks {
+            let m = c.criterion.measure;
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                v.scenario.experiment,
+                m.name(),
+                c.criterion.threshold(),
+                with_interval(c.learned),
+                mean_of(v.sample(Policy::Random), m),
+                mean_of(v.sample(Policy::Earlier(Stage::One)), m),
+                mean_of(v.sample(Policy::Earlier(Stage::Two)), m),
+                mean_of(v.sample(Policy::Still), m),
+                unseen,
+                comparisons(c),
+                if c.holds { "✓" } else { "✗" },
+                verdict_word(v.pass),
+            );
+        }
+    }
+    s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat):\n\n| exp | policy | episodes | steps | reward | synchrony | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for v in verdicts {
+        for sample in std::iter::once(&v.learned).chain(&v.others) {
+            let _ = write!(
+                s,
+                "| {} | {} | {} |",
+                v.scenario.experiment,
+                sample.policy.label(),
+                sample.episodes.len()
+            );
+            for m in [
+                Measure::Steps,
+                Measure::Reward,
+                Measure::Synchrony,
+                Measure::GazeError,
+                Measure::InCone,
+                Measure::OnTarget,
+                Measure::Unseen,
+            ] {
+                let _ = write!(s, " {} |", mean_of(Some(sample), m));
+            }
+            s.push('\n');
+        }
+    }
+    s += "\nThresholds, written before any trained memory was validated:\n\n";
+    for v in verdicts {
+        for c in &v.scenario.judge {
+            let _ = writeln!(
+                s,
+                "- {} `{}` {}: {}",
+                v.scenario.experiment,
+                c.measure.name(),
+                c.threshold(),
+                c.reason
+            );
+        }
+    }
+    s
+}
+
+/// One verdict as a row of `validation.csv`, for the study to read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerdictRow {
+    /// `1A` … `3B`.
+    pub experiment: String,
+    /// The judged measures with their thresholds, `early ≥ 0.5; alternates ≥ 0.5`.
+    pub judged: String,
+    /// The first judged measure's mean with the learned memory.
+    pub learned: f64,
+    /// With the random policy.
+    pub random: f64,
+    /// With the still policy (a reference).
+    pub still: f64,
+    /// The learned memory's share of steps on states it had never seen.
+    pub unseen: f64,
+    /// Every comparison with its paired interval.
+    pub difference: String,
+    /// As expected.
+    pub pass: bool,
+}
+
+impl From<&Verdict> for VerdictRow {
+    fn from(v: &Verdict) -> Self {
+        let first = v.scenario.judge.first().map(|c| c.measure);
+        let of = |p: Policy| {
+            first
+                .and_then(|m| v.sample(p).and_then(|s| s.mean(m)))
+                .map_or(f64::NAN, |i| i.mean)
+        };
+        Self {
+            experiment: v.scenario.experiment.clone(),
+            judged: v
+                .scenario
+                .judge
+                .iter()
+                .map(|c| format!("{} {}", c.measure.name(), c.threshold()))
+                .collect::<Vec<_>>()
+                .join("; "),
+            learned: of(Policy::Learned),
+            random: of(Policy::Random),
+            still: of(Policy::Still),
+            unseen: v.learned.mean(Measure::Unseen).map_or(f64::NAN, |i| i.mean),
+            difference: v
+                .checks
+                .iter()
+                .filter(|c| !c.comparisons.is_empty())
+                .map(|c| format!("{}: {}", c.criterion.measure.name(), comparisons(c)))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            pass: v.pass,
+        }
+    }
+}
+
+/// Where `marta validate <source>` writes its table, after locking the run folder
+/// and checking that no table is there already (with `force`, an old one is moved to
+/// `.old-<time>`): `<run>/validation.md`, or `<memory>.validation.md` beside a memory
+/// file.
+pub fn claim_table(
+    source: &Path,
+    force: bool,
+) -> Result<(PathBuf, Option<crate::store::folder::FolderLock>)> {
+    let (target, lock) = if source.is_dir() {
+        (
+            source.join("validation.md"),
+            Some(crate::store::folder::lock(source)?),
+        )
+    } else {
+        (source.with_extension("validation.md"), None)
+    };
+    for f in [target.clone(), target.with_extension("csv")] {
+        if !f.exists() {
+            continue;
+        }
+        if !force {
+            return Err(InputError(format!(
+                "{} exists; --force replaces it (the old one is kept as .old-<time>)",
+                f.display()
+            ))
+            .into());
+        }
+        crate::store::folder::set_aside(&f)?;
+    }
+    Ok((target, lock))
+}
+
+/// Writes `validation.md` at `path` and `validation.csv` beside it.
+pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
+    write_atomic(
+        path,
+        format!("# Validation\n\n{}", table(verdicts)).as_bytes(),
+    )?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for v in verdicts {
+        w.serialize(VerdictRow::from(v))?;
+    }
+    write_atomic(&path.with_extension("csv"), &w.into_inner()?)
+}
+
+/// Reads a `validation.csv`.
+pub fn read_rows(path: &Path) -> Result<Vec<VerdictRow>> {
+    let mut r =
+        csv::Reader::from_path(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    r.deserialize()
+        .map(|row| row.map_err(|e| InputError(format!("{}: {e}", path.display())).into()))
+        .collect()
+}
+
+/// A validation as `marta validate` and `marta.validate` ask for it.
+#[derive(Debug, Clone)]
+pub struct ValidateRequest {
+    /// A run folder or a memory file.
+    pub source: PathBuf,
+    /// Which experiment: `1A` … `3B`, or `all`.
+    pub experiment: String,
+    /// The scenario folder.
+    pub scenarios: PathBuf,
+    /// Overrides the episodes per experiment.
+    pub episodes: Option<u32>,
+    /// Replace an existing table (the old one is moved aside).
+    pub force: bool,
+}
+
+impl ValidateRequest {
+    /// Runs the experiments and writes the table; returns where, and the verdicts.
+    pub fn run(&self) -> Result<(PathBuf, Vec<Verdict>)> {
+        let (target, _lock) = claim_table(&self.source, self.force)?;
+        let verdicts = run(
+            &self.source,
+            &self.scenarios,
+            &self.experiment,
+            self.episodes,
+        )?;
+        write_table(&target, &verdicts)?;
+        Ok((target, verdicts))
+    }
+}

@@ -1,0 +1,441 @@
+//! `metrics.csv`: one typed row per episode, written and read with `csv` + serde, and
+//! the statistics the summaries use. Every transport writes its rows through
+//! [`MetricsWriter`], so the files compare byte for byte.
+
+use crate::store::InputError;
+use marta_runtime::EpisodeSummary;
+use marta_vocab::{ActionId, Emphasis, EpisodeEnd, JointLimit, Stage};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::io::Write;
+use std::path::Path;
+
+/// The columns before `actions`, which files written before it had alone.
+macro_rules! columns_before_actions {
+    () => {
+        "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
+explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,r_penalty,\
+limit,last_action,emphasis,goal"
+    };
+}
+
+/// The header of `metrics.csv`.
+pub const METRICS_HEADER: &str = concat!(columns_before_actions!(), ",actions");
+
+/// The header of a `metrics.csv` written before the `actions` column: it still reads,
+/// with the actions unknown.
+pub const HEADER_WITHOUT_ACTIONS: &str = columns_before_actions!();
+
+/// Actions counted per episode, by id − 1.
+pub const ACTIONS: usize = marta_vocab::ActionId::MAX as usize;
+
+/// One episode's row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricsRow {
+    /// The stage.
+    pub stage: Stage,
+    /// Episode, 1-based.
+    pub episode: u32,
+    /// Actions taken.
+    pub steps: u32,
+    /// Sum of the rewards (written in the shortest form that reads back exactly).
+    #[serde(serialize_with = "shortest")]
+    pub reward: f32,
+    /// New procedural-memory rows.
+    pub new_rows: u32,
+    /// ε of the episode (written with 4 decimals).
+    #[serde(serialize_with = "four_decimals")]
+    pub epsilon: f32,
+    /// How it ended.
+    #[serde(serialize_with = "end_name", deserialize_with = "end_from_name")]
+    pub end: EpisodeEnd,
+    /// Rows in the procedural memory after the episode.
+    pub rows_total: usize,
+    /// Share of the choices that explored (4 decimals).
+    #[serde(serialize_with = "four_decimals")]
+    pub explore: f32,
+    /// Share that exploited.
+    #[serde(serialize_with = "four_decimals")]
+    pub exploit: f32,
+    /// Share that curiosity picked.
+    #[serde(serialize_with = "four_decimals")]
+    pub curious: f32,
+    /// Reward from new rows.
+    #[serde(serialize_with = "shortest")]
+    pub r_new_row: f32,
+    /// Reward of the motor rule (actions 1–5, 11–14).
+    #[serde(serialize_with = "shortest")]
+    pub r_motor: f32,
+    /// Reward of the fovea rule (actions 6–10).
+    #[serde(serialize_with = "shortest")]
+    pub r_virtual: f32,
+    /// Top-down reward.
+    #[serde(serialize_with = "shortest")]
+    pub r_top_down: f32,
+    /// Curiosity reward (`curiosity_mode = reward`).
+    #[serde(serialize_with = "shortest")]
+    pub r_curiosity: f32,
+    /// Penalties.
+    #[serde(serialize_with = "shortest")]
+    pub r_penalty: f32,
+    /// An episode that ended on a joint limit: the joint and side (`yaw-high`, …).
+    #[serde(serialize_with = "limit_name", deserialize_with = "limit_from_name")]
+    pub limit: Option<JointLimit>,
+    /// The same: the last action's id.
+    pub last_action: Option<u8>,
+    /// The same: the emphasis in force (`none`, `color`, `distance`, `region`).
+    pub emphasis: String,
+    /// The same: the emphasised map's goal (`color=r/g/b`, `distance=d`, `region=r`).
+    pub goal: String,
+    /// Actions taken, by id − 1, as 17 counts joined by `/`; `None` in a file written
+    /// before the column.
+    #[serde(
+        default,
+        serialize_with = "counts_text",
+        deserialize_with = "counts_from_text"
+    )]
+    pub actions: Option<[u32; ACTIONS]>,
+}
+
+fn counts_text<S: Serializer>(c: &Option<[u32; ACTIONS]>, s: S) -> Result<S::Ok, S::Error> {
+    let text = c.map_or(String::new(), |c| {
+        c.iter().map(u32::to_string).collect::<Vec<_>>().join("/")
+    });
+    s.serialize_str(&text)
+}
+
+fn counts_from_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[u32; ACTIONS]>, D::Error> {
+    let text = String::deserialize(d)?;
+    if text.is_empty() {
+        return Ok(None);
+    }
+    let bad = || serde::de::Error::custom(format!("`{text}` is not {ACTIONS} counts joined by /"));
+    let counts: Vec<u32> = text
+        .split('/')
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    counts.try_into().map(Some).map_err(|_| bad())
+}
+
+fn limit_name<S: Serializer>(l: &Option<JointLimit>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(l.map_or("", JointLimit::name))
+}
+
+fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>, D::Error> {
+    let name = String::deserialize(d)?;
+    if name.is_empty() {
+        return Ok(None);
+    }
+    JointLimit::from_name(&name)
+        .map(Some)
+        .ok_or_else(|| serde::de::Error::custom(format!("no joint limit named `{name}`")))
+}
+
+/// The goal of the emphasised map, as written in the `goal` column.
+fn goal_text(s: &EpisodeSummary) -> String {
+    let (region, distance, [r, g, b]) = s.goal;
+    match s.emphasis {
+        None => String::new(),
+        Some(Emphasis::Color) => format!("color={r:.1}/{g:.1}/{b:.1}"),
+        Some(Emphasis::Distance) => format!("distance={distance:.3}"),
+        Some(Emphasis::Region) => format!("region={}", region.name()),
+    }
+}
+
+fn shortest<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+fn four_decimals<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(&format_args!("{v:.4}"))
+}
+
+fn end_name<S: Serializer>(e: &EpisodeEnd, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(e.name())
+}
+
+fn end_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<EpisodeEnd, D::Error> {
+    let name = String::deserialize(d)?;
+    EpisodeEnd::from_name(&name)
+        .ok_or_else(|| serde::de::Error::custom(format!("no episode end named `{name}`")))
+}
+
+impl MetricsRow {
+    /// The row of a finished episode.
+    pub fn new(stage: Stage, s: &EpisodeSummary, rows_total: usize) -> Result<Self, InputError> {
+        let end = s.end.ok_or_else(|| {
+            InputError(format!(
+                "episode {} has not ended; it has no row",
+                s.episode
+            ))
+        })?;
+        let share = |n: u32| n as f32 / s.steps.max(1) as f32;
+        let on_limit = end == EpisodeEnd::JointLimit;
+        Ok(Self {
+            stage,
+            episode: s.episode,
+            steps: s.steps,
+            reward: s.reward,
+            new_rows: s.new_rows,
+            epsilon: s.epsilon,
+            end,
+            rows_total,
+            explore: share(s.choices[0]),
+            exploit: share(s.choices[1]),
+            curious: share(s.choices[2]),
+            r_new_row: s.terms[0],
+            r_motor: s.terms[1],
+            r_virtual: s.terms[2],
+            r_top_down: s.terms[3],
+            r_curiosity: s.terms[4],
+            r_penalty: s.terms[5],
+            limit: if on_limit { s.limit } else { None },
+            last_action: if on_limit {
+                s.last_action.map(ActionId::get)
+            } else {
+                None
+            },
+            emphasis: if on_limit {
+                s.emphasis.map_or("none", Emphasis::name).into()
+            } else {
+                String::new()
+            },
+            goal: if on_limit {
+                goal_text(s)
+            } else {
+                String::new()
+            },
+            actions: Some(s.actions),
+        })
+    }
+
+    /// The episode summary it records (the end-of-episode goal is not in the row;
+    /// unknown action counts read as zero).
+    pub fn summary(&self) -> EpisodeSummary {
+        let count = |share: f32| (share * self.steps as f32).round() as u32;
+        EpisodeSummary {
+            episode: self.episode,
+            steps: self.steps,
+            reward: self.reward,
+            new_rows: self.new_rows,
+            epsilon: self.epsilon,
+            end: Some(self.end),
+            choices: [
+                count(self.explore),
+                count(self.exploit),
+                count(self.curious),
+            ],
+            terms: [
+                self.r_new_row,
+                self.r_motor,
+                self.r_virtual,
+                self.r_top_down,
+                self.r_curiosity,
+                self.r_penalty,
+            ],
+            actions: self.actions.unwrap_or_default(),
+            last_action: self.last_action.and_then(ActionId::new),
+            limit: self.limit,
+            ..EpisodeSummary::new(self.episode)
+        }
+    }
+}
+
+/// Appends rows to a `metrics.csv`, one flushed line per episode.
+pub struct MetricsWriter<W: Write> {
+    csv: csv::Writer<W>,
+}
+
+impl<W: Write> MetricsWriter<W> {
+    /// A writer that appends to `out` (whose header is already there, or written with
+    /// [`write_header`](Self::write_header)).
+    pub fn new(out: W) -> Self {
+        Self {
+            csv: csv::WriterBuilder::new()
+                .has_headers(false)
+                .terminator(csv::Terminator::Any(b'\n'))
+                .from_writer(out),
+        }
+    }
+
+    /// Writes the header line.
+    pub fn write_header(&mut self) -> Result<(), csv::Error> {
+        self.csv.write_record(METRICS_HEADER.split(','))?;
+        Ok(self.csv.flush()?)
+    }
+
+    /// Appends one row and flushes it.
+    pub fn write(&mut self, row: &MetricsRow) -> Result<(), csv::Error> {
+        self.csv.serialize(row)?;
+        self.csv.flush()?;
+        tracing::info!(
+            stage = row.stage.number(),
+            episode = row.episode,
+            steps = row.steps,
+            reward = row.reward,
+            end = row.end.name(),
+            "episode"
+        );
+        Ok(())
+    }
+
+    /// The underlying writer.
+    pub fn get_ref(&self) -> &W {
+        self.csv.get_ref()
+    }
+}
+
+/// Reads every row of a `metrics.csv`; a wrong header or a malformed line is an
+/// error naming the file and the line.
+pub fn read(path: &Path) -> Result<Vec<MetricsRow>, InputError> {
+    let file =
+        std::fs::File::open(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    parse(file, path)
+}
+
+/// Reads the rows of a `metrics.csv` from `input`; `path` only labels the errors.
+pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, InputError> {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(input);
+    let header = r
+        .headers()
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    let header = header.iter().collect::<Vec<_>>().join(",");
+    if header != METRICS_HEADER && header != HEADER_WITHOUT_ACTIONS {
+        return Err(InputError(format!(
+            "{}: not a marta metrics file (its header is not `{METRICS_HEADER}`)",
+            path.display()
+        )));
+    }
+    r.deserialize()
+        .enumerate()
+        .map(|(i, row)| {
+            row.map_err(|e| {
+                InputError(format!(
+                    "{}: line {} is malformed: {e}",
+                    path.display(),
+                    i + 2
+                ))
+            })
+        })
+        .collect()
+}
+
+/// Mean and sample standard deviation (0 for fewer than two values).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}
+
+/// One stage's per-episode reward and steps.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    /// The stage (none for an empty file).
+    pub stage: Option<marta_vocab::Stage>,
+    /// Reward per episode.
+    pub reward: Vec<f64>,
+    /// Steps per episode.
+    pub steps: Vec<f64>,
+}
+
+impl Curve {
+    /// Reads a stage's `metrics.csv`.
+    pub fn read(path: &Path) -> anyhow::Result<Curve> {
+        let rows = read(path)?;
+        Ok(Curve {
+            stage: rows.first().map(|r| r.stage),
+            reward: rows.iter().map(|r| f64::from(r.reward)).collect(),
+            steps: rows.iter().map(|r| f64::from(r.steps)).collect(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_written_as_before_and_read_back() {
+        let mut s = EpisodeSummary::new(3);
+        (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
+        s.end = Some(EpisodeEnd::JointLimit);
+        s.choices = [30, 60, 30];
+        s.terms = [4.0, 10.0, 8.0, 0.0, 0.0, -10.0];
+        s.last_action = ActionId::new(12);
+        s.limit = Some(JointLimit::PitchHigh);
+        s.emphasis = Some(Emphasis::Distance);
+        s.goal = (marta_vocab::Region::Centre, 1.5, [217.0, 20.0, 15.0]);
+        s.actions[0] = 100;
+        (s.actions[11], s.actions[16]) = (15, 5);
+        let row = MetricsRow::new(Stage::Two, &s, 99).unwrap();
+        let mut w = MetricsWriter::new(Vec::new());
+        w.write_header().unwrap();
+        w.write(&row).unwrap();
+        let text = String::from_utf8(w.get_ref().clone()).unwrap();
+        assert_eq!(
+            text,
+            format!(
+                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5\n"
+            )
+        );
+        let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("metrics.csv");
+        std::fs::write(&p, &text).unwrap();
+        let back = read(&p).unwrap();
+        assert_eq!(back[0].summary().end, Some(EpisodeEnd::JointLimit));
+        assert_eq!(back[0].summary().choices, [30, 60, 30]);
+        assert_eq!(back[0].summary().actions, s.actions);
+        assert_eq!(
+            back[0],
+            MetricsRow {
+                epsilon: 0.1235,
+                ..row.clone()
+            }
+        );
+        assert_eq!(back[0].reward, 12.0);
+        std::fs::write(
+            &p,
+            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,\n"),
+        )
+        .unwrap();
+        let e = read(&p).unwrap_err().to_string();
+        assert!(e.contains("line 2 is malformed"), "{e}");
+        std::fs::write(
+            &p,
+            format!("{METRICS_HEADER}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2\n"),
+        )
+        .unwrap();
+        let e = read(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2 is malformed") && e.contains("17 counts"),
+            "{e}"
+        );
+        std::fs::write(&p, "a,b\n").unwrap();
+        assert!(
+            read(&p)
+                .unwrap_err()
+                .to_string()
+                .contains("not a marta metrics file")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_written_before_the_actions_column_reads_with_the_actions_unknown() {
+        let text = format!(
+            "{HEADER_WITHOUT_ACTIONS}\n1,1,40,3.5,2,0.3000,max-steps,2,0.5000,0.5000,0.0000,1,2,0,0,0,0.5,,,,\n"
+        );
+        let rows = parse(text.as_bytes(), Path::new("old.csv")).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!((rows[0].steps, rows[0].actions), (40, None));
+        assert_eq!(rows[0].summary().actions, [0; ACTIONS]);
+    }
+}

@@ -1,0 +1,17 @@
+//! The store: what every layer above reads and writes: the stage configuration, run
+//! folders and their locks, the metrics file and checkpoints, files written
+//! atomically, bootstrap statistics, the interrupt flag, progress bars and the errors
+//! with their exit codes.
+
+pub mod bootstrap;
+pub mod config;
+mod error;
+mod file;
+pub mod folder;
+pub mod interrupt;
+pub mod metrics;
+pub mod progress;
+pub mod run;
+
+pub use error::{InputError, Interrupted, exit_code};
+pub use file::write_atomic;
