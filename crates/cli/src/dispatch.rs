@@ -2,7 +2,7 @@
 //! request, and `marta_experiments::commands::console` does the rest.
 
 use super::*;
-use marta_experiments::commands::console::{self, ActorRequest, Bench, ReportRequest};
+use marta_experiments::commands::console::{self, ActorRequest, ReportRequest};
 use marta_experiments::commands::curriculum::CurriculumRequest;
 use marta_experiments::commands::study::StudyRequest;
 use marta_experiments::running::curriculum::Part;
@@ -98,17 +98,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             (a.seconds, a.period_ms, a.speed),
             a.transport,
         ),
-        Command::Bench(a) => console::bench(
-            match a.what {
-                BenchWhat::All => Bench::All,
-                BenchWhat::Render => Bench::Render,
-                BenchWhat::Physics => Bench::Physics,
-                BenchWhat::Latency => Bench::Latency,
-                BenchWhat::Pipeline => Bench::Pipeline,
-                BenchWhat::Record => Bench::Record,
-            },
-            a.batches,
-        ),
+        Command::Bench(a) => console::bench(a.what, a.batches),
         Command::Claims(a) => console::claims(out, &a.runs),
         Command::Study(a) => {
             let request = StudyRequest {

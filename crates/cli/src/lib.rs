@@ -2,7 +2,9 @@
 //! library, so that the `marta` executable and `python -m marta` are one program.
 
 use anyhow::Result;
+use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Parser, Subcommand};
+use marta_experiments::commands::console::Bench;
 use marta_experiments::hosting::agent::Transport;
 use marta_experiments::running::{curriculum, study, validate};
 use marta_experiments::store::config::Override;
@@ -352,21 +354,11 @@ struct ClaimsArgs {
 #[derive(clap::Args)]
 struct BenchArgs {
     /// What to measure.
-    #[arg(value_enum, default_value = "all")]
-    what: BenchWhat,
+    #[arg(default_value = "all", value_parser = PossibleValuesParser::new(Bench::NAMES).try_map(|s| s.parse::<Bench>()))]
+    what: Bench,
     /// Number of timed batches (the median is reported).
     #[arg(long, default_value_t = 7)]
     batches: usize,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum BenchWhat {
-    All,
-    Render,
-    Physics,
-    Latency,
-    Pipeline,
-    Record,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -310,6 +310,32 @@ pub enum Bench {
     Record,
 }
 
+impl Bench {
+    /// Every choice, by the name `marta bench` takes.
+    pub const NAMES: [&'static str; 6] =
+        ["all", "render", "physics", "latency", "pipeline", "record"];
+}
+
+impl std::str::FromStr for Bench {
+    type Err = InputError;
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        Ok(match s {
+            "all" => Bench::All,
+            "render" => Bench::Render,
+            "physics" => Bench::Physics,
+            "latency" => Bench::Latency,
+            "pipeline" => Bench::Pipeline,
+            "record" => Bench::Record,
+            _ => {
+                return Err(InputError(format!(
+                    "`{s}`: use one of {}",
+                    Self::NAMES.join(", ")
+                )));
+            }
+        })
+    }
+}
+
 /// `marta bench`: prints the figures of `what`, each over `batches` timed batches
 /// (the median is reported).
 pub fn bench(what: Bench, batches: usize) -> Result<()> {

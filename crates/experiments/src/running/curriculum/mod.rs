@@ -2,11 +2,12 @@
 //! previous stage's procedural memory) and, in parallel after stage 1, the from-scratch
 //! ablation of stages 2 and 3.
 //!
-//! This module holds the curriculum file; [`stages`] trains the stages of both arms,
-//! [`seeds`] runs one curriculum per seed as a child process and sums them up.
+//! This module holds the curriculum file; `stages.rs` trains the stages of both arms
+//! and sums them up, `seeds.rs` makes one child run of this executable per seed and
+//! sums the seeds up. The whole command is `commands::curriculum`'s.
 
-pub mod seeds;
-pub mod stages;
+mod seeds;
+mod stages;
 
 pub use seeds::*;
 pub use stages::*;
