@@ -198,21 +198,15 @@ fn a_malformed_message_is_refused_by_every_consumer() {
     (frame.width, frame.height) = (1024, 1024);
     let e = marta_experiments::validate::ground_truth(&frame, &sal).unwrap_err();
     assert!(e.to_string().contains("1024×1024"), "{e}");
-    assert!(
-        sink.step(&log, &frame, &sal)
-            .unwrap_err()
-            .contains("1024×1024")
-    );
+    let e = sink.step(&log, &frame, &sal).unwrap_err();
+    assert!(with_causes(&*e).contains("1024×1024"), "{e}");
     (frame.width, frame.height) = (64, 64);
     sal.flags = salience_flags::WINNER;
     sal.winner_cell = 999;
     let e = marta_experiments::validate::ground_truth(&frame, &sal).unwrap_err();
     assert!(e.to_string().contains("winner_cell"), "{e}");
-    assert!(
-        sink.step(&log, &frame, &sal)
-            .unwrap_err()
-            .contains("winner_cell")
-    );
+    let e = sink.step(&log, &frame, &sal).unwrap_err();
+    assert!(with_causes(&*e).contains("winner_cell"), "{e}");
     sink.finish().unwrap();
     // Cognition refuses a winner off the grid.
     let memory = marta_cognition::memory::ProceduralMemory::new(cfg.stage, cfg.stage.actions());
@@ -254,4 +248,15 @@ fn a_memory_file_claiming_four_billion_rows_is_refused_without_allocating_them()
     // The claim is about 290 GB; the loader checks the length first and asks for
     // nothing of that size (its empty memory's index is 64 K entries).
     assert!(largest < 1 << 20, "the loader allocated {largest} bytes");
+}
+
+/// An error's message followed by each of its causes.
+fn with_causes(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
 }

@@ -1,7 +1,9 @@
 //! The attention actor's adapter: a [`Frame`] and the [`AttentionControl`](msg::AttentionControl) in,
 //! [`Salience`] out. A frame that begins an episode resets inhibition of return.
 
-use crate::{Attention, AttentionConfig, ConfigError, Emphasis, FrameView, Region, TopDown};
+use crate::{
+    Attention, AttentionConfig, AttentionConfigError, Emphasis, FrameView, Region, TopDown,
+};
 use marta_runtime::messages::{
     self as msg, Frame, Message, Phase, Salience, code, optional, salience_flags,
 };
@@ -14,7 +16,7 @@ pub struct AttentionCodelet {
 
 impl AttentionCodelet {
     /// Builds the attentional system.
-    pub fn new(config: &AttentionConfig) -> Result<Self, ConfigError> {
+    pub fn new(config: &AttentionConfig) -> Result<Self, AttentionConfigError> {
         Ok(Self {
             attention: Attention::new(config)?,
         })

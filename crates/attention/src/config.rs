@@ -5,21 +5,21 @@ use serde::{Deserialize, Serialize};
 /// A parameter that is out of range or inconsistent.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid value for `{key}`: {reason}")]
-pub struct ConfigError {
+pub struct AttentionConfigError {
     /// Dotted key, e.g. `attention.ior.sigma`.
     pub key: String,
     /// What is wrong.
     pub reason: String,
 }
 
-fn err(key: &str, reason: impl Into<String>) -> ConfigError {
-    ConfigError {
+fn err(key: &str, reason: impl Into<String>) -> AttentionConfigError {
+    AttentionConfigError {
         key: format!("attention.{key}"),
         reason: reason.into(),
     }
 }
 
-fn finite_positive(key: &str, v: f32) -> Result<(), ConfigError> {
+fn finite_positive(key: &str, v: f32) -> Result<(), AttentionConfigError> {
     if !v.is_finite() || v <= 0.0 {
         return Err(err(key, format!("{v} must be a finite number > 0")));
     }
@@ -102,7 +102,7 @@ impl Default for IorConfig {
 
 impl AttentionConfig {
     /// Range- and order-checks every parameter.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), AttentionConfigError> {
         for (i, w) in self.bottom_up_weights.iter().enumerate() {
             if !w.is_finite() || *w < 0.0 {
                 return Err(err(

@@ -10,7 +10,7 @@ pub mod codelet;
 pub mod config;
 pub mod map;
 
-pub use config::{AttentionConfig, ConfigError, IorConfig};
+pub use config::{AttentionConfig, AttentionConfigError, IorConfig};
 pub use map::{AttentionalMap, CELLS, CombinedMap, FeatureMap, Map16, SIDE, SalienceMap};
 pub use marta_vocab::{Emphasis, Region};
 
@@ -93,7 +93,7 @@ pub enum AttentionError {
     Control(String),
     /// The configuration is invalid.
     #[error(transparent)]
-    Config(#[from] ConfigError),
+    Config(#[from] AttentionConfigError),
 }
 
 /// The winning cell of the salience map.
@@ -206,7 +206,7 @@ pub fn trace_shape(x: f32, tau_slow: f32, tau_fast: f32) -> f32 {
 
 impl Attention {
     /// Builds the system from a validated configuration.
-    pub fn new(config: &AttentionConfig) -> Result<Self, ConfigError> {
+    pub fn new(config: &AttentionConfig) -> Result<Self, AttentionConfigError> {
         config.validate()?;
         let ior = &config.ior;
         let effect = (0..ior.forget)

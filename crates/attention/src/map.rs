@@ -1,9 +1,6 @@
 //! The 16×16 grid every attention map lives on.
 
-/// Cells per side of every map.
-pub const SIDE: usize = 16;
-/// Cells per map.
-pub const CELLS: usize = SIDE * SIDE;
+pub use marta_vocab::grid::{CELLS, SIDE};
 
 /// A 16×16 map, row-major (cell `row * 16 + col`), row 0 at the top of the image.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,7 +9,7 @@ use crate::learning;
 use crate::memory::{self, ProceduralMemory};
 use crate::reward::RewardTerms;
 use crate::state;
-use crate::{ConfigError, MAX_ACTIONS, Mode, SALIENCE_CELLS};
+use crate::{CELLS, CognitionConfigError, MAX_ACTIONS, Mode};
 use marta_vocab::{ActionId, Choice, EpisodeEnd, Stage};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -65,11 +65,11 @@ impl Agent {
         stage: Stage,
         mut memory: ProceduralMemory,
         mode: Mode,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, CognitionConfigError> {
         cfg.validate()?;
         let actions = stage.actions();
         if memory.actions() > actions {
-            return Err(ConfigError {
+            return Err(CognitionConfigError {
                 key: "stage".into(),
                 reason: format!(
                     "a memory with {} actions cannot be used in stage {stage}",
@@ -135,7 +135,7 @@ impl Agent {
     /// and the learner's own (and learn), and, unless the episode `end`s, choose.
     pub fn step(
         &mut self,
-        salience: &[f32; SALIENCE_CELLS],
+        salience: &[f32; CELLS],
         terms: RewardTerms,
         end: Option<EpisodeEnd>,
     ) -> Act {

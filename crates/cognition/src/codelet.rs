@@ -116,13 +116,7 @@ impl Codelet for CognitionCodelet {
         let r = self.cognition.step(&obs);
         log.state = u32::from(r.state);
         log.new_row = u32::from(r.new_row);
-        log.reward = [
-            r.reward.new_row,
-            r.reward.actuator,
-            r.reward.top_down,
-            r.reward.curiosity,
-            r.reward.penalty,
-        ];
+        log.reward = r.reward.to_array();
         log.epsilon = r.epsilon;
         log.curiosity = r.curiosity;
         log.end = EpisodeEnd::code(r.end);

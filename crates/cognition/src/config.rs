@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// A parameter that is out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid value for `{key}`: {reason}")]
-pub struct ConfigError {
+pub struct CognitionConfigError {
     /// Dotted key, e.g. `cognition.alpha`.
     pub key: String,
     /// What is wrong.
@@ -175,9 +175,9 @@ impl Default for CognitionConfig {
     }
 }
 
-fn range(key: &str, v: f32, lo: f32, hi: f32) -> Result<(), ConfigError> {
+fn range(key: &str, v: f32, lo: f32, hi: f32) -> Result<(), CognitionConfigError> {
     if !v.is_finite() || v < lo || v > hi {
-        return Err(ConfigError {
+        return Err(CognitionConfigError {
             key: format!("cognition.{key}"),
             reason: format!("{v} is outside [{lo}, {hi}]"),
         });
@@ -187,7 +187,7 @@ fn range(key: &str, v: f32, lo: f32, hi: f32) -> Result<(), ConfigError> {
 
 impl CognitionConfig {
     /// Range-checks every parameter.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), CognitionConfigError> {
         range("alpha", self.alpha, 0.0, 1.0)?;
         range("gamma", self.gamma, 0.0, 1.0)?;
         range("epsilon_start", self.epsilon_start, 0.0, 1.0)?;
@@ -205,7 +205,7 @@ impl CognitionConfig {
             ("max_steps", self.max_steps),
         ] {
             if v == 0 || v > 1_000_000 {
-                return Err(ConfigError {
+                return Err(CognitionConfigError {
                     key: format!("cognition.{key}"),
                     reason: format!("{v} must lie in 1..=1000000"),
                 });

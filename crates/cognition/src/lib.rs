@@ -17,18 +17,16 @@ pub mod task;
 
 pub use agent::{Act, Agent};
 pub use config::{
-    AttentionalActions, CognitionConfig, ConfigError, CuriosityMode, CuriosityScope, GoalSource,
-    LimitRule, MotorReward, TopDownCredit,
+    AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
+    GoalSource, LimitRule, MotorReward, TopDownCredit,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use reward::RewardTerms;
 pub use task::{Judgement, Task};
 
-/// Cells of the salience map (16×16).
-pub const SALIENCE_CELLS: usize = 256;
-/// The most actions any stage has.
-pub const MAX_ACTIONS: usize = 17;
+pub use marta_vocab::MAX_ACTIONS;
+pub use marta_vocab::grid::CELLS;
 
 /// The goals volition hands to top-down attention.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,7 +58,7 @@ pub struct WinnerInfo {
 #[derive(Debug, Clone, Copy)]
 pub struct Observation<'a> {
     /// The salience map L, row-major.
-    pub salience: &'a [f32; SALIENCE_CELLS],
+    pub salience: &'a [f32; CELLS],
     /// The winner, or `None` for no salience.
     pub winner: Option<WinnerInfo>,
     /// The active top-down map's value at the winner (stage 3).
@@ -161,7 +159,7 @@ impl Cognition {
         stage: Stage,
         memory: ProceduralMemory,
         mode: Mode,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, CognitionConfigError> {
         let agent = Agent::new(cfg, stage, memory, mode)?;
         Ok(Self {
             stage,

@@ -4,27 +4,7 @@ use crate::config::MotorReward;
 use marta_vocab::Region;
 use marta_vocab::{ActionGroup, ActionId};
 
-/// The reward of one step, term by term.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RewardTerms {
-    /// +1: this step created a new procedural-memory row.
-    pub new_row: f32,
-    /// +1: the actuator was held on or directed to the attention winner.
-    pub actuator: f32,
-    /// +1 (stage 3): the winner lies where the active top-down map is ≥ 0.5.
-    pub top_down: f32,
-    /// +c (`curiosity_mode = reward`): the action was untried when chosen.
-    pub curiosity: f32,
-    /// −10: a fall, a joint limit or too long without salience ended the episode.
-    pub penalty: f32,
-}
-
-impl RewardTerms {
-    /// The sum of the terms.
-    pub fn total(&self) -> f32 {
-        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty
-    }
-}
+pub use marta_vocab::RewardTerms;
 
 /// The motor rule under `rule`. `yaw` > 0 turns left (toward columns 0–7); `pitch` > 0
 /// looks down (toward rows 8–15).

@@ -1,11 +1,11 @@
 //! Working memory: the state, a `u16` read off the salience map.
 
-use crate::SALIENCE_CELLS;
+use crate::CELLS;
 
 /// Encodes the state: max-pool L with a 4×4 kernel and stride 4, min-max normalise
 /// the 4×4 grid and set bit `row * 4 + col` where the value exceeds 0.5. A flat grid
 /// (max = min) is state 0.
-pub fn encode(salience: &[f32; SALIENCE_CELLS]) -> u16 {
+pub fn encode(salience: &[f32; CELLS]) -> u16 {
     let mut pooled = [f32::NEG_INFINITY; 16];
     for (cell, &v) in salience.iter().enumerate() {
         let (row, col) = (cell / 16, cell % 16);

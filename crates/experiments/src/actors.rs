@@ -85,7 +85,7 @@ fn cognition(node: Node<'_>, args: &ActorArgs, seeds: &dyn Fn(u32) -> u64) -> Re
             .cognition()
             .memory()
             .save(&checkpoint_path(d, log.header.episode))
-            .map_err(|e| e.to_string()),
+            .map_err(Into::into),
         None => Ok(()),
     };
     Ok(node::run_cognition(node, &mut codelet, &mut save, seeds)?)

@@ -13,7 +13,9 @@ use anyhow::{Result, bail};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
-use marta_runtime::ipc::{Delivery, Endpoint, Inbox, IpcError, Outbox, Payload, clean_dead_nodes};
+use marta_runtime::ipc::{
+    Delivery, Endpoint, Inbox, Outbox, Payload, ReceiveError, clean_dead_nodes, is_interrupted,
+};
 use marta_runtime::messages::{Command, Hello, Message, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
@@ -91,10 +93,9 @@ pub fn start(
         Transport::Threads => {
             let (a, dir) = (args.clone(), stats.map(Path::to_path_buf));
             let body: ThreadBody = Arc::new(move |actor, stop| {
-                let r = actors::run(actor, &a, clock, Some(stop)).map_err(|e| format!("{e:#}"))?;
+                let r = actors::run(actor, &a, clock, Some(stop))?;
                 if let Some(d) = &dir {
-                    crate::free::write_stats(&crate::free::stats_file(d, actor), &r)
-                        .map_err(|e| format!("{e:#}"))?;
+                    crate::free::write_stats(&crate::free::stats_file(d, actor), &r)?;
                 }
                 Ok(())
             });
@@ -201,13 +202,13 @@ fn until<T: Payload>(
                     return Ok(None);
                 }
             }
-            Err(IpcError::Timeout { .. }) if actors.any_dead() => {
+            Err(ReceiveError::Timeout { .. }) if actors.any_dead() => {
                 return Ok(Some("an actor died"));
             }
-            Err(IpcError::Timeout { .. }) if last.elapsed() > STALL => {
+            Err(ReceiveError::Timeout { .. }) if last.elapsed() > STALL => {
                 return Ok(Some("the actors made no progress"));
             }
-            Err(IpcError::Timeout { .. }) => {}
+            Err(ReceiveError::Timeout { .. }) => {}
             Err(e) => return Err(e.into()),
         }
     }
@@ -312,7 +313,7 @@ pub fn run_resumable(
 
 /// An interruption becomes [`crate::Interrupted`], naming what the run kept.
 fn interrupted_or(e: anyhow::Error, dir: &RunDir) -> anyhow::Error {
-    if !matches!(e.downcast_ref::<IpcError>(), Some(IpcError::Interrupted)) {
+    if !e.chain().any(is_interrupted) {
         return e;
     }
     let n = dir.done.len() as u32;

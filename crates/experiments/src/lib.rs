@@ -77,9 +77,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
     }
     let bad_input = err.chain().any(|e| {
         e.is::<config::ConfigError>()
-            || e.is::<marta_attention::ConfigError>()
+            || e.is::<marta_attention::AttentionConfigError>()
             || e.is::<InputError>()
-            || e.is::<marta_cognition::ConfigError>()
+            || e.is::<marta_cognition::CognitionConfigError>()
             || e.is::<marta_sim::IdentityError>()
             || matches!(
                 e.downcast_ref::<marta_sim::RenderError>(),

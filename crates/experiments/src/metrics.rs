@@ -183,12 +183,12 @@ impl MetricsRow {
             explore: share(s.choices[0]),
             exploit: share(s.choices[1]),
             curious: share(s.choices[2]),
-            r_new_row: s.terms[0],
-            r_motor: s.terms[1],
-            r_virtual: s.terms[2],
-            r_top_down: s.terms[3],
-            r_curiosity: s.terms[4],
-            r_penalty: s.terms[5],
+            r_new_row: s.terms.new_row,
+            r_motor: s.terms.motor,
+            r_virtual: s.terms.virtual_actions,
+            r_top_down: s.terms.top_down,
+            r_curiosity: s.terms.curiosity,
+            r_penalty: s.terms.penalty,
             limit: if on_limit { s.limit } else { None },
             last_action: if on_limit {
                 s.last_action.map(ActionId::get)
@@ -225,14 +225,14 @@ impl MetricsRow {
                 count(self.exploit),
                 count(self.curious),
             ],
-            terms: [
-                self.r_new_row,
-                self.r_motor,
-                self.r_virtual,
-                self.r_top_down,
-                self.r_curiosity,
-                self.r_penalty,
-            ],
+            terms: marta_runtime::EpisodeTerms {
+                new_row: self.r_new_row,
+                motor: self.r_motor,
+                virtual_actions: self.r_virtual,
+                top_down: self.r_top_down,
+                curiosity: self.r_curiosity,
+                penalty: self.r_penalty,
+            },
             actions: self.actions.unwrap_or_default(),
             last_action: self.last_action.and_then(ActionId::new),
             limit: self.limit,
@@ -344,7 +344,14 @@ mod tests {
         (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
         s.end = Some(EpisodeEnd::JointLimit);
         s.choices = [30, 60, 30];
-        s.terms = [4.0, 10.0, 8.0, 0.0, 0.0, -10.0];
+        s.terms = marta_runtime::EpisodeTerms {
+            new_row: 4.0,
+            motor: 10.0,
+            virtual_actions: 8.0,
+            top_down: 0.0,
+            curiosity: 0.0,
+            penalty: -10.0,
+        };
         s.last_action = ActionId::new(12);
         s.limit = Some(JointLimit::PitchHigh);
         s.emphasis = Some(Emphasis::Distance);

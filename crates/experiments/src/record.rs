@@ -10,6 +10,7 @@ use crate::train::world_seed;
 use marta_cognition::memory::ProceduralMemory;
 use marta_record::proto::AgentEpisode;
 use marta_record::{EpisodeMeta, Recorder, RecorderSpec, RecorderStats, SceneStatics, SimClock};
+use marta_runtime::codelet::BoxError;
 use marta_runtime::node::StepSink;
 use marta_runtime::{EpisodeSummary, Frame, Salience, StepLog};
 use marta_sim::object_id;
@@ -152,20 +153,20 @@ impl RunRecorder {
 }
 
 impl StepSink for RunRecorder {
-    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), String> {
-        self.take(log, frame, salience)
-            .map_err(|e| format!("{e:#}"))
+    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), BoxError> {
+        Ok(self.take(log, frame, salience)?)
     }
 
-    fn settle(&mut self) -> Result<(), String> {
+    fn settle(&mut self) -> Result<(), BoxError> {
         match self.rec.as_mut() {
-            Some(rec) => rec.sync().map_err(|e| e.to_string()),
+            Some(rec) => Ok(rec.sync()?),
             None => Ok(()),
         }
     }
 
-    fn finish(&mut self) -> Result<(), String> {
-        self.close().map(|_| ()).map_err(|e| format!("{e:#}"))
+    fn finish(&mut self) -> Result<(), BoxError> {
+        self.close()?;
+        Ok(())
     }
 }
 

@@ -964,7 +964,8 @@ pub fn run_policy(
             if bad.is_some() {
                 return;
             }
-            t.judged(log.header.step, log.reward[1], log.reward[2], log.reward[4]);
+            let r = log.terms();
+            t.judged(log.header.step, r.actuator, r.top_down, r.penalty);
             if log.end == 0
                 && let Err(e) = t.act(frame, sal, Some(log.new_row != 0))
             {

@@ -477,7 +477,7 @@ fn code_name<T: OptionalCode>(value: u32, name: fn(T) -> &'static str) -> String
 /// `/agent/step` from cognition's log of stage `stage`.
 pub fn agent_step(stage: u32, log: &StepLog) -> AgentStep {
     let actions = (log.actions as usize).min(log.q_values.len());
-    let [new_row, actuator, top_down, curiosity, penalty] = log.reward;
+    let t = log.terms();
     let choice = code_name::<Choice>(log.choice, Choice::name);
     AgentStep {
         stage,
@@ -490,13 +490,13 @@ pub fn agent_step(stage: u32, log: &StepLog) -> AgentStep {
             choice
         },
         reward: Some(RewardTerms {
-            new_row,
-            actuator,
-            top_down,
-            curiosity,
-            penalty,
+            new_row: t.new_row,
+            actuator: t.actuator,
+            top_down: t.top_down,
+            curiosity: t.curiosity,
+            penalty: t.penalty,
         }),
-        reward_total: log.reward.iter().sum(),
+        reward_total: log.reward_total(),
         epsilon: log.epsilon,
         curiosity: log.curiosity,
         state: log.state,

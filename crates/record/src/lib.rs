@@ -14,5 +14,5 @@ pub mod writer;
 
 pub use channels::{FrameData, SceneStatics, SimClock, StepData};
 pub use reader::{ReadError, RecordedStep, Recording};
-pub use settings::{Compression, Episodes, RecordSettings};
+pub use settings::{Compression, Episodes, RecordSettings, SettingsError};
 pub use writer::{EpisodeMeta, RecordError, Recorder, RecorderSpec, RecorderStats};

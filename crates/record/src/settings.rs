@@ -6,6 +6,20 @@ use crate::channels::CHANNELS;
 use marta_sim::config::InvalidValue;
 use serde::{Deserialize, Serialize};
 
+/// A `[record]` value that names no setting.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SettingsError {
+    /// An episode selection that does not read.
+    #[error("`{0}`: {EPISODES_HELP}")]
+    Episodes(String),
+    /// An episode list with episode 0 in it.
+    #[error("episodes are numbered from 1; {EPISODES_HELP}")]
+    EpisodeZero,
+    /// A live-view address that is not `host:port`.
+    #[error("`{0}`: use host:port, e.g. 127.0.0.1:8765")]
+    Address(String),
+}
+
 /// Which episodes of a run are written to files.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "EpisodesRepr", into = "EpisodesRepr")]
@@ -31,8 +45,8 @@ enum EpisodesRepr {
 }
 
 impl TryFrom<EpisodesRepr> for Episodes {
-    type Error = String;
-    fn try_from(r: EpisodesRepr) -> Result<Self, String> {
+    type Error = SettingsError;
+    fn try_from(r: EpisodesRepr) -> Result<Self, SettingsError> {
         match r {
             EpisodesRepr::Text(t) => Episodes::parse(&t),
             EpisodesRepr::List(l) => Episodes::parse_list(l),
@@ -69,8 +83,8 @@ const EPISODES_HELP: &str = "use none, all, last, last:K, every:N or a list like
 
 impl Episodes {
     /// Reads `none`, `all`, `last`, `last:K`, `every:N` or `1,5,9`.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let bad = || format!("`{text}`: {EPISODES_HELP}");
+    pub fn parse(text: &str) -> Result<Self, SettingsError> {
+        let bad = || SettingsError::Episodes(text.to_string());
         let count = |v: &str| match v.parse::<u32>() {
             Ok(n) if n > 0 => Ok(n),
             _ => Err(bad()),
@@ -85,7 +99,7 @@ impl Episodes {
                 } else if let Some(n) = t.strip_prefix("every:") {
                     Ok(Episodes::Every(count(n)?))
                 } else {
-                    let list: Result<Vec<u32>, String> =
+                    let list: Result<Vec<u32>, SettingsError> =
                         t.split(',').map(|v| count(v.trim())).collect();
                     Episodes::parse_list(list?)
                 }
@@ -93,9 +107,9 @@ impl Episodes {
         }
     }
 
-    fn parse_list(mut list: Vec<u32>) -> Result<Self, String> {
+    fn parse_list(mut list: Vec<u32>) -> Result<Self, SettingsError> {
         if list.contains(&0) {
-            return Err(format!("episodes are numbered from 1; {EPISODES_HELP}"));
+            return Err(SettingsError::EpisodeZero);
         }
         list.sort_unstable();
         list.dedup();
@@ -209,7 +223,8 @@ impl RecordSettings {
             }
         }
         if !self.live.is_empty() {
-            live_address(&self.live).map_err(|e| InvalidValue::new("record.live", e))?;
+            live_address(&self.live)
+                .map_err(|e| InvalidValue::new("record.live", e.to_string()))?;
         }
         Ok(())
     }
@@ -234,8 +249,8 @@ fn selects(c: &str, topic: &str) -> bool {
 }
 
 /// Splits `host:port`, checking the port.
-pub fn live_address(addr: &str) -> Result<(String, u16), String> {
-    let bad = || format!("`{addr}`: use host:port, e.g. 127.0.0.1:8765");
+pub fn live_address(addr: &str) -> Result<(String, u16), SettingsError> {
+    let bad = || SettingsError::Address(addr.to_string());
     let (host, port) = addr.rsplit_once(':').ok_or_else(bad)?;
     let port = port.parse::<u16>().map_err(|_| bad())?;
     if host.is_empty() {
@@ -259,7 +274,12 @@ mod tests {
         assert!(every.contains(40, 200) && !every.contains(41, 200));
         assert!(Episodes::parse("every:0").is_err());
         assert!(Episodes::parse("0,4").is_err());
-        assert!(Episodes::parse("sometimes").unwrap_err().contains("last:K"));
+        assert!(
+            Episodes::parse("sometimes")
+                .unwrap_err()
+                .to_string()
+                .contains("last:K")
+        );
     }
 
     #[test]

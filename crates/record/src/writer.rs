@@ -45,12 +45,12 @@ pub enum RecordError {
         path: PathBuf,
     },
     /// The live view could not start.
-    #[error("live view at {addr}: {reason}")]
+    #[error("live view at {addr}")]
     Live {
         /// The address asked for.
         addr: String,
         /// What went wrong.
-        reason: String,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The writer thread stopped.
     #[error("the recording thread stopped: {0}")]
@@ -278,17 +278,17 @@ pub fn file_name(dir: &Path, stage: u32, episode: u32) -> PathBuf {
 }
 
 fn start_live(ctx: &Arc<Context>, addr: &str) -> Result<WebSocketServerHandle, RecordError> {
-    let err = |reason: String| RecordError::Live {
+    let err = |source: Box<dyn std::error::Error + Send + Sync>| RecordError::Live {
         addr: addr.into(),
-        reason,
+        source,
     };
-    let (host, port) = live_address(addr).map_err(err)?;
+    let (host, port) = live_address(addr).map_err(|e| err(e.into()))?;
     let server = WebSocketServer::new()
         .name("marta")
         .bind(host.clone(), port)
         .context(ctx)
         .start_blocking()
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| err(e.into()))?;
     tracing::info!("live view on ws://{host}:{}", server.port());
     eprintln!("live view on ws://{host}:{}", server.port());
     Ok(server)

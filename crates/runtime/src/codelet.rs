@@ -4,6 +4,10 @@
 
 use crate::messages::MessageError;
 
+/// An error raised outside the runtime (a sink, a hook, an actor's body), kept whole
+/// so that its causes stay readable.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
 /// Why a codelet could not process its input.
 #[derive(Debug, thiserror::Error)]
 pub enum CodeletError {

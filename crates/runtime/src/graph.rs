@@ -12,8 +12,6 @@
 //!                  recorder  ◀──Frame, Salience
 //! ```
 
-use crate::messages::{AttentionControl, Body, Command, Frame, Message, Salience, StepLog};
-
 /// An actor of the graph.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -49,6 +47,39 @@ pub enum Topic {
     Hello,
 }
 
+/// Which message of a partner input goes with a trigger stamped (episode, step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pairing {
+    /// The one stamped with the same step.
+    SameStep,
+    /// The one stamped with the step before (sent with the command that made this
+    /// trigger); at an episode's first step there is none, and the actor starts from
+    /// the message's initial value.
+    PreviousStep,
+}
+
+/// An input read alongside the trigger, and how it is paired with it in lockstep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Partner {
+    /// The input.
+    pub topic: Topic,
+    /// Which of its messages goes with the trigger.
+    pub pairing: Pairing,
+}
+
+impl Partner {
+    /// The (episode, step) stamp of the partner message that goes with a trigger
+    /// stamped `at`; `None` when there is none to wait for (the episode's first step
+    /// of a [`Pairing::PreviousStep`] input).
+    pub fn stamp(&self, at: (u32, u32), begins_episode: bool) -> Option<(u32, u32)> {
+        match self.pairing {
+            Pairing::SameStep => Some(at),
+            Pairing::PreviousStep if begins_episode => None,
+            Pairing::PreviousStep => Some((at.0, at.1.saturating_sub(1))),
+        }
+    }
+}
+
 /// One actor's place in the graph.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ActorSpec {
@@ -58,10 +89,23 @@ pub struct ActorSpec {
     pub name: &'static str,
     /// The input whose arrival makes it step in lockstep.
     pub trigger: Topic,
+    /// The inputs it pairs with its trigger in lockstep; every other input that is not
+    /// the trigger is read as it comes.
+    pub partners: &'static [Partner],
     /// Every topic it reads.
     pub inputs: &'static [Topic],
     /// Every topic it writes.
     pub outputs: &'static [Topic],
+    /// Whether it begins episodes in lockstep (free-running, sim begins the first and
+    /// cognition each next one).
+    pub begins_episodes: bool,
+}
+
+const fn same_step(topic: Topic) -> Partner {
+    Partner {
+        topic,
+        pairing: Pairing::SameStep,
+    }
 }
 
 /// The graph. Step-0 inputs that nobody has sent yet (attention's control at an
@@ -71,36 +115,49 @@ pub const GRAPH: [ActorSpec; 5] = [
         actor: Actor::Sim,
         name: "sim",
         trigger: Topic::Command,
+        partners: &[],
         inputs: &[Topic::Command],
         outputs: &[Topic::Frame, Topic::Body, Topic::Hello],
+        begins_episodes: false,
     },
     ActorSpec {
         actor: Actor::Attention,
         name: "attention",
         trigger: Topic::Frame,
+        partners: &[Partner {
+            topic: Topic::Control,
+            pairing: Pairing::PreviousStep,
+        }],
         inputs: &[Topic::Frame, Topic::Control],
         outputs: &[Topic::Salience, Topic::Hello],
+        begins_episodes: false,
     },
     ActorSpec {
         actor: Actor::Cognition,
         name: "cognition",
         trigger: Topic::Salience,
+        partners: &[same_step(Topic::Body)],
         inputs: &[Topic::Salience, Topic::Body],
         outputs: &[Topic::Command, Topic::Control, Topic::StepLog, Topic::Hello],
+        begins_episodes: false,
     },
     ActorSpec {
         actor: Actor::Recorder,
         name: "recorder",
         trigger: Topic::StepLog,
+        partners: &[same_step(Topic::Frame), same_step(Topic::Salience)],
         inputs: &[Topic::StepLog, Topic::Frame, Topic::Salience],
         outputs: &[Topic::Hello],
+        begins_episodes: false,
     },
     ActorSpec {
         actor: Actor::Launcher,
         name: "launcher",
         trigger: Topic::StepLog,
+        partners: &[],
         inputs: &[Topic::StepLog, Topic::Hello],
         outputs: &[Topic::Command],
+        begins_episodes: true,
     },
 ];
 
@@ -152,22 +209,18 @@ impl Actor {
     pub fn writes(self, topic: Topic) -> bool {
         self.spec().outputs.contains(&topic)
     }
+
+    /// How it pairs input `topic` with its trigger, if it is a partner input.
+    pub fn partner(self, topic: Topic) -> Option<Partner> {
+        self.spec()
+            .partners
+            .iter()
+            .find(|p| p.topic == topic)
+            .copied()
+    }
 }
 
 impl Topic {
-    /// The topic of a message type.
-    pub fn of<T: Message>() -> Topic {
-        match T::NAME {
-            n if n == Command::NAME => Topic::Command,
-            n if n == Frame::NAME => Topic::Frame,
-            n if n == Body::NAME => Topic::Body,
-            n if n == Salience::NAME => Topic::Salience,
-            n if n == AttentionControl::NAME => Topic::Control,
-            n if n == StepLog::NAME => Topic::StepLog,
-            _ => Topic::Hello,
-        }
-    }
-
     /// Every actor that writes it.
     pub fn publishers(self) -> impl Iterator<Item = Actor> {
         GRAPH
@@ -212,8 +265,46 @@ mod tests {
             assert!(s.inputs.contains(&s.trigger));
             assert_eq!(Actor::from_name(s.name), Some(s.actor));
         }
-        assert_eq!(Topic::of::<Salience>(), Topic::Salience);
-        assert_eq!(Topic::of::<crate::messages::Hello>(), Topic::Hello);
+    }
+
+    #[test]
+    fn every_message_type_names_its_topic() {
+        use crate::messages::{AttentionControl, Body, Command, Frame, Hello, Message};
+        use crate::messages::{Salience, StepLog};
+        assert_eq!(Command::TOPIC, Topic::Command);
+        assert_eq!(Frame::TOPIC, Topic::Frame);
+        assert_eq!(Body::TOPIC, Topic::Body);
+        assert_eq!(Salience::TOPIC, Topic::Salience);
+        assert_eq!(AttentionControl::TOPIC, Topic::Control);
+        assert_eq!(StepLog::TOPIC, Topic::StepLog);
+        assert_eq!(Hello::TOPIC, Topic::Hello);
+    }
+
+    #[test]
+    fn partners_are_inputs_other_than_the_trigger_and_one_actor_begins_episodes() {
+        for s in &GRAPH {
+            for p in s.partners {
+                assert!(s.inputs.contains(&p.topic), "{:?} {:?}", s.actor, p.topic);
+                assert_ne!(p.topic, s.trigger, "{:?}", s.actor);
+            }
+        }
+        let beginners: Vec<Actor> = GRAPH
+            .iter()
+            .filter(|s| s.begins_episodes)
+            .map(|s| s.actor)
+            .collect();
+        assert_eq!(beginners, [Actor::Launcher]);
+    }
+
+    #[test]
+    fn pairing_takes_the_same_step_or_the_one_before_and_nothing_at_a_beginning() {
+        let control = Actor::Attention.partner(Topic::Control).unwrap();
+        assert_eq!(control.stamp((3, 7), false), Some((3, 6)));
+        assert_eq!(control.stamp((3, 0), true), None);
+        let body = Actor::Cognition.partner(Topic::Body).unwrap();
+        assert_eq!(body.stamp((3, 7), false), Some((3, 7)));
+        assert_eq!(body.stamp((3, 0), true), Some((3, 0)));
+        assert_eq!(Actor::Sim.partner(Topic::Command), None);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! service per message type, named after the run (`marta/<run>/<Message>`), so runs
 //! and tests never collide. Only this module knows about iceoryx2.
 
-use crate::graph::{Actor, Topic};
+use crate::graph::Actor;
 use crate::messages::Message;
 use crate::spin::Spin;
 use iceoryx2::port::publisher::Publisher;
@@ -11,50 +11,73 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use std::time::{Duration, Instant};
 
-/// Why an iceoryx2 operation failed.
+/// iceoryx2's own error, kept as the cause.
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// Why a node, a service or a port could not be opened.
 #[derive(Debug, thiserror::Error)]
-pub enum IpcError {
+pub enum OpenError {
     /// The node could not be created.
-    #[error("cannot create the iceoryx2 node `{name}`: {reason}")]
+    #[error("cannot create the iceoryx2 node `{name}`")]
     Node {
         /// Node name.
         name: String,
         /// What iceoryx2 said.
-        reason: String,
+        source: Cause,
     },
     /// A service could not be opened or created.
-    #[error("cannot open the service `{service}`: {reason}")]
+    #[error("cannot open the service `{service}`")]
     Service {
         /// Service name.
         service: String,
         /// What iceoryx2 said.
-        reason: String,
+        source: Cause,
     },
     /// A port could not be created.
-    #[error("cannot create a {port} on `{service}`: {reason}")]
+    #[error("cannot create a {port} on `{service}`")]
     Port {
-        /// `publisher` or `subscriber`.
+        /// `publisher`, `subscriber`, `notifier` or `listener`.
         port: &'static str,
         /// Service name.
         service: String,
         /// What iceoryx2 said.
-        reason: String,
+        source: Cause,
     },
-    /// Sending failed.
-    #[error("cannot send on `{service}`: {reason}")]
-    Send {
-        /// Service name.
-        service: String,
-        /// What iceoryx2 said.
-        reason: String,
+    /// An actor opened a port that the graph does not declare.
+    #[error("the {actor} actor does not {how} {topic:?} in the actor graph")]
+    Undeclared {
+        /// The actor's name.
+        actor: &'static str,
+        /// `read`, `write` or `pair`.
+        how: &'static str,
+        /// The topic.
+        topic: crate::graph::Topic,
     },
+    /// The process was asked to stop while the ports were made.
+    #[error("interrupted")]
+    Interrupted,
+}
+
+/// Why a message could not be sent.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot send on `{service}`")]
+pub struct SendError {
+    /// Service name.
+    pub service: String,
+    /// What iceoryx2 said.
+    pub source: Cause,
+}
+
+/// Why no message was received.
+#[derive(Debug, thiserror::Error)]
+pub enum ReceiveError {
     /// Receiving failed.
-    #[error("cannot receive on `{service}`: {reason}")]
-    Receive {
+    #[error("cannot receive on `{service}`")]
+    Failed {
         /// Service name.
         service: String,
         /// What iceoryx2 said.
-        reason: String,
+        source: Cause,
     },
     /// Nothing arrived in time.
     #[error("nothing arrived on `{service}` within {timeout:?}")]
@@ -64,19 +87,49 @@ pub enum IpcError {
         /// How long it waited.
         timeout: Duration,
     },
-    /// The process was asked to stop (Ctrl-C or SIGTERM).
+    /// The process was asked to stop (Ctrl-C or SIGTERM, or the stop flag).
     #[error("interrupted")]
     Interrupted,
-    /// An actor opened a port that the graph does not declare.
-    #[error("the {actor} actor does not {how} {topic:?} in the actor graph")]
-    Undeclared {
-        /// The actor's name.
-        actor: &'static str,
-        /// `read` or `write`.
-        how: &'static str,
-        /// The topic.
-        topic: crate::graph::Topic,
-    },
+}
+
+/// Any transport failure, by operation.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// Opening a node, service or port.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+    /// Sending.
+    #[error(transparent)]
+    Send(#[from] SendError),
+    /// Receiving or waiting.
+    #[error(transparent)]
+    Receive(#[from] ReceiveError),
+}
+
+impl IpcError {
+    /// Whether it is a stop (Ctrl-C, SIGTERM, the stop flag), which ends a node cleanly.
+    pub fn is_interrupted(&self) -> bool {
+        matches!(
+            self,
+            IpcError::Open(OpenError::Interrupted) | IpcError::Receive(ReceiveError::Interrupted)
+        )
+    }
+}
+
+/// Whether `e` is a transport's stop (of any operation).
+pub fn is_interrupted(e: &(dyn std::error::Error + 'static)) -> bool {
+    e.downcast_ref::<IpcError>()
+        .is_some_and(IpcError::is_interrupted)
+        || matches!(e.downcast_ref::<OpenError>(), Some(OpenError::Interrupted))
+        || matches!(
+            e.downcast_ref::<ReceiveError>(),
+            Some(ReceiveError::Interrupted)
+        )
+}
+
+/// iceoryx2's error as a cause.
+fn cause(e: impl std::error::Error + Send + Sync + 'static) -> Cause {
+    Box::new(e)
 }
 
 /// The service name of message `T` in run `run`.
@@ -141,13 +194,16 @@ fn retry_cleanup(config: &Config, id: iceoryx2::identifiers::UniqueNodeId) -> bo
     }
 }
 
-/// Maps a port-creation failure to [`IpcError::Port`].
-fn port_error<E: std::fmt::Debug>(port: &'static str, service: &str) -> impl FnOnce(E) -> IpcError {
+/// Maps a port-creation failure to [`OpenError::Port`].
+fn port_error<E: std::error::Error + Send + Sync + 'static>(
+    port: &'static str,
+    service: &str,
+) -> impl FnOnce(E) -> OpenError {
     let service = service.to_string();
-    move |e| IpcError::Port {
+    move |e| OpenError::Port {
         port,
         service,
-        reason: format!("{e:?}"),
+        source: cause(e),
     }
 }
 
@@ -206,15 +262,15 @@ const BUFFER: usize = 16;
 
 impl Endpoint {
     /// Creates the node `name` of run `run`.
-    pub fn new(run: &str, name: &str, delivery: Delivery) -> Result<Self, IpcError> {
+    pub fn new(run: &str, name: &str, delivery: Delivery) -> Result<Self, OpenError> {
         // iceoryx2's own log: errors only, unless IOX2_LOG_LEVEL says otherwise.
         set_log_level_from_env_or(LogLevel::Error);
-        let node_err = |reason: String| IpcError::Node {
+        let node_err = |source: Cause| OpenError::Node {
             name: name.to_string(),
-            reason,
+            source,
         };
-        let node_name = NodeName::new(&format!("marta-{run}-{name}"))
-            .map_err(|e| node_err(format!("{e:?}")))?;
+        let node_name =
+            NodeName::new(&format!("marta-{run}-{name}")).map_err(|e| node_err(cause(e)))?;
         // A Ctrl-C or SIGTERM while the node's files are being made would leave them
         // half made, in a state no later run can clean: hold those signals until the
         // node (and iceoryx2's handler for them) exists.
@@ -224,7 +280,7 @@ impl Endpoint {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<ipc::Service>();
         release_signals(held);
-        let node = node.map_err(|e| node_err(format!("{e:?}")))?;
+        let node = node.map_err(|e| node_err(cause(e)))?;
         Ok(Self {
             node,
             run: run.to_string(),
@@ -235,22 +291,22 @@ impl Endpoint {
 
     /// The node of graph actor `actor` in run `run`: it can open only the ports the
     /// graph declares for it.
-    pub fn for_actor(run: &str, actor: Actor, delivery: Delivery) -> Result<Self, IpcError> {
+    pub fn for_actor(run: &str, actor: Actor, delivery: Delivery) -> Result<Self, OpenError> {
         let mut ep = Self::new(run, actor.name(), delivery)?;
         ep.actor = Some(actor);
         Ok(ep)
     }
 
     /// Checks a port against the graph.
-    fn declared<T: Message>(&self, write: bool) -> Result<(), IpcError> {
-        let topic = Topic::of::<T>();
+    fn declared<T: Message>(&self, write: bool) -> Result<(), OpenError> {
+        let topic = T::TOPIC;
         match self.actor {
-            Some(a) if write && !a.writes(topic) => Err(IpcError::Undeclared {
+            Some(a) if write && !a.writes(topic) => Err(OpenError::Undeclared {
                 actor: a.name(),
                 how: "write",
                 topic,
             }),
-            Some(a) if !write && !a.reads(topic) => Err(IpcError::Undeclared {
+            Some(a) if !write && !a.reads(topic) => Err(OpenError::Undeclared {
                 actor: a.name(),
                 how: "read",
                 topic,
@@ -271,14 +327,14 @@ impl Endpoint {
             String,
             iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
         ),
-        IpcError,
+        OpenError,
     > {
         let name = service_name::<T>(&self.run);
-        let err = |reason: String| IpcError::Service {
+        let err = |e| OpenError::Service {
             service: name.clone(),
-            reason,
+            source: cause(e),
         };
-        let sn = ServiceName::new(&name).map_err(|e| err(format!("{e:?}")))?;
+        let sn = ServiceName::new(&name).map_err(err)?;
         let factory = self
             .node
             .service_builder(&sn)
@@ -290,7 +346,10 @@ impl Endpoint {
             .subscriber_max_buffer_size(BUFFER)
             .enable_safe_overflow(self.delivery == Delivery::LatestWins)
             .open_or_create()
-            .map_err(|e| err(format!("{e:?}")))?;
+            .map_err(|e| OpenError::Service {
+                service: name.clone(),
+                source: cause(e),
+            })?;
         Ok((name, factory))
     }
 
@@ -302,14 +361,14 @@ impl Endpoint {
             String,
             iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
         ),
-        IpcError,
+        OpenError,
     > {
         let name = format!("{}/event", service_name::<T>(&self.run));
-        let err = |reason: String| IpcError::Service {
+        let err = |e: Cause| OpenError::Service {
             service: name.clone(),
-            reason,
+            source: e,
         };
-        let sn = ServiceName::new(&name).map_err(|e| err(format!("{e:?}")))?;
+        let sn = ServiceName::new(&name).map_err(|e| err(cause(e)))?;
         let factory = self
             .node
             .service_builder(&sn)
@@ -318,7 +377,7 @@ impl Endpoint {
             .max_listeners(4)
             .max_nodes(8)
             .open_or_create()
-            .map_err(|e| err(format!("{e:?}")))?;
+            .map_err(|e| err(cause(e)))?;
         Ok((name, factory))
     }
 
@@ -347,14 +406,14 @@ impl Endpoint {
                 iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
             ),
         ),
-        IpcError,
+        OpenError,
     > {
         self.declared::<T>(write)?;
         // A stop that came while the ports are made ends the start here, so that the
         // launcher's SIGKILL after its grace never lands inside a service's creation
         // (which leaves a service no clean-up finds).
         if self.interrupted() {
-            return Err(IpcError::Interrupted);
+            return Err(OpenError::Interrupted);
         }
         Ok((self.service::<T>()?, self.event::<T>()?))
     }
@@ -362,7 +421,7 @@ impl Endpoint {
     /// A publisher of `T`.
     pub fn outbox<T: Message + ZeroCopySend + std::fmt::Debug>(
         &self,
-    ) -> Result<Outbox<T>, IpcError> {
+    ) -> Result<Outbox<T>, OpenError> {
         let ((service, f), (event, ef)) = self.ports::<T>(true)?;
         let strategy = match self.delivery {
             Delivery::Lossless => {
@@ -389,7 +448,9 @@ impl Endpoint {
     }
 
     /// A subscriber of `T`.
-    pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(&self) -> Result<Inbox<T>, IpcError> {
+    pub fn inbox<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &self,
+    ) -> Result<Inbox<T>, OpenError> {
         let ((service, f), (event, ef)) = self.ports::<T>(false)?;
         let subscriber = f
             .subscriber_builder()
@@ -410,8 +471,8 @@ impl Endpoint {
     }
 
     /// Sleeps for `d`, returning `Interrupted` on Ctrl-C or SIGTERM.
-    pub fn sleep(&self, d: Duration) -> Result<(), IpcError> {
-        self.node.wait(d).map_err(|_| IpcError::Interrupted)
+    pub fn sleep(&self, d: Duration) -> Result<(), ReceiveError> {
+        self.node.wait(d).map_err(|_| ReceiveError::Interrupted)
     }
 }
 
@@ -431,15 +492,15 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Outbox<T> {
     pub fn send_with<E>(
         &self,
         fill: impl FnOnce(&mut T) -> Result<(), E>,
-    ) -> Result<Result<(), E>, IpcError> {
-        let send_err = |reason: String| IpcError::Send {
+    ) -> Result<Result<(), E>, SendError> {
+        let send_err = |source: Cause| SendError {
             service: self.service.clone(),
-            reason,
+            source,
         };
         let mut sample = self
             .publisher
             .loan_uninit()
-            .map_err(|e| send_err(format!("{e:?}")))?;
+            .map_err(|e| send_err(cause(e)))?;
         // SAFETY: `T: Pod`, so every bit pattern is a valid `T`, and the loaned chunk is
         // mapped shared memory (bytes the OS zeroed at mapping or earlier samples wrote),
         // so viewing it as a `T` reads no uninitialised memory. `fill` writes the fields
@@ -452,30 +513,25 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Outbox<T> {
             }
             sample.assume_init()
         };
-        sample.send().map_err(|e| send_err(format!("{e:?}")))?;
+        sample.send().map_err(|e| send_err(cause(e)))?;
         self.wake()?;
         Ok(Ok(()))
     }
 
     /// Wakes the receivers.
-    fn wake(&self) -> Result<(), IpcError> {
-        self.notifier
-            .notify()
-            .map(|_| ())
-            .map_err(|e| IpcError::Send {
-                service: format!("{}/event", self.service),
-                reason: format!("{e:?}"),
-            })
+    fn wake(&self) -> Result<(), SendError> {
+        self.notifier.notify().map(|_| ()).map_err(|e| SendError {
+            service: format!("{}/event", self.service),
+            source: cause(e),
+        })
     }
 
     /// Sends a copy of a (small) message.
-    pub fn send_copy(&self, value: &T) -> Result<(), IpcError> {
-        self.publisher
-            .send_copy(*value)
-            .map_err(|e| IpcError::Send {
-                service: self.service.clone(),
-                reason: format!("{e:?}"),
-            })?;
+    pub fn send_copy(&self, value: &T) -> Result<(), SendError> {
+        self.publisher.send_copy(*value).map_err(|e| SendError {
+            service: self.service.clone(),
+            source: cause(e),
+        })?;
         self.wake()
     }
 }
@@ -494,15 +550,15 @@ pub type Received<T> = Sample<ipc::Service, T, ()>;
 
 impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
     /// The next message, if one is there.
-    pub fn try_receive(&self) -> Result<Option<Received<T>>, IpcError> {
-        self.subscriber.receive().map_err(|e| IpcError::Receive {
+    pub fn try_receive(&self) -> Result<Option<Received<T>>, ReceiveError> {
+        self.subscriber.receive().map_err(|e| ReceiveError::Failed {
             service: self.service.clone(),
-            reason: format!("{e:?}"),
+            source: cause(e),
         })
     }
 
     /// The newest message, dropping older ones (free-running: the latest wins).
-    pub fn latest(&mut self) -> Result<Option<Received<T>>, IpcError> {
+    pub fn latest(&mut self) -> Result<Option<Received<T>>, ReceiveError> {
         let mut newest = None;
         while let Some(s) = self.try_receive()? {
             if newest.is_some() {
@@ -534,13 +590,13 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
         endpoint: &Endpoint,
         timeout: Duration,
         stop: Option<&std::sync::atomic::AtomicBool>,
-    ) -> Result<Received<T>, IpcError> {
+    ) -> Result<Received<T>, ReceiveError> {
         let start = Instant::now();
         // A reply that comes within the learned budget is caught by yielding; a longer
         // wait blocks on the event and costs no CPU.
         let mut spin = self.spin.get();
         let budget = spin.budget();
-        let mut got = |s: Received<T>| -> Result<Received<T>, IpcError> {
+        let mut got = |s: Received<T>| -> Result<Received<T>, ReceiveError> {
             spin.observe(start.elapsed());
             self.spin.set(spin);
             Ok(s)
@@ -558,11 +614,11 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
             if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
                 || endpoint.interrupted()
             {
-                return Err(IpcError::Interrupted);
+                return Err(ReceiveError::Interrupted);
             }
             let elapsed = start.elapsed();
             if elapsed >= timeout {
-                return Err(IpcError::Timeout {
+                return Err(ReceiveError::Timeout {
                     service: self.service.clone(),
                     timeout,
                 });
@@ -573,9 +629,9 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
                 // A signal ends the wait; the loop's check turns SIGINT/SIGTERM into `Interrupted`.
                 Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {}
                 Err(e) => {
-                    return Err(IpcError::Receive {
+                    return Err(ReceiveError::Failed {
                         service: format!("{}/event", self.service),
-                        reason: format!("{e:?}"),
+                        source: cause(e),
                     });
                 }
             }

@@ -11,7 +11,7 @@ pub mod spin;
 
 pub use codelet::{Codelet, CodeletError};
 pub use graph::{Actor, GRAPH, Topic};
-pub use lockstep::{EpisodeSummary, Lockstep, Mind};
+pub use lockstep::{EpisodeSummary, EpisodeTerms, Lockstep, Mind};
 pub use messages::{
     AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience, StepLog,
 };

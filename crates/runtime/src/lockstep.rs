@@ -7,22 +7,22 @@ use crate::codelet::{Codelet, CodeletError};
 use crate::messages::*;
 use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, JointLimit, Region};
 
-/// The sim codelet's shape: a command in, a frame and the body out.
-pub trait SimCodelet:
+/// The sim actor's codelet shape: a command in, a frame and the body out.
+pub trait SimActor:
     for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
 {
 }
-impl<T> SimCodelet for T where
+impl<T> SimActor for T where
     T: for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
 {
 }
 
-/// The attention codelet's shape: a frame and the control in, salience out.
-pub trait AttentionCodelet:
+/// The attention actor's codelet shape: a frame and the control in, salience out.
+pub trait AttentionActor:
     for<'a> Codelet<Input<'a> = (&'a Frame, &'a AttentionControl), Output<'a> = &'a mut Salience>
 {
 }
-impl<T> AttentionCodelet for T where
+impl<T> AttentionActor for T where
     T: for<'a> Codelet<
             Input<'a> = (&'a Frame, &'a AttentionControl),
             Output<'a> = &'a mut Salience,
@@ -30,21 +30,39 @@ impl<T> AttentionCodelet for T where
 {
 }
 
-/// The cognition codelet's shape: salience and the body in; command, control and log
+/// The cognition actor's codelet shape: salience and the body in; command, control and log
 /// out.
-pub trait CognitionCodelet:
+pub trait CognitionActor:
     for<'a> Codelet<
         Input<'a> = (&'a Salience, &'a Body),
         Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
     >
 {
 }
-impl<T> CognitionCodelet for T where
+impl<T> CognitionActor for T where
     T: for<'a> Codelet<
             Input<'a> = (&'a Salience, &'a Body),
             Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
         >
 {
+}
+
+/// An episode's reward by term, the actuator term split by the kind of action it
+/// credited.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EpisodeTerms {
+    /// New procedural-memory rows.
+    pub new_row: f32,
+    /// The actuator term after a motor action (1–10).
+    pub motor: f32,
+    /// The actuator term after a virtual action (11–17).
+    pub virtual_actions: f32,
+    /// The top-down term.
+    pub top_down: f32,
+    /// The curiosity term.
+    pub curiosity: f32,
+    /// The penalty.
+    pub penalty: f32,
 }
 
 /// How an episode went.
@@ -66,8 +84,8 @@ pub struct EpisodeSummary {
     pub choices: [u32; 3],
     /// Actions taken, by id − 1 (the 17 of the paper's figure).
     pub actions: [u32; ActionId::MAX as usize],
-    /// Reward by term: new row, motor, virtual, top-down, curiosity, penalty.
-    pub terms: [f32; 6],
+    /// Reward by term.
+    pub terms: EpisodeTerms,
     /// The last action taken (none before the first).
     pub last_action: Option<ActionId>,
     /// The joint limit the body reported at the end (episodes that ended on a limit).
@@ -90,7 +108,7 @@ impl EpisodeSummary {
             end: None,
             choices: [0; 3],
             actions: [0; ActionId::MAX as usize],
-            terms: [0.0; 6],
+            terms: EpisodeTerms::default(),
             last_action: None,
             limit: None,
             emphasis: None,
@@ -101,20 +119,24 @@ impl EpisodeSummary {
     /// Accounts one step's log; returns whether the episode ended with it.
     pub fn add(&mut self, log: &StepLog) -> Result<bool, MessageError> {
         const NAME: &str = StepLog::NAME;
-        self.reward += log.reward.iter().sum::<f32>();
+        self.reward += log.reward_total();
         self.new_rows += log.new_row;
         self.epsilon = log.epsilon;
         // The actuator term credits the action before this step's.
         let virtual_action = self
             .last_action
             .is_some_and(|a| a.group() == ActionGroup::Virtual);
-        let [new_row, actuator, top_down, curiosity, penalty] = log.reward;
-        let actuator_term = if virtual_action { 2 } else { 1 };
-        self.terms[0] += new_row;
-        self.terms[actuator_term] += actuator;
-        self.terms[3] += top_down;
-        self.terms[4] += curiosity;
-        self.terms[5] += penalty;
+        let t = log.terms();
+        let terms = &mut self.terms;
+        terms.new_row += t.new_row;
+        if virtual_action {
+            terms.virtual_actions += t.actuator;
+        } else {
+            terms.motor += t.actuator;
+        }
+        terms.top_down += t.top_down;
+        terms.curiosity += t.curiosity;
+        terms.penalty += t.penalty;
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
         self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
         let region = code::<Region>(NAME, "goal_region", log.goal_region)?;
@@ -153,7 +175,7 @@ pub struct Mind<A, C> {
     summary: EpisodeSummary,
 }
 
-impl<A: AttentionCodelet, C: CognitionCodelet> Mind<A, C> {
+impl<A: AttentionActor, C: CognitionActor> Mind<A, C> {
     /// Wires the codelets; `goal_distance` goes into the step-0 control.
     pub fn new(attention: A, cognition: C, goal_distance: f32) -> Self {
         Self {
@@ -207,7 +229,7 @@ pub struct Lockstep<S, A, C> {
     pub mind: Mind<A, C>,
 }
 
-impl<S: SimCodelet, A: AttentionCodelet, C: CognitionCodelet> Lockstep<S, A, C> {
+impl<S: SimActor, A: AttentionActor, C: CognitionActor> Lockstep<S, A, C> {
     /// Wires the codelets; `goal_distance` goes into the step-0 control.
     pub fn new(sim: S, attention: A, cognition: C, goal_distance: f32) -> Self {
         Self {

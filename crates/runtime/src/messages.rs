@@ -4,6 +4,7 @@
 //! receipt. Domain codes (stage, emphasis, region, choice, episode end, action) travel
 //! as `u32` and are read back through `TryFrom`, so a bad code is an error.
 
+use crate::graph::Topic;
 use bytemuck::{Pod, Zeroable};
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
@@ -14,10 +15,8 @@ pub const MESSAGE_VERSION: u32 = 4;
 pub const MAX_SIDE: usize = 256;
 /// The largest number of pixels.
 pub const MAX_PIXELS: usize = MAX_SIDE * MAX_SIDE;
-/// Cells of every attention map.
-pub const CELLS: usize = 256;
-/// The most actions of any stage.
-pub const MAX_ACTIONS: usize = 17;
+pub use marta_vocab::MAX_ACTIONS;
+pub use marta_vocab::grid::CELLS;
 
 /// A message that was not what this build expects.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -150,6 +149,8 @@ impl Header {
 pub trait Message: Pod {
     /// The type's name, also its service type name.
     const NAME: &'static str;
+    /// Its topic in the actor graph.
+    const TOPIC: Topic;
     /// The header.
     fn header(&self) -> &Header;
     /// The header, mutable.
@@ -218,9 +219,10 @@ pub fn decode<T: Message>(bytes: &[u8]) -> Result<Box<T>, MessageError> {
 }
 
 macro_rules! message {
-    ($t:ty, $name:literal) => {
+    ($t:ident, $name:literal, $topic:ident) => {
         impl Message for $t {
             const NAME: &'static str = $name;
+            const TOPIC: Topic = Topic::$topic;
             fn header(&self) -> &Header {
                 &self.header
             }
@@ -266,7 +268,7 @@ pub struct Frame {
     /// Object ids.
     pub ids: [u16; MAX_PIXELS],
 }
-message!(Frame, "marta::Frame");
+message!(Frame, "marta::Frame", Frame);
 
 impl Frame {
     /// Pixels in use.
@@ -307,7 +309,7 @@ pub struct Body {
     /// to pass (0 none).
     pub limit: u32,
 }
-message!(Body, "marta::Body");
+message!(Body, "marta::Body", Body);
 
 /// Salience flags.
 pub mod salience_flags {
@@ -354,7 +356,7 @@ pub struct Salience {
     /// Salience map L.
     pub salience: [f32; CELLS],
 }
-message!(Salience, "marta::Salience");
+message!(Salience, "marta::Salience", Salience);
 
 impl Salience {
     /// Checks the header, then that a winner's cell lies on the grid.
@@ -418,7 +420,7 @@ pub struct Command {
     /// The world's seed, for `Begin`.
     pub seed: u64,
 }
-message!(Command, "marta::Command");
+message!(Command, "marta::Command", Command);
 
 impl Command {
     /// The command that begins `episode` with the world seed `seed`.
@@ -461,7 +463,7 @@ pub struct AttentionControl {
     /// Goal distance, metres.
     pub goal_distance: f32,
 }
-message!(AttentionControl, "marta::AttentionControl");
+message!(AttentionControl, "marta::AttentionControl", Control);
 
 impl AttentionControl {
     /// What attention works with before cognition's first command of an episode: no
@@ -515,12 +517,22 @@ pub struct StepLog {
     /// Volition's colour goal, 0–255.
     pub goal_color: [f32; 3],
 }
-message!(StepLog, "marta::StepLog");
+message!(StepLog, "marta::StepLog", StepLog);
 
 impl StepLog {
     /// How the episode ended with this step, checked.
     pub fn end(&self) -> Result<Option<marta_vocab::EpisodeEnd>, MessageError> {
         optional(Self::NAME, "end", self.end)
+    }
+
+    /// The reward terms, by name.
+    pub fn terms(&self) -> marta_vocab::RewardTerms {
+        marta_vocab::RewardTerms::from_array(self.reward)
+    }
+
+    /// The step's reward: its terms summed in their order.
+    pub fn reward_total(&self) -> f32 {
+        self.reward.iter().sum()
     }
 }
 
@@ -539,7 +551,7 @@ pub struct Hello {
     /// The actor's process id.
     pub pid: u32,
 }
-message!(Hello, "marta::Hello");
+message!(Hello, "marta::Hello", Hello);
 
 #[cfg(test)]
 mod tests {

@@ -9,10 +9,10 @@
 //! The ports of every node come from the graph ([`Endpoint::for_actor`] refuses an
 //! undeclared one); the codelets are the domain crates' adapters.
 
-use crate::codelet::CodeletError;
-use crate::graph::Actor;
-use crate::ipc::{Endpoint, Inbox, IpcError, Outbox, Received};
-use crate::lockstep::{AttentionCodelet, CognitionCodelet, SimCodelet};
+use crate::codelet::{BoxError, CodeletError};
+use crate::graph::{Actor, Topic};
+use crate::ipc::{Endpoint, Inbox, IpcError, OpenError, Outbox, ReceiveError, Received, SendError};
+use crate::lockstep::{AttentionActor, CognitionActor, SimActor};
 use crate::messages::{
     AttentionControl, Body, Command, CommandKind, Frame, Hello, Message, MessageError, Salience,
     StepLog,
@@ -49,8 +49,29 @@ pub enum NodeError {
     #[error(transparent)]
     Message(#[from] MessageError),
     /// The episode-end hook failed (cognition's checkpoint).
-    #[error("{0}")]
-    Hook(String),
+    #[error("the episode-end hook failed")]
+    Hook(#[source] BoxError),
+    /// The recorder's sink failed.
+    #[error("the recorder failed")]
+    Sink(#[source] BoxError),
+}
+
+impl From<OpenError> for NodeError {
+    fn from(e: OpenError) -> Self {
+        NodeError::Ipc(e.into())
+    }
+}
+
+impl From<SendError> for NodeError {
+    fn from(e: SendError) -> Self {
+        NodeError::Ipc(e.into())
+    }
+}
+
+impl From<ReceiveError> for NodeError {
+    fn from(e: ReceiveError) -> Self {
+        NodeError::Ipc(e.into())
+    }
 }
 
 /// What one node did.
@@ -137,7 +158,7 @@ impl<'a> Node<'a> {
 
     /// Tells the launcher that `actor` is done with `episode`: a hello stamped with
     /// the episode (after [`Node::hello`], which stamps none).
-    pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), IpcError> {
+    pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), SendError> {
         let Some(out) = &self.hello else {
             return Ok(());
         };
@@ -158,6 +179,21 @@ impl<'a> Node<'a> {
         m.check()?;
         self.stats.ticks += 1;
         Ok(*m)
+    }
+
+    /// Lockstep: the message of `inbox` that the graph pairs with `actor`'s trigger
+    /// stamped `at`; `None` when the pairing has none (an episode's first step).
+    fn partner_of<T: Message + ZeroCopySend + std::fmt::Debug>(
+        &mut self,
+        actor: Actor,
+        inbox: &Inbox<T>,
+        at: (u32, u32),
+        begins_episode: bool,
+    ) -> Result<Option<T>, NodeError> {
+        match paired_stamp(actor, T::TOPIC, at, begins_episode)? {
+            Some(stamp) => Ok(Some(self.receive_at(inbox, stamp)?)),
+            None => Ok(None),
+        }
     }
 
     /// Lockstep: the message of `inbox` stamped (episode, step), skipping older ones.
@@ -196,7 +232,7 @@ impl<'a> Node<'a> {
         }
         self.stats.ticks += 1;
         if self.stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
-            return Err(IpcError::Interrupted);
+            return Err(ReceiveError::Interrupted.into());
         }
         Ok(())
     }
@@ -219,6 +255,22 @@ impl<'a> Node<'a> {
     }
 }
 
+/// The stamp of `actor`'s partner input `topic` for a trigger stamped `at`, by the
+/// graph's pairing rule.
+fn paired_stamp(
+    actor: Actor,
+    topic: Topic,
+    at: (u32, u32),
+    begins_episode: bool,
+) -> Result<Option<(u32, u32)>, OpenError> {
+    let partner = actor.partner(topic).ok_or(OpenError::Undeclared {
+        actor: actor.name(),
+        how: "pair",
+        topic,
+    })?;
+    Ok(partner.stamp(at, begins_episode))
+}
+
 /// Ends a node's loop: an interruption (Ctrl-C, SIGTERM, the stop flag) is a clean end.
 fn finish(
     r: Result<(), NodeError>,
@@ -228,14 +280,15 @@ fn finish(
     let mut stats = node.stats;
     stats.seconds = started.elapsed().as_secs_f64();
     match r {
-        Ok(()) | Err(NodeError::Ipc(IpcError::Interrupted)) => Ok(stats),
+        Ok(()) => Ok(stats),
+        Err(NodeError::Ipc(e)) if e.is_interrupted() => Ok(stats),
         Err(e) => Err(e),
     }
 }
 
 /// Runs the sim node. Free-running, it begins episode 1 itself with `world_seed(1)`
 /// and holds the head when no command came.
-pub fn run_sim<S: SimCodelet>(
+pub fn run_sim<S: SimActor>(
     mut node: Node<'_>,
     sim: &mut S,
     world_seed: &dyn Fn(u32) -> u64,
@@ -305,7 +358,7 @@ pub fn run_sim<S: SimCodelet>(
 
 /// Runs the attention node; at an episode's first frame its control is
 /// [`AttentionControl::initial`] with `goal_distance`.
-pub fn run_attention<A: AttentionCodelet>(
+pub fn run_attention<A: AttentionActor>(
     mut node: Node<'_>,
     attention: &mut A,
     goal_distance: f32,
@@ -323,12 +376,11 @@ pub fn run_attention<A: AttentionCodelet>(
                 Clock::Lockstep => {
                     let f = frames.receive_timeout(node.ep, IDLE, node.stop)?;
                     f.check()?;
-                    let (e, k) = (f.header.episode, f.header.step);
-                    *control = if f.header.begins_episode() {
-                        AttentionControl::initial(e, goal_distance)
-                    } else {
-                        // The control cognition sent with the command that made this frame.
-                        node.receive_at(&controls, (e, k - 1))?
+                    let at = (f.header.episode, f.header.step);
+                    let begins = f.header.begins_episode();
+                    *control = match node.partner_of(Actor::Attention, &controls, at, begins)? {
+                        Some(c) => c,
+                        None => AttentionControl::initial(at.0, goal_distance),
                     };
                     salience.send_with(|s| attention.process((&f, &control), s))??;
                 }
@@ -356,11 +408,11 @@ pub fn run_attention<A: AttentionCodelet>(
 
 /// What cognition's node does at an episode's end, before the episode's last log is
 /// sent (the launcher moves on when it sees that log): write the checkpoint.
-pub type EpisodeEndHook<'a, C> = &'a mut dyn FnMut(&C, &StepLog) -> Result<(), String>;
+pub type EpisodeEndHook<'a, C> = &'a mut dyn FnMut(&C, &StepLog) -> Result<(), BoxError>;
 
 /// Runs the cognition node. Free-running, it begins the next episode itself (with
 /// `world_seed`) when one ends.
-pub fn run_cognition<C: CognitionCodelet>(
+pub fn run_cognition<C: CognitionActor>(
     mut node: Node<'_>,
     cognition: &mut C,
     on_end: EpisodeEndHook<'_, C>,
@@ -386,7 +438,10 @@ pub fn run_cognition<C: CognitionCodelet>(
                 Clock::Lockstep => {
                     *salience = node.receive(&inbox, IDLE)?;
                     let at = (salience.header.episode, salience.header.step);
-                    *body = node.receive_at(&bodies, at)?;
+                    let begins = salience.header.begins_episode();
+                    if let Some(b) = node.partner_of(Actor::Cognition, &bodies, at, begins)? {
+                        *body = b;
+                    }
                 }
                 Clock::Free(period) => {
                     node.tick(period)?;
@@ -450,12 +505,12 @@ const RECENT: usize = 8;
 /// with the same step. A sink that fails stops the recorder with its reason.
 pub trait StepSink {
     /// Takes one step.
-    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), String>;
+    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), BoxError>;
     /// The last step taken ended its episode: returns once what was kept of the
     /// episode is final (its file written and renamed).
-    fn settle(&mut self) -> Result<(), String>;
+    fn settle(&mut self) -> Result<(), BoxError>;
     /// The node is stopping: finish what is open.
-    fn finish(&mut self) -> Result<(), String>;
+    fn finish(&mut self) -> Result<(), BoxError>;
 }
 
 /// Runs the recorder node: it wakes on every step log and hands the sink the frame and
@@ -471,7 +526,7 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
     let mut logs = node.ep.inbox::<StepLog>()?;
     logs.set_spin(crate::spin::Spin::never());
     node.hello(Actor::Recorder)?;
-    let failed = |e: String| NodeError::Hook(format!("recorder: {e}"));
+    let failed = NodeError::Sink;
     let stamp = |h: &crate::messages::Header| (h.episode, h.step);
     let (mut recent_frames, mut recent_salience) = (VecDeque::new(), VecDeque::new());
     let r = (|| -> Result<(), NodeError> {
@@ -480,9 +535,16 @@ pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeS
                 Clock::Lockstep => {
                     let log = node.receive(&logs, IDLE)?;
                     let at = (log.header.episode, log.header.step);
+                    let begins = log.header.begins_episode();
+                    let (Some(fa), Some(sa)) = (
+                        paired_stamp(Actor::Recorder, Topic::Frame, at, begins)?,
+                        paired_stamp(Actor::Recorder, Topic::Salience, at, begins)?,
+                    ) else {
+                        continue;
+                    };
                     // Read in place: a step that is not recorded costs no copy.
-                    let f = node.sample_at(&frames, at)?;
-                    let s = node.sample_at(&salience, at)?;
+                    let f = node.sample_at(&frames, fa)?;
+                    let s = node.sample_at(&salience, sa)?;
                     sink.step(&log, &f, &s).map_err(failed)?;
                     node.stats.processed += 1;
                     if log.end()?.is_some() {

@@ -1,8 +1,9 @@
 //! Starting, watching and stopping the actors of a run, as OS processes or as
 //! threads: the one place that spawns them and sends them signals.
 
+use crate::codelet::BoxError;
 use crate::graph::Actor;
-use crate::ipc::{Endpoint, Inbox, IpcError};
+use crate::ipc::{Endpoint, Inbox, ReceiveError};
 use crate::messages::{Hello, Message};
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
@@ -45,11 +46,25 @@ pub enum SuperviseError {
     Orphaned,
     /// The transport failed while waiting.
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Receive(#[from] ReceiveError),
+    /// A thread actor's body failed.
+    #[error("the {actor} actor failed")]
+    Thread {
+        /// Which actor.
+        actor: &'static str,
+        /// Why.
+        source: BoxError,
+    },
+    /// A thread actor panicked.
+    #[error("the {actor} actor's thread panicked")]
+    Panicked {
+        /// Which actor.
+        actor: &'static str,
+    },
 }
 
 /// A thread actor's body: runs `actor` until the flag is set.
-pub type ThreadBody = Arc<dyn Fn(Actor, &AtomicBool) -> Result<(), String> + Send + Sync>;
+pub type ThreadBody = Arc<dyn Fn(Actor, &AtomicBool) -> Result<(), BoxError> + Send + Sync>;
 
 /// How to start the actors.
 pub enum Spawn<'a> {
@@ -65,7 +80,7 @@ pub enum Actors {
     Processes(Vec<Child>),
     /// Threads, and the flag that stops them.
     Threads(
-        Vec<std::thread::JoinHandle<Result<(), String>>>,
+        Vec<(Actor, std::thread::JoinHandle<Result<(), BoxError>>)>,
         Arc<AtomicBool>,
     ),
 }
@@ -119,7 +134,7 @@ impl Actors {
                             actor: a.name(),
                             source,
                         })?;
-                    handles.push(h);
+                    handles.push((a, h));
                 }
                 Ok(Actors::Threads(handles, flag))
             }
@@ -148,7 +163,7 @@ impl Actors {
                 Ok(h) if h.check().is_ok() && h.header.episode == 0 => {
                     up.extend(Actor::from_code(h.actor));
                 }
-                Ok(_) | Err(IpcError::Timeout { .. }) => {}
+                Ok(_) | Err(ReceiveError::Timeout { .. }) => {}
                 Err(e) => return Err(e.into()),
             }
         }
@@ -161,7 +176,7 @@ impl Actors {
             Actors::Processes(children) => children
                 .iter_mut()
                 .any(|c| !matches!(c.try_wait(), Ok(None))),
-            Actors::Threads(handles, _) => handles.iter().any(|h| h.is_finished()),
+            Actors::Threads(handles, _) => handles.iter().any(|(_, h)| h.is_finished()),
         }
     }
 
@@ -175,13 +190,13 @@ impl Actors {
 
     /// Stops them all: SIGTERM and a grace period for processes, the stop flag for
     /// threads; then SIGKILL for whatever is left. Returns the threads' errors.
-    pub fn stop(mut self) -> Vec<String> {
+    pub fn stop(mut self) -> Vec<SuperviseError> {
         self.halt()
     }
 
     /// [`Actors::stop`] on what is still running; dropping does it too, so that no
     /// early return leaves an actor behind.
-    fn halt(&mut self) -> Vec<String> {
+    fn halt(&mut self) -> Vec<SuperviseError> {
         match self {
             Actors::Processes(children) => {
                 let mut children = std::mem::take(children);
@@ -205,10 +220,13 @@ impl Actors {
                 flag.store(true, Ordering::SeqCst);
                 std::mem::take(handles)
                     .into_iter()
-                    .filter_map(|h| match h.join() {
+                    .filter_map(|(a, h)| match h.join() {
                         Ok(Ok(())) => None,
-                        Ok(Err(e)) => Some(e),
-                        Err(_) => Some("an actor thread panicked".into()),
+                        Ok(Err(source)) => Some(SuperviseError::Thread {
+                            actor: a.name(),
+                            source,
+                        }),
+                        Err(_) => Some(SuperviseError::Panicked { actor: a.name() }),
                     })
                     .collect()
             }

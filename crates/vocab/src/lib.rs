@@ -9,6 +9,62 @@ mod region;
 pub use action::{ActionGroup, ActionId};
 pub use region::Region;
 
+/// The grid every attention map and the salience state live on: 16 × 16 cells,
+/// row-major, row 0 at the top of the image.
+pub mod grid {
+    /// Cells per side.
+    pub const SIDE: usize = 16;
+    /// Cells per map.
+    pub const CELLS: usize = SIDE * SIDE;
+}
+
+/// The reward of one step, term by term (the step log carries them in this order).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RewardTerms {
+    /// +1: this step created a new procedural-memory row.
+    pub new_row: f32,
+    /// +1: the actuator was held on or directed to the attention winner.
+    pub actuator: f32,
+    /// +1 (stage 3): the winner lies where the active top-down map is ≥ 0.5.
+    pub top_down: f32,
+    /// +c (`curiosity_mode = reward`): the action was untried when chosen.
+    pub curiosity: f32,
+    /// −10: a fall, a joint limit or too long without salience ended the episode.
+    pub penalty: f32,
+}
+
+impl RewardTerms {
+    /// The sum of the terms.
+    pub fn total(&self) -> f32 {
+        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty
+    }
+
+    /// The terms in their fixed order: new row, actuator, top-down, curiosity, penalty.
+    pub fn to_array(&self) -> [f32; 5] {
+        [
+            self.new_row,
+            self.actuator,
+            self.top_down,
+            self.curiosity,
+            self.penalty,
+        ]
+    }
+
+    /// The terms from [`to_array`](Self::to_array)'s order.
+    pub fn from_array([new_row, actuator, top_down, curiosity, penalty]: [f32; 5]) -> Self {
+        Self {
+            new_row,
+            actuator,
+            top_down,
+            curiosity,
+            penalty,
+        }
+    }
+}
+
+/// The most actions any stage has (stage 3's 17), the width of a memory row.
+pub const MAX_ACTIONS: usize = ActionId::MAX as usize;
+
 use serde::{Deserialize, Serialize};
 
 /// A code that names no value of its concept.

@@ -1,5 +1,6 @@
 //! The five regions of the visual field, on the 16×16 attention grid.
 
+use crate::grid::SIDE;
 use crate::{CodeError, codes};
 use serde::{Deserialize, Serialize};
 
@@ -28,9 +29,6 @@ codes!(Region {
     BottomRight,
     Centre
 });
-
-/// Side of the attention grid.
-const SIDE: usize = 16;
 
 impl Region {
     /// All five, in index order 0..=4.
