@@ -1,7 +1,7 @@
 //! The actor graph, declared once: which actors a run has, which topics each one
-//! reads and writes, and which input triggers its step in lockstep. Every transport
-//! (inproc, threads, processes) and both clocks (lockstep, free-running) are built
-//! from this table; a port that the table does not declare cannot be opened.
+//! reads and writes, which input triggers its step in lockstep, how its other inputs
+//! pair with that trigger, and who begins episodes. A port that the table does not
+//! declare cannot be opened, and the lockstep nodes pair their inputs by it.
 //!
 //! ```text
 //! launcher ──Command(Begin)──▶ sim ──Frame──▶ attention ──Salience──▶ cognition
