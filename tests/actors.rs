@@ -1,4 +1,4 @@
-//! The actors over iceoryx2, as real `marta actor` processes: the three transports
+//! The actors over iceoryx2, as real actor processes (`marta run -`): the three transports
 //! agree, a `kill -9` is survived bit for bit, leftovers of a killed run do not stop the
 //! next one, and parallel runs do not interfere.
 

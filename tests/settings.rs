@@ -85,7 +85,7 @@ fn a_bad_override_names_its_key() {
         ("attention.top_down_gain=-1", "attention.top_down_gain"),
         ("camera", "camera"),
     ] {
-        let e = Override::parse(text).unwrap_err();
+        let e = Override::parse(text).unwrap_err().to_string();
         assert!(e.contains(names), "{text}: {e}");
     }
 }

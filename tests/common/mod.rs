@@ -73,10 +73,16 @@ pub fn rows(dir: &Path) -> usize {
         .unwrap_or(0)
 }
 
-/// The pid of `marta actor <kind>` whose parent is `parent`.
+/// The pid of the actor process `kind` (`marta run - --label actor-<kind>`) whose
+/// parent is `parent`.
 pub fn actor_pid(parent: u32, kind: &str) -> Option<u32> {
     let out = std::process::Command::new("pgrep")
-        .args(["-P", &parent.to_string(), "-f", &format!("actor {kind} ")])
+        .args([
+            "-P",
+            &parent.to_string(),
+            "-f",
+            &format!("label actor-{kind}( |$)"),
+        ])
         .output()
         .ok()?;
     String::from_utf8_lossy(&out.stdout)

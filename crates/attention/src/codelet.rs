@@ -1,11 +1,9 @@
 //! The attention actor's adapter: a [`Frame`] and the [`AttentionControl`](msg::AttentionControl) in,
 //! [`Salience`] out. A frame that begins an episode resets inhibition of return.
 
-use crate::{
-    Attention, AttentionConfig, AttentionConfigError, Emphasis, FrameView, Region, TopDown,
-};
+use crate::{Attention, AttentionConfig, AttentionConfigError, Emphasis, FrameView, TopDown};
 use marta_runtime::messages::{
-    self as msg, Frame, Message, Phase, Salience, code, optional, salience_flags,
+    self as msg, Frame, Message, Phase, Salience, optional, salience_flags,
 };
 use marta_runtime::{Codelet, CodeletError, MessageError};
 
@@ -28,9 +26,7 @@ pub fn control_from_message(c: &msg::AttentionControl) -> Result<TopDown, Messag
     const NAME: &str = "marta::AttentionControl";
     Ok(TopDown {
         emphasis: optional::<Emphasis>(NAME, "emphasis", c.emphasis)?,
-        goal_color: c.goal_color,
-        goal_distance: c.goal_distance,
-        goal_region: code::<Region>(NAME, "goal_region", c.goal_region)?,
+        goals: c.goals()?,
     })
 }
 

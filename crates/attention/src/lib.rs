@@ -12,7 +12,7 @@ pub mod map;
 
 pub use config::{AttentionConfig, AttentionConfigError, IorConfig};
 pub use map::{AttentionalMap, CELLS, CombinedMap, FeatureMap, Map16, SIDE, SalienceMap};
-pub use marta_vocab::{Emphasis, Region};
+pub use marta_vocab::{Emphasis, Goals, Region};
 
 use std::collections::VecDeque;
 
@@ -56,21 +56,19 @@ pub const HEAD_STILL: f32 = 1e-4;
 pub struct TopDown {
     /// The emphasised top-down map, if any.
     pub emphasis: Option<Emphasis>,
-    /// Goal colour, RGB in 0..=255.
-    pub goal_color: [f32; 3],
-    /// Goal distance, metres (> 0).
-    pub goal_distance: f32,
-    /// Goal region.
-    pub goal_region: Region,
+    /// Volition's goals.
+    pub goals: Goals,
 }
 
 impl Default for TopDown {
     fn default() -> Self {
         Self {
             emphasis: None,
-            goal_color: [139.0, 15.0, 12.0],
-            goal_distance: 1.0,
-            goal_region: Region::Centre,
+            goals: Goals {
+                color: [139.0, 15.0, 12.0],
+                distance: 1.0,
+                region: Region::Centre,
+            },
         }
     }
 }
@@ -305,11 +303,11 @@ impl Attention {
     ) -> Result<&Output, AttentionError> {
         check_frame(&frame)?;
         if control.emphasis == Some(Emphasis::Distance)
-            && !(control.goal_distance.is_finite() && control.goal_distance > 0.0)
+            && !(control.goals.distance.is_finite() && control.goals.distance > 0.0)
         {
             return Err(AttentionError::Control(format!(
                 "the goal distance {} must be a finite number > 0",
-                control.goal_distance
+                control.goals.distance
             )));
         }
         self.pool(&frame, control.emphasis == Some(Emphasis::Distance));
@@ -417,13 +415,13 @@ impl Attention {
         let min = self.config.min_value;
         let map = match control.emphasis {
             None => FeatureMap::default(),
-            Some(Emphasis::Region) => self.region_maps[control.goal_region.index()],
+            Some(Emphasis::Region) => self.region_maps[control.goals.region.index()],
             Some(Emphasis::Color) => {
                 let mut m = FeatureMap::default();
                 for c in 0..CELLS {
                     let rgb = self.pooled.rgb[c];
                     let e = (0..3)
-                        .map(|k| (rgb[k] - control.goal_color[k]).abs() / 255.0)
+                        .map(|k| (rgb[k] - control.goals.color[k]).abs() / 255.0)
                         .fold(0.0, f32::max);
                     m.0[c] = self.band(e);
                 }
@@ -431,7 +429,7 @@ impl Attention {
             }
             Some(Emphasis::Distance) => {
                 let mut m = FeatureMap::default();
-                let goal = control.goal_distance;
+                let goal = control.goals.distance;
                 for c in 0..CELLS {
                     let e = (self.pooled.depth[c] - goal).abs() / goal;
                     m.0[c] = self.band(e);

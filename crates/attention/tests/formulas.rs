@@ -128,8 +128,10 @@ fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
     // e = |mean − goal| / 255 with goal 0: k/255 for k = 51, 102, 153, 204 is exactly the edge.
     let control = TopDown {
         emphasis: Some(Emphasis::Color),
-        goal_color: [0.0, 0.0, 0.0],
-        ..Default::default()
+        goals: Goals {
+            color: [0.0, 0.0, 0.0],
+            ..TopDown::default().goals
+        },
     };
     let cases = [
         (50, 1.0),
@@ -154,8 +156,10 @@ fn colour_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
 fn distance_bands_switch_exactly_at_0_2_0_4_0_6_0_8() {
     let control = TopDown {
         emphasis: Some(Emphasis::Distance),
-        goal_distance: 5.0,
-        ..Default::default()
+        goals: Goals {
+            distance: 5.0,
+            ..TopDown::default().goals
+        },
     };
     let cases = [
         (5.0, 1.0),
@@ -183,8 +187,10 @@ fn region_rings_have_the_right_values() {
     let mut map = |region| {
         let control = TopDown {
             emphasis: Some(Emphasis::Region),
-            goal_region: region,
-            ..Default::default()
+            goals: Goals {
+                region,
+                ..TopDown::default().goals
+            },
         };
         a.step(img.view(), &control).unwrap().top_down_map
     };
@@ -238,9 +244,11 @@ fn the_combined_map_is_the_weighted_mean_of_the_enabled_maps() {
     for emphasis in [None, Some(Emphasis::Color), Some(Emphasis::Region)] {
         let control = TopDown {
             emphasis,
-            goal_color: [200.0, 40.0, 90.0],
-            goal_region: Region::BottomRight,
-            ..Default::default()
+            goals: Goals {
+                color: [200.0, 40.0, 90.0],
+                region: Region::BottomRight,
+                ..TopDown::default().goals
+            },
         };
         let out = a.step(img.view(), &control).unwrap().clone();
         let w = cfg.bottom_up_weights;
@@ -282,8 +290,10 @@ fn the_winner_is_top_down_when_the_emphasised_map_dominates() {
     a.reset();
     let control = TopDown {
         emphasis: Some(Emphasis::Color),
-        goal_color: [140.0, 120.0, 128.0],
-        ..Default::default()
+        goals: Goals {
+            color: [140.0, 120.0, 128.0],
+            ..TopDown::default().goals
+        },
     };
     let out = a.step(img.view(), &control).unwrap();
     let w = out.winner.unwrap();
@@ -342,8 +352,10 @@ fn top_down_winners_excite_but_do_not_inhibit() {
     let mut a = attention();
     let control = TopDown {
         emphasis: Some(Emphasis::Color),
-        goal_color: [200.0, 30.0, 30.0],
-        ..Default::default()
+        goals: Goals {
+            color: [200.0, 30.0, 30.0],
+            ..TopDown::default().goals
+        },
     };
     let mut ms = Vec::new();
     for _ in 0..40 {
@@ -410,8 +422,10 @@ fn pooling_and_thresholds_agree_at_64_128_and_256() {
         let mut a = attention();
         let control = TopDown {
             emphasis: Some(Emphasis::Distance),
-            goal_distance: 2.0,
-            ..Default::default()
+            goals: Goals {
+                distance: 2.0,
+                ..TopDown::default().goals
+            },
         };
         outs.push(a.step(img.view(), &control).unwrap().clone());
     }
@@ -439,8 +453,10 @@ fn bad_frames_and_goals_are_errors_not_panics() {
     assert!(a.step(odd, &TopDown::default()).is_err());
     let control = TopDown {
         emphasis: Some(Emphasis::Distance),
-        goal_distance: 0.0,
-        ..Default::default()
+        goals: Goals {
+            distance: 0.0,
+            ..TopDown::default().goals
+        },
     };
     assert!(matches!(
         a.step(img.view(), &control),

@@ -24,9 +24,11 @@ fn control() -> impl Strategy<Value = TopDown> {
             Some(Emphasis::Distance),
             Some(Emphasis::Region),
         ][e],
-        goal_color: c.map(f32::from),
-        goal_distance: d,
-        goal_region: Region::from_index(r).unwrap(),
+        goals: Goals {
+            color: c.map(f32::from),
+            distance: d,
+            region: Region::from_index(r).unwrap(),
+        },
     })
 }
 

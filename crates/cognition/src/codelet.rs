@@ -79,9 +79,7 @@ pub fn write_decision(d: Option<&Decision>, command: &mut Command, control: &mut
             command.yaw_delta = c.yaw_delta;
             command.pitch_delta = c.pitch_delta;
             control.emphasis = Emphasis::code(c.emphasis);
-            control.goal_color = c.goals.color;
-            control.goal_distance = c.goals.distance;
-            control.goal_region = u32::from(c.goals.region);
+            control.set_goals(&c.goals);
         }
         None => {
             command.action = 0;
@@ -127,10 +125,7 @@ impl Codelet for CognitionCodelet {
         write_decision(r.command.as_ref(), command, control);
         log.limit = body.limit;
         log.emphasis = Emphasis::code(self.cognition.emphasis());
-        let goals = self.cognition.goals();
-        log.goal_region = u32::from(goals.region);
-        log.goal_distance = goals.distance;
-        log.goal_color = goals.color;
+        log.set_goals(&self.cognition.goals());
         command.stamp(episode, step);
         control.stamp(episode, step);
         log.stamp(episode, step);

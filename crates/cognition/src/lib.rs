@@ -20,24 +20,13 @@ pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
     GoalSource, LimitRule, MotorReward, TopDownCredit,
 };
-pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Region, Stage};
+pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use reward::RewardTerms;
 pub use task::{Judgement, Task};
 
 pub use marta_vocab::MAX_ACTIONS;
 pub use marta_vocab::grid::CELLS;
-
-/// The goals volition hands to top-down attention.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Goals {
-    /// Goal colour, RGB 0–255.
-    pub color: [f32; 3],
-    /// Goal distance, metres.
-    pub distance: f32,
-    /// Goal region.
-    pub region: Region,
-}
 
 /// What cognition knows of the attention winner.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -28,6 +28,25 @@ pub struct Judgement {
     pub end: Option<EpisodeEnd>,
 }
 
+impl Judgement {
+    /// The world's reward for the last action: the actuator, top-down and penalty
+    /// terms (the new-row and curiosity terms are the learner's own).
+    pub fn reward(&self) -> f32 {
+        self.terms.actuator + self.terms.top_down + self.terms.penalty
+    }
+
+    /// Whether the episode ran out of steps (a Gym truncation).
+    pub fn truncated(&self) -> bool {
+        self.end == Some(EpisodeEnd::MaxSteps)
+    }
+
+    /// Whether the episode ended for any other reason: a fall, a joint limit, no
+    /// salience (a Gym termination).
+    pub fn terminated(&self) -> bool {
+        self.end.is_some() && !self.truncated()
+    }
+}
+
 /// The task's state over an episode: the step count, the run without salience, the
 /// fovea, the emphasis, volition's goals and the last action.
 #[derive(Debug, Clone)]

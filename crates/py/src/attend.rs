@@ -66,9 +66,11 @@ fn output<'py>(py: Python<'py>, out: &Output) -> PyResult<Bound<'py, PyDict>> {
 fn control_of(control: Option<&Bound<'_, PyDict>>) -> PyResult<TopDown> {
     let mut c = TopDown {
         emphasis: None,
-        goal_color: [139.0, 15.0, 12.0],
-        goal_distance: 1.5,
-        goal_region: marta_attention::Region::Centre,
+        goals: marta_attention::Goals {
+            color: [139.0, 15.0, 12.0],
+            distance: 1.5,
+            region: marta_attention::Region::Centre,
+        },
     };
     let Some(d) = control else {
         return Ok(c);
@@ -81,10 +83,10 @@ fn control_of(control: Option<&Bound<'_, PyDict>>) -> PyResult<TopDown> {
             }
             "goal_color" => {
                 let (r, g, b): (f32, f32, f32) = v.extract()?;
-                c.goal_color = [r, g, b];
+                c.goals.color = [r, g, b];
             }
-            "goal_distance" => c.goal_distance = v.extract()?,
-            "goal_region" => c.goal_region = crate::parse_region(&v.extract::<String>()?)?,
+            "goal_distance" => c.goals.distance = v.extract()?,
+            "goal_region" => c.goals.region = crate::parse_region(&v.extract::<String>()?)?,
             other => {
                 return Err(PyValueError::new_err(format!(
                     "control key `{other}` is not one of emphasis, goal_color, goal_distance, goal_region"

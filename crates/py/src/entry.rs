@@ -58,6 +58,7 @@ pub fn train(
         transport,
         resume,
         force,
+        record: Default::default(),
     };
     detached(py, || request.run().map(|_| ()))
 }
@@ -82,7 +83,7 @@ pub fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
         .iter()
         .map(|s| Override::parse(s))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(PyValueError::new_err)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 fn existing(p: &std::path::Path) -> PyResult<()> {
@@ -149,6 +150,7 @@ pub fn curriculum(
         force,
         part: parsed(part)?,
         batch,
+        record: Default::default(),
     };
     Ok(detached(py, || request.run())?.out)
 }

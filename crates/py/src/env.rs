@@ -1,12 +1,12 @@
-//! The environment and the learner from Python: `marta._core.Env` steps the
+//! The environment and the learner from Python: `marta._core.StageWorld` steps the
 //! simulator, attention and the task in process (the GIL released while it steps);
-//! `marta._core.Agent` is the paper's learner. `marta.Env` (a Gymnasium environment)
+//! `marta._core.Learner` is the paper's learner. `marta.Env` (a Gymnasium environment)
 //! and `marta.Agent` wrap them.
 
 use crate::entry::exception;
 use marta_cognition::episode_seed;
 use marta_cognition::memory::ProceduralMemory;
-use marta_cognition::{Act, ActionId, Agent as Learner, EpisodeEnd, Mode, RewardTerms};
+use marta_cognition::{Act, ActionId, Agent as CognitionAgent, EpisodeEnd, Mode, RewardTerms};
 use marta_experiments::running::env::Env as World;
 use marta_experiments::store::config::StageConfig;
 use marta_runtime::messages::salience_flags;
@@ -50,19 +50,23 @@ fn action_of(stage: Stage, action: &Bound<'_, PyAny>) -> PyResult<ActionId> {
     let k: i64 = action
         .extract()
         .map_err(|_| PyTypeError::new_err("the action must be an integer"))?;
-    action_id(stage, k).map_err(PyValueError::new_err)
+    action_id(stage, k).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// An action index that is not one of its stage's actions.
+#[derive(Debug, thiserror::Error)]
+#[error("action {index} is out of range: stage {stage} has actions 0..{}", stage.actions() - 1)]
+pub struct ActionOutOfRange {
+    /// The index asked for.
+    pub index: i64,
+    /// The stage.
+    pub stage: Stage,
 }
 
 /// An action of `stage` from a 0-based index (action k is the paper's id k + 1).
-pub fn action_id(stage: Stage, k: i64) -> Result<ActionId, String> {
-    let n = stage.actions() as i64;
-    let out_of_range = || {
-        format!(
-            "action {k} is out of range: stage {stage} has actions 0..{}",
-            n - 1
-        )
-    };
-    if !(0..n).contains(&k) {
+pub fn action_id(stage: Stage, k: i64) -> Result<ActionId, ActionOutOfRange> {
+    let out_of_range = || ActionOutOfRange { index: k, stage };
+    if !(0..stage.actions() as i64).contains(&k) {
         return Err(out_of_range());
     }
     ActionId::from_index(k as usize).ok_or_else(out_of_range)
@@ -70,14 +74,14 @@ pub fn action_id(stage: Stage, k: i64) -> Result<ActionId, String> {
 
 /// The simulator, attention and the task of one stage, stepped in process.
 #[pyclass(module = "marta._core")]
-pub struct Env {
+pub struct StageWorld {
     world: World,
     far: f32,
     images: bool,
 }
 
 #[pymethods]
-impl Env {
+impl StageWorld {
     /// `stage`: 1–3 (the built-in configuration) or a stage file; `set`: overrides;
     /// `far`: the depth that stands for "nothing hit"; `images`: whether observations
     /// carry `rgb` and `depth`.
@@ -198,15 +202,11 @@ impl Env {
         let a = action_of(self.world.config().stage, action)?;
         let world = &mut self.world;
         let j = py.detach(|| world.step(a)).map_err(|e| exception(&e))?;
-        let terms = j.terms;
-        let reward = terms.actuator + terms.top_down + terms.penalty;
-        let truncated = j.end == Some(EpisodeEnd::MaxSteps);
-        let terminated = j.end.is_some() && !truncated;
         Ok((
             self.observation(py)?,
-            reward,
-            terminated,
-            truncated,
+            j.reward(),
+            j.terminated(),
+            j.truncated(),
             self.info(py)?,
         ))
     }
@@ -221,7 +221,7 @@ impl Env {
     }
 }
 
-impl Env {
+impl StageWorld {
     /// The observation dict: `rgb`, `depth` (with `images`), `salience` and `state`.
     fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -253,7 +253,7 @@ impl Env {
         terms.set_item("penalty", j.terms.penalty)?;
         d.set_item("reward_terms", terms)?;
         let winner = s.flags & salience_flags::WINNER != 0;
-        // -1 for no salience, as VectorEnv: an int that is sometimes None cannot be
+        // -1 for no salience, as StageWorlds: an int that is sometimes None cannot be
         // batched by Gymnasium's vector wrappers.
         d.set_item("winner", if winner { i64::from(s.winner_cell) } else { -1 })?;
         d.set_item(
@@ -289,15 +289,15 @@ impl Env {
 
 /// The paper's learner: state, recall, decision with curiosity, and Q-learning.
 #[pyclass(module = "marta._core")]
-pub struct Agent {
-    learner: Learner,
+pub struct Learner {
+    learner: CognitionAgent,
     stage: Stage,
     seed: u64,
     episodes: u32,
 }
 
 #[pymethods]
-impl Agent {
+impl Learner {
     /// `stage`: 1–3 or a stage file (its cognition settings, seed and episodes);
     /// `memory`: a `.qmem` file to start from; `mode`: train, test or random.
     #[new]
@@ -336,7 +336,7 @@ impl Agent {
         if episodes == 0 {
             return Err(PyValueError::new_err("episodes must be at least 1"));
         }
-        let learner = Learner::new(&cfg.cognition, cfg.stage, memory, mode)
+        let learner = CognitionAgent::new(&cfg.cognition, cfg.stage, memory, mode)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self {
             learner,

@@ -103,9 +103,11 @@ fn attention<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let control = TopDown {
         emphasis: parse_emphasis(emphasis)?,
-        goal_color: [goal_color.0, goal_color.1, goal_color.2],
-        goal_distance,
-        goal_region: parse_region(goal_region)?,
+        goals: marta_attention::Goals {
+            color: [goal_color.0, goal_color.1, goal_color.2],
+            distance: goal_distance,
+            region: parse_region(goal_region)?,
+        },
     };
     let mut a = Attention::new(&AttentionConfig::default())
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -127,9 +129,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(attention, m)?)?;
     m.add_class::<attend::PyAttention>()?;
-    m.add_class::<env::Env>()?;
-    m.add_class::<env::Agent>()?;
-    m.add_class::<vector::VectorEnv>()?;
+    m.add_class::<env::StageWorld>()?;
+    m.add_class::<env::Learner>()?;
+    m.add_class::<vector::StageWorlds>()?;
     m.add_function(wrap_pyfunction!(entry::train, m)?)?;
     m.add_function(wrap_pyfunction!(entry::curriculum, m)?)?;
     m.add_function(wrap_pyfunction!(entry::study, m)?)?;

@@ -1,4 +1,4 @@
-//! Many worlds at once from Python: `marta._core.VectorEnv` steps N independent
+//! Many worlds at once from Python: `marta._core.StageWorlds` steps N independent
 //! environments of one stage as one batch of worlds (physics and attention over the
 //! cores, every frame in one render submission) with the GIL released, and hands back
 //! their observations stacked into one numpy array per key. Autoreset is
@@ -27,7 +27,7 @@ struct Outcome {
 
 /// N independent worlds of one stage.
 #[pyclass(module = "marta._core")]
-pub struct VectorEnv {
+pub struct StageWorlds {
     batch: EnvBatch,
     autoreset: Vec<bool>,
     far: f32,
@@ -35,7 +35,7 @@ pub struct VectorEnv {
 }
 
 #[pymethods]
-impl VectorEnv {
+impl StageWorlds {
     /// `num_envs` worlds of `stage` (1–3 or a stage file), with `set` overrides.
     #[new]
     #[pyo3(signature = (stage, num_envs, *, set = None, far = None, images = true))]
@@ -173,14 +173,11 @@ impl VectorEnv {
                     terminated: false,
                     truncated: false,
                 },
-                Move::Act(_) => {
-                    let truncated = j.end == Some(EpisodeEnd::MaxSteps);
-                    Outcome {
-                        reward: j.terms.actuator + j.terms.top_down + j.terms.penalty,
-                        terminated: j.end.is_some() && !truncated,
-                        truncated,
-                    }
-                }
+                Move::Act(_) => Outcome {
+                    reward: j.reward(),
+                    terminated: j.terminated(),
+                    truncated: j.truncated(),
+                },
             })
             .collect();
         for (flag, o) in self.autoreset.iter_mut().zip(&outcomes) {
@@ -211,7 +208,7 @@ impl VectorEnv {
     }
 }
 
-impl VectorEnv {
+impl StageWorlds {
     fn shape(&self) -> (usize, usize) {
         let c = &self.batch.lanes()[0].config().camera;
         (c.height as usize, c.width as usize)

@@ -5,7 +5,7 @@
 
 use crate::codelet::{Codelet, CodeletError};
 use crate::messages::*;
-use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, JointLimit, Region};
+use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, JointLimit, Region};
 
 /// The sim actor's codelet shape: a command in, a frame and the body out.
 pub trait SimActor:
@@ -92,8 +92,8 @@ pub struct EpisodeSummary {
     pub limit: Option<JointLimit>,
     /// The emphasis in force at the end.
     pub emphasis: Option<Emphasis>,
-    /// Volition's goals at the end: region, distance, colour.
-    pub goal: (Region, f32, [f32; 3]),
+    /// Volition's goals at the end.
+    pub goals: Goals,
 }
 
 impl EpisodeSummary {
@@ -112,7 +112,11 @@ impl EpisodeSummary {
             last_action: None,
             limit: None,
             emphasis: None,
-            goal: (Region::Centre, 0.0, [0.0; 3]),
+            goals: Goals {
+                color: [0.0; 3],
+                distance: 0.0,
+                region: Region::Centre,
+            },
         }
     }
 
@@ -139,8 +143,7 @@ impl EpisodeSummary {
         terms.penalty += t.penalty;
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
         self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
-        let region = code::<Region>(NAME, "goal_region", log.goal_region)?;
-        self.goal = (region, log.goal_distance, log.goal_color);
+        self.goals = log.goals()?;
         if let Some(end) = log.end()? {
             self.end = Some(end);
             return Ok(true);

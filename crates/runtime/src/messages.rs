@@ -446,6 +446,25 @@ impl Command {
     }
 }
 
+/// The goals of a message's goal fields (colour, distance, region code).
+fn goals_of(
+    message: &'static str,
+    color: [f32; 3],
+    distance: f32,
+    region: u32,
+) -> Result<marta_vocab::Goals, MessageError> {
+    Ok(marta_vocab::Goals {
+        color,
+        distance,
+        region: code(message, "goal_region", region)?,
+    })
+}
+
+/// A message's goal fields (colour, distance, region code) for `goals`.
+fn goal_fields(goals: &marta_vocab::Goals) -> ([f32; 3], f32, u32) {
+    (goals.color, goals.distance, u32::from(goals.region))
+}
+
 /// cognition → attention: the emphasis and the goals.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
@@ -475,6 +494,21 @@ impl AttentionControl {
         c.goal_distance = goal_distance;
         c.stamp_phase(episode, 0, Phase::Begin);
         c
+    }
+
+    /// The goals it carries; a bad region code is an error.
+    pub fn goals(&self) -> Result<marta_vocab::Goals, MessageError> {
+        goals_of(
+            Self::NAME,
+            self.goal_color,
+            self.goal_distance,
+            self.goal_region,
+        )
+    }
+
+    /// Writes `goals` into it.
+    pub fn set_goals(&mut self, goals: &marta_vocab::Goals) {
+        (self.goal_color, self.goal_distance, self.goal_region) = goal_fields(goals);
     }
 }
 
@@ -520,6 +554,21 @@ pub struct StepLog {
 message!(StepLog, "marta::StepLog", StepLog);
 
 impl StepLog {
+    /// Volition's goals after this step; a bad region code is an error.
+    pub fn goals(&self) -> Result<marta_vocab::Goals, MessageError> {
+        goals_of(
+            Self::NAME,
+            self.goal_color,
+            self.goal_distance,
+            self.goal_region,
+        )
+    }
+
+    /// Writes volition's `goals` into it.
+    pub fn set_goals(&mut self, goals: &marta_vocab::Goals) {
+        (self.goal_color, self.goal_distance, self.goal_region) = goal_fields(goals);
+    }
+
     /// How the episode ended with this step, checked.
     pub fn end(&self) -> Result<Option<marta_vocab::EpisodeEnd>, MessageError> {
         optional(Self::NAME, "end", self.end)

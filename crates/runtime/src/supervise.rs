@@ -68,8 +68,8 @@ pub type ThreadBody = Arc<dyn Fn(Actor, &AtomicBool) -> Result<(), BoxError> + S
 
 /// How to start the actors.
 pub enum Spawn<'a> {
-    /// One OS process per actor, from this command line.
-    Processes(&'a dyn Fn(Actor) -> std::process::Command),
+    /// One OS process per actor, started by this function.
+    Processes(&'a dyn Fn(Actor) -> std::io::Result<Child>),
     /// One thread per actor, running this body.
     Threads(ThreadBody),
 }
@@ -108,7 +108,7 @@ impl Actors {
             Spawn::Processes(command) => {
                 let mut children = Vec::new();
                 for &a in actors {
-                    match command(a).spawn() {
+                    match command(a) {
                         Ok(c) => children.push(c),
                         Err(source) => {
                             Actors::Processes(children).stop();

@@ -4,9 +4,11 @@
 //! never a silent default.
 
 mod action;
+mod goals;
 mod region;
 
 pub use action::{ActionGroup, ActionId};
+pub use goals::Goals;
 pub use region::Region;
 
 /// The grid every attention map and the salience state live on: 16 × 16 cells,

@@ -5,17 +5,17 @@
 
 use crate::commands::curriculum::{CurriculumOutcome, CurriculumRequest};
 use crate::commands::study::StudyRequest;
-use crate::hosting::actors::{self, ActorArgs};
+use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::Transport;
 use crate::hosting::free;
 use crate::presenting::{attention_view, render, replay as pictures, report, results, viz};
+use crate::running::curriculum::ChildRun;
 use crate::running::train::{self, TrainRequest};
 use crate::running::validate::{self, ValidateRequest};
 use crate::running::{bench, claims, config_check, replay};
 use crate::store::InputError;
 use crate::store::config::StageConfig;
 use anyhow::Result;
-use marta_runtime::graph::Actor;
 use marta_runtime::node::Clock;
 use marta_vocab::Stage;
 use std::io::Write;
@@ -120,27 +120,44 @@ pub fn replay(
 }
 
 /// What `marta report` draws, as its flags say.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct ReportRequest {
     /// The curriculum run folder.
+    #[arg(required_unless_present = "recording")]
     pub run: Option<PathBuf>,
-    /// Draw the panel from this recording instead.
+    /// Draw the panel from this recording instead (at --step, or its last step),
+    /// into `<recording>.panel.png`.
+    #[arg(long, conflicts_with = "run")]
     pub recording: Option<PathBuf>,
     /// The stage of the panel.
+    #[arg(long, default_value = "3", value_parser = parse_stage)]
     pub stage: Stage,
-    /// The step of the panel (default [`report::PANEL_STEP`]; for a recording, its
-    /// last step).
+    /// The step of the panel (default 60; for a recording, its last step).
+    #[arg(long)]
     pub step: Option<u32>,
-    /// Scenario folder for the validation table.
+    /// Scenario folder for the validation table, written when the run has none yet.
+    #[arg(long, default_value = validate::SCENARIOS)]
     pub scenarios: PathBuf,
     /// Episodes per validation experiment, when the table is written here.
+    #[arg(long)]
     pub validation_episodes: Option<u32>,
-    /// Also write the results page here.
+    /// Also write the results page (for example docs/results.md) from the run.
+    #[arg(long)]
     pub results: Option<PathBuf>,
     /// The command that made the run, for the results page.
+    #[arg(long, default_value = "cargo run --release")]
     pub made_by: String,
-    /// A finished study folder to add to the results page.
+    /// A finished study folder to add to the results page, with the rule for defaults.
+    #[arg(long)]
     pub study: Option<PathBuf>,
+}
+
+/// A stage from its number on the command line.
+pub fn parse_stage(s: &str) -> Result<Stage, InputError> {
+    s.parse::<u8>()
+        .ok()
+        .and_then(|n| Stage::try_from(n).ok())
+        .ok_or_else(|| InputError(format!("`{s}`: use 1, 2 or 3")))
 }
 
 /// `marta report`: the panel of a recording's step into `<recording>.panel.png`, or a
@@ -214,25 +231,20 @@ pub fn config_check(out: &mut dyn Write, config: &Path) -> Result<()> {
     Ok(())
 }
 
-/// One actor of a run, as `marta actor` starts it.
-#[derive(Debug, Clone)]
-pub struct ActorRequest {
-    /// Which actor.
-    pub kind: Actor,
-    /// The run id that names the services.
-    pub run: String,
-    /// The stage file.
-    pub config: PathBuf,
-    /// Cognition: the memory to start from.
-    pub memory: Option<PathBuf>,
-    /// Cognition: the folder of the checkpoints.
-    pub checkpoints: Option<PathBuf>,
-    /// Free-running (tick at `period_us`) rather than lockstep.
-    pub free: bool,
-    /// Free-running: the tick period, µs.
-    pub period_us: u64,
-    /// Free-running: where to write the tick and message counts.
-    pub stats: Option<PathBuf>,
+/// `marta run FILE|-`: runs the request a parent process wrote for its child.
+pub fn run_request(out: &mut dyn Write, path: &Path) -> Result<()> {
+    use crate::hosting::child::{Request, RequestFile};
+    let file = RequestFile::read(path)?;
+    match file.kind.as_str() {
+        ActorRequest::KIND => actor(file.request()?),
+        ChildRun::KIND => curriculum(out, CurriculumRequest::child(file.request()?)),
+        ValidateRequest::KIND => validate(out, &file.request()?),
+        kind => Err(InputError(format!(
+            "{}: `request = \"{kind}\"`: use actor, curriculum or validate",
+            path.display()
+        ))
+        .into()),
+    }
 }
 
 /// `marta actor`: runs one actor until its launcher stops it.
@@ -245,7 +257,7 @@ pub fn actor(a: ActorRequest) -> Result<()> {
         memory: a.memory,
         checkpoints: a.checkpoints,
     };
-    if a.free {
+    if a.clock == ClockKind::Free {
         let file = a
             .stats
             .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;

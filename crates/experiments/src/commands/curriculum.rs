@@ -2,6 +2,7 @@
 //! batched in this process), then the figures and claims of the run.
 
 use crate::hosting::agent::Transport;
+use crate::hosting::record::RecordFlags;
 use crate::presenting::report::{PANEL_STEP, figures};
 use crate::running::batch::train_curricula;
 use crate::running::claims;
@@ -12,7 +13,7 @@ use crate::running::curriculum::{
 use crate::store::InputError;
 use crate::store::config::Override;
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use marta_vocab::Stage;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -38,12 +39,7 @@ pub fn run_seeds(
     } else {
         let mut children = Vec::new();
         for run in &runs {
-            children.push((
-                run.seed,
-                run.command()?
-                    .spawn()
-                    .context("cannot start a curriculum process")?,
-            ));
+            children.push((run.seed, run.spawn(|_| {})?));
         }
         for (seed, mut c) in children {
             let st = c.wait()?;
@@ -58,31 +54,47 @@ pub fn run_seeds(
 
 /// A curriculum as `marta curriculum` and `marta.curriculum` ask for it: the file,
 /// overrides, and the run folder; one seed in this process or several as children.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct CurriculumRequest {
     /// The curriculum file.
+    #[arg(default_value = DEFAULT_FILE)]
     pub config: PathBuf,
-    /// `key=value` overrides of every stage file.
+    /// Change a key of the stage files: `section.key=value` in every stage,
+    /// `stage<k>.section.key=value` in one (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
     pub set: Vec<Override>,
-    /// Overrides every stage's episodes.
+    /// Override every stage's episodes.
+    #[arg(long)]
     pub episodes: Option<u32>,
-    /// Overrides every stage's seed.
+    /// Override every stage's seed.
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Seeds to run (seed, seed + 1, …), in parallel child runs when more than one.
+    /// Run this many seeds (seed, seed + 1, …) in parallel processes, into
+    /// `<out>/seed-<k>/`, and summarise them together.
+    #[arg(long, default_value_t = 1)]
     pub seeds: u32,
-    /// Overrides the run folder.
+    /// Override the run folder.
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Overrides the transport.
+    /// Override the curriculum's transport.
+    #[arg(long)]
     pub transport: Option<Transport>,
-    /// Continue a stopped curriculum.
+    /// Continue a stopped curriculum in its run folder (completed stages are kept).
+    #[arg(long)]
     pub resume: bool,
-    /// Replace what the folder holds, after moving it aside.
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
     pub force: bool,
     /// The part to run (one seed only); only the whole writes figures and claims.
+    #[arg(skip)]
     pub part: Part,
-    /// Train the seeds' runs in this process in batches of this many worlds (1: each
-    /// seed in its own process).
+    /// Train the seeds' runs in this process, this many worlds stepped together
+    /// (with --seeds; the files are those of separate runs).
+    #[arg(long, default_value_t = 1)]
     pub batch: u32,
+    /// What to record and serve live.
+    #[command(flatten)]
+    pub record: RecordFlags,
 }
 
 impl Default for CurriculumRequest {
@@ -101,6 +113,7 @@ impl Default for CurriculumRequest {
             force: false,
             part: Part::All,
             batch: 1,
+            record: RecordFlags::default(),
         }
     }
 }
@@ -123,9 +136,26 @@ pub struct CurriculumOutcome {
 }
 
 impl CurriculumRequest {
+    /// What a child run asks for: one seed into its folder, resumed when the folder
+    /// holds a started run.
+    pub fn child(run: ChildRun) -> Self {
+        Self {
+            resume: run.started(),
+            config: run.config,
+            set: run.overrides,
+            episodes: run.episodes,
+            seed: Some(run.seed),
+            out: Some(run.out),
+            transport: run.transport,
+            ..Self::default()
+        }
+    }
+
     /// Runs the curriculum, then writes its figures and claims.
     pub fn run(&self) -> Result<CurriculumOutcome> {
-        let (mut cfg, mut stages) = CurriculumConfig::load(&self.config, &self.set)?;
+        let mut set = self.set.clone();
+        set.extend(self.record.overrides()?);
+        let (mut cfg, mut stages) = CurriculumConfig::load(&self.config, &set)?;
         for s in &mut stages {
             s.training.episodes = self.episodes.unwrap_or(s.training.episodes);
             s.training.seed = self.seed.unwrap_or(s.training.seed);
@@ -160,7 +190,7 @@ impl CurriculumRequest {
                 seed: first,
                 out: cfg.out.clone(),
                 episodes: self.episodes,
-                overrides: self.set.clone(),
+                overrides: set.clone(),
                 transport: self.transport,
             };
             run_seeds(&base, first, self.seeds, self.resume, self.batch)?

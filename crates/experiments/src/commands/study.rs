@@ -59,24 +59,32 @@ fn train_batched(cfg: &StudyConfig, pending: &mut Vec<Job>, batch: u32) -> Resul
 }
 
 /// A study as `marta study` and `marta.study` ask for it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct StudyRequest {
     /// The study file.
+    #[arg(default_value = crate::running::study::DEFAULT_FILE)]
     pub config: PathBuf,
-    /// Overrides the seeds per variant.
+    /// Override the seeds per variant.
+    #[arg(long)]
     pub seeds: Option<u32>,
-    /// Overrides the episodes per stage.
+    /// Override the episodes per stage.
+    #[arg(long)]
     pub episodes: Option<u32>,
-    /// Overrides the study folder.
+    /// Override the study folder.
+    #[arg(long)]
     pub out: Option<PathBuf>,
     /// The validation scenarios.
+    #[arg(long, default_value = crate::running::validate::SCENARIOS)]
     pub scenarios: PathBuf,
-    /// Continue a stopped study.
+    /// Continue a stopped study in its folder.
+    #[arg(long)]
     pub resume: bool,
-    /// Replace what the folder holds, after moving it aside.
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
     pub force: bool,
-    /// Train the curricula in this process in batches of this many worlds (1: each
-    /// curriculum in its own process).
+    /// Train the curricula in this process, this many worlds stepped together (the
+    /// files are those of separate runs).
+    #[arg(long, default_value_t = 1)]
     pub batch: u32,
 }
 

@@ -18,6 +18,80 @@ use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+/// Which clock an actor process runs on.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockKind {
+    /// Wait for every input.
+    Lockstep,
+    /// Tick at a period.
+    Free,
+}
+
+/// One actor of a run, as `marta actor` and the launcher start it.
+#[derive(Debug, Clone, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActorRequest {
+    /// Which actor: sim, attention, cognition or recorder.
+    #[arg(value_parser = parse_actor)]
+    #[serde(with = "actor_name")]
+    pub kind: Actor,
+    /// The run id that names the services.
+    #[arg(long)]
+    pub run: String,
+    /// Stage configuration file.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Cognition: start from this procedural memory.
+    #[arg(long)]
+    pub memory: Option<PathBuf>,
+    /// Cognition: the folder of the checkpoints written at every episode end.
+    #[arg(long)]
+    pub checkpoints: Option<PathBuf>,
+    /// Lockstep (wait for every input) or free-running (tick at a period).
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub clock: ClockKind,
+    /// Free-running: the tick period, µs.
+    #[arg(long, default_value_t = 200_000)]
+    pub period_us: u64,
+    /// Free-running: where to write the actor's tick and message counts.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+}
+
+impl crate::hosting::child::Request for ActorRequest {
+    const KIND: &'static str = "actor";
+
+    fn label(&self) -> String {
+        format!("actor-{}", self.kind.name())
+    }
+}
+
+/// An actor that a process can run (every codelet; the launcher is not one).
+pub fn parse_actor(s: &str) -> Result<Actor, crate::store::InputError> {
+    Actor::from_name(s)
+        .filter(|a| *a != Actor::Launcher)
+        .ok_or_else(|| {
+            crate::store::InputError(format!("`{s}`: use sim, attention, cognition or recorder"))
+        })
+}
+
+/// An actor in a request file, by its name.
+mod actor_name {
+    use marta_runtime::Actor;
+
+    pub fn serialize<S: serde::Serializer>(a: &Actor, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(a.name())
+    }
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Actor, D::Error> {
+        let name = <String as serde::Deserialize>::deserialize(d)?;
+        super::parse_actor(&name).map_err(serde::de::Error::custom)
+    }
+}
+
 /// What an actor needs to know.
 #[derive(Debug, Clone)]
 pub struct ActorArgs {

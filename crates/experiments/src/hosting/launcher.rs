@@ -5,12 +5,11 @@
 //! the interrupted episode. Every episode is seeded on its own, so the finished run is
 //! bit-identical to one that was never interrupted.
 
-use crate::hosting::actors::{self, ActorArgs};
-use crate::hosting::agent::{TrainOutcome, Transport, rate, world_seed};
+use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
+use crate::hosting::agent::{TrainOutcome, Transport, world_seed};
+use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::store::config::StageConfig;
-use crate::store::run::{RunDir, checkpoint_path, memory_path};
 use anyhow::{Result, bail};
-use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{
@@ -19,9 +18,7 @@ use marta_runtime::ipc::{
 use marta_runtime::messages::{Command, Hello, Message, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
-use std::ffi::OsString;
-use std::path::{Path, PathBuf};
-use std::process::Stdio;
+use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -33,47 +30,37 @@ const STALL: Duration = Duration::from_secs(120);
 /// Longest the actors may take to start.
 pub const STARTUP: Duration = Duration::from_secs(60);
 
-/// The command line of `actor` as a `marta actor` process on `clock`; free-running
+/// Starts `actor` as a child process on `clock`, given its request; free-running
 /// actors write their counts to `stats/<actor>.txt`.
-pub fn actor_command(
-    (program, prefix): &(PathBuf, Vec<OsString>),
+pub fn start_actor_process(
     actor: Actor,
     args: &ActorArgs,
     config_file: &Path,
     clock: Clock,
     stats: Option<&Path>,
-) -> std::process::Command {
-    let mut c = std::process::Command::new(program);
-    c.args(prefix)
-        .args(["actor", actor.name(), "--run", &args.run, "--config"])
-        .arg(config_file)
-        .stdin(Stdio::null());
-    // The config file cannot hold the pin; the variable carries it to the process.
-    if let Some(b) = args.config.render.pin {
-        c.env(marta_sim::render::BACKEND_ENV, b.name());
-    }
+) -> std::io::Result<std::process::Child> {
     // Cognition loads and writes the memory; the recorder stores it with each file.
-    if matches!(actor, Actor::Cognition | Actor::Recorder) {
-        if let Some(m) = &args.memory {
-            c.arg("--memory").arg(m);
+    let memory = matches!(actor, Actor::Cognition | Actor::Recorder);
+    let (clock_kind, period_us) = match clock {
+        Clock::Lockstep => (ClockKind::Lockstep, 0),
+        Clock::Free(p) => (ClockKind::Free, p.as_micros() as u64),
+    };
+    let request = ActorRequest {
+        kind: actor,
+        run: args.run.clone(),
+        config: config_file.to_path_buf(),
+        memory: args.memory.clone().filter(|_| memory),
+        checkpoints: args.checkpoints.clone().filter(|_| memory),
+        clock: clock_kind,
+        period_us,
+        stats: stats.map(|d| crate::hosting::actors::stats_file(d, actor)),
+    };
+    crate::hosting::child::spawn(&request, |c| {
+        // The config file cannot hold the pin; the variable carries it to the process.
+        if let Some(b) = args.config.render.pin {
+            c.env(marta_sim::render::BACKEND_ENV, b.name());
         }
-        if let Some(p) = &args.checkpoints {
-            c.arg("--checkpoints").arg(p);
-        }
-    }
-    if let Clock::Free(period) = clock {
-        c.args([
-            "--clock",
-            "free",
-            "--period-us",
-            &period.as_micros().to_string(),
-        ]);
-        if let Some(dir) = stats {
-            c.arg("--stats")
-                .arg(crate::hosting::actors::stats_file(dir, actor));
-        }
-    }
-    c
+    })
 }
 
 /// Starts the codelet actors `codelets` on `transport`.
@@ -87,9 +74,8 @@ pub fn start(
 ) -> Result<Actors> {
     match transport {
         Transport::Processes => {
-            let program = crate::hosting::marta_program()?;
-            let command = |a: Actor| actor_command(&program, a, args, config_file, clock, stats);
-            Ok(Actors::spawn(&Spawn::Processes(&command), codelets)?)
+            let start = |a: Actor| start_actor_process(a, args, config_file, clock, stats);
+            Ok(Actors::spawn(&Spawn::Processes(&start), codelets)?)
         }
         Transport::Threads => {
             let (a, dir) = (args.clone(), stats.map(Path::to_path_buf));
@@ -251,26 +237,24 @@ pub fn run_resumable(
     mut hook: Option<EpisodeHook<'_>>,
     resume: bool,
 ) -> Result<TrainOutcome> {
-    let mut dir = RunDir::open(cfg, out, from, resume)?;
-    let cfg = &dir.config(cfg);
+    let mut run = EpisodeLoop::open(cfg, out, from, resume, true)?;
+    let cfg = &run.config().clone();
     let run_id = unique_run_id("r");
     let cleaned = clean_dead_nodes();
     if cleaned > 0 {
         tracing::info!(cleaned, "removed the files of dead iceoryx2 nodes");
     }
     let ports = Ports::open(&run_id)?;
-    let episodes = cfg.training.episodes;
-    let progress = crate::store::progress::bar(cfg.stage, episodes, dir.done.len() as u32);
-    let (mut restarts, mut busy, mut total_steps) = (0u32, Duration::ZERO, 0u64);
+    let mut restarts = 0u32;
     'restart: loop {
         let args = ActorArgs {
             run: run_id.clone(),
             config: cfg.clone(),
-            memory: dir.last_checkpoint(),
+            memory: run.dir.last_checkpoint(),
             checkpoints: Some(out.to_path_buf()),
         };
         let mut actors = start_lockstep(transport, &args, out, &ports)?;
-        for k in dir.done.len() as u32 + 1..=episodes {
+        while let Some(k) = run.next() {
             let t = Instant::now();
             let s = match episode(cfg, &ports, &mut actors, k, &mut hook) {
                 Ok(Episode::Done(s)) => s,
@@ -286,48 +270,22 @@ pub fn run_resumable(
                 }
                 Err(e) => {
                     actors.stop();
-                    dir.sync()?;
-                    return Err(interrupted_or(e, &dir));
+                    if e.chain().any(is_interrupted) {
+                        return Err(run.interrupted(true));
+                    }
+                    run.dir.sync()?;
+                    return Err(e);
                 }
             };
-            busy += t.elapsed();
-            total_steps += u64::from(s.steps);
-            let rows = ProceduralMemory::load(&checkpoint_path(out, k))
-                .map(|m| m.len())
-                .unwrap_or(0);
-            dir.finish_episode(s, rows)?;
-            crate::store::progress::advance(&progress, &s, rate(total_steps, busy));
+            run.finish(s, Checkpoint::Written, t.elapsed())?;
         }
         let _ = ports.commands.send_copy(&Command::shutdown());
         actors.stop();
         break;
     }
-    progress.finish_and_clear();
-    dir.sync()?;
-    let memory = memory_path(out, cfg.stage);
-    ProceduralMemory::load(&checkpoint_path(out, episodes))?.save(&memory)?;
     tracing::info!(restarts, "run finished");
-    Ok(TrainOutcome {
-        episodes: dir.done,
-        memory,
-        steps_per_second: rate(total_steps, busy),
-        restarts,
-    })
-}
-
-/// An interruption becomes [`crate::store::Interrupted`], naming what the run kept.
-fn interrupted_or(e: anyhow::Error, dir: &RunDir) -> anyhow::Error {
-    if !e.chain().any(is_interrupted) {
-        return e;
-    }
-    let n = dir.done.len() as u32;
-    crate::store::Interrupted(format!(
-        "interrupted during episode {}; {n} episodes are in {} and their memory in {}",
-        n + 1,
-        dir.dir.join("metrics.csv").display(),
-        checkpoint_path(&dir.dir, n).display()
-    ))
-    .into()
+    run.close(None, restarts)?
+        .ok_or_else(|| anyhow::anyhow!("the run in {} ended early", out.display()))
 }
 
 /// A run id no other run on this machine has at the same time.

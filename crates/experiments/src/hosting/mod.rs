@@ -4,6 +4,8 @@
 
 pub mod actors;
 pub mod agent;
+pub mod child;
+pub mod episodes;
 pub mod free;
 pub mod launcher;
 pub mod record;
@@ -20,19 +22,9 @@ pub fn set_marta_command(program: std::path::PathBuf, args: Vec<std::ffi::OsStri
 
 /// The program and first arguments that run the `marta` command line (for child runs
 /// and actors): this same executable, or what [`set_marta_command`] set.
-pub fn marta_program() -> anyhow::Result<(std::path::PathBuf, Vec<std::ffi::OsString>)> {
-    use anyhow::Context as _;
+pub fn marta_program() -> std::io::Result<(std::path::PathBuf, Vec<std::ffi::OsString>)> {
     if let Some(set) = MARTA_COMMAND.get() {
         return Ok(set.clone());
     }
-    let exe = std::env::current_exe().context("cannot find the marta executable")?;
-    Ok((exe, Vec::new()))
-}
-
-/// A command that runs the `marta` command line, from [`marta_program`].
-pub fn marta_process() -> anyhow::Result<std::process::Command> {
-    let (program, args) = marta_program()?;
-    let mut c = std::process::Command::new(program);
-    c.args(args);
-    Ok(c)
+    Ok((std::env::current_exe()?, Vec::new()))
 }

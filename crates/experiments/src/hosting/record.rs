@@ -217,25 +217,43 @@ pub fn episode_message(r: &MetricsRow) -> AgentEpisode {
     }
 }
 
-/// The command line's recording flags as overrides of the stage files: `--record`
-/// sets `record.episodes`, `--record-lossy` `record.lossy`, `--live` `record.live`.
-pub fn overrides(
-    episodes: Option<&str>,
-    lossy: bool,
-    live: Option<&str>,
-) -> Result<Vec<Override>, String> {
-    let mut out = Vec::new();
-    if let Some(e) = episodes {
-        out.push(Override::new(
-            "record.episodes",
-            toml::Value::String(e.into()),
-        )?);
+/// What to record and serve live; each flag is a `record.` key of the stage files.
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordFlags {
+    /// Episodes to record into `<run>/recordings/`: none, all, last, last:K, every:N
+    /// or a list like 1,50,200 (default: the last of each stage).
+    #[arg(long, value_name = "EPISODES")]
+    pub record: Option<String>,
+    /// When the recorder falls behind, drop steps and count them instead of waiting.
+    #[arg(long)]
+    pub record_lossy: bool,
+    /// Serve the channels live over the Foxglove WebSocket protocol, on loopback
+    /// unless an address says otherwise.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub live: Option<String>,
+}
+
+impl RecordFlags {
+    /// The flags as overrides of the stage files: `--record` sets `record.episodes`,
+    /// `--record-lossy` `record.lossy`, `--live` `record.live`.
+    pub fn overrides(&self) -> Result<Vec<Override>, crate::store::config::OverrideError> {
+        let mut out = Vec::new();
+        if let Some(e) = &self.record {
+            out.push(Override::new(
+                "record.episodes",
+                toml::Value::String(e.clone()),
+            )?);
+        }
+        if self.record_lossy {
+            out.push(Override::new("record.lossy", toml::Value::Boolean(true))?);
+        }
+        if let Some(a) = &self.live {
+            out.push(Override::new(
+                "record.live",
+                toml::Value::String(a.clone()),
+            )?);
+        }
+        Ok(out)
     }
-    if lossy {
-        out.push(Override::new("record.lossy", toml::Value::Boolean(true))?);
-    }
-    if let Some(a) = live {
-        out.push(Override::new("record.live", toml::Value::String(a.into()))?);
-    }
-    Ok(out)
 }

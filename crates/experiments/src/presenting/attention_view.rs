@@ -71,9 +71,11 @@ fn simulate(cfg: &StageConfig, seed: u64, steps: u32) -> Result<(Image, Output)>
 fn top_down_maps(cfg: &StageConfig, view: FrameView<'_>) -> Result<Vec<FeatureMap>> {
     let goals = TopDown {
         emphasis: None,
-        goal_color: cfg.cognition.goal_color,
-        goal_distance: cfg.cognition.goal_distance,
-        goal_region: Region::Centre,
+        goals: marta_attention::Goals {
+            color: cfg.cognition.goal_color,
+            distance: cfg.cognition.goal_distance,
+            region: Region::Centre,
+        },
     };
     let mut top_down = Vec::new();
     for td in [Emphasis::Color, Emphasis::Distance, Emphasis::Region] {

@@ -5,11 +5,11 @@
 //! every run's steps keep their lockstep order.
 
 use crate::hosting::agent::{TrainOutcome, rate, start_memory, world_seed};
+use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::RunRecorder;
-use crate::running::curriculum::{ChildRun, CurriculumConfig, StageResult};
+use crate::running::curriculum::{Arm, ChildRun, CurriculumConfig, Part, Plan, StageResult};
 use crate::store::InputError;
 use crate::store::config::StageConfig;
-use crate::store::run::{RunDir, checkpoint_path, memory_path};
 use crate::store::write_atomic;
 use anyhow::{Context, Result};
 use marta_attention::codelet::AttentionCodelet;
@@ -20,7 +20,7 @@ use marta_runtime::node::StepSink;
 use marta_sim::{WorldBatch, WorldIo};
 use marta_vocab::Stage;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// One run of a batch: its stage config, folder and start memory, and whether it
 /// continues a stopped run.
@@ -38,49 +38,48 @@ pub struct BatchRun {
 
 /// A run in the batch while it trains.
 struct Lane {
-    cfg: StageConfig,
     out: PathBuf,
-    dir: RunDir,
+    run: EpisodeLoop,
     recorder: RunRecorder,
     mind: Mind<AttentionCodelet, CognitionCodelet>,
-    episode: u32,
-    steps: u64,
-    running: bool,
+    episode: Option<u32>,
 }
 
 impl Lane {
     fn open(run: &BatchRun) -> Result<Self> {
-        let dir = RunDir::open(&run.cfg, &run.out, run.from.as_deref(), run.resume)?;
-        let cfg = &dir.config(&run.cfg);
-        let memory = start_memory(cfg, dir.start_memory.as_deref())?;
+        let episodes =
+            EpisodeLoop::open(&run.cfg, &run.out, run.from.as_deref(), run.resume, false)?;
+        let cfg = episodes.config();
+        let memory = start_memory(cfg, episodes.dir.start_memory.as_deref())?;
         let attention = AttentionCodelet::new(&cfg.attention)?;
         let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
         let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
-        let recorder = RunRecorder::new(cfg, &run.out, dir.start_memory.clone(), "inproc")?;
+        let recorder =
+            RunRecorder::new(cfg, &run.out, episodes.dir.start_memory.clone(), "inproc")?;
+        let mind = Mind::new(attention, cognition, cfg.cognition.goal_distance);
         let mut lane = Self {
-            cfg: cfg.clone(),
             out: run.out.clone(),
-            episode: dir.done.len() as u32,
-            dir,
+            run: episodes,
             recorder,
-            mind: Mind::new(attention, cognition, cfg.cognition.goal_distance),
-            steps: 0,
-            running: true,
+            mind,
+            episode: None,
         };
         lane.next_episode();
         Ok(lane)
     }
 
+    /// Whether an episode is under way.
+    fn running(&self) -> bool {
+        self.episode.is_some()
+    }
+
     /// Begins the next episode, or stops when every episode is done or a stop was
     /// asked for (between episodes, as a lone run stops).
     fn next_episode(&mut self) {
-        if self.episode >= self.cfg.training.episodes || crate::store::interrupt::requested() {
-            self.running = false;
-            return;
+        self.episode = self.run.next().filter(|_| !self.run.stop_requested());
+        if let Some(k) = self.episode {
+            self.mind.begin(k, world_seed(self.run.config(), k));
         }
-        self.episode += 1;
-        self.mind
-            .begin(self.episode, world_seed(&self.cfg, self.episode));
     }
 
     /// After the sim: one agent step; at an episode's end, its checkpoint and row.
@@ -98,28 +97,23 @@ impl Lane {
         let Some(s) = ended else {
             return Ok(());
         };
-        self.steps += u64::from(s.steps);
         let memory = self.mind.cognition.cognition().memory();
-        memory.save(&checkpoint_path(&self.out, self.episode))?;
-        self.dir.finish_episode(s, memory.len())?;
+        self.run
+            .finish(s, Checkpoint::Write(memory), Duration::ZERO)?;
         self.next_episode();
         Ok(())
     }
 
-    /// Closes the folder and the recorder; the outcome when every episode is done.
+    /// Closes the folder and the recorder; the outcome when every episode is done,
+    /// its speed over the batch's wall time.
     fn close(mut self, seconds: f64) -> Result<Option<TrainOutcome>> {
-        self.dir.sync()?;
         self.recorder.close()?;
-        if (self.dir.done.len() as u32) < self.cfg.training.episodes {
-            return Ok(None);
-        }
-        let memory = memory_path(&self.out, self.cfg.stage);
-        self.mind.cognition.cognition().memory().save(&memory)?;
-        Ok(Some(TrainOutcome {
-            episodes: self.dir.done,
-            memory,
-            steps_per_second: rate(self.steps, std::time::Duration::from_secs_f64(seconds)),
-            restarts: 0,
+        let steps = self.run.steps();
+        let memory = self.mind.cognition.cognition().memory();
+        let outcome = self.run.close(Some(memory), 0)?;
+        Ok(outcome.map(|o| TrainOutcome {
+            steps_per_second: rate(steps, Duration::from_secs_f64(seconds)),
+            ..o
         }))
     }
 }
@@ -141,21 +135,21 @@ pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Re
 pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
     let mut lanes = runs.iter().map(Lane::open).collect::<Result<Vec<_>>>()?;
     // The lanes' configs are pinned to the renderers their folders store.
-    let mut worlds = world_batch(lanes.iter().map(|l| &l.cfg))?;
+    let mut worlds = world_batch(lanes.iter().map(|l| l.run.config()))?;
     let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
     let progress = crate::store::progress::bar(runs[0].cfg.stage, total, 0);
-    progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
+    progress.set_position(lanes.iter().map(|l| l.run.dir.done.len() as u64).sum());
     let started = Instant::now();
     crate::store::interrupt::catch();
-    while lanes.iter().any(|l| l.running) {
+    while lanes.iter().any(Lane::running) {
         let mut io: Vec<Option<WorldIo<'_>>> = lanes
             .iter_mut()
-            .map(|l| l.running.then(|| l.mind.sim_io()))
+            .map(|l| l.running().then(|| l.mind.sim_io()))
             .collect();
         worlds.process(&mut io)?;
         drop(io);
         think_all(&mut lanes)?;
-        progress.set_position(lanes.iter().map(|l| l.dir.done.len() as u64).sum());
+        progress.set_position(lanes.iter().map(|l| l.run.dir.done.len() as u64).sum());
     }
     progress.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
@@ -181,7 +175,7 @@ pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
 /// One agent step of every running lane, the lanes split over the cores.
 fn think_all(lanes: &mut [Lane]) -> Result<()> {
     each_mut(lanes, |l| {
-        if l.running {
+        if l.running() {
             l.think()
                 .with_context(|| format!("the run in {}", l.out.display()))?;
         }
@@ -216,17 +210,17 @@ pub fn each_mut<T: Send, R: Send>(
     })
 }
 
-/// One stage of one curriculum arm, to train in a batch.
-struct StageJob {
+/// One stage job of one curriculum, ready to train in a batch.
+struct StageRun {
     cfg: StageConfig,
     dir: PathBuf,
     from: Option<PathBuf>,
-    arm: &'static str,
+    arm: Arm,
 }
 
 /// Trains every job (those done already are kept), in batches of up to `width` runs
 /// of one camera; the results in the jobs' order.
-fn train_stages(jobs: Vec<StageJob>, resume: bool, width: usize) -> Result<Vec<StageResult>> {
+fn train_stages(jobs: Vec<StageRun>, resume: bool, width: usize) -> Result<Vec<StageResult>> {
     let mut results: Vec<Option<StageResult>> = Vec::with_capacity(jobs.len());
     let mut pending = Vec::new();
     for (k, j) in jobs.iter().enumerate() {
@@ -333,64 +327,58 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
         items.push((cfg, stages, resume));
     }
     let resume = runs.iter().any(ChildRun::started);
-    let first = train_stages(
-        items
-            .iter()
-            .map(|(c, s, _)| StageJob {
-                cfg: s[0].clone(),
-                dir: c.out.join("stage1"),
-                from: None,
-                arm: "reuse",
-            })
-            .collect(),
-        resume,
-        width,
-    )?;
-    let arms = |c: &CurriculumConfig| {
-        if c.scratch {
-            vec!["reuse", "scratch"]
-        } else {
-            vec!["reuse"]
-        }
-    };
-    let mut results: Vec<Vec<StageResult>> = first.into_iter().map(|r| vec![r]).collect();
-    for stage in 1..3 {
+    // Every curriculum's plan, run wave by wave: stage 1 of all, then what waits for
+    // it, and so on.
+    let plans: Vec<Plan> = items
+        .iter()
+        .map(|(c, _, _)| Plan::new(c.scratch, Part::All))
+        .collect();
+    let mut results: Vec<Vec<Option<StageResult>>> = plans
+        .iter()
+        .map(|p| p.jobs.iter().map(|_| None).collect())
+        .collect();
+    let waves = plans.iter().map(|p| p.waves().len()).max().unwrap_or(0);
+    for wave in 0..waves {
         let mut jobs = Vec::new();
         let mut owner = Vec::new();
         for (i, (c, s, _)) in items.iter().enumerate() {
-            for arm in arms(c) {
-                // With reuse, a stage starts from the memory of the stage before.
-                let from = (arm == "reuse")
-                    .then(|| {
-                        results[i]
-                            .iter()
-                            .find(|r| r.arm == "reuse" && r.stage == s[stage - 1].stage)
-                            .map(|r| r.outcome.memory.clone())
-                    })
-                    .flatten();
-                // Every stage renders on stage 1's backend.
-                let mut cfg = s[stage].clone();
-                crate::store::run::pin_to_stored(&mut cfg, &c.out.join("stage1"))?;
-                jobs.push(StageJob {
+            for &k in plans[i].waves().get(wave).into_iter().flatten() {
+                let job = plans[i].jobs[k];
+                let from = match job.after {
+                    Some(a) if job.reuses => {
+                        results[i][a].as_ref().map(|r| r.outcome.memory.clone())
+                    }
+                    _ => None,
+                };
+                let mut cfg = s[usize::from(job.stage.number()) - 1].clone();
+                if job.stage != Stage::One {
+                    // Every stage renders on stage 1's backend.
+                    crate::store::run::pin_to_stored(
+                        &mut cfg,
+                        &c.out.join(Arm::Both.dir(Stage::One)),
+                    )?;
+                }
+                jobs.push(StageRun {
                     cfg,
-                    dir: c.out.join(format!("{arm}-stage{}", s[stage].stage)),
+                    dir: c.out.join(job.arm.dir(job.stage)),
                     from,
-                    arm,
+                    arm: job.arm,
                 });
-                owner.push(i);
+                owner.push((i, k));
             }
         }
-        for (i, r) in owner.into_iter().zip(train_stages(jobs, resume, width)?) {
-            results[i].push(r);
+        for ((i, k), r) in owner.into_iter().zip(train_stages(jobs, resume, width)?) {
+            results[i][k] = Some(r);
         }
     }
     let seconds = started.elapsed().as_secs_f64();
     let runs = items
         .into_iter()
         .zip(results)
-        .map(|((cfg, _, _), mut rs)| {
+        .map(|((cfg, _, _), rs)| {
+            let mut rs: Vec<StageResult> = rs.into_iter().flatten().collect();
             // The summary lists stage 1, then the reuse arm, then the scratch arm.
-            rs.sort_by_key(|r| (r.arm == "scratch" && r.stage != Stage::One, r.stage));
+            rs.sort_by_key(|r| (r.arm, r.stage));
             (cfg, rs)
         })
         .collect();

@@ -5,6 +5,7 @@
 
 use crate::hosting::agent::world_seed;
 use crate::running::truth::ground_truth;
+use crate::store::InputError;
 use crate::store::config::StageConfig;
 use anyhow::{Result, bail};
 use marta_attention::codelet::AttentionCodelet;
@@ -67,8 +68,7 @@ impl EnvLane {
     /// Sets up `episode` (the one after the last when `None`): the sim's next command
     /// begins it with the world seed a run gives it.
     fn begin(&mut self, episode: Option<u32>) -> Result<()> {
-        self.check(&Move::Reset(episode))
-            .map_err(crate::store::InputError)?;
+        self.check(&Move::Reset(episode))?;
         let episode = episode.unwrap_or(self.episode.saturating_add(1));
         self.episode = episode;
         *self.command = Command::begin(episode, world_seed(&self.cfg, episode));
@@ -78,19 +78,20 @@ impl EnvLane {
     }
 
     /// Whether `m` can be made now; why not, if not.
-    fn check(&self, m: &Move) -> Result<(), String> {
+    fn check(&self, m: &Move) -> Result<(), InputError> {
+        let refuse = |why: String| Err(InputError(why));
         let action = match *m {
-            Move::Reset(Some(0)) => return Err("episodes count from 1".into()),
+            Move::Reset(Some(0)) => return refuse("episodes count from 1".into()),
             Move::Reset(_) => return Ok(()),
             Move::Act(a) => a,
         };
         match self.phase {
-            Phase::Idle => return Err("step before reset".into()),
-            Phase::Ended => return Err("the episode has ended: reset begins the next".into()),
+            Phase::Idle => return refuse("step before reset".into()),
+            Phase::Ended => return refuse("the episode has ended: reset begins the next".into()),
             Phase::Running => {}
         }
         if action.index() >= self.cfg.stage.actions() {
-            return Err(format!(
+            return refuse(format!(
                 "action id {action} is not one of stage {}'s {} actions",
                 self.cfg.stage,
                 self.cfg.stage.actions()
@@ -101,8 +102,7 @@ impl EnvLane {
 
     /// Checks `action` and writes its command for the sim.
     fn act(&mut self, action: ActionId) -> Result<()> {
-        self.check(&Move::Act(action))
-            .map_err(crate::store::InputError)?;
+        self.check(&Move::Act(action))?;
         let obs = observation(&self.salience, &self.body).map_err(CodeletError::from)?;
         let decision = self.task.apply(action, obs.winner);
         write_decision(Some(&decision), &mut self.command, &mut self.control);

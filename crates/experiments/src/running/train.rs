@@ -1,48 +1,65 @@
 //! Training one stage: `marta train`'s request, and the inproc trainer (lockstep with
 //! direct calls between the codelets) beside the launcher's transports.
 
-use crate::hosting::agent::{
-    TrainOutcome, Transport, inproc_agent, rate, start_memory, world_seed,
-};
-use crate::hosting::record::RunRecorder;
+use crate::hosting::agent::{TrainOutcome, Transport, inproc_agent, start_memory, world_seed};
+use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
+use crate::hosting::record::{RecordFlags, RunRecorder};
 use crate::store::InputError;
-use crate::store::config::StageConfig;
-use crate::store::run::{RunDir, checkpoint_path, memory_path};
+use crate::store::config::{Override, StageConfig};
 use anyhow::Result;
 use marta_cognition::Mode;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::node::StepSink;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// One `marta train`, as the command line and Python ask for it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrainRequest {
-    /// The stage file.
+    /// Stage configuration file, e.g. configs/stage1.toml.
     pub config: PathBuf,
-    /// Its `--set` overrides.
-    pub set: Vec<crate::store::config::Override>,
-    /// The run seed, when not the file's.
+    /// Change a key of the stage file, `section.key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    #[serde(default)]
+    pub set: Vec<Override>,
+    /// Override `training.seed`.
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Episodes, when not the file's.
+    /// Override `training.episodes`.
+    #[arg(long)]
     pub episodes: Option<u32>,
-    /// The memory to start from.
+    /// Start from this procedural-memory file (a previous stage's) instead of scratch.
+    #[arg(long)]
     pub from: Option<PathBuf>,
-    /// The run folder.
+    /// Run folder.
+    #[arg(long, default_value = "runs/train")]
     pub out: PathBuf,
-    /// How the codelets talk.
+    /// How the actors talk: processes or threads over iceoryx2, or inproc (direct
+    /// calls).
+    #[arg(long, default_value = "processes")]
     pub transport: Transport,
-    /// Continue a stopped run in `out`.
+    /// Continue the run in --out (stopped by Ctrl-C or a crash) from its checkpoint.
+    #[arg(long)]
+    #[serde(default)]
     pub resume: bool,
-    /// Replace a run in `out`, keeping the old one aside.
+    /// Replace what the output folder holds, after moving it to `<folder>.old-<time>`.
+    #[arg(long, conflicts_with = "resume")]
+    #[serde(default)]
     pub force: bool,
+    /// What to record and serve live.
+    #[command(flatten)]
+    #[serde(default)]
+    pub record: RecordFlags,
 }
 
 impl TrainRequest {
     /// Loads the stage file with the overrides, checks it, claims the folder and
     /// trains.
     pub fn run(&self) -> Result<(StageConfig, TrainOutcome)> {
-        let mut cfg = StageConfig::load_with(&self.config, &self.set)?;
+        let mut set = self.set.clone();
+        set.extend(self.record.overrides()?);
+        let mut cfg = StageConfig::load_with(&self.config, &set)?;
         cfg.training.seed = self.seed.unwrap_or(cfg.training.seed);
         cfg.training.episodes = self.episodes.unwrap_or(cfg.training.episodes);
         cfg.validate()
@@ -80,26 +97,16 @@ pub fn run_resumable(
     from: Option<&Path>,
     resume: bool,
 ) -> Result<TrainOutcome> {
-    let mut dir = RunDir::open(cfg, out, from, resume)?;
-    let cfg = &dir.config(cfg);
-    let memory = start_memory(cfg, dir.start_memory.as_deref())?;
+    let mut run = EpisodeLoop::open(cfg, out, from, resume, true)?;
+    let cfg = &run.config().clone();
+    let memory = start_memory(cfg, run.dir.start_memory.as_deref())?;
     let mut agent = inproc_agent(cfg, memory, Mode::Train)?;
-    let episodes = cfg.training.episodes;
-    let (mut busy, mut total_steps) = (Duration::ZERO, 0u64);
-    let progress = crate::store::progress::bar(cfg.stage, episodes, dir.done.len() as u32);
-    let mut recorder = RunRecorder::new(cfg, out, dir.start_memory.clone(), "inproc")?;
+    let mut recorder = RunRecorder::new(cfg, out, run.dir.start_memory.clone(), "inproc")?;
     crate::store::interrupt::catch();
-    for episode in dir.done.len() as u32 + 1..=episodes {
-        if crate::store::interrupt::requested() {
-            progress.abandon();
-            dir.sync()?;
+    while let Some(episode) = run.next() {
+        if run.stop_requested() {
             recorder.close()?;
-            return Err(crate::store::Interrupted(format!(
-                "interrupted before episode {episode}; {} episodes are in {}",
-                episode - 1,
-                out.display()
-            ))
-            .into());
+            return Err(run.interrupted(false));
         }
         let t = Instant::now();
         let mut failed = None;
@@ -111,29 +118,13 @@ pub fn run_resumable(
         if let Some(e) = failed {
             anyhow::bail!(e);
         }
-        busy += t.elapsed();
-        total_steps += u64::from(s.steps);
         let memory = agent.mind.cognition.cognition().memory();
-        memory.save(&checkpoint_path(out, episode))?;
-        dir.finish_episode(s, memory.len())?;
-        crate::store::progress::advance(&progress, &s, rate(total_steps, busy));
+        run.finish(s, Checkpoint::Write(memory), t.elapsed())?;
     }
-    progress.finish_and_clear();
-    dir.sync()?;
     recorder.close()?;
-    let memory_path = memory_path(out, cfg.stage);
-    agent
-        .mind
-        .cognition
-        .cognition()
-        .memory()
-        .save(&memory_path)?;
-    Ok(TrainOutcome {
-        episodes: dir.done,
-        memory: memory_path,
-        steps_per_second: rate(total_steps, busy),
-        restarts: 0,
-    })
+    let memory = agent.mind.cognition.cognition().memory();
+    run.close(Some(memory), 0)?
+        .ok_or_else(|| anyhow::anyhow!("the run in {} ended early", out.display()))
 }
 
 /// One line about a finished run: the means of its last 20 episodes and its speed.

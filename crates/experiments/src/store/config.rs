@@ -207,9 +207,44 @@ impl StageConfig {
     }
 }
 
+/// Why a `key=value` override cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum OverrideError {
+    /// It is not written `key=value`.
+    #[error("`{text}`: write KEY=VALUE")]
+    Form {
+        /// What was written.
+        text: String,
+    },
+    /// The key names no setting.
+    #[error("`{key}`: not a config key")]
+    Key {
+        /// The key.
+        key: String,
+    },
+    /// The value has the wrong type, or the key is unknown.
+    #[error("`{key}`: {message}")]
+    Type {
+        /// The key.
+        key: String,
+        /// The TOML error.
+        message: String,
+    },
+    /// The value is out of range.
+    #[error("`{key}`: {reason}")]
+    Invalid {
+        /// The key.
+        key: String,
+        /// What is wrong with the value.
+        reason: InvalidValue,
+    },
+}
+
 /// One `key = value` change of the stage files: `section.key` sets the key in every
 /// stage, `stage<k>.section.key` in stage k only (for example `stage1.camera.fov_deg`).
-#[derive(Debug, Clone, PartialEq)]
+/// In a request file it is the string `key=value`, as on the command line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub struct Override {
     /// The dotted key as written.
     pub key: String,
@@ -219,10 +254,10 @@ pub struct Override {
 
 impl Override {
     /// Parses `key=value`; the value is read as TOML, or else taken as a string.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let (key, raw) = text
-            .split_once('=')
-            .ok_or_else(|| format!("`{text}`: write KEY=VALUE"))?;
+    pub fn parse(text: &str) -> Result<Self, OverrideError> {
+        let (key, raw) = text.split_once('=').ok_or_else(|| OverrideError::Form {
+            text: text.to_string(),
+        })?;
         let raw = raw.trim();
         let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
             .ok()
@@ -233,21 +268,27 @@ impl Override {
 
     /// An override of `key`, checked alone against a default stage file: an unknown
     /// key, a wrong type or a value out of range is an error naming the key.
-    pub fn new(key: &str, value: toml::Value) -> Result<Self, String> {
+    pub fn new(key: &str, value: toml::Value) -> Result<Self, OverrideError> {
         let o = Self {
             key: key.to_string(),
             value,
         };
         let (stage, path) = o.target();
         if path.is_empty() || path.iter().any(|p| p.is_empty()) {
-            return Err(format!("`{key}`: not a config key"));
+            return Err(OverrideError::Key { key: key.into() });
         }
         let mut table = toml::Table::new();
         let stage = stage.unwrap_or(Stage::Three);
         table.insert("stage".into(), toml::Value::Integer(stage.number().into()));
         o.apply(&mut table, stage);
-        let cfg = StageConfig::deserialize(table).map_err(|e| format!("`{key}`: {e}"))?;
-        cfg.validate().map_err(|e| format!("`{key}`: {e}"))?;
+        let cfg = StageConfig::deserialize(table).map_err(|e| OverrideError::Type {
+            key: key.into(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        cfg.validate().map_err(|reason| OverrideError::Invalid {
+            key: key.into(),
+            reason,
+        })?;
         Ok(o)
     }
 
@@ -293,6 +334,19 @@ impl Override {
     /// The override as `key=value` for a command line.
     pub fn to_arg(&self) -> String {
         format!("{}={}", self.key, self.value)
+    }
+}
+
+impl TryFrom<String> for Override {
+    type Error = OverrideError;
+    fn try_from(text: String) -> Result<Self, OverrideError> {
+        Self::parse(&text)
+    }
+}
+
+impl From<Override> for String {
+    fn from(o: Override) -> String {
+        o.to_arg()
     }
 }
 

@@ -133,7 +133,11 @@ fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>
 
 /// The goal of the emphasised map, as written in the `goal` column.
 fn goal_text(s: &EpisodeSummary) -> String {
-    let (region, distance, [r, g, b]) = s.goal;
+    let marta_vocab::Goals {
+        color: [r, g, b],
+        distance,
+        region,
+    } = s.goals;
     match s.emphasis {
         None => String::new(),
         Some(Emphasis::Color) => format!("color={r:.1}/{g:.1}/{b:.1}"),
@@ -378,7 +382,11 @@ mod tests {
         s.last_action = ActionId::new(12);
         s.limit = Some(JointLimit::PitchHigh);
         s.emphasis = Some(Emphasis::Distance);
-        s.goal = (marta_vocab::Region::Centre, 1.5, [217.0, 20.0, 15.0]);
+        s.goals = marta_vocab::Goals {
+            color: [217.0, 20.0, 15.0],
+            distance: 1.5,
+            region: marta_vocab::Region::Centre,
+        };
         s.actions[0] = 100;
         (s.actions[11], s.actions[16]) = (15, 5);
         let row = MetricsRow::new(Stage::Two, &s, 99).unwrap();

@@ -126,7 +126,7 @@ def study_table(path: str) -> list[dict[str, Any]]:
     a study.
     """
 
-class Env:
+class StageWorld:
     """The simulator, attention and the task of one stage, in process (``marta.Env``
     wraps it as a Gymnasium environment)."""
 
@@ -163,7 +163,45 @@ class Env:
     def render(self) -> npt.NDArray[np.uint8]:
         """The camera image, (H, W, 3)."""
 
-class Agent:
+class StageWorlds:
+    """N independent worlds of one stage stepped together (``marta.VectorEnv`` wraps
+    it); world i has the bits of a ``StageWorld`` of its seed."""
+
+    num_envs: int
+    actions: int
+    shape: Tuple[int, int]  # (H, W)
+    far: float
+    salience_max: float
+    def __init__(
+        self,
+        stage: int | str | os.PathLike[str],
+        num_envs: int,
+        *,
+        set: Optional[Sequence[str]] = None,
+        far: Optional[float] = None,
+        images: bool = True,
+    ) -> None:
+        """A stage number or a stage file, with ``key=value`` overrides."""
+    def reset(
+        self, *, seed: Optional[int] = None
+    ) -> Tuple[dict[str, Any], dict[str, Any]]:
+        """Begins every world's next episode (with ``seed``, world i begins episode 1
+        of the run with seed ``seed + i``): (observations, infos)."""
+    def step(
+        self, actions: npt.NDArray[np.int64]
+    ) -> Tuple[
+        dict[str, Any],
+        npt.NDArray[np.float32],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        """One 0-based action per world; a world that ended at the last step is reset
+        instead: (observations, rewards, terminations, truncations, infos)."""
+    def render(self) -> npt.NDArray[np.uint8]:
+        """Every world's camera image, (N, H, W, 3)."""
+
+class Learner:
     """The paper's learner (``marta.Agent`` wraps it)."""
 
     actions: int

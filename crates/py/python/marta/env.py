@@ -84,7 +84,7 @@ class Env(_Base):
             raise ValueError(f"render_mode {render_mode!r}: use 'rgb_array' or None")
         if not isinstance(images, bool):
             raise TypeError("images must be True or False")
-        self.core = _core.Env(config_or_stage, seed=seed, set=set, far=far, images=images)
+        self.core = _core.StageWorld(config_or_stage, seed=seed, set=set, far=far, images=images)
         self.render_mode = render_mode
         self.images = images
         self.observation_space = _observation_space(self.core, images)
@@ -169,7 +169,7 @@ class VectorEnv(_VectorBase):
         if not isinstance(num_envs, int) or isinstance(num_envs, bool):
             raise TypeError("num_envs must be an integer")
         self.metadata = {**self.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
-        self.core = _core.VectorEnv(config_or_stage, num_envs, set=set, far=far, images=images)
+        self.core = _core.StageWorlds(config_or_stage, num_envs, set=set, far=far, images=images)
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_observation_space = _observation_space(self.core, images)
@@ -230,7 +230,7 @@ class Agent:
         mode: str = "train",
         set: list[str] | None = None,
     ):
-        self.core = _core.Agent(
+        self.core = _core.Learner(
             config_or_stage, memory=memory, seed=seed, episodes=episodes, mode=mode, set=set
         )
         self.last: dict | None = None

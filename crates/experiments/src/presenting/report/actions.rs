@@ -2,6 +2,7 @@
 //! episode ending, in stacked bars over bins of episodes.
 
 use super::*;
+use crate::running::curriculum::Arm;
 
 /// Bins of episodes the actions figure aims for per stage.
 pub const BINS: usize = 25;
@@ -154,19 +155,19 @@ pub fn actions_figure(run: &Path) -> Result<PathBuf> {
     register_font();
     let runs = seed_runs(run);
     let mut stages = Vec::new();
-    for (dir, _, _) in crate::running::curriculum::STAGE_DIRS {
+    for (dir, arm, _) in crate::running::curriculum::STAGE_DIRS {
         let rows: Result<Vec<_>, _> = runs
             .iter()
             .map(|r| crate::store::metrics::read(&r.join(dir).join("metrics.csv")))
             .collect();
         match rows {
             Ok(rows) => stages.push((dir, bin(&rows))),
-            Err(e) if dir == "stage1" => {
+            Err(e) if arm == Arm::Both => {
                 return Err(anyhow::Error::from(e)
                     .context("a curriculum run folder holds stage1/metrics.csv"));
             }
             // A curriculum without a scratch arm.
-            Err(_) if dir.starts_with("scratch") => {}
+            Err(_) if arm == Arm::Scratch => {}
             Err(e) => return Err(e.into()),
         }
     }

@@ -2,13 +2,16 @@
 //! previous stage's procedural memory) and, in parallel after stage 1, the from-scratch
 //! ablation of stages 2 and 3.
 //!
-//! This module holds the curriculum file; `stages.rs` trains the stages of both arms
+//! This module holds the curriculum file; `plan.rs` lays out its stage jobs and arms,
+//! `stages.rs` trains the stages of both arms
 //! and sums them up, `seeds.rs` makes one child run of this executable per seed and
 //! sums the seeds up. The whole command is `commands::curriculum`'s.
 
+mod plan;
 mod seeds;
 mod stages;
 
+pub use plan::*;
 pub use seeds::*;
 pub use stages::*;
 

@@ -7,11 +7,13 @@ use crate::store::InputError;
 use crate::store::config::Override;
 use crate::store::metrics::mean_sd;
 use crate::store::write_atomic;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
-/// One curriculum run as a child process of this executable.
-#[derive(Debug, Clone)]
+/// One curriculum run as a child process of this executable (`marta run -`, which
+/// resumes the run when its folder holds a started one).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ChildRun {
     /// The curriculum file.
     pub config: PathBuf,
@@ -22,33 +24,36 @@ pub struct ChildRun {
     /// Episodes per stage, when not the files'.
     pub episodes: Option<u32>,
     /// Changes to the stage files.
+    #[serde(default)]
     pub overrides: Vec<Override>,
     /// The transport, when not the file's.
     pub transport: Option<Transport>,
 }
 
+impl crate::hosting::child::Request for ChildRun {
+    const KIND: &'static str = "curriculum";
+
+    fn label(&self) -> String {
+        format!("curriculum-seed-{}", self.seed)
+    }
+}
+
 impl ChildRun {
-    /// The command, continuing the run when its folder holds a started one.
-    pub fn command(&self) -> Result<std::process::Command> {
-        let mut c = crate::hosting::marta_process()?;
-        c.arg("curriculum")
-            .arg(&self.config)
-            .args(["--seed", &self.seed.to_string(), "--out"])
-            .arg(&self.out);
-        if let Some(e) = self.episodes {
-            c.args(["--episodes", &e.to_string()]);
-        }
-        for o in &self.overrides {
-            c.args(["--set", &o.to_arg()]);
-        }
-        if let Some(t) = self.transport {
-            c.args(["--transport", t.name()]);
-        }
-        if self.started() {
-            c.arg("--resume");
-        }
-        c.stdout(std::process::Stdio::null());
-        Ok(c)
+    /// Starts the child with its standard output discarded; `setup` sets the rest.
+    pub fn spawn(
+        &self,
+        setup: impl FnOnce(&mut std::process::Command),
+    ) -> Result<std::process::Child> {
+        crate::hosting::child::spawn(self, |c| {
+            c.stdout(std::process::Stdio::null());
+            setup(c);
+        })
+        .with_context(|| {
+            format!(
+                "cannot start the curriculum process of {}",
+                self.out.display()
+            )
+        })
     }
 
     /// Whether its folder holds a started curriculum.
@@ -120,4 +125,34 @@ pub fn seeds_summary(out: &Path, first: u64, seeds: u32, seconds: f64) -> Result
     text += &crate::store::run::renderer_line(&dirs)?;
     write_atomic(&out.join("summary.md"), text.as_bytes())?;
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hosting::child::{Request, RequestFile, to_toml};
+
+    #[test]
+    fn a_child_run_reads_back_as_its_parent_wrote_it() {
+        let run = ChildRun {
+            config: "configs/curriculum.toml".into(),
+            seed: 7,
+            out: "runs/study/default/seed-7".into(),
+            episodes: Some(3),
+            overrides: vec![
+                Override::parse("record.episodes=\"none\"").unwrap(),
+                Override::parse("stage1.camera.fov_deg=60.0").unwrap(),
+            ],
+            transport: Some(Transport::Inproc),
+        };
+        let text = to_toml(&run).unwrap();
+        let file = RequestFile::parse(&text, "stdin".into()).unwrap();
+        assert_eq!(file.kind, ChildRun::KIND);
+        let back: ChildRun = file.request().unwrap();
+        assert_eq!(back.overrides, run.overrides);
+        assert_eq!(
+            (back.seed, back.episodes, back.transport, &back.out),
+            (7, Some(3), Some(Transport::Inproc), &run.out)
+        );
+    }
 }

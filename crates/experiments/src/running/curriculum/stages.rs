@@ -2,8 +2,8 @@
 //! stage trained on the curriculum's transport, and the run's summary.
 
 use super::CurriculumConfig;
+use super::plan::{Arm, Part, Plan};
 use crate::hosting::agent::{TrainOutcome, Transport};
-use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
 use anyhow::Result;
@@ -14,8 +14,8 @@ use std::time::Instant;
 /// One trained stage of one arm.
 #[derive(Debug)]
 pub struct StageResult {
-    /// `reuse` or `scratch`.
-    pub arm: &'static str,
+    /// Its arm (stage 1: both).
+    pub arm: Arm,
     /// The stage.
     pub stage: Stage,
     /// What training produced.
@@ -43,7 +43,7 @@ pub(crate) fn completed(
     cfg: &StageConfig,
     dir: &Path,
     from: Option<&Path>,
-    arm: &'static str,
+    arm: Arm,
     resume: bool,
 ) -> Result<Option<StageResult>> {
     let memory = crate::store::run::memory_path(dir, cfg.stage);
@@ -54,7 +54,11 @@ pub(crate) fn completed(
     if done.len() != cfg.training.episodes as usize {
         return Ok(None);
     }
-    tracing::info!(stage = cfg.stage.number(), arm, "already complete");
+    tracing::info!(
+        stage = cfg.stage.number(),
+        arm = arm.name(),
+        "already complete"
+    );
     let outcome = TrainOutcome {
         episodes: done,
         memory,
@@ -75,7 +79,7 @@ fn train_stage(
     dir: &Path,
     from: Option<&Path>,
     transport: Transport,
-    arm: &'static str,
+    arm: Arm,
     resume: bool,
 ) -> Result<StageResult> {
     if let Some(r) = completed(cfg, dir, from, arm, resume)? {
@@ -93,56 +97,33 @@ fn train_stage(
     })
 }
 
-/// Stages 2 and 3 of one arm, in `<out>/<arm>-stage<k>`: with reuse each starts from
-/// the memory of the stage before (`memory1` for stage 2), from scratch from nothing.
-fn arm(
+/// The jobs of `arm` in the plan, in `<out>/<arm>-stage<k>`, on the curriculum's
+/// transport: a job that reuses starts from the memory of the job before it.
+fn chain(
     cfg: &CurriculumConfig,
     stages: &[StageConfig; 3],
-    arm: &'static str,
-    memory1: Option<&Path>,
+    plan: &Plan,
+    arm: Arm,
+    first: &StageResult,
     resume: bool,
 ) -> Result<Vec<StageResult>> {
-    let mut from = memory1.map(Path::to_path_buf);
-    let mut done = Vec::new();
-    for stage in &stages[1..] {
-        let dir = cfg.out.join(format!("{arm}-stage{}", stage.stage));
+    let mut done: Vec<(usize, StageResult)> = Vec::new();
+    for k in plan.chain(arm) {
+        let job = plan.jobs[k];
+        let from = match job.after {
+            Some(a) if job.reuses && a == 0 => Some(first.outcome.memory.clone()),
+            Some(a) if job.reuses => done
+                .iter()
+                .find(|(j, _)| *j == a)
+                .map(|(_, r)| r.outcome.memory.clone()),
+            _ => None,
+        };
+        let stage = &stages[usize::from(job.stage.number()) - 1];
+        let dir = cfg.out.join(arm.dir(job.stage));
         let r = train_stage(stage, &dir, from.as_deref(), cfg.transport, arm, resume)?;
-        if memory1.is_some() {
-            from = Some(r.outcome.memory.clone());
-        }
-        done.push(r);
+        done.push((k, r));
     }
-    Ok(done)
-}
-
-/// Which part of a curriculum to run: all of it, or one task of it (stage 1, or one
-/// arm once stage 1 is in the folder), as a cluster runs it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Part {
-    /// Stage 1, then both arms, then the summary.
-    #[default]
-    All,
-    /// Stage 1 only.
-    First,
-    /// Stages 2 and 3 from stage 1's memory.
-    Reuse,
-    /// Stages 2 and 3 from scratch.
-    Scratch,
-}
-
-impl std::str::FromStr for Part {
-    type Err = InputError;
-    fn from_str(s: &str) -> Result<Self, InputError> {
-        match s {
-            "all" => Ok(Part::All),
-            "stage1" => Ok(Part::First),
-            "reuse" => Ok(Part::Reuse),
-            "scratch" => Ok(Part::Scratch),
-            _ => Err(InputError(format!(
-                "part `{s}`: use all, stage1, reuse or scratch"
-            ))),
-        }
-    }
+    Ok(done.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Runs the curriculum; returns every stage of both arms and the total wall time.
@@ -185,40 +166,42 @@ pub fn run_part(
         &out.join("curriculum.toml"),
         toml::to_string_pretty(cfg)?.as_bytes(),
     )?;
+    let plan = Plan::new(cfg.scratch, part);
     let first = train_stage(
         &stages[0],
-        &out.join("stage1"),
+        &out.join(Arm::Both.dir(Stage::One)),
         None,
         cfg.transport,
-        "reuse",
+        Arm::Both,
         resume,
     )?;
-    let memory1 = first.outcome.memory.clone();
     // Every stage renders on stage 1's backend, even when another one appeared since.
     let mut stages = stages.clone();
     for s in &mut stages[1..] {
         crate::store::run::pin_to_stored(s, &first.dir)?;
     }
     let stages = &stages;
-    let reuse = || arm(cfg, stages, "reuse", Some(&memory1), resume);
-    let scratch = || arm(cfg, stages, "scratch", None, resume);
-    let mut results = vec![first];
-    match part {
-        Part::First => {}
-        Part::Reuse => results.extend(reuse()?),
-        Part::Scratch => results.extend(scratch()?),
-        Part::All if cfg.scratch => {
+    let arm = |a: Arm| chain(cfg, stages, &plan, a, &first, resume);
+    let arms = plan.arms();
+    let mut rest = Vec::new();
+    match arms[..] {
+        [a, b] => {
             // The arms are independent after stage 1; there are two cores.
-            let (a, b) = std::thread::scope(|s| {
-                let h = s.spawn(scratch);
-                let a = reuse();
-                (a, h.join())
+            let (ra, rb) = std::thread::scope(|s| {
+                let h = s.spawn(|| arm(b));
+                (arm(a), h.join())
             });
-            results.extend(a?);
-            results.extend(b.map_err(|_| anyhow::anyhow!("the scratch arm panicked"))??);
+            rest.extend(ra?);
+            rest.extend(rb.map_err(|_| anyhow::anyhow!("the {b} arm panicked"))??);
         }
-        Part::All => results.extend(reuse()?),
+        _ => {
+            for a in arms {
+                rest.extend(arm(a)?);
+            }
+        }
     }
+    let mut results = vec![first];
+    results.extend(rest);
     let seconds = started.elapsed().as_secs_f64();
     if part == Part::All {
         write_atomic(
@@ -238,7 +221,7 @@ pub fn summary(results: &[StageResult], seconds: f64) -> Result<String> {
         let (reward, steps) = r.last_means(20);
         s += &format!(
             "| {} | {} | {} | {:.1} | {:.1} | {:.0} | {:.1} |\n",
-            if r.stage == Stage::One { "both" } else { r.arm },
+            r.arm,
             r.stage,
             r.outcome.episodes.len(),
             reward,
@@ -263,12 +246,3 @@ fn dir_name(dir: &Path) -> String {
         |n| n.to_string_lossy().into_owned(),
     )
 }
-
-/// The stage folders of a curriculum run, in table order, with their arm and stage.
-pub const STAGE_DIRS: [(&str, &str, Stage); 5] = [
-    ("stage1", "both", Stage::One),
-    ("reuse-stage2", "reuse", Stage::Two),
-    ("reuse-stage3", "reuse", Stage::Three),
-    ("scratch-stage2", "scratch", Stage::Two),
-    ("scratch-stage3", "scratch", Stage::Three),
-];

@@ -93,18 +93,31 @@ impl StudyConfig {
 
 impl Variant {
     /// The variant with each of its overrides checked alone against a stage file.
-    fn checked(&self) -> Result<Checked, String> {
+    fn checked(&self) -> Result<Checked, VariantError> {
         let overrides = self
             .set
             .iter()
             .map(|(k, val)| Override::new(k, val.clone()))
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| format!("variant `{}`: set.{e}", self.name))?;
+            .map_err(|error| VariantError {
+                variant: self.name.clone(),
+                error,
+            })?;
         Ok(Checked {
             variant: self.clone(),
             overrides,
         })
     }
+}
+
+/// A variant whose `set` holds an override that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[error("variant `{variant}`: set.{error}")]
+pub struct VariantError {
+    /// The variant's name.
+    pub variant: String,
+    /// What is wrong with the override.
+    pub error: crate::store::config::OverrideError,
 }
 
 /// A variant with its overrides checked.
@@ -173,7 +186,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(StudyConfig, Vec<Checked>), Con
                 v.name
             )));
         }
-        checked.push(v.checked().map_err(bad)?);
+        checked.push(v.checked().map_err(|e| bad(e.to_string()))?);
     }
     Ok((cfg, checked))
 }

@@ -3,6 +3,7 @@
 
 use super::{Checked, StudyConfig, plan};
 use crate::running::curriculum::ChildRun;
+use crate::running::validate::ValidateRequest;
 use crate::store::{InputError, write_atomic};
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -42,28 +43,32 @@ impl Job {
 
     /// Starts the job; its log goes to `<out>/logs/`.
     fn spawn(&self, scenarios: &Path, logs: &Path) -> Result<Child> {
-        let mut c = match self {
-            Job::Train(r) => r.command()?,
-            Job::Validate { run, episodes } => {
-                let mut c = crate::hosting::marta_process()?;
-                // A validation the study did not finish is replaced.
-                c.arg("validate")
-                    .arg("--force")
-                    .arg(run)
-                    .arg("--scenarios")
-                    .arg(scenarios)
-                    .args(["--episodes", &episodes.to_string()]);
-                c.stdout(std::process::Stdio::null());
-                c
-            }
-        };
         std::fs::create_dir_all(logs)
             .with_context(|| format!("cannot create {}", logs.display()))?;
         let log = logs.join(format!("{}.log", self.label().replace(['/', ' '], "-")));
         let file = std::fs::File::create(&log)
             .with_context(|| format!("cannot create {}", log.display()))?;
-        c.stderr(file);
-        c.spawn().context("cannot start a study process")
+        let to_log = |c: &mut std::process::Command| {
+            c.stderr(file);
+        };
+        match self {
+            Job::Train(r) => r.spawn(to_log),
+            Job::Validate { run, episodes } => {
+                // A validation the study did not finish is replaced.
+                let request = ValidateRequest {
+                    source: run.clone(),
+                    experiment: "all".into(),
+                    scenarios: scenarios.to_path_buf(),
+                    episodes: Some(*episodes),
+                    force: true,
+                };
+                crate::hosting::child::spawn(&request, |c| {
+                    c.stdout(std::process::Stdio::null());
+                    to_log(c);
+                })
+                .context("cannot start a study process")
+            }
+        }
     }
 
     /// `train <variant>/seed-<k>` or `validate <variant>/seed-<k>`.

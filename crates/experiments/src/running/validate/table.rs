@@ -229,19 +229,28 @@ pub fn read_rows(path: &Path) -> Result<Vec<VerdictRow>> {
         .collect()
 }
 
-/// A validation as `marta validate` and `marta.validate` ask for it.
-#[derive(Debug, Clone)]
+/// A validation as `marta validate`, `marta.validate` and a study's child ask for it.
+#[derive(Debug, Clone, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ValidateRequest {
-    /// A run folder or a memory file.
+    /// A run folder (a curriculum's or a stage's) or a procedural-memory file.
     pub source: PathBuf,
-    /// Which experiment: `1A` … `3B`, or `all`.
+    /// Which experiment: 1A … 3B, or all.
+    #[arg(long, default_value = "all")]
     pub experiment: String,
     /// The scenario folder.
+    #[arg(long, default_value = super::SCENARIOS)]
     pub scenarios: PathBuf,
-    /// Overrides the episodes per experiment.
+    /// Override the episodes per experiment (100 in the paper).
+    #[arg(long)]
     pub episodes: Option<u32>,
-    /// Replace an existing table (the old one is moved aside).
+    /// Replace an existing validation.md (the old one is kept as `.old-<time>`).
+    #[arg(long)]
     pub force: bool,
+}
+
+impl crate::hosting::child::Request for ValidateRequest {
+    const KIND: &'static str = "validate";
 }
 
 impl ValidateRequest {

@@ -1,0 +1,147 @@
+//! Child processes of this executable. Each one is started as `marta run -` and reads
+//! its request, serialized as TOML, from its standard input: the request types and
+//! their defaults are the interface between a parent and its children, not the
+//! command line's flags. The request's kind is its `request` key.
+
+use crate::store::InputError;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::io::Write;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+/// A request that a child process runs.
+pub trait Request: Serialize + DeserializeOwned {
+    /// Its kind, the value of the file's `request` key.
+    const KIND: &'static str;
+
+    /// What the child is, in process lists (`ps`): its kind unless it says more.
+    fn label(&self) -> String {
+        Self::KIND.to_string()
+    }
+}
+
+/// The request as TOML: `request = "<kind>"`, then its fields.
+pub fn to_toml<R: Request>(r: &R) -> Result<String, toml::ser::Error> {
+    let mut t = toml::Table::try_from(r)?;
+    t.insert("request".into(), R::KIND.into());
+    toml::to_string(&t)
+}
+
+/// A request file read: its kind and its fields.
+pub struct RequestFile {
+    /// The kind (`request`).
+    pub kind: String,
+    fields: toml::Table,
+    origin: String,
+}
+
+impl RequestFile {
+    /// Reads `path`, or standard input for `-`.
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        let origin = if path == Path::new("-") {
+            "standard input".to_string()
+        } else {
+            path.display().to_string()
+        };
+        let text = if path == Path::new("-") {
+            std::io::read_to_string(std::io::stdin())
+        } else {
+            std::fs::read_to_string(path)
+        }
+        .map_err(|e| InputError(format!("{origin}: cannot read the request: {e}")))?;
+        Self::parse(&text, origin)
+    }
+
+    /// Parses a request's text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: String) -> Result<Self, InputError> {
+        let mut fields: toml::Table = toml::from_str(text)
+            .map_err(|e| InputError(format!("{origin}: {}", e.to_string().trim_end())))?;
+        let kind = match fields.remove("request") {
+            Some(toml::Value::String(k)) => k,
+            _ => {
+                return Err(InputError(format!(
+                    "{origin}: `request` names no request kind"
+                )));
+            }
+        };
+        Ok(Self {
+            kind,
+            fields,
+            origin,
+        })
+    }
+
+    /// The request's fields, as an `R`.
+    pub fn request<R: Request>(self) -> Result<R, InputError> {
+        R::deserialize(self.fields).map_err(|e| {
+            InputError(format!(
+                "{}: a `{}` request: {}",
+                self.origin,
+                R::KIND,
+                e.to_string().trim_end()
+            ))
+        })
+    }
+}
+
+/// Starts `marta run - --label <label>` with `r` on its standard input; `setup` sets
+/// the rest of the process (its other streams, its environment) first.
+pub fn spawn<R: Request>(r: &R, setup: impl FnOnce(&mut Command)) -> std::io::Result<Child> {
+    let text = to_toml(r).map_err(std::io::Error::other)?;
+    let (program, prefix) = crate::hosting::marta_program()?;
+    let mut c = Command::new(program);
+    c.args(prefix).args(["run", "-", "--label", &r.label()]);
+    setup(&mut c);
+    c.stdin(Stdio::piped());
+    let mut child = c.spawn()?;
+    if let Some(mut stdin) = child.stdin.take() {
+        // Dropping the pipe ends the child's input.
+        stdin.write_all(text.as_bytes())?;
+    }
+    Ok(child)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hosting::actors::{ActorRequest, ClockKind};
+    use marta_runtime::Actor;
+
+    fn actor() -> ActorRequest {
+        ActorRequest {
+            kind: Actor::Cognition,
+            run: "r1x2".into(),
+            config: "runs/a/config.toml".into(),
+            memory: Some("runs/a/checkpoint-3.qmem".into()),
+            checkpoints: Some("runs/a".into()),
+            clock: ClockKind::Free,
+            period_us: 5000,
+            stats: None,
+        }
+    }
+
+    #[test]
+    fn an_actor_request_reads_back_as_written() {
+        let text = to_toml(&actor()).unwrap();
+        let file = RequestFile::parse(&text, "test".into()).unwrap();
+        assert_eq!(file.kind, ActorRequest::KIND);
+        let back: ActorRequest = file.request().unwrap();
+        assert_eq!(to_toml(&back).unwrap(), text);
+    }
+
+    #[test]
+    fn a_request_without_a_kind_or_with_a_bad_field_names_its_origin() {
+        let e = RequestFile::parse("kind = 1", "req.toml".into())
+            .err()
+            .unwrap();
+        assert!(e.0.contains("req.toml") && e.0.contains("`request`"), "{e}");
+        let text = to_toml(&actor()).unwrap().replace("cognition", "launcher");
+        let e = RequestFile::parse(&text, "req.toml".into())
+            .unwrap()
+            .request::<ActorRequest>()
+            .err()
+            .unwrap();
+        assert!(e.0.contains("req.toml") && e.0.contains("launcher"), "{e}");
+    }
+}
