@@ -180,8 +180,8 @@ fn a_finished_run_is_never_overwritten_unless_forced_and_then_kept() {
 #[test]
 fn a_malformed_message_is_refused_by_every_consumer() {
     use marta_runtime::Message;
+    use marta_runtime::StepSink;
     use marta_runtime::messages::{Frame, Salience, StepLog, salience_flags};
-    use marta_runtime::node::StepSink;
     let mut frame = Frame::boxed();
     frame.stamp(1, 0);
     (frame.width, frame.height) = (64, 64);

@@ -2,7 +2,7 @@
 //! and write memory objects. Outputs are filled in place, so a transport can hand a
 //! codelet a loaned shared-memory sample.
 
-use crate::messages::MessageError;
+use crate::messages::{AttentionControl, Body, Command, Frame, MessageError, Salience, StepLog};
 
 /// An error raised outside the runtime (a sink, a hook, an actor's body), kept whole
 /// so that its causes stay readable.
@@ -48,4 +48,44 @@ pub trait Codelet {
         input: Self::Input<'_>,
         output: Self::Output<'_>,
     ) -> Result<(), CodeletError>;
+}
+
+/// The sim actor's codelet shape: a command in, a frame and the body out.
+pub trait SimActor:
+    for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
+{
+}
+impl<T> SimActor for T where
+    T: for<'a> Codelet<Input<'a> = &'a Command, Output<'a> = (&'a mut Frame, &'a mut Body)>
+{
+}
+
+/// The attention actor's codelet shape: a frame and the control in, salience out.
+pub trait AttentionActor:
+    for<'a> Codelet<Input<'a> = (&'a Frame, &'a AttentionControl), Output<'a> = &'a mut Salience>
+{
+}
+impl<T> AttentionActor for T where
+    T: for<'a> Codelet<
+            Input<'a> = (&'a Frame, &'a AttentionControl),
+            Output<'a> = &'a mut Salience,
+        >
+{
+}
+
+/// The cognition actor's codelet shape: salience and the body in; command, control and log
+/// out.
+pub trait CognitionActor:
+    for<'a> Codelet<
+        Input<'a> = (&'a Salience, &'a Body),
+        Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
+    >
+{
+}
+impl<T> CognitionActor for T where
+    T: for<'a> Codelet<
+            Input<'a> = (&'a Salience, &'a Body),
+            Output<'a> = (&'a mut Command, &'a mut AttentionControl, &'a mut StepLog),
+        >
+{
 }

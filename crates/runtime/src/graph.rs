@@ -10,6 +10,7 @@
 //!                  attention ◀──AttentionControl─────────────────────────┤
 //!         launcher, recorder ◀──StepLog──────────────────────────────────┘
 //!                  recorder  ◀──Frame, Salience
+//!                  launcher  ◀──Settled (recorder: an episode's file is final)
 //! ```
 
 /// An actor of the graph.
@@ -45,6 +46,8 @@ pub enum Topic {
     StepLog,
     /// [`Hello`]: an actor's ports are up.
     Hello,
+    /// [`Settled`]: what the recorder kept of an episode is final.
+    Settled,
 }
 
 /// Which message of a partner input goes with a trigger stamped (episode, step).
@@ -147,7 +150,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         trigger: Topic::StepLog,
         partners: &[same_step(Topic::Frame), same_step(Topic::Salience)],
         inputs: &[Topic::StepLog, Topic::Frame, Topic::Salience],
-        outputs: &[Topic::Hello],
+        outputs: &[Topic::Settled, Topic::Hello],
         begins_episodes: false,
     },
     ActorSpec {
@@ -155,7 +158,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         name: "launcher",
         trigger: Topic::StepLog,
         partners: &[],
-        inputs: &[Topic::StepLog, Topic::Hello],
+        inputs: &[Topic::StepLog, Topic::Settled, Topic::Hello],
         outputs: &[Topic::Command],
         begins_episodes: true,
     },
@@ -252,6 +255,7 @@ mod tests {
             Topic::Control,
             Topic::StepLog,
             Topic::Hello,
+            Topic::Settled,
         ] {
             assert!(t.publishers().count() > 0, "{t:?} has no writer");
             assert!(t.subscribers().count() > 0, "{t:?} has no reader");
@@ -278,6 +282,7 @@ mod tests {
         assert_eq!(AttentionControl::TOPIC, Topic::Control);
         assert_eq!(StepLog::TOPIC, Topic::StepLog);
         assert_eq!(Hello::TOPIC, Topic::Hello);
+        assert_eq!(crate::messages::Settled::TOPIC, Topic::Settled);
     }
 
     #[test]

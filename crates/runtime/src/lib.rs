@@ -1,20 +1,23 @@
 //! marta's codelet layer: the fixed-layout messages that actors exchange, the
 //! [`Codelet`] interface every actor implements, the actor [`graph`] declared once,
-//! and the lockstep driver that runs the codelets with direct calls. With the `ipc`
-//! feature, the same graph runs over iceoryx2 ([`ipc`], [`node`], [`supervise`]).
+//! and the [`ring`]: the one place that composes the actors' steps, run by direct
+//! calls here and, with the `ipc` feature, by the iceoryx2 nodes ([`ipc`], [`node`],
+//! [`supervise`]).
 
 pub mod codelet;
 pub mod graph;
-pub mod lockstep;
 pub mod messages;
+pub mod ring;
 pub mod spin;
+pub mod summary;
 
-pub use codelet::{Codelet, CodeletError};
+pub use codelet::{AttentionActor, Codelet, CodeletError, CognitionActor, SimActor};
 pub use graph::{Actor, GRAPH, Topic};
-pub use lockstep::{EpisodeSummary, EpisodeTerms, Lockstep, Mind};
 pub use messages::{
     AttentionControl, Body, Command, Frame, Header, Message, MessageError, Phase, Salience, StepLog,
 };
+pub use ring::{Mind, Ring, Slots, Step, StepError, StepSink};
+pub use summary::{EpisodeSummary, EpisodeTerms};
 
 #[cfg(feature = "ipc")]
 pub mod ipc;

@@ -585,9 +585,7 @@ impl StepLog {
     }
 }
 
-/// Actor → launcher: stamped with no episode, "my ports are up" (sent once, after
-/// every port is created); stamped with episode k, "I am done with episode k" (the
-/// recorder, once that episode's file is final).
+/// Actor → launcher: "my ports are up" (sent once, after every port is created).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
@@ -601,6 +599,22 @@ pub struct Hello {
     pub pid: u32,
 }
 message!(Hello, "marta::Hello", Hello);
+
+/// Recorder → launcher: stamped with episode k, "what I kept of episode k is final"
+/// (its file written and renamed); the launcher counts the episode done only then.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("marta::Settled"))]
+pub struct Settled {
+    /// Header, stamped with the episode.
+    pub header: Header,
+    /// The [`Actor`](crate::graph::Actor) code of the actor that settled.
+    pub actor: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+message!(Settled, "marta::Settled", Settled);
 
 #[cfg(test)]
 mod tests {

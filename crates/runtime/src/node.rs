@@ -6,17 +6,18 @@
 //! - **free-running**: each actor ticks at its own period, takes the latest message
 //!   of each input (older ones are dropped and counted), and publishes.
 //!
-//! The ports of every node come from the graph ([`Endpoint::for_actor`] refuses an
-//! undeclared one); the codelets are the domain crates' adapters.
+//! One runner serves every actor: it opens the ports its graph row declares, fills
+//! the ring's [`Slots`] from them by the row's trigger and pairing, calls the actor's
+//! [`Step`] (the same one direct calls use) and publishes what the step names.
 
-use crate::codelet::{BoxError, CodeletError};
+use crate::codelet::BoxError;
 use crate::graph::{Actor, Topic};
-use crate::ipc::{Endpoint, Inbox, IpcError, OpenError, Outbox, ReceiveError, Received, SendError};
-use crate::lockstep::{AttentionActor, CognitionActor, SimActor};
+use crate::ipc::{Endpoint, Inbox, IpcError, OpenError, Outbox, ReceiveError, SendError};
 use crate::messages::{
     AttentionControl, Body, Command, CommandKind, Frame, Hello, Message, MessageError, Salience,
-    StepLog,
+    Settled, StepLog,
 };
+use crate::ring::{Done, Slot, Slots, Step, StepError, StepSink};
 use iceoryx2::prelude::ZeroCopySend;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -42,16 +43,13 @@ pub enum NodeError {
     /// The transport failed.
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    /// A codelet failed.
-    #[error(transparent)]
-    Codelet(#[from] CodeletError),
     /// A message was not what this build expects.
     #[error(transparent)]
     Message(#[from] MessageError),
-    /// The episode-end hook failed (cognition's checkpoint).
-    #[error("the episode-end hook failed")]
-    Hook(#[source] BoxError),
-    /// The recorder's sink failed.
+    /// A step failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// The recorder's sink failed to finish.
     #[error("the recorder failed")]
     Sink(#[source] BoxError),
 }
@@ -127,7 +125,9 @@ pub struct Node<'a> {
     next: Instant,
     /// What it did so far.
     pub stats: NodeStats,
+    // Kept open: a dropped publisher takes its undelivered messages with it.
     hello: Option<Outbox<Hello>>,
+    settled: Option<Outbox<Settled>>,
 }
 
 impl<'a> Node<'a> {
@@ -141,11 +141,16 @@ impl<'a> Node<'a> {
             next: Instant::now(),
             stats: NodeStats::default(),
             hello: None,
+            settled: None,
         }
     }
 
-    /// Tells the launcher that `actor`'s ports are up (after they are all created).
+    /// Tells the launcher that `actor`'s ports are up (after they are all created);
+    /// opens the port that says an episode is settled, if the actor's row writes it.
     pub fn hello(&mut self, actor: Actor) -> Result<(), IpcError> {
+        if actor.writes(Topic::Settled) {
+            self.settled = Some(self.ep.outbox::<Settled>()?);
+        }
         let out = self.ep.outbox::<Hello>()?;
         let mut h = Hello::boxed();
         h.actor = actor as u32;
@@ -156,69 +161,17 @@ impl<'a> Node<'a> {
         Ok(())
     }
 
-    /// Tells the launcher that `actor` is done with `episode`: a hello stamped with
-    /// the episode (after [`Node::hello`], which stamps none).
-    pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), SendError> {
-        let Some(out) = &self.hello else {
-            return Ok(());
-        };
-        let mut h = Hello::boxed();
-        h.actor = actor as u32;
-        h.pid = std::process::id();
-        h.stamp(episode, 0);
-        out.send_copy(&h)
-    }
-
-    /// Lockstep: the next message of `inbox`.
-    fn receive<T: Message + ZeroCopySend + std::fmt::Debug>(
-        &mut self,
-        inbox: &Inbox<T>,
-        timeout: Duration,
-    ) -> Result<T, NodeError> {
-        let m = inbox.receive_timeout(self.ep, timeout, self.stop)?;
-        m.check()?;
-        self.stats.ticks += 1;
-        Ok(*m)
-    }
-
-    /// Lockstep: the message of `inbox` that the graph pairs with `actor`'s trigger
-    /// stamped `at`; `None` when the pairing has none (an episode's first step).
-    fn partner_of<T: Message + ZeroCopySend + std::fmt::Debug>(
-        &mut self,
-        actor: Actor,
-        inbox: &Inbox<T>,
-        at: (u32, u32),
-        begins_episode: bool,
-    ) -> Result<Option<T>, NodeError> {
-        match paired_stamp(actor, T::TOPIC, at, begins_episode)? {
-            Some(stamp) => Ok(Some(self.receive_at(inbox, stamp)?)),
-            None => Ok(None),
-        }
-    }
-
-    /// Lockstep: the message of `inbox` stamped (episode, step), skipping older ones.
-    fn receive_at<T: Message + ZeroCopySend + std::fmt::Debug>(
-        &mut self,
-        inbox: &Inbox<T>,
-        at: (u32, u32),
-    ) -> Result<T, NodeError> {
-        Ok(*self.sample_at(inbox, at)?)
-    }
-
-    /// Like [`receive_at`](Self::receive_at), but the sample itself, read in place.
-    fn sample_at<T: Message + ZeroCopySend + std::fmt::Debug>(
-        &mut self,
-        inbox: &Inbox<T>,
-        at: (u32, u32),
-    ) -> Result<Received<T>, NodeError> {
-        loop {
-            let m = inbox.receive_timeout(self.ep, PARTNER, self.stop)?;
-            m.check()?;
-            let h = Message::header(&*m);
-            if (h.episode, h.step) == at {
-                return Ok(m);
-            }
-        }
+    /// Tells the launcher that what `actor` kept of `episode` is final.
+    pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), NodeError> {
+        let out = self.settled.as_ref().ok_or(OpenError::Undeclared {
+            actor: actor.name(),
+            how: "write",
+            topic: Topic::Settled,
+        })?;
+        let mut m = Settled::boxed();
+        m.actor = actor as u32;
+        m.stamp(episode, 0);
+        Ok(out.send_copy(&m)?)
     }
 
     /// Free-running: sleeps until the next tick.
@@ -236,39 +189,218 @@ impl<'a> Node<'a> {
         }
         Ok(())
     }
+}
 
-    /// Free-running: the newest message of `inbox`, counting the skipped ones.
-    fn latest<T: Message + ZeroCopySend + std::fmt::Debug>(
+/// One topic's ports of a node: the inbox if its row reads it, the outbox if it
+/// writes it.
+struct Port<T: Message + ZeroCopySend + std::fmt::Debug> {
+    inbox: Option<Inbox<T>>,
+    outbox: Option<Outbox<T>>,
+}
+
+impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
+    fn open(ep: &Endpoint, actor: Actor) -> Result<Self, OpenError> {
+        let inbox = actor.reads(T::TOPIC).then(|| ep.inbox::<T>()).transpose()?;
+        let outbox = actor
+            .writes(T::TOPIC)
+            .then(|| ep.outbox::<T>())
+            .transpose()?;
+        Ok(Self { inbox, outbox })
+    }
+
+    fn inbox(&self, actor: Actor) -> Result<&Inbox<T>, OpenError> {
+        self.inbox.as_ref().ok_or(OpenError::Undeclared {
+            actor: actor.name(),
+            how: "read",
+            topic: T::TOPIC,
+        })
+    }
+
+    /// Lockstep: the next message into its slot.
+    fn receive(&self, n: &Node<'_>, actor: Actor, s: &mut Slots) -> Result<(), NodeError> {
+        let m = self.inbox(actor)?.receive_timeout(n.ep, IDLE, n.stop)?;
+        m.check()?;
+        m.copy_into(T::slot(s));
+        Ok(())
+    }
+
+    /// Lockstep: the message stamped `at` into its slot, skipping older ones.
+    fn receive_at(
+        &self,
+        n: &Node<'_>,
+        actor: Actor,
+        at: (u32, u32),
+        s: &mut Slots,
+    ) -> Result<(), NodeError> {
+        let inbox = self.inbox(actor)?;
+        loop {
+            let m = inbox.receive_timeout(n.ep, PARTNER, n.stop)?;
+            m.check()?;
+            let h = Message::header(&*m);
+            if (h.episode, h.step) == at {
+                m.copy_into(T::slot(s));
+                return Ok(());
+            }
+        }
+    }
+
+    /// Free-running: the newest message into its slot, if one came; counts the skipped.
+    fn latest(
         &mut self,
-        inbox: &mut Inbox<T>,
-    ) -> Result<Option<T>, NodeError> {
+        actor: Actor,
+        dropped: &mut u64,
+        s: &mut Slots,
+    ) -> Result<bool, NodeError> {
+        let inbox = self.inbox.as_mut().ok_or(OpenError::Undeclared {
+            actor: actor.name(),
+            how: "read",
+            topic: T::TOPIC,
+        })?;
         let before = inbox.dropped();
         let m = inbox.latest()?;
-        self.stats.dropped += inbox.dropped() - before;
-        match m {
-            Some(m) => {
-                m.check()?;
-                Ok(Some(*m))
-            }
-            None => Ok(None),
-        }
+        *dropped += inbox.dropped() - before;
+        let Some(m) = m else { return Ok(false) };
+        m.check()?;
+        m.copy_into(T::slot(s));
+        Ok(true)
+    }
+
+    /// Sends its slot, copied into a loaned sample.
+    fn publish(&self, actor: Actor, s: &mut Slots) -> Result<(), NodeError> {
+        let out = self.outbox.as_ref().ok_or(OpenError::Undeclared {
+            actor: actor.name(),
+            how: "write",
+            topic: T::TOPIC,
+        })?;
+        let m = T::slot(s);
+        out.send_with(|loan| {
+            m.copy_into(loan);
+            Ok::<(), std::convert::Infallible>(())
+        })?
+        .unwrap_or_else(|never| match never {});
+        Ok(())
     }
 }
 
-/// The stamp of `actor`'s partner input `topic` for a trigger stamped `at`, by the
-/// graph's pairing rule.
-fn paired_stamp(
-    actor: Actor,
-    topic: Topic,
-    at: (u32, u32),
-    begins_episode: bool,
-) -> Result<Option<(u32, u32)>, OpenError> {
-    let partner = actor.partner(topic).ok_or(OpenError::Undeclared {
-        actor: actor.name(),
-        how: "pair",
-        topic,
-    })?;
-    Ok(partner.stamp(at, begins_episode))
+/// A node's ports, one per topic of the ring, opened as its graph row declares.
+struct Ports {
+    command: Port<Command>,
+    frame: Port<Frame>,
+    body: Port<Body>,
+    salience: Port<Salience>,
+    control: Port<AttentionControl>,
+    log: Port<StepLog>,
+}
+
+/// `$body` with `$p` bound to the port of `$topic` (the hello and the settled have
+/// none: the node sends them).
+macro_rules! port {
+    ($ports:expr, $topic:expr, $actor:expr, |$p:ident| $body:expr) => {
+        match $topic {
+            Topic::Command => {
+                let $p = &mut $ports.command;
+                $body
+            }
+            Topic::Frame => {
+                let $p = &mut $ports.frame;
+                $body
+            }
+            Topic::Body => {
+                let $p = &mut $ports.body;
+                $body
+            }
+            Topic::Salience => {
+                let $p = &mut $ports.salience;
+                $body
+            }
+            Topic::Control => {
+                let $p = &mut $ports.control;
+                $body
+            }
+            Topic::StepLog => {
+                let $p = &mut $ports.log;
+                $body
+            }
+            t @ (Topic::Hello | Topic::Settled) => Err(NodeError::from(OpenError::Undeclared {
+                actor: $actor.name(),
+                how: "step on",
+                topic: t,
+            })),
+        }
+    };
+}
+
+impl Ports {
+    /// The ports of `actor`'s row, inputs first, then the hello.
+    fn open(n: &mut Node<'_>, actor: Actor) -> Result<Self, NodeError> {
+        let ep = n.ep;
+        let ports = Self {
+            command: Port::open(ep, actor)?,
+            frame: Port::open(ep, actor)?,
+            body: Port::open(ep, actor)?,
+            salience: Port::open(ep, actor)?,
+            control: Port::open(ep, actor)?,
+            log: Port::open(ep, actor)?,
+        };
+        let mut ports = ports;
+        if actor == Actor::Recorder {
+            // Off the critical path: block at once rather than spin for the next log.
+            if let Some(logs) = ports.log.inbox.as_mut() {
+                logs.set_spin(crate::spin::Spin::never());
+            }
+        }
+        n.hello(actor)?;
+        Ok(ports)
+    }
+
+    fn receive(
+        &mut self,
+        t: Topic,
+        n: &Node<'_>,
+        a: Actor,
+        s: &mut Slots,
+    ) -> Result<(), NodeError> {
+        port!(self, t, a, |p| p.receive(n, a, s))
+    }
+
+    fn receive_at(
+        &mut self,
+        t: Topic,
+        n: &Node<'_>,
+        a: Actor,
+        at: (u32, u32),
+        s: &mut Slots,
+    ) -> Result<(), NodeError> {
+        port!(self, t, a, |p| p.receive_at(n, a, at, s))
+    }
+
+    fn latest(
+        &mut self,
+        t: Topic,
+        n: &mut Node<'_>,
+        a: Actor,
+        s: &mut Slots,
+    ) -> Result<bool, NodeError> {
+        let dropped = &mut n.stats.dropped;
+        port!(self, t, a, |p| p.latest(a, dropped, s))
+    }
+
+    /// Publishes what the step named and tells the launcher what it settled.
+    fn publish(
+        &mut self,
+        done: Done,
+        n: &mut Node<'_>,
+        a: Actor,
+        s: &mut Slots,
+    ) -> Result<(), NodeError> {
+        for &t in done.publish {
+            port!(self, t, a, |p| p.publish(a, s))?;
+        }
+        if let Some(episode) = done.settled {
+            n.settled(a, episode)?;
+        }
+        Ok(())
+    }
 }
 
 /// Ends a node's loop: an interruption (Ctrl-C, SIGTERM, the stop flag) is a clean end.
@@ -286,202 +418,196 @@ fn finish(
     }
 }
 
-/// Runs the sim node. Free-running, it begins episode 1 itself with `world_seed(1)`
-/// and holds the head when no command came.
-pub fn run_sim<S: SimActor>(
+/// Runs `step` as its graph row's node on the node's clock until it is stopped (or,
+/// the sim in lockstep, until a shutdown command). Free-running, the sim begins
+/// episode 1 and cognition each next one, with `world_seed`.
+pub fn run<S: Step>(
     mut node: Node<'_>,
-    sim: &mut S,
+    step: &mut S,
     world_seed: &dyn Fn(u32) -> u64,
 ) -> Result<NodeStats, NodeError> {
     let started = Instant::now();
-    let commands = node.ep.inbox::<Command>()?;
-    let frames = node.ep.outbox::<Frame>()?;
-    let bodies = node.ep.outbox::<Body>()?;
-    node.hello(Actor::Sim)?;
-    let mut body = Body::boxed();
-    let mut step = |cmd: &Command, body: &mut Body| -> Result<(), NodeError> {
-        frames.send_with(|f| sim.process(cmd, (f, body)))??;
-        bodies.send_copy(body)?;
-        Ok(())
+    let mut ports = match Ports::open(&mut node, S::ACTOR) {
+        Ok(p) => p,
+        Err(e) => return finish(Err(e), node, started),
     };
+    let mut slots = crate::ring::slots_for(step);
     let r = match node.clock {
-        Clock::Lockstep => loop {
-            let cmd = match node.receive(&commands, IDLE) {
-                Ok(c) => c,
-                Err(e) => break Err(e),
-            };
-            if cmd.kind()? == CommandKind::Shutdown {
-                break Ok(());
-            }
-            if let Err(e) = step(&cmd, &mut body) {
-                break Err(e);
-            }
-            node.stats.processed += 1;
-        },
-        Clock::Free(period) => {
-            let mut commands = commands;
-            (|| -> Result<(), NodeError> {
-                let mut cmd = Command::begin(1, world_seed(1));
-                node.stats.episodes = 1;
-                let (mut episode, mut at) = (1u32, 0u32);
-                loop {
-                    step(&cmd, &mut body)?;
-                    node.tick(period)?;
-                    match node.latest(&mut commands)? {
-                        Some(c) if c.kind()? == CommandKind::Begin => {
-                            (episode, at) = (c.header.episode, 0);
-                            cmd = c;
-                            node.stats.episodes += 1;
-                            node.stats.processed += 1;
-                        }
-                        Some(c) => {
-                            cmd = c;
-                            cmd.stamp(episode, at);
-                            at += 1;
-                            node.stats.processed += 1;
-                        }
-                        None => {
-                            // No command this tick: hold the head, the world moves on.
-                            cmd.kind = CommandKind::Step as u32;
-                            (cmd.yaw_delta, cmd.pitch_delta) = (0.0, 0.0);
-                            cmd.stamp(episode, at);
-                            at += 1;
-                            node.stats.stale += 1;
-                        }
-                    }
-                }
-            })()
-        }
+        Clock::Lockstep => lockstep(&mut node, &mut ports, &mut slots, step),
+        Clock::Free(period) => free(&mut node, &mut ports, &mut slots, step, period, world_seed),
     };
     finish(r, node, started)
 }
 
-/// Runs the attention node; at an episode's first frame its control is
-/// [`AttentionControl::initial`] with `goal_distance`.
-pub fn run_attention<A: AttentionActor>(
-    mut node: Node<'_>,
-    attention: &mut A,
-    goal_distance: f32,
-) -> Result<NodeStats, NodeError> {
-    let started = Instant::now();
-    let mut frames = node.ep.inbox::<Frame>()?;
-    let mut controls = node.ep.inbox::<AttentionControl>()?;
-    let salience = node.ep.outbox::<Salience>()?;
-    node.hello(Actor::Attention)?;
-    let r = (|| -> Result<(), NodeError> {
-        let mut control = Box::new(AttentionControl::initial(0, goal_distance));
-        let mut frame = Frame::boxed();
-        loop {
-            match node.clock {
-                Clock::Lockstep => {
-                    let f = frames.receive_timeout(node.ep, IDLE, node.stop)?;
-                    f.check()?;
-                    let at = (f.header.episode, f.header.step);
-                    let begins = f.header.begins_episode();
-                    *control = match node.partner_of(Actor::Attention, &controls, at, begins)? {
-                        Some(c) => c,
-                        None => AttentionControl::initial(at.0, goal_distance),
-                    };
-                    salience.send_with(|s| attention.process((&f, &control), s))??;
-                }
-                Clock::Free(period) => {
-                    node.tick(period)?;
-                    if let Some(c) = node.latest(&mut controls)? {
-                        *control = c;
-                    }
-                    let before = frames.dropped();
-                    let Some(f) = frames.latest()? else {
-                        node.stats.stale += 1;
-                        continue;
-                    };
-                    node.stats.dropped += frames.dropped() - before;
-                    *frame = *f;
-                    drop(f);
-                    salience.send_with(|s| attention.process((&frame, &control), s))??;
-                }
-            }
-            node.stats.processed += 1;
+/// Lockstep: wait for the trigger, receive its partners by their stamps, step, publish.
+fn lockstep<S: Step>(
+    n: &mut Node<'_>,
+    ports: &mut Ports,
+    s: &mut Slots,
+    step: &mut S,
+) -> Result<(), NodeError> {
+    let (actor, spec) = (S::ACTOR, S::ACTOR.spec());
+    loop {
+        ports.receive(spec.trigger, n, actor, s)?;
+        n.stats.ticks += 1;
+        if spec.trigger == Topic::Command && s.command.kind()? == CommandKind::Shutdown {
+            return Ok(());
         }
-    })();
-    finish(r, node, started)
+        let h = *s.header(spec.trigger);
+        for p in spec.partners {
+            if let Some(at) = p.stamp((h.episode, h.step), h.begins_episode()) {
+                ports.receive_at(p.topic, n, actor, at, s)?;
+            }
+        }
+        let done = crate::ring::call(step, s)?;
+        ports.publish(done, n, actor, s)?;
+        n.stats.processed += 1;
+    }
 }
 
-/// What cognition's node does at an episode's end, before the episode's last log is
-/// sent (the launcher moves on when it sees that log): write the checkpoint.
-pub type EpisodeEndHook<'a, C> = &'a mut dyn FnMut(&C, &StepLog) -> Result<(), BoxError>;
-
-/// Runs the cognition node. Free-running, it begins the next episode itself (with
-/// `world_seed`) when one ends.
-pub fn run_cognition<C: CognitionActor>(
-    mut node: Node<'_>,
-    cognition: &mut C,
-    on_end: EpisodeEndHook<'_, C>,
+/// Free-running: at every tick take the newest of each input, and step on a new
+/// trigger. The sim steps on every tick, holding the head when no command came and
+/// stamping by its own count; an episode that cognition ended is begun again by it.
+fn free<S: Step>(
+    n: &mut Node<'_>,
+    ports: &mut Ports,
+    s: &mut Slots,
+    step: &mut S,
+    period: Duration,
     world_seed: &dyn Fn(u32) -> u64,
+) -> Result<(), NodeError> {
+    let (actor, spec) = (S::ACTOR, S::ACTOR.spec());
+    let mut sim = (actor == Actor::Sim).then(|| {
+        *s.command = Command::begin(1, world_seed(1));
+        n.stats.episodes = 1;
+        SimClock { episode: 1, at: 0 }
+    });
+    let mut ended = 0u32;
+    let mut first = sim.is_some();
+    loop {
+        if !first {
+            n.tick(period)?;
+            for p in spec.partners {
+                ports.latest(p.topic, n, actor, s)?;
+            }
+            let fresh = ports.latest(spec.trigger, n, actor, s)?;
+            match sim.as_mut() {
+                Some(clock) => clock.take(fresh, s, &mut n.stats)?,
+                None if fresh && s.header(spec.trigger).episode != ended => {}
+                None => {
+                    n.stats.stale += 1;
+                    continue;
+                }
+            }
+        }
+        first = false;
+        let done = crate::ring::call(step, s)?;
+        ports.publish(done, n, actor, s)?;
+        if sim.is_none() {
+            n.stats.processed += 1;
+        }
+        if done.ended {
+            // Free-running has no launcher in the loop: ask for the next episode.
+            ended = s.log.header.episode;
+            let next = ended + 1;
+            *s.command = Command::begin(next, world_seed(next));
+            ports.publish(Done::publish(&[Topic::Command]), n, actor, s)?;
+            n.stats.episodes += 1;
+        }
+    }
+}
+
+/// Free-running, the sim's own count of the episode and step it is in.
+struct SimClock {
+    episode: u32,
+    at: u32,
+}
+
+impl SimClock {
+    /// The command of this tick: a new one as it came (a begin restarts the count),
+    /// or none, which holds the head while the world moves on.
+    fn take(&mut self, fresh: bool, s: &mut Slots, stats: &mut NodeStats) -> Result<(), NodeError> {
+        let cmd = &mut s.command;
+        if fresh && cmd.kind()? == CommandKind::Begin {
+            (self.episode, self.at) = (cmd.header.episode, 0);
+            stats.episodes += 1;
+            stats.processed += 1;
+            return Ok(());
+        }
+        if fresh {
+            stats.processed += 1;
+        } else {
+            cmd.kind = CommandKind::Step as u32;
+            (cmd.yaw_delta, cmd.pitch_delta) = (0.0, 0.0);
+            stats.stale += 1;
+        }
+        cmd.stamp(self.episode, self.at);
+        self.at += 1;
+        Ok(())
+    }
+}
+
+/// Runs the recorder node with `sink`. Lockstep, it is [`run`] with the recorder's
+/// step: nothing is skipped (a full inbox makes the senders wait), and at each
+/// episode's end the sink settles and the launcher is told, which counts the episode
+/// done only then. Free-running, the recorder is the one actor that must see every
+/// log rather than the newest: it drains its inputs, pairs each log with the frame
+/// and maps of its stamp, and drops (and counts) a step whose frame or maps were
+/// overwritten. On a stop it finishes the sink.
+pub fn run_recorder(node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeStats, NodeError> {
+    let r = match node.clock {
+        Clock::Lockstep => run(node, &mut crate::ring::RecordStep(&mut *sink), &|_| 0),
+        Clock::Free(period) => free_recorder(node, sink, period),
+    };
+    let finished = sink.finish().map_err(NodeError::Sink);
+    let stats = r?;
+    finished?;
+    Ok(stats)
+}
+
+/// Free-running recorder: see [`run_recorder`].
+fn free_recorder(
+    mut n: Node<'_>,
+    sink: &mut dyn StepSink,
+    period: Duration,
 ) -> Result<NodeStats, NodeError> {
     let started = Instant::now();
-    let mut inbox = node.ep.inbox::<Salience>()?;
-    let mut bodies = node.ep.inbox::<Body>()?;
-    let commands = node.ep.outbox::<Command>()?;
-    let controls = node.ep.outbox::<AttentionControl>()?;
-    let logs = node.ep.outbox::<StepLog>()?;
-    node.hello(Actor::Cognition)?;
+    let mut ports = match Ports::open(&mut n, Actor::Recorder) {
+        Ok(p) => p,
+        Err(e) => return finish(Err(e), n, started),
+    };
+    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
+    let (mut frames, mut maps) = (VecDeque::new(), VecDeque::new());
     let r = (|| -> Result<(), NodeError> {
-        let (mut command, mut control, mut log) = (
-            Command::boxed(),
-            AttentionControl::boxed(),
-            StepLog::boxed(),
-        );
-        let (mut salience, mut body) = (Salience::boxed(), Body::boxed());
-        let mut ended_episode = 0u32;
         loop {
-            match node.clock {
-                Clock::Lockstep => {
-                    *salience = node.receive(&inbox, IDLE)?;
-                    let at = (salience.header.episode, salience.header.step);
-                    let begins = salience.header.begins_episode();
-                    if let Some(b) = node.partner_of(Actor::Cognition, &bodies, at, begins)? {
-                        *body = b;
-                    }
-                }
-                Clock::Free(period) => {
-                    node.tick(period)?;
-                    if let Some(b) = node.latest(&mut bodies)? {
-                        *body = b;
-                    }
-                    match node.latest(&mut inbox)? {
-                        Some(s) if s.header.episode != ended_episode => *salience = s,
-                        _ => {
-                            node.stats.stale += 1;
-                            continue;
-                        }
-                    }
-                }
+            n.tick(period)?;
+            keep(&mut frames, drain(&mut ports.frame)?);
+            keep(&mut maps, drain(&mut ports.salience)?);
+            let logs = drain(&mut ports.log)?;
+            if logs.is_empty() {
+                n.stats.stale += 1;
             }
-            cognition.process((&salience, &body), (&mut command, &mut control, &mut log))?;
-            node.stats.processed += 1;
-            if log.end == 0 {
-                controls.send_copy(&control)?;
-                commands.send_copy(&command)?;
-            } else {
-                on_end(cognition, &log).map_err(NodeError::Hook)?;
-            }
-            logs.send_copy(&log)?;
-            if log.end != 0 && matches!(node.clock, Clock::Free(_)) {
-                // Free-running has no launcher in the loop: ask for the next episode.
-                ended_episode = log.header.episode;
-                let next = ended_episode + 1;
-                commands.send_copy(&Command::begin(next, world_seed(next)))?;
-                node.stats.episodes += 1;
+            for log in logs {
+                let at = stamp(&log.header);
+                let f = frames.iter().find(|f| stamp(&f.header) == at);
+                let s = maps.iter().find(|s| stamp(&s.header) == at);
+                let (Some(f), Some(s)) = (f, s) else {
+                    n.stats.dropped += 1;
+                    continue;
+                };
+                sink.step(&log, f, s).map_err(StepError::Sink)?;
+                n.stats.processed += 1;
             }
         }
     })();
-    finish(r, node, started)
+    finish(r, n, started)
 }
 
-/// Free-running: every message that arrived on `inbox`, in order.
-fn drain<T: Message + ZeroCopySend + std::fmt::Debug>(
-    inbox: &mut Inbox<T>,
+/// Free-running: every message that arrived on `port`, in order.
+fn drain<T: Slot + ZeroCopySend + std::fmt::Debug>(
+    port: &mut Port<T>,
 ) -> Result<Vec<Box<T>>, NodeError> {
+    let inbox = port.inbox(Actor::Recorder)?;
     let mut out = Vec::new();
     while let Some(m) = inbox.try_receive()? {
         m.check()?;
@@ -500,87 +626,3 @@ fn keep<T>(recent: &mut VecDeque<Box<T>>, new: Vec<Box<T>>) {
 
 /// Free-running: frames and maps the recorder keeps to pair with the logs.
 const RECENT: usize = 8;
-
-/// Where the recorder node puts every step: the log, and the frame and maps stamped
-/// with the same step. A sink that fails stops the recorder with its reason.
-pub trait StepSink {
-    /// Takes one step.
-    fn step(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> Result<(), BoxError>;
-    /// The last step taken ended its episode: returns once what was kept of the
-    /// episode is final (its file written and renamed).
-    fn settle(&mut self) -> Result<(), BoxError>;
-    /// The node is stopping: finish what is open.
-    fn finish(&mut self) -> Result<(), BoxError>;
-}
-
-/// Runs the recorder node: it wakes on every step log and hands the sink the frame and
-/// maps of the same step. Lockstep, nothing is skipped (a full inbox makes the
-/// senders wait), and at each episode's end it settles the sink and says so to the
-/// launcher, which counts the episode done only then; free-running, a step whose
-/// frame or maps were overwritten is dropped and counted. On a stop it drains what
-/// has arrived, then finishes the sink.
-pub fn run_recorder(mut node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeStats, NodeError> {
-    let started = Instant::now();
-    let mut frames = node.ep.inbox::<Frame>()?;
-    let mut salience = node.ep.inbox::<Salience>()?;
-    let mut logs = node.ep.inbox::<StepLog>()?;
-    logs.set_spin(crate::spin::Spin::never());
-    node.hello(Actor::Recorder)?;
-    let failed = NodeError::Sink;
-    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
-    let (mut recent_frames, mut recent_salience) = (VecDeque::new(), VecDeque::new());
-    let r = (|| -> Result<(), NodeError> {
-        loop {
-            match node.clock {
-                Clock::Lockstep => {
-                    let log = node.receive(&logs, IDLE)?;
-                    let at = (log.header.episode, log.header.step);
-                    let begins = log.header.begins_episode();
-                    let (Some(fa), Some(sa)) = (
-                        paired_stamp(Actor::Recorder, Topic::Frame, at, begins)?,
-                        paired_stamp(Actor::Recorder, Topic::Salience, at, begins)?,
-                    ) else {
-                        continue;
-                    };
-                    // Read in place: a step that is not recorded costs no copy.
-                    let f = node.sample_at(&frames, fa)?;
-                    let s = node.sample_at(&salience, sa)?;
-                    sink.step(&log, &f, &s).map_err(failed)?;
-                    node.stats.processed += 1;
-                    if log.end()?.is_some() {
-                        sink.settle().map_err(failed)?;
-                        node.settled(Actor::Recorder, log.header.episode)?;
-                    }
-                }
-                Clock::Free(period) => {
-                    node.tick(period)?;
-                    // Free-running actors stamp by their own steps: keep the newest
-                    // frames and maps, and pair each log with the ones of its step.
-                    keep(&mut recent_frames, drain(&mut frames)?);
-                    keep(&mut recent_salience, drain(&mut salience)?);
-                    let mut any = false;
-                    for log in drain(&mut logs)? {
-                        any = true;
-                        let at = (log.header.episode, log.header.step);
-                        let f = recent_frames.iter().find(|f| stamp(&f.header) == at);
-                        let s = recent_salience.iter().find(|s| stamp(&s.header) == at);
-                        match (f, s) {
-                            (Some(f), Some(s)) => {
-                                sink.step(&log, f, s).map_err(failed)?;
-                                node.stats.processed += 1;
-                            }
-                            _ => node.stats.dropped += 1,
-                        }
-                    }
-                    if !any {
-                        node.stats.stale += 1;
-                    }
-                }
-            }
-        }
-    })();
-    let finished = sink.finish().map_err(failed);
-    let stats = finish(r, node, started)?;
-    finished?;
-    Ok(stats)
-}

@@ -14,6 +14,7 @@ use marta_cognition::{Cognition, Mode};
 use marta_runtime::Actor;
 use marta_runtime::ipc::{Delivery, Endpoint};
 use marta_runtime::node::{self, Clock, Node, NodeStats};
+use marta_runtime::ring::{AttentionStep, CognitionStep, SimStep};
 use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -122,12 +123,14 @@ pub fn run(
     let cfg = &args.config;
     let seeds = |e: u32| world_seed(cfg, e);
     Ok(match actor {
-        Actor::Sim => node::run_sim(node, &mut SimCodelet::new(&cfg.sim())?, &seeds)?,
-        Actor::Attention => node::run_attention(
-            node,
-            &mut AttentionCodelet::new(&cfg.attention)?,
-            cfg.cognition.goal_distance,
-        )?,
+        Actor::Sim => node::run(node, &mut SimStep(SimCodelet::new(&cfg.sim())?), &seeds)?,
+        Actor::Attention => {
+            let mut step = AttentionStep {
+                codelet: AttentionCodelet::new(&cfg.attention)?,
+                goal_distance: cfg.cognition.goal_distance,
+            };
+            node::run(node, &mut step, &seeds)?
+        }
         Actor::Cognition => cognition(node, args, &seeds)?,
         Actor::Recorder => {
             // Without a run folder (free-running), nothing is written.
@@ -153,9 +156,9 @@ fn cognition(node: Node<'_>, args: &ActorArgs, seeds: &dyn Fn(u32) -> u64) -> Re
     let cfg = &args.config;
     let memory = start_memory(cfg, args.memory.as_deref())?;
     let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
-    let mut codelet = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
+    let codelet = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
     let dir = args.checkpoints.clone();
-    let mut save = |c: &CognitionCodelet, log: &marta_runtime::StepLog| match &dir {
+    let save = |c: &CognitionCodelet, log: &marta_runtime::StepLog| match &dir {
         Some(d) => c
             .cognition()
             .memory()
@@ -163,7 +166,11 @@ fn cognition(node: Node<'_>, args: &ActorArgs, seeds: &dyn Fn(u32) -> u64) -> Re
             .map_err(Into::into),
         None => Ok(()),
     };
-    Ok(node::run_cognition(node, &mut codelet, &mut save, seeds)?)
+    let mut step = CognitionStep {
+        codelet,
+        on_end: Some(save),
+    };
+    Ok(node::run(node, &mut step, seeds)?)
 }
 
 /// Parses a run id: letters, digits, `-` and `_`, at most 40 characters.

@@ -9,7 +9,7 @@ use marta_cognition::Cognition;
 use marta_cognition::Mode;
 use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::memory::ProceduralMemory;
-use marta_runtime::{EpisodeSummary, Lockstep};
+use marta_runtime::{EpisodeSummary, Ring};
 use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -68,7 +68,7 @@ pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<Procedural
 }
 
 /// The three codelets of a stage, wired for direct calls.
-pub type InprocAgent = Lockstep<SimCodelet, AttentionCodelet, CognitionCodelet>;
+pub type InprocAgent = Ring<SimCodelet, AttentionCodelet, CognitionCodelet>;
 
 /// Builds the codelets of `cfg` with `memory`, in `mode`.
 pub fn inproc_agent(
@@ -80,7 +80,7 @@ pub fn inproc_agent(
     let attention = AttentionCodelet::new(&cfg.attention)?;
     let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, mode)?;
     let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
-    Ok(Lockstep::new(
+    Ok(Ring::new(
         sim,
         attention,
         cognition,

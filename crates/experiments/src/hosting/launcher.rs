@@ -15,7 +15,7 @@ use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{
     Delivery, Endpoint, Inbox, Outbox, Payload, ReceiveError, clean_dead_nodes, is_interrupted,
 };
-use marta_runtime::messages::{Command, Hello, Message, StepLog};
+use marta_runtime::messages::{Command, Hello, Message, Settled, StepLog};
 use marta_runtime::node::Clock;
 use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
 use std::path::Path;
@@ -114,6 +114,7 @@ struct Ports {
     ep: Endpoint,
     commands: Outbox<Command>,
     logs: Inbox<StepLog>,
+    settled: Inbox<Settled>,
     hellos: Inbox<Hello>,
 }
 
@@ -123,11 +124,13 @@ impl Ports {
         let commands = ep.outbox::<Command>()?;
         let mut logs = ep.inbox::<StepLog>()?;
         logs.set_spin(marta_runtime::spin::Spin::never());
+        let settled = ep.inbox::<Settled>()?;
         let hellos = ep.inbox::<Hello>()?;
         Ok(Self {
             ep,
             commands,
             logs,
+            settled,
             hellos,
         })
     }
@@ -167,10 +170,9 @@ fn episode(
     if !cfg.record.active() {
         return Ok(Episode::Done(summary));
     }
-    let settled = until(ports, &ports.hellos, actors, |h| {
-        Ok(h.check().is_ok()
-            && Actor::from_code(h.actor) == Some(Actor::Recorder)
-            && h.header.episode == episode)
+    let settled = until(ports, &ports.settled, actors, |s| {
+        s.check()?;
+        Ok(Actor::from_code(s.actor) == Some(Actor::Recorder) && s.header.episode == episode)
     })?;
     Ok(settled.map_or(Episode::Done(summary), Episode::Restart))
 }

@@ -120,11 +120,10 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     Ok(t)
 }
 
-/// What the claims found, in words; for each that fails (or, without a verdict, points
-/// the other way), with how the compared episodes ended.
-fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> Result<String> {
-    use crate::running::claims::Verdict;
-    let mut t = String::new();
+/// The line that names the claims that hold and those that fail (or, under the seeds
+/// a verdict needs, the direction of each).
+fn summary_line(outcomes: &[crate::running::claims::Outcome]) -> String {
+    use crate::running::claims::{MIN_SEEDS, Verdict};
     let numbers = |f: &dyn Fn(&crate::running::claims::Outcome) -> bool| {
         let v: Vec<String> = outcomes
             .iter()
@@ -138,22 +137,27 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> R
         }
     };
     let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
-    if seeds < crate::running::claims::MIN_SEEDS {
-        writeln!(
-            t,
-            "No verdict with {seeds} seed(s): a verdict needs {} seeds. The direction agrees for claims {}; it disagrees for claims {}.\n",
-            crate::running::claims::MIN_SEEDS,
+    if seeds < MIN_SEEDS {
+        format!(
+            "No verdict with {seeds} seed(s): a verdict needs {MIN_SEEDS} seeds. The direction agrees for claims {}; it disagrees for claims {}.\n\n",
             numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: true }),
             numbers(&|o| o.verdict == Verdict::NoVerdict { agrees: false }),
-        )?;
+        )
     } else {
-        writeln!(
-            t,
-            "Claims that hold: {}. Claims that fail: {}.\n",
+        format!(
+            "Claims that hold: {}. Claims that fail: {}.\n\n",
             numbers(&|o| o.holds()),
-            outcomes.iter().filter(|o| !o.holds()).count()
-        )?;
+            numbers(&|o| !o.holds()),
+        )
     }
+}
+
+/// What the claims found, in words; for each that fails (or, without a verdict, points
+/// the other way), with how the compared episodes ended.
+fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> Result<String> {
+    use crate::running::claims::Verdict;
+    let mut t = summary_line(outcomes);
+    let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
     // The claims that fail, or without a verdict point the other way.
     let explained = |o: &&crate::running::claims::Outcome| {
         !o.holds() && o.verdict != Verdict::NoVerdict { agrees: true }
@@ -163,14 +167,7 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> R
         let c = o.claim;
         let greater = last_rows(runs, c.greater)?;
         let smaller = last_rows(runs, c.smaller)?;
-        let found = match o.verdict {
-            Verdict::Fails(f) => format!("fails ({})", f.why()),
-            Verdict::NoVerdict { agrees } => format!(
-                "has no verdict (the direction {})",
-                if agrees { "agrees" } else { "disagrees" }
-            ),
-            Verdict::Holds => "holds".into(),
-        };
+        let found = o.verdict.in_words();
         writeln!(
             t,
             "- Claim {} ({} > {}, {:?}) {found}: {a:.1} against {b:.1}, a difference of {}, {} of {seeds} seeds ordered as claimed. The last {LAST} episodes of {} ended {} ({}); of {}, {}.",
@@ -276,4 +273,33 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
         p += &crate::presenting::study::results_section(study, &img)?;
     }
     write_atomic(page, p.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::summary_line;
+    use crate::running::claims::{CLAIMS, Outcome};
+
+    #[test]
+    fn the_summary_names_the_failing_claims_by_number_not_their_count() {
+        let holds = vec![(2.0, 1.0); 5];
+        let fails = vec![(1.0, 2.0); 5];
+        let outcomes: Vec<Outcome> = CLAIMS
+            .iter()
+            .map(|c| {
+                Outcome::new(
+                    *c,
+                    if c.number <= 3 {
+                        holds.clone()
+                    } else {
+                        fails.clone()
+                    },
+                )
+            })
+            .collect();
+        assert_eq!(
+            summary_line(&outcomes),
+            "Claims that hold: 1, 2, 3. Claims that fail: 4, 5, 6, 7, 8.\n\n"
+        );
+    }
 }

@@ -229,6 +229,7 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
     s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
     s += RULE_FOR_DEFAULTS;
     s += &defaults_in_use(&cfg, &variants)?;
+    s += &against_the_defaults(&cfg, &variants)?;
     s += &unreproduced(&cfg, &variants)?;
     Ok(s)
 }
@@ -290,6 +291,81 @@ fn seeds_line(cfg: &StudyConfig, variants: &[Checked]) -> String {
     } else {
         format!("{} variants (seeds: {})", variants.len(), counts.join(", "))
     }
+}
+
+/// The numbers of the claims that hold over `dirs`.
+fn holding(dirs: &[std::path::PathBuf]) -> Result<Vec<u8>> {
+    Ok(claims::measure(dirs)?
+        .iter()
+        .filter(|o| o.holds())
+        .map(|o| o.claim.number)
+        .collect())
+}
+
+/// `1, 2, 3`, or `none`.
+fn numbered(v: &[u8]) -> String {
+    let v: Vec<String> = v.iter().map(u8::to_string).collect();
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// How many claims the defaults make hold, over all their seeds and over as many as
+/// the other readings ran, against the readings that make more over those seeds.
+fn against_the_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
+    let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
+        return Ok(String::new());
+    };
+    let n = claims::CLAIMS.len();
+    let dirs = cfg.seed_dirs(&default.variant);
+    let ours = holding(&dirs)?;
+    let mut t = format!(
+        "\nThe defaults make {} of {n} claims hold ({}), over {} seeds.",
+        ours.len(),
+        numbered(&ours),
+        dirs.len()
+    );
+    // The same test as the other readings': the defaults over their first seeds.
+    let few = (cfg.seeds as usize).min(dirs.len());
+    let ours = if few < dirs.len() {
+        let first = holding(&dirs[..few])?;
+        t += &format!(
+            " Over their first {few} seeds alone, as the other readings ran, they make {} hold ({}).",
+            first.len(),
+            numbered(&first)
+        );
+        first
+    } else {
+        ours
+    };
+    let mut more = Vec::new();
+    for v in variants.iter().filter(|v| !v.overrides.is_empty()) {
+        let theirs = holding(&cfg.seed_dirs(&v.variant))?;
+        if theirs.len() > ours.len() {
+            more.push((
+                theirs.len(),
+                format!(
+                    "`{}` {} of {n} ({})",
+                    v.variant.name,
+                    theirs.len(),
+                    numbered(&theirs)
+                ),
+            ));
+        }
+    }
+    if more.is_empty() {
+        t += " No other reading makes more hold.\n";
+        return Ok(t);
+    }
+    more.sort_by(|a, b| b.0.cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
+    let more: Vec<String> = more.into_iter().map(|(_, m)| m).collect();
+    t += &format!(
+        " Readings the rule does not pick that make more hold over their {few} seeds: {}. The faithful defaults reproduce fewer claims than those readings do.\n",
+        more.join(", ")
+    );
+    Ok(t)
 }
 
 /// The claims that no variant makes hold.

@@ -16,7 +16,7 @@ use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Mind;
-use marta_runtime::node::StepSink;
+use marta_runtime::StepSink;
 use marta_sim::{WorldBatch, WorldIo};
 use marta_vocab::Stage;
 use std::path::PathBuf;
@@ -97,7 +97,7 @@ impl Lane {
         let Some(s) = ended else {
             return Ok(());
         };
-        let memory = self.mind.cognition.cognition().memory();
+        let memory = self.mind.cognition.codelet.cognition().memory();
         self.run
             .finish(s, Checkpoint::Write(memory), Duration::ZERO)?;
         self.next_episode();
@@ -109,7 +109,7 @@ impl Lane {
     fn close(mut self, seconds: f64) -> Result<Option<TrainOutcome>> {
         self.recorder.close()?;
         let steps = self.run.steps();
-        let memory = self.mind.cognition.cognition().memory();
+        let memory = self.mind.cognition.codelet.cognition().memory();
         let outcome = self.run.close(Some(memory), 0)?;
         Ok(outcome.map(|o| TrainOutcome {
             steps_per_second: rate(steps, Duration::from_secs_f64(seconds)),

@@ -103,9 +103,22 @@ impl Verdict {
     pub fn show(&self) -> String {
         match self {
             Verdict::Holds => "**holds**".into(),
-            Verdict::Fails(f) => format!("fails ({})", f.why()),
+            Verdict::Fails(_) => self.in_words(),
             Verdict::NoVerdict { agrees } => format!(
                 "direction {}; a verdict needs {MIN_SEEDS} seeds",
+                if *agrees { "agrees" } else { "disagrees" }
+            ),
+        }
+    }
+
+    /// The verdict in a sentence's words: "holds", "fails (why)" or "has no verdict
+    /// (the direction agrees)".
+    pub fn in_words(&self) -> String {
+        match self {
+            Verdict::Holds => "holds".into(),
+            Verdict::Fails(f) => format!("fails ({})", f.why()),
+            Verdict::NoVerdict { agrees } => format!(
+                "has no verdict (the direction {})",
                 if *agrees { "agrees" } else { "disagrees" }
             ),
         }

@@ -11,8 +11,9 @@ use anyhow::{Result, bail};
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::{observation, write_decision};
 use marta_cognition::{ActionId, Judgement, Task};
-use marta_runtime::messages::{AttentionControl, Body, Command, Frame, Message, Salience};
-use marta_runtime::{Codelet, CodeletError};
+use marta_runtime::CodeletError;
+use marta_runtime::messages::{Body, Command, Frame, Message, Salience};
+use marta_runtime::ring::{self, AttentionStep, SimStep, Slots};
 use marta_sim::codelet::SimCodelet;
 use marta_sim::{WorldBatch, WorldIo};
 
@@ -32,13 +33,9 @@ enum Phase {
 /// with a batch of worlds.
 pub struct EnvLane {
     cfg: StageConfig,
-    attention: AttentionCodelet,
+    attention: AttentionStep<AttentionCodelet>,
     task: Task,
-    frame: Box<Frame>,
-    body: Box<Body>,
-    salience: Box<Salience>,
-    command: Box<Command>,
-    control: Box<AttentionControl>,
+    slots: Slots,
     episode: u32,
     phase: Phase,
     last: Judgement,
@@ -48,13 +45,12 @@ impl EnvLane {
     fn new(cfg: &StageConfig) -> Result<Self> {
         Ok(Self {
             cfg: cfg.clone(),
-            attention: AttentionCodelet::new(&cfg.attention)?,
+            attention: AttentionStep {
+                codelet: AttentionCodelet::new(&cfg.attention)?,
+                goal_distance: cfg.cognition.goal_distance,
+            },
             task: Task::new(&cfg.cognition),
-            frame: Frame::boxed(),
-            body: Body::boxed(),
-            salience: Salience::boxed(),
-            command: Command::boxed(),
-            control: AttentionControl::boxed(),
+            slots: Slots::default(),
             episode: 0,
             phase: Phase::Idle,
             last: Judgement {
@@ -71,8 +67,7 @@ impl EnvLane {
         self.check(&Move::Reset(episode))?;
         let episode = episode.unwrap_or(self.episode.saturating_add(1));
         self.episode = episode;
-        *self.command = Command::begin(episode, world_seed(&self.cfg, episode));
-        *self.control = AttentionControl::initial(episode, self.cfg.cognition.goal_distance);
+        *self.slots.command = Command::begin(episode, world_seed(&self.cfg, episode));
         self.task.begin_episode();
         Ok(())
     }
@@ -103,25 +98,27 @@ impl EnvLane {
     /// Checks `action` and writes its command for the sim.
     fn act(&mut self, action: ActionId) -> Result<()> {
         self.check(&Move::Act(action))?;
-        let obs = observation(&self.salience, &self.body).map_err(CodeletError::from)?;
+        let s = &mut self.slots;
+        let obs = observation(&s.salience, &s.body).map_err(CodeletError::from)?;
         let decision = self.task.apply(action, obs.winner);
-        write_decision(Some(&decision), &mut self.command, &mut self.control);
-        let (episode, step) = (self.salience.header.episode, self.salience.header.step);
-        self.command.stamp(episode, step);
-        self.control.stamp(episode, step);
+        write_decision(Some(&decision), &mut s.command, &mut s.control);
+        let (episode, step) = (s.salience.header.episode, s.salience.header.step);
+        s.command.stamp(episode, step);
+        s.control.stamp(episode, step);
         Ok(())
     }
 
     /// The sim's input and outputs.
     fn sim_io(&mut self) -> WorldIo<'_> {
-        (&self.command, &mut self.frame, &mut self.body)
+        let s = &mut self.slots;
+        (&s.command, &mut s.frame, &mut s.body)
     }
 
-    /// Attention on the new frame, then the task's judgement of it.
+    /// Attention on the new frame (the ring's step), then the task's judgement of it.
     fn observe(&mut self) -> Result<Judgement> {
-        self.attention
-            .process((&self.frame, &self.control), &mut self.salience)?;
-        let obs = observation(&self.salience, &self.body).map_err(CodeletError::from)?;
+        ring::call(&mut self.attention, &mut self.slots)?;
+        let obs =
+            observation(&self.slots.salience, &self.slots.body).map_err(CodeletError::from)?;
         self.last = self.task.judge(&obs);
         self.phase = if self.last.end.is_some() {
             Phase::Ended
@@ -153,17 +150,17 @@ impl EnvLane {
 
     /// The current frame.
     pub fn frame(&self) -> &Frame {
-        &self.frame
+        &self.slots.frame
     }
 
     /// The current body.
     pub fn body(&self) -> &Body {
-        &self.body
+        &self.slots.body
     }
 
     /// Attention's output on the current frame.
     pub fn salience(&self) -> &Salience {
-        &self.salience
+        &self.slots.salience
     }
 
     /// The task (fovea, emphasis, goals).
@@ -174,13 +171,13 @@ impl EnvLane {
     /// Ground truth: whether the Pioneer is in view, and whether it lies under the
     /// winner's cell.
     pub fn on_target(&self) -> Result<(bool, bool)> {
-        Ok(ground_truth(&self.frame, &self.salience)?)
+        Ok(ground_truth(&self.slots.frame, &self.slots.salience)?)
     }
 }
 
 /// The simulator, attention and the task of one stage, for one episode at a time.
 pub struct Env {
-    sim: SimCodelet,
+    sim: SimStep<SimCodelet>,
     lane: EnvLane,
 }
 
@@ -190,7 +187,7 @@ impl Env {
         cfg.validate()
             .map_err(|e| crate::store::InputError(e.to_string()))?;
         Ok(Self {
-            sim: SimCodelet::new(&cfg.sim())?,
+            sim: SimStep(SimCodelet::new(&cfg.sim())?),
             lane: EnvLane::new(cfg)?,
         })
     }
@@ -209,14 +206,13 @@ impl Env {
     }
 
     fn simulate(&mut self) -> Result<Judgement> {
-        let (command, frame, body) = self.lane.sim_io();
-        self.sim.process(command, (frame, body))?;
+        ring::call(&mut self.sim, &mut self.lane.slots)?;
         self.lane.observe()
     }
 
     /// The renderer's backend (`gl` or `vulkan`).
     pub fn backend(&self) -> String {
-        self.sim.renderer().backend_name()
+        self.sim.0.renderer().backend_name()
     }
 
     /// Sets the run's seed: the episodes that follow are the episodes of a run with it.

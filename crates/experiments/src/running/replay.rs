@@ -175,7 +175,7 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
     })?;
     let recorded = rec.steps().map_err(bad)?;
     Ok(Verdict {
-        renderer: agent.sim.renderer().identity().to_string(),
+        renderer: agent.sim.0.renderer().identity().to_string(),
         ..compare(&recorded, &again)
     })
 }

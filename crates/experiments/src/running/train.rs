@@ -9,7 +9,7 @@ use crate::store::config::{Override, StageConfig};
 use anyhow::Result;
 use marta_cognition::Mode;
 use marta_runtime::EpisodeSummary;
-use marta_runtime::node::StepSink;
+use marta_runtime::StepSink;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -118,11 +118,11 @@ pub fn run_resumable(
         if let Some(e) = failed {
             anyhow::bail!(e);
         }
-        let memory = agent.mind.cognition.cognition().memory();
+        let memory = agent.mind.cognition.codelet.cognition().memory();
         run.finish(s, Checkpoint::Write(memory), t.elapsed())?;
     }
     recorder.close()?;
-    let memory = agent.mind.cognition.cognition().memory();
+    let memory = agent.mind.cognition.codelet.cognition().memory();
     run.close(Some(memory), 0)?
         .ok_or_else(|| anyhow::anyhow!("the run in {} ended early", out.display()))
 }
