@@ -446,23 +446,28 @@ impl Command {
     }
 }
 
-/// The goals of a message's goal fields (colour, distance, region code).
-fn goals_of(
-    message: &'static str,
-    color: [f32; 3],
-    distance: f32,
-    region: u32,
-) -> Result<marta_vocab::Goals, MessageError> {
-    Ok(marta_vocab::Goals {
-        color,
-        distance,
-        region: code(message, "goal_region", region)?,
-    })
-}
+/// `goals` and `set_goals` for a message with the goal fields (`goal_color`,
+/// `goal_distance`, `goal_region`): the control attention works with, and the step
+/// log that records volition's goals.
+macro_rules! goal_accessors {
+    ($t:ty) => {
+        impl $t {
+            /// The goals it carries; a bad region code is an error.
+            pub fn goals(&self) -> Result<marta_vocab::Goals, MessageError> {
+                Ok(marta_vocab::Goals {
+                    color: self.goal_color,
+                    distance: self.goal_distance,
+                    region: code(Self::NAME, "goal_region", self.goal_region)?,
+                })
+            }
 
-/// A message's goal fields (colour, distance, region code) for `goals`.
-fn goal_fields(goals: &marta_vocab::Goals) -> ([f32; 3], f32, u32) {
-    (goals.color, goals.distance, u32::from(goals.region))
+            /// Writes `goals` into it.
+            pub fn set_goals(&mut self, goals: &marta_vocab::Goals) {
+                (self.goal_color, self.goal_distance) = (goals.color, goals.distance);
+                self.goal_region = u32::from(goals.region);
+            }
+        }
+    };
 }
 
 /// cognition → attention: the emphasis and the goals.
@@ -495,22 +500,8 @@ impl AttentionControl {
         c.stamp_phase(episode, 0, Phase::Begin);
         c
     }
-
-    /// The goals it carries; a bad region code is an error.
-    pub fn goals(&self) -> Result<marta_vocab::Goals, MessageError> {
-        goals_of(
-            Self::NAME,
-            self.goal_color,
-            self.goal_distance,
-            self.goal_region,
-        )
-    }
-
-    /// Writes `goals` into it.
-    pub fn set_goals(&mut self, goals: &marta_vocab::Goals) {
-        (self.goal_color, self.goal_distance, self.goal_region) = goal_fields(goals);
-    }
 }
+goal_accessors!(AttentionControl);
 
 /// cognition → the recorder and the launcher: one step's learning record.
 #[repr(C)]
@@ -553,22 +544,9 @@ pub struct StepLog {
 }
 message!(StepLog, "marta::StepLog", StepLog);
 
+goal_accessors!(StepLog);
+
 impl StepLog {
-    /// Volition's goals after this step; a bad region code is an error.
-    pub fn goals(&self) -> Result<marta_vocab::Goals, MessageError> {
-        goals_of(
-            Self::NAME,
-            self.goal_color,
-            self.goal_distance,
-            self.goal_region,
-        )
-    }
-
-    /// Writes volition's `goals` into it.
-    pub fn set_goals(&mut self, goals: &marta_vocab::Goals) {
-        (self.goal_color, self.goal_distance, self.goal_region) = goal_fields(goals);
-    }
-
     /// How the episode ended with this step, checked.
     pub fn end(&self) -> Result<Option<marta_vocab::EpisodeEnd>, MessageError> {
         optional(Self::NAME, "end", self.end)
