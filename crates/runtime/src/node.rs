@@ -163,11 +163,10 @@ impl<'a> Node<'a> {
 
     /// Tells the launcher that what `actor` kept of `episode` is final.
     pub fn settled(&mut self, actor: Actor, episode: u32) -> Result<(), NodeError> {
-        let out = self.settled.as_ref().ok_or(OpenError::Undeclared {
-            actor: actor.name(),
-            how: "write",
-            topic: Topic::Settled,
-        })?;
+        let out = self
+            .settled
+            .as_ref()
+            .ok_or_else(|| undeclared(actor, "write", Topic::Settled))?;
         let mut m = Settled::boxed();
         m.actor = actor as u32;
         m.stamp(episode, 0);
@@ -191,6 +190,15 @@ impl<'a> Node<'a> {
     }
 }
 
+/// `actor` tried to `how` (read, write, step on) a `topic` its graph row does not give it.
+fn undeclared(actor: Actor, how: &'static str, topic: Topic) -> OpenError {
+    OpenError::Undeclared {
+        actor: actor.name(),
+        how,
+        topic,
+    }
+}
+
 /// One topic's ports of a node: the inbox if its row reads it, the outbox if it
 /// writes it.
 struct Port<T: Message + ZeroCopySend + std::fmt::Debug> {
@@ -209,11 +217,9 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
     }
 
     fn inbox(&self, actor: Actor) -> Result<&Inbox<T>, OpenError> {
-        self.inbox.as_ref().ok_or(OpenError::Undeclared {
-            actor: actor.name(),
-            how: "read",
-            topic: T::TOPIC,
-        })
+        self.inbox
+            .as_ref()
+            .ok_or_else(|| undeclared(actor, "read", T::TOPIC))
     }
 
     /// Lockstep: the next message into its slot.
@@ -251,11 +257,10 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
         dropped: &mut u64,
         s: &mut Slots,
     ) -> Result<bool, NodeError> {
-        let inbox = self.inbox.as_mut().ok_or(OpenError::Undeclared {
-            actor: actor.name(),
-            how: "read",
-            topic: T::TOPIC,
-        })?;
+        let inbox = self
+            .inbox
+            .as_mut()
+            .ok_or_else(|| undeclared(actor, "read", T::TOPIC))?;
         let before = inbox.dropped();
         let m = inbox.latest()?;
         *dropped += inbox.dropped() - before;
@@ -267,11 +272,10 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
 
     /// Sends its slot, copied into a loaned sample.
     fn publish(&self, actor: Actor, s: &mut Slots) -> Result<(), NodeError> {
-        let out = self.outbox.as_ref().ok_or(OpenError::Undeclared {
-            actor: actor.name(),
-            how: "write",
-            topic: T::TOPIC,
-        })?;
+        let out = self
+            .outbox
+            .as_ref()
+            .ok_or_else(|| undeclared(actor, "write", T::TOPIC))?;
         let m = T::slot(s);
         out.send_with(|loan| {
             m.copy_into(loan);
@@ -321,11 +325,9 @@ macro_rules! port {
                 let $p = &mut $ports.log;
                 $body
             }
-            t @ (Topic::Hello | Topic::Settled) => Err(NodeError::from(OpenError::Undeclared {
-                actor: $actor.name(),
-                how: "step on",
-                topic: t,
-            })),
+            t @ (Topic::Hello | Topic::Settled) => {
+                Err(NodeError::from(undeclared($actor, "step on", t)))
+            }
         }
     };
 }
