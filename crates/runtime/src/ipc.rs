@@ -9,6 +9,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::sample_mut::SampleMut;
 use std::time::{Duration, Instant};
 
 /// iceoryx2's own error, kept as the cause.
@@ -259,6 +260,9 @@ pub const SPIN_CAP_ENV: &str = "MARTA_SPIN_CAP_US";
 
 /// Receive buffer of every subscriber.
 const BUFFER: usize = 16;
+/// Samples a subscriber may hold at once: the frame lent to its step, the newest
+/// received and the one after it (free-running takes the latest).
+const BORROWED: usize = 4;
 
 impl Endpoint {
     /// Creates the node `name` of run `run`.
@@ -344,6 +348,7 @@ impl Endpoint {
             .max_nodes(8)
             .history_size(0)
             .subscriber_max_buffer_size(BUFFER)
+            .subscriber_max_borrowed_samples(BORROWED)
             .enable_safe_overflow(self.delivery == Delivery::LatestWins)
             .open_or_create()
             .map_err(|e| OpenError::Service {
@@ -493,29 +498,36 @@ impl<T: Message + ZeroCopySend + std::fmt::Debug> Outbox<T> {
         &self,
         fill: impl FnOnce(&mut T) -> Result<(), E>,
     ) -> Result<Result<(), E>, SendError> {
-        let send_err = |source: Cause| SendError {
+        let mut sample = self.loan()?;
+        if let Err(e) = fill(sample.payload_mut()) {
+            return Ok(Err(e));
+        }
+        self.send(sample)?;
+        Ok(Ok(()))
+    }
+
+    /// Loans a sample to fill in place and [`send`](Self::send) later.
+    pub fn loan(&self) -> Result<Loan<T>, SendError> {
+        let sample = self.publisher.loan_uninit().map_err(|e| SendError {
             service: self.service.clone(),
-            source,
-        };
-        let mut sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| send_err(cause(e)))?;
+            source: cause(e),
+        })?;
         // SAFETY: `T: Pod`, so every bit pattern is a valid `T`, and the loaned chunk is
         // mapped shared memory (bytes the OS zeroed at mapping or earlier samples wrote),
-        // so viewing it as a `T` reads no uninitialised memory. `fill` writes the fields
-        // that receivers read; the header is stamped by `fill` as well.
+        // so viewing it as a `T` reads no uninitialised memory. Whoever fills it writes
+        // the fields that receivers read, the header included.
         #[allow(unsafe_code)]
-        let sample = unsafe {
-            let r = fill(sample.payload_mut().assume_init_mut());
-            if let Err(e) = r {
-                return Ok(Err(e));
-            }
-            sample.assume_init()
-        };
-        sample.send().map_err(|e| send_err(cause(e)))?;
-        self.wake()?;
-        Ok(Ok(()))
+        let sample = unsafe { sample.assume_init() };
+        Ok(sample)
+    }
+
+    /// Sends a loaned sample and wakes the receivers.
+    pub fn send(&self, sample: Loan<T>) -> Result<(), SendError> {
+        sample.send().map_err(|e| SendError {
+            service: self.service.clone(),
+            source: cause(e),
+        })?;
+        self.wake()
     }
 
     /// Wakes the receivers.
@@ -547,6 +559,9 @@ pub struct Inbox<T: Message + ZeroCopySend + std::fmt::Debug> {
 
 /// A received message, still in shared memory.
 pub type Received<T> = Sample<ipc::Service, T, ()>;
+
+/// A loaned message, filled in shared memory before it is sent.
+pub type Loan<T> = SampleMut<ipc::Service, T, ()>;
 
 impl<T: Message + ZeroCopySend + std::fmt::Debug> Inbox<T> {
     /// The next message, if one is there.

@@ -20,6 +20,8 @@ pub use ring::{Mind, Ring, Slots, Step, StepError, StepSink};
 pub use summary::{EpisodeSummary, EpisodeTerms};
 
 #[cfg(feature = "ipc")]
+pub mod carry;
+#[cfg(feature = "ipc")]
 pub mod ipc;
 #[cfg(feature = "ipc")]
 pub mod node;

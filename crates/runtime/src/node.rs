@@ -10,6 +10,7 @@
 //! the ring's [`Slots`] from them by the row's trigger and pairing, calls the actor's
 //! [`Step`] (the same one direct calls use) and publishes what the step names.
 
+use crate::carry::{Carry, NodeSlots};
 use crate::codelet::BoxError;
 use crate::graph::{Actor, Topic};
 use crate::ipc::{Endpoint, Inbox, IpcError, OpenError, Outbox, ReceiveError, SendError};
@@ -17,8 +18,7 @@ use crate::messages::{
     AttentionControl, Body, Command, CommandKind, Frame, Hello, Message, MessageError, Salience,
     Settled, StepLog,
 };
-use crate::ring::{Done, Slot, Slots, Step, StepError, StepSink};
-use iceoryx2::prelude::ZeroCopySend;
+use crate::ring::{Done, Step, StepError, StepSink};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -201,12 +201,12 @@ fn undeclared(actor: Actor, how: &'static str, topic: Topic) -> OpenError {
 
 /// One topic's ports of a node: the inbox if its row reads it, the outbox if it
 /// writes it.
-struct Port<T: Message + ZeroCopySend + std::fmt::Debug> {
+struct Port<T: Carry> {
     inbox: Option<Inbox<T>>,
     outbox: Option<Outbox<T>>,
 }
 
-impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
+impl<T: Carry> Port<T> {
     fn open(ep: &Endpoint, actor: Actor) -> Result<Self, OpenError> {
         let inbox = actor.reads(T::TOPIC).then(|| ep.inbox::<T>()).transpose()?;
         let outbox = actor
@@ -223,10 +223,10 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
     }
 
     /// Lockstep: the next message into its slot.
-    fn receive(&self, n: &Node<'_>, actor: Actor, s: &mut Slots) -> Result<(), NodeError> {
+    fn receive(&self, n: &Node<'_>, actor: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
         let m = self.inbox(actor)?.receive_timeout(n.ep, IDLE, n.stop)?;
         m.check()?;
-        m.copy_into(T::slot(s));
+        T::put(m, s);
         Ok(())
     }
 
@@ -236,7 +236,7 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
         n: &Node<'_>,
         actor: Actor,
         at: (u32, u32),
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
         let inbox = self.inbox(actor)?;
         loop {
@@ -244,7 +244,7 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
             m.check()?;
             let h = Message::header(&*m);
             if (h.episode, h.step) == at {
-                m.copy_into(T::slot(s));
+                T::put(m, s);
                 return Ok(());
             }
         }
@@ -255,7 +255,7 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
         &mut self,
         actor: Actor,
         dropped: &mut u64,
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<bool, NodeError> {
         let inbox = self
             .inbox
@@ -266,23 +266,19 @@ impl<T: Slot + ZeroCopySend + std::fmt::Debug> Port<T> {
         *dropped += inbox.dropped() - before;
         let Some(m) = m else { return Ok(false) };
         m.check()?;
-        m.copy_into(T::slot(s));
+        T::put(m, s);
         Ok(true)
     }
 
-    /// Sends its slot, copied into a loaned sample.
-    fn publish(&self, actor: Actor, s: &mut Slots) -> Result<(), NodeError> {
-        let out = self
-            .outbox
+    /// Sends its slot.
+    fn publish(&self, actor: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
+        Ok(T::send(self.outbox(actor)?, s)?)
+    }
+
+    fn outbox(&self, actor: Actor) -> Result<&Outbox<T>, OpenError> {
+        self.outbox
             .as_ref()
-            .ok_or_else(|| undeclared(actor, "write", T::TOPIC))?;
-        let m = T::slot(s);
-        out.send_with(|loan| {
-            m.copy_into(loan);
-            Ok::<(), std::convert::Infallible>(())
-        })?
-        .unwrap_or_else(|never| match never {});
-        Ok(())
+            .ok_or_else(|| undeclared(actor, "write", T::TOPIC))
     }
 }
 
@@ -360,7 +356,7 @@ impl Ports {
         t: Topic,
         n: &Node<'_>,
         a: Actor,
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
         port!(self, t, a, |p| p.receive(n, a, s))
     }
@@ -371,7 +367,7 @@ impl Ports {
         n: &Node<'_>,
         a: Actor,
         at: (u32, u32),
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
         port!(self, t, a, |p| p.receive_at(n, a, at, s))
     }
@@ -381,10 +377,18 @@ impl Ports {
         t: Topic,
         n: &mut Node<'_>,
         a: Actor,
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<bool, NodeError> {
         let dropped = &mut n.stats.dropped;
         port!(self, t, a, |p| p.latest(a, dropped, s))
+    }
+
+    /// Lends the step the loans of the outputs it fills in place (the sim's frame).
+    fn lend(&self, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
+        if a.writes(Topic::Frame) {
+            Frame::lend(self.frame.outbox(a)?, s)?;
+        }
+        Ok(())
     }
 
     /// Publishes what the step named and tells the launcher what it settled.
@@ -393,7 +397,7 @@ impl Ports {
         done: Done,
         n: &mut Node<'_>,
         a: Actor,
-        s: &mut Slots,
+        s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
         for &t in done.publish {
             port!(self, t, a, |p| p.publish(a, s))?;
@@ -445,7 +449,7 @@ pub fn run<S: Step>(
 fn lockstep<S: Step>(
     n: &mut Node<'_>,
     ports: &mut Ports,
-    s: &mut Slots,
+    s: &mut NodeSlots,
     step: &mut S,
 ) -> Result<(), NodeError> {
     let (actor, spec) = (S::ACTOR, S::ACTOR.spec());
@@ -461,6 +465,7 @@ fn lockstep<S: Step>(
                 ports.receive_at(p.topic, n, actor, at, s)?;
             }
         }
+        ports.lend(actor, s)?;
         let done = crate::ring::call(step, s)?;
         ports.publish(done, n, actor, s)?;
         n.stats.processed += 1;
@@ -473,7 +478,7 @@ fn lockstep<S: Step>(
 fn free<S: Step>(
     n: &mut Node<'_>,
     ports: &mut Ports,
-    s: &mut Slots,
+    s: &mut NodeSlots,
     step: &mut S,
     period: Duration,
     world_seed: &dyn Fn(u32) -> u64,
@@ -503,6 +508,7 @@ fn free<S: Step>(
             }
         }
         first = false;
+        ports.lend(actor, s)?;
         let done = crate::ring::call(step, s)?;
         ports.publish(done, n, actor, s)?;
         if sim.is_none() {
@@ -528,7 +534,12 @@ struct SimClock {
 impl SimClock {
     /// The command of this tick: a new one as it came (a begin restarts the count),
     /// or none, which holds the head while the world moves on.
-    fn take(&mut self, fresh: bool, s: &mut Slots, stats: &mut NodeStats) -> Result<(), NodeError> {
+    fn take(
+        &mut self,
+        fresh: bool,
+        s: &mut NodeSlots,
+        stats: &mut NodeStats,
+    ) -> Result<(), NodeError> {
         let cmd = &mut s.command;
         if fresh && cmd.kind()? == CommandKind::Begin {
             (self.episode, self.at) = (cmd.header.episode, 0);
@@ -606,9 +617,7 @@ fn free_recorder(
 }
 
 /// Free-running: every message that arrived on `port`, in order.
-fn drain<T: Slot + ZeroCopySend + std::fmt::Debug>(
-    port: &mut Port<T>,
-) -> Result<Vec<Box<T>>, NodeError> {
+fn drain<T: Carry>(port: &mut Port<T>) -> Result<Vec<Box<T>>, NodeError> {
     let inbox = port.inbox(Actor::Recorder)?;
     let mut out = Vec::new();
     while let Some(m) = inbox.try_receive()? {

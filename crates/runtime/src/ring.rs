@@ -12,12 +12,25 @@ use crate::graph::{Actor, Pairing, Topic};
 use crate::messages::*;
 use crate::summary::EpisodeSummary;
 
+/// Where a slot's frame lives: a box of its own (direct calls), or memory a node lends
+/// it for a step (over iceoryx2, so the one large message is never copied).
+pub trait FrameStore: std::ops::DerefMut<Target = Frame> {
+    /// An empty frame.
+    fn fresh() -> Self;
+}
+
+impl FrameStore for Box<Frame> {
+    fn fresh() -> Self {
+        Frame::boxed()
+    }
+}
+
 /// The ring's messages, one slot per topic (the hello is the launcher's, not a step's).
-pub struct Slots {
+pub struct Slots<F = Box<Frame>> {
     /// Cognition's (or the launcher's) command to the sim.
     pub command: Box<Command>,
     /// What the camera saw.
-    pub frame: Box<Frame>,
+    pub frame: F,
     /// The body after the step.
     pub body: Box<Body>,
     /// Attention's maps and winner.
@@ -28,11 +41,11 @@ pub struct Slots {
     pub log: Box<StepLog>,
 }
 
-impl Default for Slots {
+impl<F: FrameStore> Default for Slots<F> {
     fn default() -> Self {
         Self {
             command: Command::boxed(),
-            frame: Frame::boxed(),
+            frame: F::fresh(),
             body: Body::boxed(),
             salience: Salience::boxed(),
             control: AttentionControl::boxed(),
@@ -41,7 +54,7 @@ impl Default for Slots {
     }
 }
 
-impl Slots {
+impl<F: FrameStore> Slots<F> {
     /// The header of the message in `topic`'s slot.
     pub fn header(&self, topic: Topic) -> &Header {
         match topic {
@@ -58,7 +71,7 @@ impl Slots {
 /// A message type that has a slot in [`Slots`].
 pub trait Slot: Message {
     /// Its slot.
-    fn slot(slots: &mut Slots) -> &mut Self;
+    fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self;
     /// Copies a received message into its slot: the whole message, or (a frame) the
     /// pixels in use.
     fn copy_into(&self, slot: &mut Self) {
@@ -69,7 +82,7 @@ pub trait Slot: Message {
 macro_rules! slot {
     ($t:ty, $field:ident) => {
         impl Slot for $t {
-            fn slot(slots: &mut Slots) -> &mut Self {
+            fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self {
                 &mut slots.$field
             }
         }
@@ -82,7 +95,7 @@ slot!(AttentionControl, control);
 slot!(StepLog, log);
 
 impl Slot for Frame {
-    fn slot(slots: &mut Slots) -> &mut Self {
+    fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self {
         &mut slots.frame
     }
 
@@ -126,10 +139,10 @@ pub trait Step {
     /// Its row in the graph.
     const ACTOR: Actor;
     /// Processes the step whose inputs are in `slots`.
-    fn step(&mut self, slots: &mut Slots) -> Result<Done, StepError>;
+    fn step<F: FrameStore>(&mut self, slots: &mut Slots<F>) -> Result<Done, StepError>;
     /// Writes the value a previous-step partner `topic` has at the first step of
     /// `episode`, when nothing was sent yet.
-    fn initial(&self, _topic: Topic, _episode: u32, _slots: &mut Slots) {}
+    fn initial<F: FrameStore>(&self, _topic: Topic, _episode: u32, _slots: &mut Slots<F>) {}
 }
 
 /// Why a step failed.
@@ -153,7 +166,7 @@ pub enum StepError {
 /// without a message (a previous-step input at an episode's first step). The others
 /// are already in their slots: in direct calls, because the graph's order put them
 /// there; over a transport, because the node received them by their stamp.
-pub fn fill_unsent<S: Step>(step: &S, slots: &mut Slots) {
+pub fn fill_unsent<S: Step, F: FrameStore>(step: &S, slots: &mut Slots<F>) {
     let spec = S::ACTOR.spec();
     let trigger = *slots.header(spec.trigger);
     for p in spec.partners {
@@ -165,7 +178,7 @@ pub fn fill_unsent<S: Step>(step: &S, slots: &mut Slots) {
 
 /// Slots for `step`'s node, its previous-step partners at their initial value: what
 /// it reads until their first message comes (free-running, it can miss the begin).
-pub fn slots_for<S: Step>(step: &S) -> Slots {
+pub fn slots_for<S: Step, F: FrameStore>(step: &S) -> Slots<F> {
     let mut slots = Slots::default();
     for p in S::ACTOR.spec().partners {
         if p.pairing == Pairing::PreviousStep {
@@ -176,7 +189,7 @@ pub fn slots_for<S: Step>(step: &S) -> Slots {
 }
 
 /// Runs `step` on the slots by direct call: its unsent partners, then the step.
-pub fn call<S: Step>(step: &mut S, slots: &mut Slots) -> Result<Done, StepError> {
+pub fn call<S: Step, F: FrameStore>(step: &mut S, slots: &mut Slots<F>) -> Result<Done, StepError> {
     fill_unsent(step, slots);
     step.step(slots)
 }
@@ -187,7 +200,7 @@ pub struct SimStep<S>(pub S);
 impl<S: SimActor> Step for SimStep<S> {
     const ACTOR: Actor = Actor::Sim;
 
-    fn step(&mut self, s: &mut Slots) -> Result<Done, StepError> {
+    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.0.process(&s.command, (&mut s.frame, &mut s.body))?;
         Ok(Done::publish(&[Topic::Frame, Topic::Body]))
     }
@@ -205,13 +218,13 @@ pub struct AttentionStep<A> {
 impl<A: AttentionActor> Step for AttentionStep<A> {
     const ACTOR: Actor = Actor::Attention;
 
-    fn step(&mut self, s: &mut Slots) -> Result<Done, StepError> {
+    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.codelet
             .process((&s.frame, &s.control), &mut s.salience)?;
         Ok(Done::publish(&[Topic::Salience]))
     }
 
-    fn initial(&self, topic: Topic, episode: u32, s: &mut Slots) {
+    fn initial<F: FrameStore>(&self, topic: Topic, episode: u32, s: &mut Slots<F>) {
         if topic == Topic::Control {
             *s.control = AttentionControl::initial(episode, self.goal_distance);
         }
@@ -238,7 +251,7 @@ where
 {
     const ACTOR: Actor = Actor::Cognition;
 
-    fn step(&mut self, s: &mut Slots) -> Result<Done, StepError> {
+    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.codelet.process(
             (&s.salience, &s.body),
             (&mut s.command, &mut s.control, &mut s.log),
@@ -280,7 +293,7 @@ pub struct RecordStep<'s>(pub &'s mut dyn StepSink);
 impl Step for RecordStep<'_> {
     const ACTOR: Actor = Actor::Recorder;
 
-    fn step(&mut self, s: &mut Slots) -> Result<Done, StepError> {
+    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.0
             .step(&s.log, &s.frame, &s.salience)
             .map_err(StepError::Sink)?;
@@ -477,7 +490,7 @@ mod tests {
 
     #[test]
     fn cognition_publishes_the_log_alone_when_the_episode_ends() {
-        let mut slots = Slots::default();
+        let mut slots: Slots = Slots::default();
         let mut step = CognitionStep {
             codelet: ToyCognition,
             on_end: None::<EpisodeEndHook<ToyCognition>>,
