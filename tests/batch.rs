@@ -193,9 +193,9 @@ fn a_batch_of_two_resolutions_is_an_input_error() {
     .err()
     .unwrap();
     assert!(
-        e.downcast_ref::<marta_experiments::store::InputError>()
-            .is_some(),
-        "{e:#}"
+        matches!(e, marta_experiments::store::AppError::Input(_)),
+        "{}",
+        e.report()
     );
     assert!(e.to_string().contains("128×128"), "{e}");
     let _ = std::fs::remove_dir_all(&base);

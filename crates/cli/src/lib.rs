@@ -1,7 +1,6 @@
 //! `marta`: run Marta's developmental-robotics experiments. The command line as a
 //! library, so that the `marta` executable and `python -m marta` are one program.
 
-use anyhow::Result;
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Parser, Subcommand};
 use marta_experiments::commands::console::{Bench, ReportRequest};
@@ -11,7 +10,7 @@ use marta_experiments::hosting::actors::ActorRequest;
 use marta_experiments::hosting::agent::Transport;
 use marta_experiments::running::train::TrainRequest;
 use marta_experiments::running::validate::ValidateRequest;
-use marta_experiments::store::exit_code;
+use marta_experiments::store::Result;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -200,8 +199,8 @@ where
     match dispatch::run(cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            exit_code(&e)
+            eprintln!("error: {}", e.report());
+            e.exit_code()
         }
     }
 }

@@ -11,9 +11,9 @@ use std::path::PathBuf;
 
 /// A library error as the exception its exit code stands for: bad input is
 /// `ValueError`, a stop by Ctrl-C `KeyboardInterrupt`, anything else `RuntimeError`.
-pub fn exception(e: &anyhow::Error) -> PyErr {
-    let text = format!("{e:#}");
-    match marta_experiments::store::exit_code(e) {
+pub fn exception(e: &marta_experiments::store::AppError) -> PyErr {
+    let text = e.report().to_string();
+    match e.exit_code() {
         2 => PyValueError::new_err(text),
         130 => PyKeyboardInterrupt::new_err(text),
         _ => PyRuntimeError::new_err(text),
@@ -67,7 +67,7 @@ pub fn train(
 /// Python's own pending signal (so one Ctrl-C is one KeyboardInterrupt).
 fn detached<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce() -> anyhow::Result<T> + Send,
+    work: impl FnOnce() -> marta_experiments::store::Result<T> + Send,
 ) -> PyResult<T> {
     marta_experiments::store::interrupt::clear();
     let done = py.detach(work);
@@ -285,7 +285,7 @@ impl StudyPlan {
             force,
             batch: 1,
         };
-        let open = || -> anyhow::Result<StudyPlan> {
+        let open = || -> marta_experiments::store::Result<StudyPlan> {
             let (cfg, variants, curriculum) = request.resolve()?;
             let forced = marta_experiments::store::folder::claim_if_forced(&cfg.out, force)?;
             let lock = marta_experiments::running::study::schedule::claim_folder(&cfg, resume)?;

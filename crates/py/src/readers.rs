@@ -165,7 +165,7 @@ pub fn study_table<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, P
             let (cfg, variants) = marta_experiments::running::study::open(&path)?;
             marta_experiments::presenting::study::table(&cfg, &variants)
         })
-        .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+        .map_err(|e| PyValueError::new_err(e.report().to_string()))?;
     let out = PyList::empty(py);
     for r in rows {
         let d = PyDict::new(py);

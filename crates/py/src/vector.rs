@@ -306,7 +306,7 @@ impl StageWorlds {
             .lanes()
             .iter()
             .map(World::on_target)
-            .collect::<anyhow::Result<Vec<_>>>()
+            .collect::<marta_experiments::store::Result<Vec<_>>>()
             .map_err(|e| exception(&e))?;
         d.set_item(
             "in_view",

@@ -15,7 +15,7 @@ use crate::running::validate::{self, ValidateRequest};
 use crate::running::{bench, claims, config_check, replay};
 use crate::store::InputError;
 use crate::store::config::StageConfig;
-use anyhow::Result;
+use crate::store::{AppError, Result};
 use marta_runtime::node::Clock;
 use marta_vocab::Stage;
 use std::io::Write;
@@ -75,14 +75,17 @@ pub fn claims(out: &mut dyn Write, runs: &[PathBuf]) -> Result<()> {
     write!(out, "{}", claims::page(&outcomes))?;
     let seeds = outcomes.first().map_or(0, |o| o.per_seed.len());
     if seeds < claims::MIN_SEEDS {
-        anyhow::bail!(
+        return Err(AppError::Failed(format!(
             "no verdict with {seeds} seed(s): a verdict needs {} seeds",
             claims::MIN_SEEDS
-        );
+        )));
     }
     let failing = outcomes.iter().filter(|o| !o.holds()).count();
     if failing > 0 {
-        anyhow::bail!("{failing} of {} claims fail", outcomes.len());
+        return Err(AppError::Failed(format!(
+            "{failing} of {} claims fail",
+            outcomes.len()
+        )));
     }
     writeln!(out, "all {} claims hold", outcomes.len())?;
     Ok(())
@@ -112,7 +115,9 @@ pub fn replay(
                 v.renderer, v.steps
             )?,
             Some((step, why)) => {
-                anyhow::bail!("step {step} does not match the re-simulation: {why}")
+                return Err(AppError::Failed(format!(
+                    "step {step} does not match the re-simulation: {why}"
+                )));
             }
         }
     }

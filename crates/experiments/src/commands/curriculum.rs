@@ -13,7 +13,7 @@ use crate::running::curriculum::{
 use crate::store::InputError;
 use crate::store::config::Override;
 use crate::store::write_atomic;
-use anyhow::Result;
+use crate::store::{AppError, Result};
 use marta_vocab::Stage;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -44,7 +44,9 @@ pub fn run_seeds(
         for (seed, mut c) in children {
             let st = c.wait()?;
             if !st.success() {
-                anyhow::bail!("the curriculum of seed {seed} failed ({st})");
+                return Err(AppError::Failed(format!(
+                    "the curriculum of seed {seed} failed ({st})"
+                )));
             }
         }
     }

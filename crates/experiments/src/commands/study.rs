@@ -7,7 +7,7 @@ use crate::presenting::study::write;
 use crate::running::curriculum::ChildRun;
 use crate::running::study::schedule::{self, Job, claim_folder};
 use crate::running::study::{Checked, StudyConfig, load};
-use anyhow::Result;
+use crate::store::Result;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -7,7 +7,7 @@ use crate::hosting::record::RunRecorder;
 use crate::store::config::StageConfig;
 use crate::store::run::checkpoint_path;
 use crate::store::write_atomic;
-use anyhow::{Result, bail};
+use crate::store::{AppError, Result};
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
@@ -147,7 +147,11 @@ pub fn run(
             tracing::info!(run = %args.run, steps = stats.processed, "recorder finished");
             stats
         }
-        Actor::Launcher => bail!("the launcher is not an actor process"),
+        Actor::Launcher => {
+            return Err(AppError::Failed(
+                "the launcher is not an actor process".to_string(),
+            ));
+        }
     })
 }
 

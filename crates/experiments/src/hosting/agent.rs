@@ -2,8 +2,8 @@
 //! the episode seeds, the memory a run starts from, and the in-process agent.
 
 use crate::store::InputError;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::Result;
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::Cognition;
 use marta_cognition::Mode;

@@ -5,8 +5,8 @@
 
 use crate::hosting::agent::{TrainOutcome, rate};
 use crate::store::config::StageConfig;
-use crate::store::run::{RunDir, checkpoint_path, memory_path};
-use anyhow::Result;
+use crate::store::run::{CorruptCheckpoint, RunDir, checkpoint_path, memory_path};
+use crate::store::{AppError, Result};
 use indicatif::ProgressBar;
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
@@ -19,17 +19,6 @@ pub enum Checkpoint<'a> {
     Write(&'a ProceduralMemory),
     /// The cognition actor wrote it (its episode-end hook); the loop reads it back.
     Written,
-}
-
-/// A checkpoint that cannot be read back: the run cannot go on from it.
-#[derive(Debug, thiserror::Error)]
-#[error("the checkpoint {} cannot be read", path.display())]
-pub struct CorruptCheckpoint {
-    /// The file.
-    pub path: std::path::PathBuf,
-    /// Why.
-    #[source]
-    pub source: marta_cognition::memory::MemoryError,
 }
 
 /// One run's episodes: its folder, its pinned config, its progress and its speed.
@@ -122,7 +111,7 @@ impl EpisodeLoop {
 
     /// Stops early: the folder synced, and the error naming what it keeps (`during`:
     /// the stop cut an episode).
-    pub fn interrupted(&mut self, during: bool) -> anyhow::Error {
+    pub fn interrupted(&mut self, during: bool) -> AppError {
         self.progress.abandon();
         if let Err(e) = self.dir.sync() {
             return e;
@@ -130,13 +119,12 @@ impl EpisodeLoop {
         let n = self.dir.done.len() as u32;
         let dir = &self.dir.dir;
         let when = if during { "during" } else { "before" };
-        crate::store::Interrupted(format!(
+        AppError::Interrupted(format!(
             "interrupted {when} episode {}; {n} episodes are in {} and their memory in {}",
             n + 1,
             dir.join("metrics.csv").display(),
             checkpoint_path(dir, n).display()
         ))
-        .into()
     }
 
     /// Ends the run: the folder synced, the stage's memory written (`memory`, or the
@@ -190,7 +178,7 @@ mod tests {
         let e = run
             .finish(s, Checkpoint::Written, Duration::ZERO)
             .unwrap_err();
-        let text = format!("{e:#}");
+        let text = e.report().to_string();
         assert!(text.contains(&path.display().to_string()), "{text}");
         assert!(
             run.dir.done.is_empty(),

@@ -8,7 +8,7 @@ use crate::hosting::agent::Transport;
 use crate::hosting::launcher::{STARTUP, start, unique_run_id};
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
-use anyhow::{Context, Result, bail};
+use crate::store::{AppError, Context, IoContext, Result};
 use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{Delivery, Endpoint};
 use marta_runtime::messages::Hello;
@@ -61,12 +61,15 @@ pub fn run(
     std::thread::sleep(Duration::from_secs_f64(seconds));
     let errors = actors.stop();
     if let Some(e) = errors.first() {
-        bail!("a free-running actor failed: {e}");
+        return Err(AppError::Failed(format!(
+            "a free-running actor failed: {e}"
+        )));
     }
     let mut all = Vec::new();
     for a in Actor::CODELETS {
-        let text = std::fs::read_to_string(stats_file(out, a))
-            .with_context(|| format!("the {} actor left no stats", a.name()))?;
+        let file = stats_file(out, a);
+        let text = std::fs::read_to_string(&file)
+            .about(&file, || format!("the {} actor left no stats", a.name()))?;
         all.push((a, NodeStats::parse(&text).context("unreadable stats")?));
     }
     Ok(all)

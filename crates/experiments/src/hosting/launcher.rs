@@ -9,11 +9,12 @@ use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::{TrainOutcome, Transport, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::store::config::StageConfig;
-use anyhow::{Result, bail};
+use crate::store::{AppError, Result};
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{
-    Delivery, Endpoint, Inbox, Outbox, Payload, ReceiveError, clean_dead_nodes, is_interrupted,
+    Delivery, Endpoint, Inbox, OpenError, Outbox, Payload, ReceiveError, clean_dead_nodes,
+    is_interrupted,
 };
 use marta_runtime::messages::{Command, Hello, Message, Settled, StepLog};
 use marta_runtime::node::Clock;
@@ -91,7 +92,9 @@ pub fn start(
             });
             Ok(Actors::spawn(&Spawn::Threads(body), codelets)?)
         }
-        Transport::Inproc => bail!("the inproc transport has no launcher"),
+        Transport::Inproc => Err(AppError::Failed(
+            "the inproc transport has no launcher".to_string(),
+        )),
     }
 }
 
@@ -230,6 +233,28 @@ fn start_lockstep(
     Ok(actors)
 }
 
+/// Whether `e` is a transport's stop (Ctrl-C, SIGTERM), itself or among its causes.
+fn stopped(e: &AppError) -> bool {
+    use std::error::Error;
+    match e {
+        AppError::Open(OpenError::Interrupted) | AppError::Receive(ReceiveError::Interrupted) => {
+            true
+        }
+        AppError::Ipc(e) => e.is_interrupted(),
+        AppError::Context { source, .. } => stopped(source),
+        e => {
+            let mut next = e.source();
+            while let Some(cause) = next {
+                if is_interrupted(cause) {
+                    return true;
+                }
+                next = cause.source();
+            }
+            false
+        }
+    }
+}
+
 /// Like [`run`]; with `resume`, continues a stopped run from its checkpoint.
 pub fn run_resumable(
     cfg: &StageConfig,
@@ -266,13 +291,15 @@ pub fn run_resumable(
                     clean_dead_nodes();
                     restarts += 1;
                     if restarts > 20 {
-                        bail!("actors died {restarts} times; giving up");
+                        return Err(AppError::Failed(format!(
+                            "actors died {restarts} times; giving up"
+                        )));
                     }
                     continue 'restart;
                 }
                 Err(e) => {
                     actors.stop();
-                    if e.chain().any(is_interrupted) {
+                    if stopped(&e) {
                         return Err(run.interrupted(true));
                     }
                     run.dir.sync()?;
@@ -287,7 +314,7 @@ pub fn run_resumable(
     }
     tracing::info!(restarts, "run finished");
     run.close(None, restarts)?
-        .ok_or_else(|| anyhow::anyhow!("the run in {} ended early", out.display()))
+        .ok_or_else(|| AppError::Failed(format!("the run in {} ended early", out.display())))
 }
 
 /// A run id no other run on this machine has at the same time.

@@ -42,7 +42,7 @@ impl RunRecorder {
         run: &Path,
         start_memory: Option<PathBuf>,
         transport: &str,
-    ) -> anyhow::Result<Self> {
+    ) -> crate::store::Result<Self> {
         let render = if cfg.record.active() {
             crate::store::run::stored_identity(run)?
         } else {
@@ -78,7 +78,7 @@ impl RunRecorder {
 
     /// The memory `episode` starts from: the checkpoint of the one before, or the
     /// run's start.
-    fn memory_before(&self, episode: u32) -> anyhow::Result<ProceduralMemory> {
+    fn memory_before(&self, episode: u32) -> crate::store::Result<ProceduralMemory> {
         let cfg = &self.cfg;
         let file = match episode {
             1 => self.start_memory.clone(),
@@ -87,7 +87,7 @@ impl RunRecorder {
         crate::hosting::agent::start_memory(cfg, file.as_deref())
     }
 
-    fn begin(&mut self, episode: u32) -> anyhow::Result<()> {
+    fn begin(&mut self, episode: u32) -> crate::store::Result<()> {
         self.episode = None;
         if !self.rec.as_ref().is_some_and(|r| r.wants(episode)) {
             return Ok(());
@@ -95,7 +95,10 @@ impl RunRecorder {
         let memory = match self.memory_before(episode) {
             Ok(m) => m,
             Err(e) => {
-                tracing::warn!("recording episode {episode} without its memory: {e:#}");
+                tracing::warn!(
+                    "recording episode {episode} without its memory: {}",
+                    e.report()
+                );
                 ProceduralMemory::new(self.cfg.stage, self.cfg.stage.actions())
             }
         };
@@ -115,7 +118,12 @@ impl RunRecorder {
         Ok(())
     }
 
-    fn take(&mut self, log: &StepLog, frame: &Frame, salience: &Salience) -> anyhow::Result<()> {
+    pub(crate) fn take(
+        &mut self,
+        log: &StepLog,
+        frame: &Frame,
+        salience: &Salience,
+    ) -> crate::store::Result<()> {
         frame.check_all()?;
         salience.check_all()?;
         if frame.header.begins_episode() {
@@ -135,7 +143,7 @@ impl RunRecorder {
     }
 
     /// Finishes every file; returns what was recorded.
-    pub fn close(&mut self) -> anyhow::Result<RecorderStats> {
+    pub fn close(&mut self) -> crate::store::Result<RecorderStats> {
         match self.rec.take() {
             Some(r) => {
                 let stats = r.finish()?;
@@ -173,7 +181,7 @@ impl StepSink for RunRecorder {
 impl Drop for RunRecorder {
     fn drop(&mut self) {
         if let Err(e) = self.close() {
-            tracing::warn!("{e:#}");
+            tracing::warn!("{}", e.report());
         }
     }
 }

@@ -3,8 +3,8 @@
 //! marked, and one panel with all of them.
 
 use crate::presenting::viz;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::Result;
 use marta_attention::{Attention, Emphasis, FeatureMap, FrameView, Output, Region, TopDown};
 use marta_sim::{Image, JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};

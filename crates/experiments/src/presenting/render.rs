@@ -2,8 +2,8 @@
 //! with a top-down overview of the arena.
 
 use crate::presenting::viz;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::Result;
 use marta_sim::world::pioneer_half_extents;
 use marta_sim::{JointTargets, Renderer, World};
 use std::path::{Path, PathBuf};

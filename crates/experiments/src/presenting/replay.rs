@@ -4,8 +4,8 @@
 use crate::presenting::viz;
 use crate::running::replay::{bad, config};
 use crate::store::InputError;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::Result;
 use marta_record::channels;
 use marta_record::{RecordedStep, Recording};
 use marta_sim::Image;

@@ -6,7 +6,7 @@ use crate::running::curriculum::STAGE_DIRS;
 use crate::store::metrics::{self, MetricsRow, mean_sd};
 use crate::store::run::seed_runs;
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{IoContext, Result};
 use marta_vocab::EpisodeEnd;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -207,15 +207,17 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
     let runs = seed_runs(run);
     let dir = page.parent().unwrap_or(Path::new("."));
     let img = dir.join("img");
-    std::fs::create_dir_all(&img).with_context(|| format!("cannot create {}", img.display()))?;
+    std::fs::create_dir_all(&img).at("cannot create", &img)?;
     for name in ["results.png", "actions.png", "panel.png"] {
         let from = run.join("plots").join(name);
-        let bytes = std::fs::read(&from)
-            .with_context(|| format!("{}: run `marta report` first", from.display()))?;
+        let bytes = std::fs::read(&from).about(&from, || {
+            format!("{}: run `marta report` first", from.display())
+        })?;
         write_atomic(&img.join(name), &bytes)?;
     }
-    let validation = std::fs::read_to_string(run.join("validation.md"))
-        .with_context(|| format!("{}: no validation.md", run.display()))?;
+    let md = run.join("validation.md");
+    let validation = std::fs::read_to_string(&md)
+        .about(&md, || format!("{}: no validation.md", run.display()))?;
     let mut p = String::new();
     writeln!(p, "# Results\n")?;
     writeln!(

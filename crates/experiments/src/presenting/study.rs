@@ -10,7 +10,7 @@ use crate::running::validate::{VerdictRow, read_rows};
 use crate::store::config::Override;
 use crate::store::metrics::Curve;
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{IoContext, Result};
 use plotters::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -209,10 +209,12 @@ pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
 /// and the rule for defaults applied to it.
 pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
     let (cfg, variants) = open(dir)?;
-    let page = std::fs::read_to_string(dir.join("study.md"))
-        .with_context(|| format!("{}: the study has not finished", dir.display()))?;
-    let bytes = std::fs::read(dir.join("study.png"))
-        .with_context(|| format!("{}: no study.png", dir.display()))?;
+    let md = dir.join("study.md");
+    let page = std::fs::read_to_string(&md).about(&md, || {
+        format!("{}: the study has not finished", dir.display())
+    })?;
+    let png = dir.join("study.png");
+    let bytes = std::fs::read(&png).about(&png, || format!("{}: no study.png", dir.display()))?;
     write_atomic(&img.join("study.png"), &bytes)?;
     let table_end = page.find("\n## ").unwrap_or(page.len());
     let body = page[..table_end]

@@ -1,8 +1,8 @@
 //! Pictures for people: PNG files of the camera colour, false-colour depth, the id
 //! mask, and a top-down overview of the arena.
 
+use crate::store::Result;
 use crate::store::write_atomic;
-use anyhow::Result;
 use marta_sim::math::{Pose, Vec3};
 use marta_sim::{BlockInfo, Image, Intrinsics, object_id};
 use plotters::prelude::*;

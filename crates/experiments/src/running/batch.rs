@@ -11,12 +11,11 @@ use crate::running::curriculum::{Arm, ChildRun, CurriculumConfig, Part, Plan, St
 use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{AppError, Context, Result};
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Mind;
-use marta_runtime::StepSink;
 use marta_sim::{WorldBatch, WorldIo};
 use marta_vocab::Stage;
 use std::path::PathBuf;
@@ -88,11 +87,11 @@ impl Lane {
         let recorder = &mut self.recorder;
         let ended = self.mind.think(|log, f, sal| {
             if failed.is_none() {
-                failed = recorder.step(log, f, sal).err();
+                failed = recorder.take(log, f, sal).err();
             }
         })?;
         if let Some(e) = failed {
-            anyhow::bail!(e);
+            return Err(e);
         }
         let Some(s) = ended else {
             return Ok(());
@@ -124,9 +123,9 @@ pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Re
     let sims: Vec<_> = cfgs.map(StageConfig::sim).collect();
     WorldBatch::new(&sims).map_err(|e| match e {
         e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
-            anyhow::Error::from(InputError(e.to_string()))
+            AppError::from(InputError(e.to_string()))
         }
-        e => anyhow::Error::from(e),
+        e => AppError::from(e),
     })
 }
 
@@ -163,11 +162,10 @@ pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
         }
     }
     if !stopped.is_empty() {
-        return Err(crate::store::Interrupted(format!(
+        return Err(AppError::Interrupted(format!(
             "interrupted between episodes; {} can be resumed",
             stopped.join(", ")
-        ))
-        .into());
+        )));
     }
     Ok(outcomes)
 }
@@ -203,7 +201,7 @@ pub fn each_mut<T: Send, R: Send>(
         for h in handles {
             let part = h
                 .join()
-                .map_err(|_| anyhow::anyhow!("a thread of the batch panicked"))?;
+                .map_err(|_| AppError::failed("a thread of the batch panicked"))?;
             out.extend(part?);
         }
         Ok(out)
@@ -275,7 +273,7 @@ fn train_stages(jobs: Vec<StageRun>, resume: bool, width: usize) -> Result<Vec<S
     }
     results
         .into_iter()
-        .map(|r| r.ok_or_else(|| anyhow::anyhow!("a stage of the batch was not trained")))
+        .map(|r| r.ok_or_else(|| AppError::failed("a stage of the batch was not trained")))
         .collect()
 }
 

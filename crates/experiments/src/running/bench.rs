@@ -1,7 +1,7 @@
 //! `marta bench`: figures for docs/performance.md, measured as medians of repeated
 //! batches so that a noisy, shared machine disturbs them less.
 
-use anyhow::Result;
+use crate::store::{AppError, Result};
 use marta_sim::config::{Backend, RenderConfig};
 use marta_sim::{JointTargets, Renderer, SimConfig, World};
 use std::time::{Duration, Instant};
@@ -381,7 +381,7 @@ pub fn latency(iterations: usize) -> Result<()> {
     }
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     echo.join()
-        .map_err(|_| anyhow::anyhow!("the echo thread panicked"))??;
+        .map_err(|_| AppError::failed("the echo thread panicked"))??;
     Ok(())
 }
 

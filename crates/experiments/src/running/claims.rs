@@ -7,10 +7,10 @@
 //! verdict, only whether the direction agrees.
 
 use crate::store::InputError;
+use crate::store::Result;
 use crate::store::bootstrap::{self, Interval};
 use crate::store::metrics;
 use crate::store::run::seed_runs;
-use anyhow::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 /// `marta config check`: the file, checked by the loader of its kind (with the files
 /// it names), then printed with every value resolved after a header line.
-pub fn check(path: &Path) -> anyhow::Result<String> {
+pub fn check(path: &Path) -> crate::store::Result<String> {
     let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
         path: path.to_path_buf(),
         error,

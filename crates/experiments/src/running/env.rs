@@ -6,8 +6,8 @@
 use crate::hosting::agent::world_seed;
 use crate::running::truth::ground_truth;
 use crate::store::InputError;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::{Result, bail};
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::{observation, write_decision};
 use marta_cognition::{ActionId, Judgement, Task};
@@ -275,11 +275,12 @@ impl EnvBatch {
     /// A bad move leaves every world as it was.
     pub fn step(&mut self, moves: &[Move]) -> Result<Vec<Judgement>> {
         if moves.len() != self.lanes.len() {
-            bail!(crate::store::InputError(format!(
+            return Err(crate::store::InputError(format!(
                 "{} moves for {} worlds",
                 moves.len(),
                 self.lanes.len()
-            )));
+            ))
+            .into());
         }
         for (k, (lane, m)) in self.lanes.iter().zip(moves).enumerate() {
             lane.check(m)

@@ -4,8 +4,8 @@
 //! are `presenting::replay`'s.
 
 use crate::store::InputError;
+use crate::store::Result;
 use crate::store::config::StageConfig;
-use anyhow::Result;
 use marta_cognition::Mode;
 use marta_cognition::memory::ProceduralMemory;
 use marta_record::channels::{self, FrameData};
@@ -19,7 +19,7 @@ pub fn open(path: &Path) -> Result<Recording> {
 }
 
 /// A recording that cannot be read, as bad input.
-pub fn bad(e: ReadError) -> anyhow::Error {
+pub fn bad(e: ReadError) -> crate::store::AppError {
     InputError(e.to_string()).into()
 }
 

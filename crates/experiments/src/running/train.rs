@@ -6,10 +6,9 @@ use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::{RecordFlags, RunRecorder};
 use crate::store::InputError;
 use crate::store::config::{Override, StageConfig};
-use anyhow::Result;
+use crate::store::{AppError, Result};
 use marta_cognition::Mode;
 use marta_runtime::EpisodeSummary;
-use marta_runtime::StepSink;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -112,11 +111,11 @@ pub fn run_resumable(
         let mut failed = None;
         let s = agent.run_episode(episode, world_seed(cfg, episode), |log, f, sal| {
             if failed.is_none() {
-                failed = recorder.step(log, f, sal).err();
+                failed = recorder.take(log, f, sal).err();
             }
         })?;
         if let Some(e) = failed {
-            anyhow::bail!(e);
+            return Err(e);
         }
         let memory = agent.mind.cognition.codelet.cognition().memory();
         run.finish(s, Checkpoint::Write(memory), t.elapsed())?;
@@ -124,7 +123,7 @@ pub fn run_resumable(
     recorder.close()?;
     let memory = agent.mind.cognition.codelet.cognition().memory();
     run.close(Some(memory), 0)?
-        .ok_or_else(|| anyhow::anyhow!("the run in {} ended early", out.display()))
+        .ok_or_else(|| AppError::Failed(format!("the run in {} ended early", out.display())))
 }
 
 /// One line about a finished run: the means of its last 20 episodes and its speed.

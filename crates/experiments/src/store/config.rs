@@ -387,3 +387,13 @@ impl ConfigKind {
         }
     }
 }
+
+/// A variant whose `set` holds an override that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[error("variant `{variant}`: set.{error}")]
+pub struct VariantError {
+    /// The variant's name.
+    pub variant: String,
+    /// What is wrong with the override.
+    pub error: OverrideError,
+}

@@ -1,6 +1,6 @@
 //! Files written whole: a reader sees the old file or the new one, never half of one.
 
-use anyhow::{Context, Result};
+use crate::store::{Context, IoContext, Result};
 use std::io::Write;
 use std::path::Path;
 
@@ -17,10 +17,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .to_string_lossy();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
+        let mut f = std::fs::File::create(&tmp).at("cannot create", &tmp)?;
+        f.write_all(bytes).at("cannot write", &tmp)?;
+        f.sync_all().at("cannot write", &tmp)?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+    std::fs::rename(&tmp, path).at("cannot write", path)
 }

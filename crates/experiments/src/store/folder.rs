@@ -5,7 +5,7 @@
 //! replaces it (`--force`, which first moves the old one to `<folder>.old-<time>`).
 
 use crate::store::InputError;
-use anyhow::Result;
+use crate::store::{AppError, IoContext, Result};
 use nix::fcntl::{Flock, FlockArg};
 use std::collections::HashMap;
 use std::fs::File;
@@ -60,7 +60,7 @@ pub fn lock(dir: &Path) -> Result<FolderLock> {
     let key = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
     let mut held = held()
         .lock()
-        .map_err(|_| anyhow::anyhow!("the folder locks are poisoned"))?;
+        .map_err(|_| AppError::failed("the folder locks are poisoned"))?;
     if let Some(l) = held.get(&key).and_then(Weak::upgrade) {
         return Ok(FolderLock {
             _lock: l,
@@ -95,9 +95,12 @@ pub fn lock(dir: &Path) -> Result<FolderLock> {
         }
     };
     // Who holds it, for the message a second run gets.
-    lock.set_len(0)?;
-    lock.rewind()?;
-    writeln!(lock, "{}", std::process::id())?;
+    let mut note = || -> std::io::Result<()> {
+        lock.set_len(0)?;
+        lock.rewind()?;
+        writeln!(lock, "{}", std::process::id())
+    };
+    note().at("cannot write", &path)?;
     let lock = Arc::new(lock);
     held.insert(key, Arc::downgrade(&lock));
     Ok(FolderLock {

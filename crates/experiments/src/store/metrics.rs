@@ -351,7 +351,7 @@ pub struct Curve {
 
 impl Curve {
     /// Reads a stage's `metrics.csv`.
-    pub fn read(path: &Path) -> anyhow::Result<Curve> {
+    pub fn read(path: &Path) -> crate::store::Result<Curve> {
         let rows = read(path)?;
         Ok(Curve {
             stage: rows.first().map(|r| r.stage),

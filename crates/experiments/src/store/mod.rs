@@ -13,5 +13,5 @@ pub mod metrics;
 pub mod progress;
 pub mod run;
 
-pub use error::{InputError, Interrupted, exit_code};
+pub use error::{AppError, Context, InputError, IoContext, Report, Result};
 pub use file::write_atomic;

@@ -7,7 +7,7 @@ use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::metrics::{self, MetricsRow, MetricsWriter};
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{Context, IoContext, Result};
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use marta_sim::RenderIdentity;
@@ -135,8 +135,7 @@ impl RunDir {
         store_identity(out, &render)?;
         remove_checkpoints(out);
         let path = out.join("metrics.csv");
-        let file =
-            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let file = File::create(&path).at("cannot create", &path)?;
         let mut metrics = MetricsWriter::new(file);
         metrics.write_header()?;
         Ok(Self {
@@ -190,7 +189,7 @@ impl RunDir {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&path)
-            .with_context(|| format!("cannot append to {}", path.display()))?;
+            .at("cannot append to", &path)?;
         tracing::info!(done = done.len(), "resuming");
         Ok(Self {
             dir: out.to_path_buf(),
@@ -237,7 +236,8 @@ impl RunDir {
 
     /// Syncs `metrics.csv` to disk.
     pub fn sync(&self) -> Result<()> {
-        Ok(self.metrics.get_ref().sync_all()?)
+        let path = self.dir.join("metrics.csv");
+        self.metrics.get_ref().sync_all().at("cannot write", &path)
     }
 }
 
@@ -260,4 +260,15 @@ pub fn seed_runs(run: &Path) -> Vec<PathBuf> {
     } else {
         seeds
     }
+}
+
+/// A checkpoint that cannot be read back: the run cannot go on from it.
+#[derive(Debug, thiserror::Error)]
+#[error("the checkpoint {} cannot be read", path.display())]
+pub struct CorruptCheckpoint {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: marta_cognition::memory::MemoryError,
 }

@@ -163,8 +163,7 @@ pub fn actions_figure(run: &Path) -> Result<PathBuf> {
         match rows {
             Ok(rows) => stages.push((dir, bin(&rows))),
             Err(e) if arm == Arm::Both => {
-                return Err(anyhow::Error::from(e)
-                    .context("a curriculum run folder holds stage1/metrics.csv"));
+                return Err(e).context("a curriculum run folder holds stage1/metrics.csv");
             }
             // A curriculum without a scratch arm.
             Err(_) if arm == Arm::Scratch => {}
@@ -242,7 +241,7 @@ pub fn actions_figure(run: &Path) -> Result<PathBuf> {
         root.present()?;
     }
     let dir = run.join("plots");
-    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(&dir).at("cannot create", &dir)?;
     let path = dir.join("actions.png");
     viz::write_png(&path, w, h, &buf, 1)?;
     Ok(path)

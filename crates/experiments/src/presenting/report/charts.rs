@@ -194,7 +194,7 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
         root.present()?;
     }
     let dir = run.join("plots");
-    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(&dir).at("cannot create", &dir)?;
     let path = dir.join("results.png");
     viz::write_png(&path, w, h, &buf, 1)?;
     Ok(path)

@@ -20,7 +20,7 @@ use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::metrics::Curve;
 use crate::store::run::seed_runs;
-use anyhow::{Context, Result};
+use crate::store::{Context, IoContext, Result};
 use marta_cognition::Mode;
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::messages::{Frame, Message, Salience, salience_flags};

@@ -66,7 +66,7 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
     )?;
     let (w, h, tiled) = panel_image(cfg, &frame, &salience, &path)?;
     let dir = run.join("plots");
-    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(&dir).at("cannot create", &dir)?;
     let out = dir.join("panel.png");
     viz::write_png(&out, w, h, &tiled, 1)?;
     Ok(out)
@@ -122,7 +122,7 @@ pub fn panel_image(
 }
 
 pub(super) fn decode_png(path: &Path) -> Result<Vec<u8>> {
-    let f = std::fs::File::open(path)?;
+    let f = std::fs::File::open(path).at("cannot read", path)?;
     let mut r = png::Decoder::new(std::io::BufReader::new(f)).read_info()?;
     let mut buf = vec![0; r.output_buffer_size().context("png size")?];
     let info = r.next_frame(&mut buf)?;

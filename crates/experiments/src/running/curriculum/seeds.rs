@@ -7,7 +7,7 @@ use crate::store::InputError;
 use crate::store::config::Override;
 use crate::store::metrics::mean_sd;
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{IoContext, Result};
 use std::path::{Path, PathBuf};
 
 /// One curriculum run as a child process of this executable (`marta run -`, which
@@ -48,7 +48,7 @@ impl ChildRun {
             c.stdout(std::process::Stdio::null());
             setup(c);
         })
-        .with_context(|| {
+        .about(&self.out, || {
             format!(
                 "cannot start the curriculum process of {}",
                 self.out.display()

@@ -6,7 +6,7 @@ use super::plan::{Arm, Part, Plan};
 use crate::hosting::agent::{TrainOutcome, Transport};
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
-use anyhow::Result;
+use crate::store::{AppError, Result};
 use marta_vocab::Stage;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -192,7 +192,7 @@ pub fn run_part(
                 (arm(a), h.join())
             });
             rest.extend(ra?);
-            rest.extend(rb.map_err(|_| anyhow::anyhow!("the {b} arm panicked"))??);
+            rest.extend(rb.map_err(|_| AppError::Failed(format!("the {b} arm panicked")))??);
         }
         _ => {
             for a in arms {

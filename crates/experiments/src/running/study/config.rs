@@ -2,8 +2,8 @@
 
 use crate::hosting::agent::Transport;
 use crate::store::InputError;
-use crate::store::config::{ConfigError, Override};
-use anyhow::{Context, Result};
+use crate::store::config::{ConfigError, Override, VariantError};
+use crate::store::{IoContext, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -108,16 +108,6 @@ impl Variant {
             overrides,
         })
     }
-}
-
-/// A variant whose `set` holds an override that cannot be used.
-#[derive(Debug, thiserror::Error)]
-#[error("variant `{variant}`: set.{error}")]
-pub struct VariantError {
-    /// The variant's name.
-    pub variant: String,
-    /// What is wrong with the override.
-    pub error: crate::store::config::OverrideError,
 }
 
 /// A variant with its overrides checked.
@@ -246,7 +236,7 @@ pub fn plan(cfg: &StudyConfig, variants: &[Checked]) -> Vec<PlannedRun> {
 pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
     let path = dir.join("study.toml");
     let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: not a study folder", dir.display()))?;
+        .about(&path, || format!("{}: not a study folder", dir.display()))?;
     let mut cfg: StudyConfig = toml::from_str(&text).map_err(|e| ConfigError::Parse {
         path: path.clone(),
         message: e.to_string().trim_end().to_string(),

@@ -4,8 +4,8 @@
 use super::{Checked, StudyConfig, plan};
 use crate::running::curriculum::ChildRun;
 use crate::running::validate::ValidateRequest;
+use crate::store::{AppError, IoContext, Result};
 use crate::store::{InputError, write_atomic};
-use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ExitStatus};
@@ -43,11 +43,9 @@ impl Job {
 
     /// Starts the job; its log goes to `<out>/logs/`.
     fn spawn(&self, scenarios: &Path, logs: &Path) -> Result<Child> {
-        std::fs::create_dir_all(logs)
-            .with_context(|| format!("cannot create {}", logs.display()))?;
+        std::fs::create_dir_all(logs).at("cannot create", logs)?;
         let log = logs.join(format!("{}.log", self.label().replace(['/', ' '], "-")));
-        let file = std::fs::File::create(&log)
-            .with_context(|| format!("cannot create {}", log.display()))?;
+        let file = std::fs::File::create(&log).at("cannot create", &log)?;
         let to_log = |c: &mut std::process::Command| {
             c.stderr(file);
         };
@@ -66,7 +64,7 @@ impl Job {
                     c.stdout(std::process::Stdio::null());
                     to_log(c);
                 })
-                .context("cannot start a study process")
+                .about(run, || "cannot start a study process".into())
             }
         }
     }
@@ -229,7 +227,9 @@ pub fn run(
             }
         }
         if running.is_empty() && !pending.is_empty() && !pending.iter().any(Job::ready) {
-            anyhow::bail!("the study's validation found no finished curriculum");
+            return Err(AppError::Failed(
+                "the study's validation found no finished curriculum".to_string(),
+            ));
         }
         bar.set_position(episodes_done(variants, cfg).min(total));
         bar.set_message(format!(
@@ -245,10 +245,9 @@ pub fn run(
 /// Passes the stop on to the running jobs, waits for them, and reports what was kept.
 fn stop(running: Vec<(Job, Child, ProgressBar)>) -> Result<()> {
     halt(running);
-    Err(crate::store::Interrupted(
+    Err(AppError::Interrupted(
         "the study was stopped; every finished episode is kept; run it again with --resume to continue".into(),
-    )
-    .into())
+    ))
 }
 
 /// Sends the running jobs Ctrl-C and waits until every one has ended.
@@ -272,11 +271,13 @@ fn check(job: &Job, status: ExitStatus) -> Result<()> {
         return Ok(());
     }
     if status.code() == Some(130) || status.code().is_none() {
-        return Err(crate::store::Interrupted(format!(
+        return Err(AppError::Interrupted(format!(
             "{} was stopped; run the study again with --resume to continue",
             job.label()
-        ))
-        .into());
+        )));
     }
-    anyhow::bail!("{} failed ({status})", job.label())
+    Err(AppError::Failed(format!(
+        "{} failed ({status})",
+        job.label()
+    )))
 }

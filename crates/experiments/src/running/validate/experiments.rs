@@ -153,7 +153,7 @@ pub fn run_experiment(
 /// Runs the experiments in `dir` whose names match `which` (`all` or e.g. `1A`).
 pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Result<Vec<Verdict>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read the scenario folder {}", dir.display()))?
+        .at("cannot read the scenario folder", dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();

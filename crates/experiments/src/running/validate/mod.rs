@@ -43,7 +43,7 @@ use crate::store::InputError;
 use crate::store::bootstrap::{self, Interval};
 use crate::store::config::{ConfigError, StageConfig};
 use crate::store::write_atomic;
-use anyhow::{Context, Result};
+use crate::store::{IoContext, Result};
 use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::{ActionId, Mode};
 use marta_sim::InvalidValue;

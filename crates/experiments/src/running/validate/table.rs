@@ -217,7 +217,8 @@ pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
     for v in verdicts {
         w.serialize(VerdictRow::from(v))?;
     }
-    write_atomic(&path.with_extension("csv"), &w.into_inner()?)
+    let bytes = w.into_inner().map_err(csv::IntoInnerError::into_error)?;
+    write_atomic(&path.with_extension("csv"), &bytes)
 }
 
 /// Reads a `validation.csv`.
