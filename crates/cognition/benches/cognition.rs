@@ -1,26 +1,27 @@
 //! One decide + learn step of the cognitive system.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use marta_cognition::memory::ProceduralMemory;
-use marta_cognition::{Cognition, CognitionConfig, Mode, Observation, WinnerInfo};
+use marta_cognition::procedural::Memory;
+use marta_cognition::{Cognition, CognitionConfig, Learner, Mode, Observation, WinnerInfo};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    for stage in [marta_cognition::Stage::One, marta_cognition::Stage::Three] {
+    let cases = [
+        (marta_cognition::Stage::One, Learner::Table),
+        (marta_cognition::Stage::Three, Learner::Table),
+        (marta_cognition::Stage::One, Learner::Network),
+        (marta_cognition::Stage::Three, Learner::Network),
+    ];
+    for (stage, learner) in cases {
         let cfg = CognitionConfig {
+            learner,
             curiosity: stage > marta_cognition::Stage::One,
             volition: stage == marta_cognition::Stage::Three,
             max_steps: 1_000_000,
             ..Default::default()
         };
-        let actions = stage.actions();
-        let mut cog = Cognition::new(
-            &cfg,
-            stage,
-            ProceduralMemory::new(stage, actions),
-            Mode::Train,
-        )
-        .expect("valid");
+        let memory = Memory::empty(&cfg, stage, 1);
+        let mut cog = Cognition::new(&cfg, stage, memory, Mode::Train).expect("valid");
         cog.begin_episode(1, 200, 1);
         let maps: Vec<[f32; 256]> = (0..64)
             .map(|k| {
@@ -31,7 +32,12 @@ fn bench(c: &mut Criterion) {
             })
             .collect();
         let mut k = 0usize;
-        c.bench_function(&format!("cognition decide+learn stage {stage}"), |b| {
+        // The table keeps its old names, so earlier results still compare.
+        let name = match learner {
+            Learner::Table => format!("cognition decide+learn stage {stage}"),
+            Learner::Network => format!("cognition decide+learn network stage {stage}"),
+        };
+        c.bench_function(&name, |b| {
             b.iter(|| {
                 k += 1;
                 let l = &maps[k % maps.len()];

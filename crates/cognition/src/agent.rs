@@ -1,16 +1,17 @@
 //! The learner: working memory (the state), procedural memory (recall and new rows),
 //! the decision maker with the curiosity drive, and Q-learning. It completes the
 //! world's reward terms with its own (a new row, the curiosity bonus) and learns from
-//! their sum.
+//! their sum. The procedural memory is the Q-table or the DQN network ([`Memory`]);
+//! the decision and the rewards are the same for both.
 
 use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope};
 use crate::decision;
-use crate::learning;
-use crate::memory::{self, ProceduralMemory};
+use crate::network;
+use crate::procedural::{self, Memory, Transition};
 use crate::reward::RewardTerms;
 use crate::state;
 use crate::{CELLS, CognitionConfigError, MAX_ACTIONS, Mode};
-use marta_vocab::{ActionId, Choice, EpisodeEnd, Stage};
+use marta_vocab::{ActionId, Choice, Emphasis, EpisodeEnd, Stage};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -46,10 +47,12 @@ pub struct Agent {
     cfg: CognitionConfig,
     mode: Mode,
     actions: usize,
-    memory: ProceduralMemory,
+    memory: Memory,
     rng: StdRng,
     epsilon: f32,
     previous: Option<Previous>,
+    /// The network input of the previous step (empty with the table).
+    previous_input: Vec<f32>,
     /// Per state: (episode generation, bitmask of actions tried).
     tried: Vec<(u32, u32)>,
     /// The actions tried anywhere this episode (`curiosity_scope = episode`).
@@ -58,15 +61,16 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// A learner for `stage` with `memory` (grown to the stage's actions if it comes
-    /// from an earlier stage).
+    /// A learner for `stage` with `memory`, a table or a network (grown to the
+    /// stage's actions if it comes from an earlier stage).
     pub fn new(
         cfg: &CognitionConfig,
         stage: Stage,
-        mut memory: ProceduralMemory,
+        memory: impl Into<Memory>,
         mode: Mode,
     ) -> Result<Self, CognitionConfigError> {
         cfg.validate()?;
+        let mut memory = memory.into();
         let actions = stage.actions();
         if memory.actions() > actions {
             return Err(CognitionConfigError {
@@ -86,6 +90,7 @@ impl Agent {
             rng: StdRng::seed_from_u64(0),
             epsilon: cfg.epsilon_start,
             previous: None,
+            previous_input: Vec::new(),
             tried: vec![(0, 0); 1 << 16],
             tried_in_episode: 0,
             generation: 0,
@@ -93,12 +98,12 @@ impl Agent {
     }
 
     /// The procedural memory.
-    pub fn memory(&self) -> &ProceduralMemory {
+    pub fn memory(&self) -> &Memory {
         &self.memory
     }
 
     /// Hands the procedural memory back.
-    pub fn into_memory(self) -> ProceduralMemory {
+    pub fn into_memory(self) -> Memory {
         self.memory
     }
 
@@ -131,33 +136,42 @@ impl Agent {
         self.tried_in_episode = 0;
     }
 
-    /// One step: read the state, credit the previous action with the world's `terms`
-    /// and the learner's own (and learn), and, unless the episode `end`s, choose.
+    /// One step with no emphasis in force: see [`Agent::step_with_emphasis`].
     pub fn step(
         &mut self,
         salience: &[f32; CELLS],
         terms: RewardTerms,
         end: Option<EpisodeEnd>,
     ) -> Act {
+        self.step_with_emphasis(salience, None, terms, end)
+    }
+
+    /// One step: read the state, credit the previous action with the world's `terms`
+    /// and the learner's own (and learn), and, unless the episode `end`s, choose.
+    /// `emphasis` (the one in force) is part of the network's input; the table
+    /// ignores it.
+    pub fn step_with_emphasis(
+        &mut self,
+        salience: &[f32; CELLS],
+        emphasis: Option<Emphasis>,
+        terms: RewardTerms,
+        end: Option<EpisodeEnd>,
+    ) -> Act {
         let s = state::encode(salience);
-        let new_row = match self.mode {
-            Mode::Train => self
-                .memory
-                .recall_or_create(s, self.cfg.init_max, &mut self.rng),
-            Mode::Test | Mode::Random => self.memory.row(s).is_none(),
+        let input = match self.memory.reads_input() {
+            true => network::features(salience, s, emphasis),
+            false => Vec::new(),
         };
-        let mut row = self.recall(s);
-        if new_row && self.mode == Mode::Test {
-            // Test mode acts on an unseen state through a fresh row, drawn as training
-            // draws one, that is never stored.
-            let fresh = memory::fresh_values(self.actions, self.cfg.init_max, &mut self.rng);
-            row.iter_mut().zip(fresh).for_each(|(v, f)| *v = f);
-        }
-        let reward = self.credit(terms, new_row, end, s, &mut row);
+        let new_row = match self.mode {
+            Mode::Train => self.memory.create(s, self.cfg.init_max, &mut self.rng),
+            Mode::Test | Mode::Random => self.memory.is_new(s),
+        };
+        let reward = self.credit(terms, new_row, end, s, &input);
+        let row = self.recall(s, &input);
         let (tried, curiosity) = self.curiosity(s);
         let choice = match end {
             Some(_) => None,
-            None => Some(self.choose(s, &row, tried, curiosity)),
+            None => Some(self.choose(s, &row, tried, curiosity, input)),
         };
         Act {
             state: s,
@@ -175,24 +189,29 @@ impl Agent {
         self.cfg.curiosity && self.mode.learns() && self.cfg.curiosity_mode != CuriosityMode::Off
     }
 
-    /// The state's Q-row, padded to the largest action count (zeros when unseen).
-    fn recall(&self, s: u16) -> [f32; MAX_ACTIONS] {
-        let mut row = [0.0f32; MAX_ACTIONS];
-        if let Some(r) = self.memory.row(s) {
-            row[..self.actions].copy_from_slice(r);
+    /// The state's Q-values after this step's learning, padded to the largest action
+    /// count. A state the table has no row for reads zeros, except in test mode,
+    /// which acts on it through a fresh row drawn as training draws one and never
+    /// stores it; the network answers for every state (it generalises).
+    fn recall(&mut self, s: u16, input: &[f32]) -> [f32; MAX_ACTIONS] {
+        match self.memory.recall(s, input) {
+            Some(row) => row,
+            None if self.mode == Mode::Test => {
+                procedural::fresh_row(self.actions, self.cfg.init_max, &mut self.rng)
+            }
+            None => [0.0; MAX_ACTIONS],
         }
-        row
     }
 
-    /// The whole reward of the previous action, and (training) its Q update; `row`
-    /// is re-read when the update changed this very state.
+    /// The whole reward of the previous action, and (training) what the memory
+    /// learns from it.
     fn credit(
         &mut self,
         world: RewardTerms,
         new_row: bool,
         end: Option<EpisodeEnd>,
         s: u16,
-        row: &mut [f32; MAX_ACTIONS],
+        input: &[f32],
     ) -> RewardTerms {
         let Some(p) = self.previous else {
             return RewardTerms::default();
@@ -204,13 +223,14 @@ impl Agent {
         };
         if self.mode.learns() {
             let failure = end.is_some_and(EpisodeEnd::is_failure);
-            let next = (!failure).then_some(&row[..self.actions]);
-            let (alpha, gamma) = (self.cfg.alpha, self.cfg.gamma);
-            if let Some(q) = self.memory.row_mut(p.state) {
-                learning::q_update(&mut q[p.action_index], terms.total(), next, alpha, gamma);
-            }
-            // The update may have changed this state's own row (s = s').
-            *row = self.recall(s);
+            let t = Transition {
+                state: p.state,
+                input: &self.previous_input,
+                action: p.action_index,
+                reward: terms.total(),
+                next: (!failure).then_some((s, input)),
+            };
+            self.memory.learn(&t, &self.cfg, &mut self.rng);
         }
         terms
     }
@@ -240,6 +260,7 @@ impl Agent {
         row: &[f32; MAX_ACTIONS],
         tried: u32,
         curiosity: f32,
+        input: Vec<f32>,
     ) -> (ActionId, Choice) {
         let mode = self.cfg.curiosity_mode;
         let (index, choice) = decision::decide(
@@ -261,6 +282,7 @@ impl Agent {
             action_index: index,
             bonus,
         });
+        self.previous_input = input;
         (
             ActionId::from_index(index).unwrap_or(ActionId::STAY),
             choice,

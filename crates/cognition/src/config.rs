@@ -59,6 +59,50 @@ pub struct CognitionConfig {
     pub goals: GoalSource,
     /// What an action that would pass a joint limit does to the episode.
     pub limits: LimitRule,
+    /// Which procedural memory learns: the paper's Q-table or a DQN network.
+    pub learner: Learner,
+    /// The network learner's settings (`[cognition.network]`).
+    pub network: NetworkConfig,
+}
+
+/// Which procedural memory the agent learns with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Learner {
+    /// One Q-row per state seen, learnt by one-step Q-learning (the paper).
+    #[default]
+    Table,
+    /// A multilayer perceptron over the salience map, learnt by DQN.
+    Network,
+}
+
+/// The DQN network learner's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkConfig {
+    /// Transitions the experience replay holds (the authors' later code: 10,000).
+    pub replay: u32,
+    /// Transitions per minibatch update (the authors' later code: 32).
+    pub batch: u32,
+    /// Learning steps between hard updates of the target network (the authors'
+    /// later code: 500).
+    pub target_period: u32,
+    /// Adam's learning rate (ours: 1e-3, Adam's usual default).
+    pub learning_rate: f32,
+    /// Sizes of the hidden layers, first to last (ours: one layer of 64).
+    pub hidden: Vec<u32>,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        Self {
+            replay: 10_000,
+            batch: 32,
+            target_period: 500,
+            learning_rate: 1e-3,
+            hidden: vec![64],
+        }
+    }
 }
 
 /// How the curiosity drive acts (the paper's text admits the first two).
@@ -171,6 +215,8 @@ impl Default for CognitionConfig {
             top_down_credit: TopDownCredit::EveryStep,
             goals: GoalSource::Config,
             limits: LimitRule::End,
+            learner: Learner::Table,
+            network: NetworkConfig::default(),
         }
     }
 }
@@ -210,6 +256,37 @@ impl CognitionConfig {
                     reason: format!("{v} must lie in 1..=1000000"),
                 });
             }
+        }
+        self.network.validate()
+    }
+}
+
+/// An error unless `lo <= v <= hi`, under `cognition.network.{key}`.
+fn count(key: &str, v: u32, lo: u32, hi: u32) -> Result<(), CognitionConfigError> {
+    if v < lo || v > hi {
+        return Err(CognitionConfigError {
+            key: format!("cognition.network.{key}"),
+            reason: format!("{v} must lie in {lo}..={hi}"),
+        });
+    }
+    Ok(())
+}
+
+impl NetworkConfig {
+    /// Range-checks every setting (the batch cannot exceed the replay it samples).
+    pub fn validate(&self) -> Result<(), CognitionConfigError> {
+        count("replay", self.replay, 1, 1_000_000)?;
+        count("batch", self.batch, 1, self.replay.min(4096))?;
+        count("target_period", self.target_period, 1, 1_000_000)?;
+        range("network.learning_rate", self.learning_rate, 1e-7, 1.0)?;
+        if !(1..=4).contains(&self.hidden.len()) {
+            return Err(CognitionConfigError {
+                key: "cognition.network.hidden".into(),
+                reason: format!("{} layers; give 1 to 4", self.hidden.len()),
+            });
+        }
+        for (i, h) in self.hidden.iter().enumerate() {
+            count(&format!("hidden[{i}]"), *h, 1, 4096)?;
         }
         Ok(())
     }

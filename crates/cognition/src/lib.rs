@@ -1,5 +1,5 @@
 //! Marta's cognitive system, as docs/design.md describes it: working memory (the state from
-//! the salience map), procedural memory (Q-rows), the ε-greedy decision maker, the
+//! the salience map), procedural memory (Q-rows, or a DQN network), the ε-greedy decision maker, the
 //! curiosity drive, volition, Q-learning and the reward function.
 //!
 //! A pure library: it consumes the 16×16 salience map, the winner and the top-down
@@ -11,6 +11,8 @@ pub mod config;
 pub mod decision;
 pub mod learning;
 pub mod memory;
+pub mod network;
+pub mod procedural;
 pub mod reward;
 pub mod state;
 pub mod task;
@@ -18,10 +20,12 @@ pub mod task;
 pub use agent::{Act, Agent};
 pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
-    GoalSource, LimitRule, MotorReward, TopDownCredit,
+    GoalSource, Learner, LimitRule, MotorReward, NetworkConfig, TopDownCredit,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
+pub use network::QNetwork;
+pub use procedural::Memory;
 pub use reward::RewardTerms;
 pub use task::{Judgement, Task};
 
@@ -141,12 +145,12 @@ pub struct Cognition {
 }
 
 impl Cognition {
-    /// A cognitive system for `stage` (1–3) with `memory` (grown to the stage's
-    /// actions if it comes from an earlier stage).
+    /// A cognitive system for `stage` (1–3) with `memory`, a table or a network
+    /// (grown to the stage's actions if it comes from an earlier stage).
     pub fn new(
         cfg: &CognitionConfig,
         stage: Stage,
-        memory: ProceduralMemory,
+        memory: impl Into<Memory>,
         mode: Mode,
     ) -> Result<Self, CognitionConfigError> {
         let agent = Agent::new(cfg, stage, memory, mode)?;
@@ -171,12 +175,12 @@ impl Cognition {
     }
 
     /// The procedural memory.
-    pub fn memory(&self) -> &ProceduralMemory {
+    pub fn memory(&self) -> &Memory {
         self.agent.memory()
     }
 
     /// Hands the procedural memory back.
-    pub fn into_memory(self) -> ProceduralMemory {
+    pub fn into_memory(self) -> Memory {
         self.agent.into_memory()
     }
 
@@ -217,7 +221,10 @@ impl Cognition {
     /// credits it (and learns) and chooses, and the task applies the choice.
     pub fn step(&mut self, obs: &Observation<'_>) -> &StepReport {
         let judged = self.task.judge(obs);
-        let act = self.agent.step(obs.salience, judged.terms, judged.end);
+        let emphasis = self.task.emphasis();
+        let act = self
+            .agent
+            .step_with_emphasis(obs.salience, emphasis, judged.terms, judged.end);
         let command = act.choice.map(|(a, _)| self.task.apply(a, obs.winner));
         self.ended = judged.end.is_some();
         self.report = StepReport {

@@ -49,12 +49,16 @@ pub enum MemoryError {
         path: PathBuf,
     },
     /// Written by another format version.
-    #[error("{}: format version {found}, but this build reads versions {OLDEST_VERSION} to {FORMAT_VERSION}", path.display())]
+    #[error("{}: format version {found}, but this build reads versions {oldest} to {newest}", path.display())]
     WrongVersion {
         /// The file.
         path: PathBuf,
         /// The version in the file.
         found: u32,
+        /// The oldest version this build reads.
+        oldest: u32,
+        /// The newest version this build reads.
+        newest: u32,
     },
     /// The file ends early.
     #[error("{}: truncated ({len} bytes, expected {expected})", path.display())]
@@ -79,6 +83,22 @@ pub enum MemoryError {
         path: PathBuf,
         /// Why.
         reason: String,
+    },
+    /// The file is well formed but holds settings this build cannot use.
+    #[error("{}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The file's numbers could not be made into tensors.
+    #[error("{}: cannot build the network", path.display())]
+    Tensor {
+        /// The file.
+        path: PathBuf,
+        /// Candle's error.
+        source: candle_core::Error,
     },
 }
 
@@ -235,6 +255,8 @@ impl ProceduralMemory {
             return Err(MemoryError::WrongVersion {
                 path: p(),
                 found: version,
+                oldest: OLDEST_VERSION,
+                newest: FORMAT_VERSION,
             });
         }
         let stage_byte = bytes[12];

@@ -1,0 +1,49 @@
+//! The network learner: a procedural memory that is a multilayer perceptron
+//! Q-function learnt by DQN, the alternative to the paper's Q-table.
+//!
+//! **Input** (275 values, [`features::features`]): the 256 salience cells L as given
+//! (row-major), the state's 16 bits as 0/1 (bit 0 first), and the emphasis in force as
+//! a one-hot of 3 (colour, distance, region; all zero for none). The map gives the
+//! network what the 4×4 state throws away; the bits give it the table's own view;
+//! the emphasis is the part of stage 3's situation the map does not show.
+//!
+//! **Network** ([`mlp`]): 275 → hidden layers (ReLU) → one linear output per action
+//! of the stage (10, or 17 in stage 3). Weights come from a seeded `StdRng`, never
+//! from candle's generator, so a seed fixes them.
+//!
+//! **Learning** ([`dqn`]): every transition goes into an experience replay (a ring,
+//! [`replay`]); once it holds a minibatch, each step does one Adam update ([`adam`])
+//! of the mean squared error between Q(s,a) and r + γ·max Q_target(s',·) on a
+//! minibatch drawn uniformly with the agent's RNG, with no bootstrap after a
+//! failure; the target network is a copy of the online one, taken every
+//! `target_period` updates.
+//!
+//! **Seen states** ([`seen`]): as the table keeps rows, the network memory keeps the
+//! states it has seen, each with the bitmask of actions tried in it, for the new-state
+//! reward and the `memory` curiosity scope; `len` counts them.
+//!
+//! **File** ([`file`]): `.qnet`, the whole state, bit for bit.
+//!
+//! Tensor operations run on the CPU on shapes the network fixes when it is built or
+//! loaded (a loaded file is checked first), so they cannot fail on any input; a
+//! failure would be a bug in this module and panics with candle's error.
+
+pub mod adam;
+pub mod dqn;
+pub mod features;
+pub mod file;
+pub mod mlp;
+pub mod replay;
+pub mod seen;
+
+pub use dqn::{Hyperparameters, QNetwork};
+pub use features::{INPUTS, features};
+
+/// The value of a tensor operation on shapes the network fixed itself.
+#[track_caller]
+fn checked<T>(r: candle_core::Result<T>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("a network tensor operation failed on its own shapes: {e}"),
+    }
+}
