@@ -15,8 +15,8 @@ use std::path::Path;
 pub enum Memory {
     /// One Q-row per state seen (the paper).
     Table(ProceduralMemory),
-    /// A multilayer perceptron learnt by DQN.
-    Network(QNetwork),
+    /// A multilayer perceptron learnt by DQN (boxed: it is the larger by far).
+    Network(Box<QNetwork>),
 }
 
 /// The previous step, as learning needs it.
@@ -42,7 +42,7 @@ impl From<ProceduralMemory> for Memory {
 
 impl From<QNetwork> for Memory {
     fn from(n: QNetwork) -> Self {
-        Memory::Network(n)
+        Memory::Network(Box::new(n))
     }
 }
 
@@ -72,7 +72,7 @@ impl Memory {
             error,
         })?;
         if bytes.starts_with(network::file::MAGIC) {
-            QNetwork::load_for_stage(path, stage).map(Memory::Network)
+            QNetwork::load_for_stage(path, stage).map(Memory::from)
         } else {
             ProceduralMemory::load_for_stage(path, stage).map(Memory::Table)
         }

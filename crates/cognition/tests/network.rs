@@ -73,8 +73,8 @@ fn dqn_finds_the_optimal_actions_and_values_of_a_two_state_chain() {
     assert_eq!(greedy(&qa), 0, "{qa:?}");
     assert!((qb[1] - 1.0).abs() < 0.1, "Q(B,1) = {}", qb[1]);
     assert!((qa[0] - 0.9).abs() < 0.1, "Q(A,0) = {} vs γ = 0.9", qa[0]);
-    for k in 1..10 {
-        assert!(qa[k].abs() < 0.1, "Q(A,{k}) = {}", qa[k]);
+    for (k, q) in qa.iter().enumerate().skip(1) {
+        assert!(q.abs() < 0.1, "Q(A,{k}) = {q}");
     }
     assert_eq!(net.learning_steps(), 3000 - 15);
 }
@@ -255,7 +255,7 @@ fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     );
     // Test mode: acts on any state from the network's output, learns nothing.
     let before = net.to_bytes();
-    let mut test = Agent::new(&cfg, Stage::Three, net.clone(), Mode::Test).unwrap();
+    let mut test = Agent::new(&cfg, Stage::Three, (**net).clone(), Mode::Test).unwrap();
     test.begin_episode(1, 1, 5);
     let mut l = [0.0f32; 256];
     l[3] = 1.0;

@@ -211,7 +211,7 @@ impl QNetwork {
             .step(&params, &grads, self.steps, self.hyper.learning_rate)?;
         let fresh = fresh.into_iter().map(|t| t.detach()).collect();
         self.online = self.online.with_params(fresh);
-        if self.steps % self.hyper.target_period == 0 {
+        if self.steps.is_multiple_of(self.hyper.target_period) {
             self.target = self.online.clone();
         }
         Ok(())
