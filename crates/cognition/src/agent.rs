@@ -4,7 +4,7 @@
 //! their sum. The procedural memory is the Q-table or the DQN network ([`Memory`]);
 //! the decision and the rewards are the same for both.
 
-use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope};
+use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope, Learner};
 use crate::decision;
 use crate::network;
 use crate::procedural::{self, Memory, Transition};
@@ -60,6 +60,24 @@ pub struct Agent {
     generation: u32,
 }
 
+/// An error unless `memory` is of the kind `cognition.learner` asks for: a config
+/// for the network must not train a table unnoticed, nor the reverse.
+fn check_kind(cfg: &CognitionConfig, memory: &Memory) -> Result<(), CognitionConfigError> {
+    let network = memory.reads_input();
+    if network == (cfg.learner == Learner::Network) {
+        return Ok(());
+    }
+    let (is, wants) = if network {
+        ("a network", "table")
+    } else {
+        ("a table", "network")
+    };
+    Err(CognitionConfigError {
+        key: "cognition.learner".into(),
+        reason: format!("the memory given is {is}, but the config asks for the {wants}"),
+    })
+}
+
 impl Agent {
     /// A learner for `stage` with `memory`, a table or a network (grown to the
     /// stage's actions if it comes from an earlier stage).
@@ -71,6 +89,7 @@ impl Agent {
     ) -> Result<Self, CognitionConfigError> {
         cfg.validate()?;
         let mut memory = memory.into();
+        check_kind(cfg, &memory)?;
         let actions = stage.actions();
         if memory.actions() > actions {
             return Err(CognitionConfigError {
@@ -158,9 +177,11 @@ impl Agent {
         end: Option<EpisodeEnd>,
     ) -> Act {
         let s = state::encode(salience);
-        let input = match self.memory.reads_input() {
-            true => network::features(salience, s, emphasis),
-            false => Vec::new(),
+        // Only the network reads the map itself; the table's step stays allocation-free.
+        let input = if self.memory.reads_input() {
+            network::features(salience, s, emphasis)
+        } else {
+            Vec::new()
         };
         let new_row = match self.mode {
             Mode::Train => self.memory.create(s, self.cfg.init_max, &mut self.rng),

@@ -280,6 +280,15 @@ fn the_same_seed_gives_the_same_network_bits() {
     let cfg = network_cfg();
     let (a, b) = (agent_run(&cfg, 80), agent_run(&cfg, 80));
     assert_eq!(a.memory().to_bytes(), b.memory().to_bytes());
+    // A memory of the other kind than the config's learner is refused.
+    let table = marta_cognition::ProceduralMemory::new(Stage::Three, 17);
+    let err = Agent::new(&cfg, Stage::Three, table, Mode::Train)
+        .err()
+        .unwrap();
+    assert_eq!(err.key, "cognition.learner");
+    let net = Memory::empty(&cfg, Stage::Three, 1);
+    let table_cfg = CognitionConfig::default();
+    assert!(Agent::new(&table_cfg, Stage::Three, net, Mode::Train).is_err());
     let c = Agent::new(
         &cfg,
         Stage::Three,

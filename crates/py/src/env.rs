@@ -398,7 +398,9 @@ impl Learner {
 
     /// The procedural memory: `(states uint16[n], q float32[n, actions])`.
     fn memory<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        crate::readers::memory_arrays(py, self.learner.memory())
+        let table = self.learner.memory().as_table();
+        let table = table.ok_or_else(|| PyValueError::new_err("a network memory has no Q-rows"))?;
+        crate::readers::memory_arrays(py, table)
     }
 
     /// Saves the procedural memory to `path` (atomically).

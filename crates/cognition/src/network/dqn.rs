@@ -147,7 +147,11 @@ impl QNetwork {
     }
 
     /// The Q-values of one input (see [`features`]).
+    ///
+    /// # Panics
+    /// If `input` does not hold [`INPUTS`] values (a caller's bug, not data).
     pub fn recall(&self, input: &[f32]) -> Vec<f32> {
+        assert_eq!(input.len(), INPUTS, "a network input has {INPUTS} values");
         let x = checked(Tensor::from_slice(input, (1, INPUTS), &Device::Cpu));
         checked(
             self.online
@@ -163,6 +167,10 @@ impl QNetwork {
 
     /// Stores a transition (`next` is `None` after a failure) and, once the replay
     /// holds a minibatch, does one update on a minibatch drawn from `rng`.
+    ///
+    /// # Panics
+    /// If an input does not hold [`INPUTS`] values or `action` is not one of the
+    /// network's (a caller's bug, not data).
     pub fn learn(
         &mut self,
         input: &[f32],
@@ -171,6 +179,12 @@ impl QNetwork {
         next: Option<&[f32]>,
         rng: &mut StdRng,
     ) {
+        let sizes_ok = input.len() == INPUTS && next.is_none_or(|x| x.len() == INPUTS);
+        assert!(sizes_ok, "a network input has {INPUTS} values");
+        assert!(
+            action < self.actions(),
+            "action index {action} out of range"
+        );
         self.replay.push(input, action as u32, reward, next);
         if self.replay.len() >= self.hyper.batch {
             checked(self.update(rng));
@@ -235,4 +249,86 @@ fn one_hot(actions: &[u32], width: usize) -> Vec<f32> {
         v[i * width + a as usize] = 1.0;
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trained() -> QNetwork {
+        let cfg = NetworkConfig {
+            batch: 4,
+            target_period: 3,
+            hidden: vec![8],
+            ..Default::default()
+        };
+        let mut n = QNetwork::new(Stage::Two, 10, &cfg, 0.99, 1);
+        let mut rng = StdRng::seed_from_u64(2);
+        let x: Vec<f32> = (0..INPUTS).map(|i| (i % 7) as f32 / 7.0).collect();
+        for k in 0..10 {
+            n.learn(&x, k % 10, 1.0, Some(&x), &mut rng);
+        }
+        n
+    }
+
+    #[test]
+    fn growth_keeps_old_outputs_and_zeroes_the_new_ones_everywhere() {
+        let before = trained();
+        let mut after = before.clone();
+        after.grow(Stage::Three, 17);
+        assert_eq!((after.stage(), after.actions()), (Stage::Three, 17));
+        let x: Vec<f32> = (0..INPUTS).map(|i| (i % 5) as f32).collect();
+        let rows = |net: &Mlp| {
+            checked(
+                net.forward(&checked(Tensor::from_slice(&x, (1, INPUTS), &Device::Cpu)))
+                    .and_then(|q| q.flatten_all()?.to_vec1::<f32>()),
+            )
+        };
+        for (old, new) in [
+            (&before.online, &after.online),
+            (&before.target, &after.target),
+        ] {
+            let (a, b) = (rows(old), rows(new));
+            assert_eq!(&b[..10], &a[..], "old outputs keep their bits");
+            assert!(b[10..].iter().all(|v| v.to_bits() == 0), "{b:?}");
+        }
+        // Every new parameter and moment is exactly zero; the old ones are unchanged.
+        for (old, new) in [
+            (&before.online, &after.online),
+            (&before.adam.m, &after.adam.m),
+            (&before.adam.v, &after.adam.v),
+        ] {
+            let (w0, w1) = (
+                checked(old.params()[2].to_vec2::<f32>()),
+                checked(new.params()[2].to_vec2::<f32>()),
+            );
+            for (r0, r1) in w0.iter().zip(&w1) {
+                assert_eq!(&r1[..10], &r0[..]);
+                assert!(r1[10..].iter().all(|v| v.to_bits() == 0));
+            }
+            let b1 = checked(new.params()[3].to_vec1::<f32>());
+            assert!(b1[10..].iter().all(|v| v.to_bits() == 0));
+        }
+        // The old moments were not zero: growth kept what Adam had learnt.
+        assert!(checked(before.adam.v.flat()).iter().any(|v| *v != 0.0));
+        // And the grown network goes on learning in all 17 outputs.
+        let mut rng = StdRng::seed_from_u64(3);
+        let x: Vec<f32> = vec![0.5; INPUTS];
+        after.learn(&x, 16, 1.0, None, &mut rng);
+        assert!(after.recall(&x)[16] != 0.0);
+    }
+
+    #[test]
+    fn the_target_network_is_copied_every_target_period_updates() {
+        let n = trained(); // 10 transitions, batch 4: 7 updates, copies after 3 and 6
+        assert_eq!(n.learning_steps(), 7);
+        assert_ne!(checked(n.online.flat()), checked(n.target.flat()));
+        let mut m = n.clone();
+        let mut rng = StdRng::seed_from_u64(9);
+        let x = vec![0.1; INPUTS];
+        m.learn(&x, 0, 0.0, None, &mut rng);
+        m.learn(&x, 0, 0.0, None, &mut rng);
+        assert_eq!(m.learning_steps(), 9);
+        assert_eq!(checked(m.online.flat()), checked(m.target.flat()));
+    }
 }

@@ -383,3 +383,32 @@ fn f32s(b: &[u8]) -> Vec<f32> {
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::NetworkConfig;
+
+    #[test]
+    fn a_full_default_file_has_the_size_the_format_gives() {
+        let mut n = QNetwork::new(Stage::Three, 17, &NetworkConfig::default(), 0.99, 1);
+        let x = vec![0.25f32; INPUTS];
+        for k in 0..10_500u32 {
+            n.replay
+                .push(&x, k % 17, 1.0, (k % 9 != 0).then_some(&x[..]));
+        }
+        for s in 0..300u16 {
+            n.see(s * 7);
+        }
+        let p = param_count(n.sizes());
+        assert_eq!(p, 275 * 64 + 64 + 64 * 17 + 17);
+        let expected = FIXED + 4 * 3 + HYPER + 16 * p + 8 + 10_000 * TRANSITION + 4 + 6 * 300 + 4;
+        let bytes = n.to_bytes();
+        assert_eq!(bytes.len(), expected);
+        assert_eq!(expected, 22_392_189);
+        let back =
+            QNetwork::from_bytes(&bytes, Path::new("full.qnet")).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.replay, n.replay);
+        assert_eq!(back.seen, n.seen);
+    }
+}

@@ -8,6 +8,7 @@ use crate::store::config::StageConfig;
 use crate::store::run::{RunDir, checkpoint_path, memory_path};
 use anyhow::Result;
 use indicatif::ProgressBar;
+use marta_cognition::Memory;
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use std::path::Path;
@@ -16,7 +17,7 @@ use std::time::Duration;
 /// Where an episode's checkpoint comes from.
 pub enum Checkpoint<'a> {
     /// The loop writes this memory.
-    Write(&'a ProceduralMemory),
+    Write(&'a Memory),
     /// The cognition actor wrote it (its episode-end hook); the loop reads it back.
     Written,
 }
@@ -144,7 +145,7 @@ impl EpisodeLoop {
     /// stopped), only the sync, and `None`.
     pub fn close(
         self,
-        memory: Option<&ProceduralMemory>,
+        memory: Option<&Memory>,
         restarts: u32,
     ) -> Result<Option<TrainOutcome>> {
         self.progress.finish_and_clear();
