@@ -1,6 +1,7 @@
 //! Marta's cognitive system, as docs/design.md describes it: working memory (the state from
-//! the salience map), procedural memory (Q-rows, or a DQN network), the ε-greedy decision maker, the
-//! curiosity drive, volition, Q-learning and the reward function.
+//! the salience map), procedural memory (Q-rows, or a DQN network in their place), the
+//! ε-greedy decision maker, the curiosity drive, volition, Q-learning and the reward
+//! function.
 //!
 //! A pure library: it consumes the 16×16 salience map, the winner and the top-down
 //! flags ([`Observation`]) and emits an action with its effects ([`Decision`]).
