@@ -143,11 +143,7 @@ impl EpisodeLoop {
     /// Ends the run: the folder synced, the stage's memory written (`memory`, or the
     /// last checkpoint), and the outcome. Before every episode is done (a batch
     /// stopped), only the sync, and `None`.
-    pub fn close(
-        self,
-        memory: Option<&Memory>,
-        restarts: u32,
-    ) -> Result<Option<TrainOutcome>> {
+    pub fn close(self, memory: Option<&Memory>, restarts: u32) -> Result<Option<TrainOutcome>> {
         self.progress.finish_and_clear();
         self.dir.sync()?;
         if self.next().is_some() {
