@@ -2,15 +2,15 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use marta_cognition::procedural::Memory;
-use marta_cognition::{Cognition, CognitionConfig, Learner, Mode, Observation, WinnerInfo};
+use marta_cognition::{Cognition, CognitionConfig, LearnerKind, Mode, Observation, WinnerInfo};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let cases = [
-        (marta_cognition::Stage::One, Learner::Table),
-        (marta_cognition::Stage::Three, Learner::Table),
-        (marta_cognition::Stage::One, Learner::Network),
-        (marta_cognition::Stage::Three, Learner::Network),
+        (marta_cognition::Stage::One, LearnerKind::Table),
+        (marta_cognition::Stage::Three, LearnerKind::Table),
+        (marta_cognition::Stage::One, LearnerKind::Network),
+        (marta_cognition::Stage::Three, LearnerKind::Network),
     ];
     for (stage, learner) in cases {
         let cfg = CognitionConfig {
@@ -34,8 +34,8 @@ fn bench(c: &mut Criterion) {
         let mut k = 0usize;
         // The table keeps its old names, so earlier results still compare.
         let name = match learner {
-            Learner::Table => format!("cognition decide+learn stage {stage}"),
-            Learner::Network => format!("cognition decide+learn network stage {stage}"),
+            LearnerKind::Table => format!("cognition decide+learn stage {stage}"),
+            LearnerKind::Network => format!("cognition decide+learn network stage {stage}"),
         };
         c.bench_function(&name, |b| {
             b.iter(|| {

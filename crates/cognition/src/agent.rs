@@ -4,7 +4,7 @@
 //! their sum. The procedural memory is the Q-table or the DQN network ([`Memory`]);
 //! the decision and the rewards are the same for both.
 
-use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope, Learner};
+use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope, LearnerKind};
 use crate::decision;
 use crate::network;
 use crate::procedural::{self, Memory, Transition};
@@ -64,7 +64,7 @@ pub struct Agent {
 /// for the network must not train a table unnoticed, nor the reverse.
 fn check_kind(cfg: &CognitionConfig, memory: &Memory) -> Result<(), CognitionConfigError> {
     let network = memory.reads_input();
-    if network == (cfg.learner == Learner::Network) {
+    if network == (cfg.learner == LearnerKind::Network) {
         return Ok(());
     }
     let (is, wants) = if network {

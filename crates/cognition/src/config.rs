@@ -60,7 +60,7 @@ pub struct CognitionConfig {
     /// What an action that would pass a joint limit does to the episode.
     pub limits: LimitRule,
     /// Which procedural memory learns: the paper's Q-table or a DQN network.
-    pub learner: Learner,
+    pub learner: LearnerKind,
     /// The network learner's settings (`[cognition.network]`).
     pub network: NetworkConfig,
 }
@@ -68,7 +68,7 @@ pub struct CognitionConfig {
 /// Which procedural memory the agent learns with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Learner {
+pub enum LearnerKind {
     /// One Q-row per state seen, learnt by one-step Q-learning (the paper).
     #[default]
     Table,
@@ -215,7 +215,7 @@ impl Default for CognitionConfig {
             top_down_credit: TopDownCredit::EveryStep,
             goals: GoalSource::Config,
             limits: LimitRule::End,
-            learner: Learner::Table,
+            learner: LearnerKind::Table,
             network: NetworkConfig::default(),
         }
     }

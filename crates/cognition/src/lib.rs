@@ -21,7 +21,7 @@ pub mod task;
 pub use agent::{Act, Agent};
 pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
-    GoalSource, Learner, LimitRule, MotorReward, NetworkConfig, TopDownCredit,
+    GoalSource, LearnerKind, LimitRule, MotorReward, NetworkConfig, TopDownCredit,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};

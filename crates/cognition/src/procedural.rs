@@ -1,7 +1,7 @@
 //! The procedural memory the agent learns with: the paper's Q-table or the DQN
 //! network, behind the operations the agent needs.
 
-use crate::config::{CognitionConfig, Learner};
+use crate::config::{CognitionConfig, LearnerKind};
 use crate::learning;
 use crate::memory::{self, MemoryError, ProceduralMemory};
 use crate::network::{self, QNetwork};
@@ -57,8 +57,8 @@ impl Memory {
     /// weights are drawn from `seed`.
     pub fn empty(cfg: &CognitionConfig, stage: Stage, seed: u64) -> Self {
         match cfg.learner {
-            Learner::Table => ProceduralMemory::new(stage, stage.actions()).into(),
-            Learner::Network => {
+            LearnerKind::Table => ProceduralMemory::new(stage, stage.actions()).into(),
+            LearnerKind::Network => {
                 QNetwork::new(stage, stage.actions(), &cfg.network, cfg.gamma, seed).into()
             }
         }

@@ -8,7 +8,8 @@ use marta_cognition::decision::greedy;
 use marta_cognition::network::{INPUTS, QNetwork, features};
 use marta_cognition::procedural::Memory;
 use marta_cognition::{
-    Agent, CognitionConfig, Emphasis, Learner, MemoryError, Mode, NetworkConfig, RewardTerms, Stage,
+    Agent, CognitionConfig, Emphasis, LearnerKind, MemoryError, Mode, NetworkConfig, RewardTerms,
+    Stage,
 };
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -227,7 +228,7 @@ fn agent_run(cfg: &CognitionConfig, steps: u32) -> Agent {
 
 fn network_cfg() -> CognitionConfig {
     CognitionConfig {
-        learner: Learner::Network,
+        learner: LearnerKind::Network,
         network: small(),
         curiosity: true,
         ..Default::default()
@@ -314,7 +315,7 @@ fn training_hash_for_the_thread_check() {
         return;
     }
     let cfg = CognitionConfig {
-        learner: Learner::Network,
+        learner: LearnerKind::Network,
         network: NetworkConfig {
             target_period: 20,
             ..Default::default()
@@ -363,11 +364,11 @@ fn training_bits_do_not_depend_on_the_thread_count() {
 fn network_settings_parse_and_are_checked() {
     let cfg: CognitionConfig =
         toml::from_str("learner = \"network\"\n[network]\nbatch = 8\nhidden = [32, 16]\n").unwrap();
-    assert_eq!(cfg.learner, Learner::Network);
+    assert_eq!(cfg.learner, LearnerKind::Network);
     assert_eq!(cfg.network.batch, 8);
     assert_eq!(cfg.network.hidden, vec![32, 16]);
     assert_eq!(cfg.network.replay, 10_000);
-    assert_eq!(CognitionConfig::default().learner, Learner::Table);
+    assert_eq!(CognitionConfig::default().learner, LearnerKind::Table);
     let net = QNetwork::new(Stage::One, 10, &cfg.network, cfg.gamma, 1);
     assert_eq!(net.sizes(), &[INPUTS, 32, 16, 10]);
     assert!(toml::from_str::<CognitionConfig>("[network]\nbatchsize = 3\n").is_err());
