@@ -26,7 +26,12 @@ fn train(stage: &str, out: &Path, transport: &str, episodes: u32, extra: &[&str]
     Command::new(marta_e2e::marta())
         .arg("train")
         .arg(repo(&format!("configs/{stage}.toml")))
-        .args(["--episodes", &episodes.to_string(), "--transport", transport])
+        .args([
+            "--episodes",
+            &episodes.to_string(),
+            "--transport",
+            transport,
+        ])
         .arg("--out")
         .arg(out)
         .args(NETWORK)
@@ -106,16 +111,28 @@ fn a_stage_two_network_reuses_stage_one_and_stage_three_grows_to_seventeen_actio
     let from2 = s2.join("stage2.qmem");
     let from2 = from2.to_str().unwrap();
     finish(train("stage3", &s3, "inproc", 2, &["--from", from2]));
-    let m = marta_cognition::Memory::load_for_stage(&s3.join("stage3.qmem"), 3.try_into().unwrap())
-        .unwrap();
+    let m = marta_cognition::Memory::load_for_stage(
+        &s3.join("stage3.qmem"),
+        marta_cognition::Stage::Three,
+    )
+    .unwrap();
     assert_eq!(m.actions(), 17);
 }
 
 /// `train stage2 --from bad` with the network: the exit code and the message.
 fn refuse(bad: &Path) -> (Option<i32>, String) {
-    let out = train("stage2", &temp("refused"), "inproc", 1, &["--from", bad.to_str().unwrap()]);
+    let out = train(
+        "stage2",
+        &temp("refused"),
+        "inproc",
+        1,
+        &["--from", bad.to_str().unwrap()],
+    );
     let o = marta_e2e::finish(out, marta_e2e::CHILD_LIMIT);
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
 
 #[test]

@@ -8,6 +8,7 @@ use crate::store::config::StageConfig;
 use crate::store::run::{CorruptCheckpoint, RunDir, checkpoint_path, memory_path};
 use crate::store::{AppError, Result};
 use indicatif::ProgressBar;
+use marta_cognition::Memory;
 use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use std::path::Path;
@@ -16,7 +17,7 @@ use std::time::Duration;
 /// Where an episode's checkpoint comes from.
 pub enum Checkpoint<'a> {
     /// The loop writes this memory.
-    Write(&'a ProceduralMemory),
+    Write(&'a Memory),
     /// The cognition actor wrote it (its episode-end hook); the loop reads it back.
     Written,
 }
@@ -130,11 +131,7 @@ impl EpisodeLoop {
     /// Ends the run: the folder synced, the stage's memory written (`memory`, or the
     /// last checkpoint), and the outcome. Before every episode is done (a batch
     /// stopped), only the sync, and `None`.
-    pub fn close(
-        self,
-        memory: Option<&ProceduralMemory>,
-        restarts: u32,
-    ) -> Result<Option<TrainOutcome>> {
+    pub fn close(self, memory: Option<&Memory>, restarts: u32) -> Result<Option<TrainOutcome>> {
         self.progress.finish_and_clear();
         self.dir.sync()?;
         if self.next().is_some() {
