@@ -97,8 +97,8 @@ pub enum MemoryError {
     Tensor {
         /// The file.
         path: PathBuf,
-        /// Candle's error.
-        source: candle_core::Error,
+        /// Candle's error (boxed: it is large, and this is rare).
+        source: Box<candle_core::Error>,
     },
 }
 

@@ -64,17 +64,47 @@ impl Memory {
         }
     }
 
-    /// Reads a `.qmem` or `.qnet` file (told apart by its magic) for use in `stage`,
-    /// grown to stage 3's actions when it enters it.
-    pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
+    /// Parses a table's or a network's file bytes, told apart by the magic; `path`
+    /// only labels the errors.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, MemoryError> {
+        if bytes.starts_with(network::file::MAGIC) {
+            QNetwork::from_bytes(bytes, path).map(Memory::from)
+        } else {
+            ProceduralMemory::from_bytes(bytes, path).map(Memory::Table)
+        }
+    }
+
+    /// Reads a memory file of either kind as it is.
+    pub fn load(path: &Path) -> Result<Self, MemoryError> {
         let bytes = std::fs::read(path).map_err(|error| MemoryError::Io {
             path: path.to_path_buf(),
             error,
         })?;
-        if bytes.starts_with(network::file::MAGIC) {
-            QNetwork::load_for_stage(path, stage).map(Memory::from)
-        } else {
-            ProceduralMemory::load_for_stage(path, stage).map(Memory::Table)
+        Self::from_bytes(&bytes, path)
+    }
+
+    /// Reads a memory file of either kind for use in `stage`: one from the same or an
+    /// earlier stage, grown to stage 3's actions when it enters it.
+    pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
+        let mut m = Self::load(path)?;
+        if m.stage() > stage {
+            return Err(MemoryError::WrongStage {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "trained in stage {}, cannot be used in the earlier stage {stage}",
+                    m.stage()
+                ),
+            });
+        }
+        m.grow(stage, stage.actions());
+        Ok(m)
+    }
+
+    /// Which learner this memory is.
+    pub fn kind(&self) -> LearnerKind {
+        match self {
+            Memory::Table(_) => LearnerKind::Table,
+            Memory::Network(_) => LearnerKind::Network,
         }
     }
 

@@ -4,8 +4,8 @@
 //! and `marta.Agent` wrap them.
 
 use crate::entry::exception;
+use marta_cognition::Memory;
 use marta_cognition::episode_seed;
-use marta_cognition::memory::ProceduralMemory;
 use marta_cognition::{Act, ActionId, Agent as CognitionAgent, EpisodeEnd, Mode, RewardTerms};
 use marta_experiments::running::env::Env as World;
 use marta_experiments::store::config::StageConfig;
@@ -299,9 +299,10 @@ pub struct Learner {
 #[pymethods]
 impl Learner {
     /// `stage`: 1–3 or a stage file (its cognition settings, seed and episodes);
-    /// `memory`: a `.qmem` file to start from; `mode`: train, test or random.
+    /// `memory`: a memory file to start from (a table or a network); `mode`: train,
+    /// test or random; `learner`: `table` or `network` (`cognition.learner`).
     #[new]
-    #[pyo3(signature = (stage, *, memory = None, seed = None, episodes = None, mode = "train", set = None))]
+    #[pyo3(signature = (stage, *, memory = None, seed = None, episodes = None, mode = "train", set = None, learner = None))]
     fn new(
         stage: &Bound<'_, PyAny>,
         memory: Option<PathBuf>,
@@ -309,8 +310,13 @@ impl Learner {
         episodes: Option<u32>,
         mode: &str,
         set: Option<Vec<String>>,
+        learner: Option<&str>,
     ) -> PyResult<Self> {
-        let cfg = stage_config(stage, set)?;
+        let mut set = set.unwrap_or_default();
+        set.extend(learner.map(|l| format!("cognition.learner={l}")));
+        let mut cfg = stage_config(stage, Some(set))?;
+        // The run's seed, as `marta train --seed` sets it: a network's weights come from it.
+        cfg.training.seed = seed.unwrap_or(cfg.training.seed);
         let mode = match mode {
             "train" => Mode::Train,
             "test" => Mode::Test,
@@ -328,9 +334,9 @@ impl Learner {
                     p.display()
                 )));
             }
-            Some(p) => ProceduralMemory::load_for_stage(&p, cfg.stage)
+            Some(p) => Memory::load_for_stage(&p, cfg.stage)
                 .map_err(|e| PyValueError::new_err(e.to_string()))?,
-            None => ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
+            None => marta_experiments::hosting::agent::empty_memory(&cfg),
         };
         let episodes = episodes.unwrap_or(cfg.training.episodes);
         if episodes == 0 {
@@ -365,26 +371,19 @@ impl Learner {
     /// One step on the salience map, crediting the last action with the world's
     /// reward terms (`actuator`, `top_down`, `penalty`); `end` names the episode's end.
     /// Returns what the learner did, with `action` 0-based (`None` once ended).
-    #[pyo3(signature = (salience, terms, end = None))]
+    /// `emphasis` is the one in force (`Env`'s `info["emphasis"]`): part of a
+    /// network's input, ignored by the table.
+    #[pyo3(signature = (salience, terms, end = None, emphasis = None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         salience: PyReadonlyArray2<'py, f32>,
         terms: &Bound<'py, PyDict>,
         end: Option<&str>,
+        emphasis: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if salience.shape() != [16, 16] {
-            return Err(PyValueError::new_err(format!(
-                "salience must be float32 (16, 16); got {:?}",
-                salience.shape()
-            )));
-        }
-        let mut map = [0.0f32; 256];
-        map.copy_from_slice(
-            salience
-                .as_slice()
-                .map_err(|e| PyValueError::new_err(format!("salience: {e}")))?,
-        );
+        let map = salience_map(&salience)?;
+        let emphasis = crate::parse_emphasis(emphasis)?;
         let world = world_terms(terms)?;
         let end = end
             .map(|n| {
@@ -392,15 +391,39 @@ impl Learner {
                     .ok_or_else(|| PyValueError::new_err(format!("no episode end named `{n}`")))
             })
             .transpose()?;
-        let act = self.learner.step(&map, world, end);
+        let act = self.learner.step_with_emphasis(&map, emphasis, world, end);
         act_dict(py, &act)
     }
 
     /// The procedural memory: `(states uint16[n], q float32[n, actions])`.
     fn memory<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let table = self.learner.memory().as_table();
-        let table = table.ok_or_else(|| PyValueError::new_err("a network memory has no Q-rows"))?;
+        let table = table.ok_or_else(|| {
+            PyValueError::new_err("a network memory has no Q-rows: read them with q_values")
+        })?;
         crate::readers::memory_arrays(py, table)
+    }
+
+    /// The memory's Q-values for a salience map and emphasis: a network's output, or
+    /// the table's row of the map's state (zeros for a state it never saw).
+    #[pyo3(signature = (salience, emphasis = None))]
+    fn q_values(
+        &self,
+        salience: PyReadonlyArray2<'_, f32>,
+        emphasis: Option<&str>,
+    ) -> PyResult<Vec<f32>> {
+        let map = salience_map(&salience)?;
+        let emphasis = crate::parse_emphasis(emphasis)?;
+        Ok(self.learner.memory().q_values(&map, emphasis))
+    }
+
+    /// Which learner the memory is: `table` or `network`.
+    #[getter]
+    fn learner(&self) -> &'static str {
+        match self.learner.memory().kind() {
+            marta_cognition::LearnerKind::Table => "table",
+            marta_cognition::LearnerKind::Network => "network",
+        }
     }
 
     /// Saves the procedural memory to `path` (atomically).
@@ -410,6 +433,23 @@ impl Learner {
             .save(&path)
             .map_err(|e| PyValueError::new_err(e.to_string()))
     }
+}
+
+/// A float32 (16, 16) salience map, row-major.
+fn salience_map(salience: &PyReadonlyArray2<'_, f32>) -> PyResult<[f32; 256]> {
+    if salience.shape() != [16, 16] {
+        return Err(PyValueError::new_err(format!(
+            "salience must be float32 (16, 16); got {:?}",
+            salience.shape()
+        )));
+    }
+    let mut map = [0.0f32; 256];
+    map.copy_from_slice(
+        salience
+            .as_slice()
+            .map_err(|e| PyValueError::new_err(format!("salience: {e}")))?,
+    );
+    Ok(map)
 }
 
 /// The world's terms from a dict; unknown keys are refused.

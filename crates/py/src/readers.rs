@@ -2,6 +2,7 @@
 //! procedural memory as numpy arrays, and the steps of a recording as dicts of numpy
 //! arrays.
 
+use marta_cognition::Memory;
 use marta_cognition::memory::ProceduralMemory;
 use marta_record::Recording;
 use marta_record::channels;
@@ -29,8 +30,9 @@ pub fn check_metrics(path: PathBuf) -> PyResult<usize> {
         .map_err(|e| file_error(&path, format!("{e:#}")))
 }
 
-/// A `.qmem` file as `(states uint16[n], q float32[n, actions])`; with `stage`, a
-/// file of another stage is an error.
+/// A table's memory file as `(states uint16[n], q float32[n, actions])`; with `stage`,
+/// a file of another stage is an error. A network's file has no rows: its Q-values
+/// are read through `Agent.q_values`.
 #[pyfunction]
 #[pyo3(signature = (path, stage = None))]
 pub fn load_memory<'py>(
@@ -42,12 +44,19 @@ pub fn load_memory<'py>(
         Some(n) => {
             let stage = Stage::try_from(n)
                 .map_err(|_| PyValueError::new_err(format!("unknown stage {n}: 1, 2 or 3")))?;
-            ProceduralMemory::load_for_stage(&path, stage)
+            Memory::load_for_stage(&path, stage)
         }
-        None => ProceduralMemory::load(&path),
+        None => Memory::load(&path),
     }
     .map_err(|e| file_error(&path, e))?;
-    memory_arrays(py, &memory)
+    let table = memory.as_table().ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "{}: a network memory has no Q-rows; read its Q-values with \
+             marta.Agent(memory=path, learner=\"network\").q_values(salience)",
+            path.display()
+        ))
+    })?;
+    memory_arrays(py, table)
 }
 
 /// A memory as `(states uint16[n], q float32[n, actions])`.

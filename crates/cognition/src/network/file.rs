@@ -261,7 +261,7 @@ impl Layout {
         };
         let tensor = |source| MemoryError::Tensor {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         };
         let (online, target) = (net(0).map_err(tensor)?, net(1).map_err(tensor)?);
         let adam = Adam {

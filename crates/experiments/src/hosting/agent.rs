@@ -6,9 +6,9 @@ use crate::store::Result;
 use crate::store::config::StageConfig;
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::Cognition;
+use marta_cognition::Memory;
 use marta_cognition::Mode;
 use marta_cognition::codelet::CognitionCodelet;
-use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::{EpisodeSummary, Ring};
 use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
@@ -57,14 +57,20 @@ pub fn world_seed(cfg: &StageConfig, episode: u32) -> u64 {
     marta_cognition::episode_seed(cfg.training.seed ^ 0x5157, cfg.stage, episode)
 }
 
-/// The memory a run starts from: a file, or an empty memory of the stage.
-pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<ProceduralMemory> {
+/// The memory a run starts from: a file (a table or a network, told apart by its
+/// magic), or an empty memory of the stage's learner, a network's weights drawn from
+/// the run's seed.
+pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<Memory> {
     Ok(match from {
-        Some(p) => {
-            ProceduralMemory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?
-        }
-        None => ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
+        Some(p) => Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
+        None => empty_memory(cfg),
     })
+}
+
+/// An empty memory of the stage's learner (a network's weights from the run's seed).
+pub fn empty_memory(cfg: &StageConfig) -> Memory {
+    let seed = marta_cognition::episode_seed(cfg.training.seed, cfg.stage, 0);
+    Memory::empty(&cfg.cognition, cfg.stage, seed)
 }
 
 /// The three codelets of a stage, wired for direct calls.
@@ -73,7 +79,7 @@ pub type InprocAgent = Ring<SimCodelet, AttentionCodelet, CognitionCodelet>;
 /// Builds the codelets of `cfg` with `memory`, in `mode`.
 pub fn inproc_agent(
     cfg: &StageConfig,
-    memory: ProceduralMemory,
+    memory: impl Into<Memory>,
     mode: Mode,
 ) -> Result<InprocAgent> {
     let sim = SimCodelet::new(&cfg.sim())?;

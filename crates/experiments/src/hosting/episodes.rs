@@ -9,7 +9,6 @@ use crate::store::run::{CorruptCheckpoint, RunDir, checkpoint_path, memory_path}
 use crate::store::{AppError, Result};
 use indicatif::ProgressBar;
 use marta_cognition::Memory;
-use marta_cognition::memory::ProceduralMemory;
 use marta_runtime::EpisodeSummary;
 use std::path::Path;
 use std::time::Duration;
@@ -89,7 +88,7 @@ impl EpisodeLoop {
                 m.save(&path)?;
                 m.len()
             }
-            Checkpoint::Written => ProceduralMemory::load(&path)
+            Checkpoint::Written => Memory::load(&path)
                 .map_err(|source| CorruptCheckpoint { path, source })?
                 .len(),
         };
@@ -142,7 +141,7 @@ impl EpisodeLoop {
             Some(m) => m.save(&path)?,
             None => {
                 let last = checkpoint_path(&self.dir.dir, self.cfg.training.episodes);
-                ProceduralMemory::load(&last)
+                Memory::load(&last)
                     .map_err(|source| CorruptCheckpoint { path: last, source })?
                     .save(&path)?
             }

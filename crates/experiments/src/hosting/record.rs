@@ -7,7 +7,7 @@ use crate::hosting::agent::world_seed;
 use crate::store::config::{Override, StageConfig};
 use crate::store::metrics::MetricsRow;
 use crate::store::run::checkpoint_path;
-use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::Memory;
 use marta_record::proto::AgentEpisode;
 use marta_record::{EpisodeMeta, Recorder, RecorderSpec, RecorderStats, SceneStatics, SimClock};
 use marta_runtime::StepSink;
@@ -78,7 +78,7 @@ impl RunRecorder {
 
     /// The memory `episode` starts from: the checkpoint of the one before, or the
     /// run's start.
-    fn memory_before(&self, episode: u32) -> crate::store::Result<ProceduralMemory> {
+    fn memory_before(&self, episode: u32) -> crate::store::Result<Memory> {
         let cfg = &self.cfg;
         let file = match episode {
             1 => self.start_memory.clone(),
@@ -99,7 +99,7 @@ impl RunRecorder {
                     "recording episode {episode} without its memory: {}",
                     e.report()
                 );
-                ProceduralMemory::new(self.cfg.stage, self.cfg.stage.actions())
+                crate::hosting::agent::empty_memory(&self.cfg)
             }
         };
         let meta = EpisodeMeta {

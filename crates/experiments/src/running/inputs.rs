@@ -3,7 +3,7 @@
 //! error naming what is wrong, and never panics.
 
 use crate::store::config::{ConfigKind, StageConfig};
-use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::Memory;
 use marta_runtime::EpisodeSummary;
 use marta_runtime::messages::{
     self, AttentionControl, Body, Command, Frame, Message, Salience, StepLog,
@@ -51,7 +51,7 @@ impl Input {
         let label = Path::new("fuzz-input");
         match self {
             Input::Config => config(bytes, label),
-            Input::Memory => ProceduralMemory::from_bytes(bytes, label).is_ok(),
+            Input::Memory => Memory::from_bytes(bytes, label).is_ok(),
             Input::Message => message(bytes),
             Input::Mcap => mcap(bytes, label),
             Input::Metrics => crate::store::metrics::parse(bytes, label).is_ok(),

@@ -6,8 +6,8 @@
 use crate::store::InputError;
 use crate::store::Result;
 use crate::store::config::StageConfig;
+use marta_cognition::Memory;
 use marta_cognition::Mode;
-use marta_cognition::memory::ProceduralMemory;
 use marta_record::channels::{self, FrameData};
 use marta_record::{ReadError, RecordedStep, Recording};
 use std::fmt::Write as _;
@@ -155,13 +155,11 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
     let episode: u32 = rec.meta("episode").map_err(bad)?;
     let world_seed: u64 = rec.meta("world_seed").map_err(bad)?;
     let start = match memory {
-        Some(p) => {
-            ProceduralMemory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?
-        }
+        Some(p) => Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
         None => {
             let bytes = rec.attachment("memory.qmem").map_err(bad)?;
             let label = PathBuf::from(format!("{}#memory.qmem", rec.path().display()));
-            ProceduralMemory::from_bytes(&bytes, &label).map_err(|e| InputError(e.to_string()))?
+            Memory::from_bytes(&bytes, &label).map_err(|e| InputError(e.to_string()))?
         }
     };
     let mut agent = crate::hosting::agent::inproc_agent(&cfg, start, Mode::Train)?;

@@ -8,7 +8,7 @@ use crate::store::config::StageConfig;
 use crate::store::metrics::{self, MetricsRow, MetricsWriter};
 use crate::store::write_atomic;
 use crate::store::{Context, IoContext, Result};
-use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::Memory;
 use marta_runtime::EpisodeSummary;
 use marta_sim::RenderIdentity;
 use marta_vocab::Stage;
@@ -119,8 +119,7 @@ impl RunDir {
     pub fn open(cfg: &StageConfig, out: &Path, from: Option<&Path>, resume: bool) -> Result<Self> {
         if let Some(p) = from {
             // Fail early, naming the file, before anything is written.
-            ProceduralMemory::load_for_stage(p, cfg.stage)
-                .map_err(|e| InputError(e.to_string()))?;
+            Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?;
         }
         if resume {
             return Self::reopen(cfg, out, from);
@@ -182,8 +181,7 @@ impl RunDir {
             from.map(Path::to_path_buf)
         } else {
             let last = checkpoint_path(out, done.len() as u32);
-            ProceduralMemory::load_for_stage(&last, cfg.stage)
-                .map_err(|e| InputError(e.to_string()))?;
+            Memory::load_for_stage(&last, cfg.stage).map_err(|e| InputError(e.to_string()))?;
             Some(last)
         };
         let file = std::fs::OpenOptions::new()

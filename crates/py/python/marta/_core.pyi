@@ -214,8 +214,11 @@ class Learner:
         episodes: Optional[int] = None,
         mode: str = "train",
         set: Optional[Sequence[str]] = None,
+        learner: Optional[str] = None,
     ) -> None:
-        """A learner on a stage's cognition settings, from scratch or a memory file."""
+        """A learner on a stage's cognition settings, from scratch or a memory file;
+        ``learner`` is ``"table"`` or ``"network"``."""
+    learner: str
     def begin_episode(self, episode: int) -> None:
         """Starts ``episode`` (1-based) with its seed."""
     def step(
@@ -223,9 +226,14 @@ class Learner:
         salience: npt.NDArray[np.float32],
         terms: dict[str, float],
         end: Optional[str] = None,
+        emphasis: Optional[str] = None,
     ) -> dict[str, Any]:
         """Credits the last action with the world's terms, learns, and chooses
-        (``action`` None once ``end`` is set)."""
+        (``action`` None once ``end`` is set); ``emphasis`` is the one in force."""
+    def q_values(
+        self, salience: npt.NDArray[np.float32], emphasis: Optional[str] = None
+    ) -> list[float]:
+        """The memory's Q-values for one (16, 16) salience map."""
     def memory(self) -> Tuple[npt.NDArray[np.uint16], npt.NDArray[np.float32]]:
         """The procedural memory: (states, q)."""
     def save(self, path: str | os.PathLike[str]) -> None:

@@ -206,9 +206,11 @@ class VectorEnv(_VectorBase):
 class Agent:
     """The paper's learner: state, recall, the ε-greedy decision with curiosity and
     Q-learning, on the same stage settings as ``Env`` (``Agent(1)``,
-    ``Agent("my_stage.toml")``). ``memory`` is a ``.qmem`` file to start from;
-    ``mode`` is ``"train"``, ``"test"`` (greedy, frozen) or ``"random"``. Its seed and
-    episode count (which sets the ε schedule) default to the stage file's.
+    ``Agent("my_stage.toml")``). ``memory`` is a memory file to start from (a table or
+    a network); ``mode`` is ``"train"``, ``"test"`` (greedy, frozen) or ``"random"``;
+    ``learner`` is ``"table"`` (the paper's Q-table, the default) or ``"network"`` (a
+    DQN over the salience map). Its seed and episode count (which sets the ε schedule)
+    default to the stage file's.
 
     With the same seed, this loop is ``marta train``::
 
@@ -229,9 +231,16 @@ class Agent:
         episodes: int | None = None,
         mode: str = "train",
         set: list[str] | None = None,
+        learner: str | None = None,
     ):
         self.core = _core.Learner(
-            config_or_stage, memory=memory, seed=seed, episodes=episodes, mode=mode, set=set
+            config_or_stage,
+            memory=memory,
+            seed=seed,
+            episodes=episodes,
+            mode=mode,
+            set=set,
+            learner=learner,
         )
         self.last: dict | None = None
 
@@ -250,8 +259,25 @@ class Agent:
         ``self.last`` keeps what the step did (state, reward terms, Q-row, choice)."""
         if info["step"] == 0:
             self.core.begin_episode(info["episode"])
-        self.last = self.core.step(obs["salience"], info["reward_terms"], info["end"])
+        self.last = self.core.step(
+            obs["salience"], info["reward_terms"], info["end"], info.get("emphasis")
+        )
         return self.last["action"]
+
+    @property
+    def learner(self) -> str:
+        """``"table"`` or ``"network"``."""
+        return self.core.learner
+
+    def q_values(self, salience: np.ndarray, emphasis: str | None = None) -> np.ndarray:
+        """The memory's Q-values for salience maps, float32 ``(actions,)`` for one
+        ``(16, 16)`` map or ``(n, actions)`` for ``(n, 16, 16)``: a network's output, or
+        the table's row of each map's state (zeros for a state it never saw).
+        ``emphasis`` (``"color"``, ``"distance"``, ``"region"``) is the one in force."""
+        maps = np.ascontiguousarray(salience, dtype=np.float32)
+        if maps.ndim == 2:
+            return np.asarray(self.core.q_values(maps, emphasis), dtype=np.float32)
+        return np.stack([self.q_values(m, emphasis) for m in maps])
 
     def memory(self) -> tuple[np.ndarray, np.ndarray]:
         """The procedural memory: ``(states uint16[n], q float32[n, actions])``."""

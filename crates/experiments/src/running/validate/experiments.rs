@@ -6,7 +6,7 @@ use super::*;
 /// a memory file.
 pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
     if source.is_file() {
-        let m = ProceduralMemory::load(source).map_err(|e| InputError(e.to_string()))?;
+        let m = Memory::load(source).map_err(|e| InputError(e.to_string()))?;
         return Ok((m.stage() == stage).then(|| source.to_path_buf()));
     }
     if !source.is_dir() {
@@ -75,19 +75,18 @@ pub fn run_policy(
         return Ok(Sample { policy, episodes });
     }
     let (m, mode) = match (policy, memory) {
-        (Policy::Random, _) => (
-            ProceduralMemory::new(cfg.stage, cfg.stage.actions()),
-            Mode::Random,
-        ),
+        (Policy::Random, _) => (crate::hosting::agent::empty_memory(&cfg), Mode::Random),
         (_, Some(p)) => (
-            ProceduralMemory::load_for_stage(p, cfg.stage)
-                .map_err(|e| InputError(e.to_string()))?,
+            Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
             Mode::Test,
         ),
         (_, None) => {
             return Err(InputError(format!("{}: no memory to test", policy.label())).into());
         }
     };
+    // The memory under test decides the learner, whatever the stage file says.
+    let mut cfg = cfg;
+    cfg.cognition.learner = m.kind();
     let mut lockstep = crate::hosting::agent::inproc_agent(&cfg, m, mode)?;
     for episode in 1..=scenario.episodes {
         let mut t = Tracker::new(half);

@@ -44,7 +44,7 @@ use crate::store::bootstrap::{self, Interval};
 use crate::store::config::{ConfigError, StageConfig};
 use crate::store::write_atomic;
 use crate::store::{IoContext, Result};
-use marta_cognition::memory::ProceduralMemory;
+use marta_cognition::Memory;
 use marta_cognition::{ActionId, Mode};
 use marta_sim::InvalidValue;
 use marta_vocab::Stage;
