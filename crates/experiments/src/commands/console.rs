@@ -8,7 +8,9 @@ use crate::commands::study::StudyRequest;
 use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::Transport;
 use crate::hosting::free;
-use crate::presenting::{attention_view, render, replay as pictures, report, results, viz};
+use crate::presenting::{
+    attention_view, learners, render, replay as pictures, report, results, viz,
+};
 use crate::running::curriculum::ChildRun;
 use crate::running::train::{self, TrainRequest};
 use crate::running::validate::{self, ValidateRequest};
@@ -128,7 +130,7 @@ pub fn replay(
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReportRequest {
     /// The curriculum run folder.
-    #[arg(required_unless_present = "recording")]
+    #[arg(required_unless_present_any = ["recording", "learners"])]
     pub run: Option<PathBuf>,
     /// Draw the panel from this recording instead (at --step, or its last step),
     /// into `<recording>.panel.png`.
@@ -155,6 +157,11 @@ pub struct ReportRequest {
     /// A finished study folder to add to the results page, with the rule for defaults.
     #[arg(long)]
     pub study: Option<PathBuf>,
+    /// A finished study of the two learners (configs/learners.toml) whose comparison
+    /// goes into the results page; without a run folder, only that section is
+    /// rewritten.
+    #[arg(long, requires = "results")]
+    pub learners: Option<PathBuf>,
 }
 
 /// A stage from its number on the command line.
@@ -177,7 +184,14 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         return files(out, &[png]);
     }
     let Some(run) = &r.run else {
-        return Err(InputError("name a run folder or --recording".into()).into());
+        return match (&r.learners, &r.results) {
+            (Some(dir), Some(page)) => {
+                learners::write_into(page, dir)?;
+                writeln!(out, "  {}", page.display())?;
+                Ok(())
+            }
+            _ => Err(InputError("name a run folder or --recording".into()).into()),
+        };
     };
     files(
         out,
@@ -191,6 +205,9 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
     )?;
     if let Some(page) = &r.results {
         results::write_page(run, page, &r.made_by, r.study.as_deref())?;
+        if let Some(dir) = &r.learners {
+            learners::write_into(page, dir)?;
+        }
         writeln!(out, "  {}", page.display())?;
     }
     Ok(())

@@ -3,6 +3,7 @@
 //! attention's maps and of the rendered world.
 
 pub mod attention_view;
+pub mod learners;
 pub mod render;
 pub mod replay;
 pub mod report;

@@ -1,0 +1,192 @@
+//! The two learners side by side on the results page: the paper's Q-table and the
+//! network learner, from a finished study whose variants differ only in
+//! `cognition.learner` (`configs/learners.toml`). For each: the claims that hold,
+//! the validation verdicts, how often a step meets a state never seen before, and
+//! the wall time of a curriculum. The section sits between two markers, so that it
+//! is regenerated in place without the rest of the page.
+
+use crate::running::claims;
+use crate::running::study::{Checked, StudyConfig, open, seed_dir};
+use crate::running::validate::read_rows;
+use crate::store::metrics::{self, MetricsRow};
+use crate::store::{AppError, InputError, IoContext, Result, write_atomic};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The line before the section.
+pub const BEGIN: &str = "<!-- the two learners: generated, begin -->";
+/// The line after it.
+pub const END: &str = "<!-- the two learners: generated, end -->";
+
+/// One learner's figures over its seeds.
+struct Figures {
+    held: Vec<u8>,
+    validation: String,
+    unseen: f64,
+    new_states: [f64; 3],
+    wall: f64,
+}
+
+/// The share of steps that met a new state over the last tenth of a stage's episodes,
+/// averaged over `dirs` (the reuse arm's stage folders).
+fn new_state_share(dirs: &[std::path::PathBuf], stage: &str) -> Result<f64> {
+    let mut shares = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        let rows = metrics::read(&d.join(stage).join("metrics.csv"))?;
+        let tail: &[MetricsRow] = &rows[rows.len() - rows.len().div_ceil(10)..];
+        let steps: u32 = tail.iter().map(|r| r.steps).sum();
+        let new: u32 = tail.iter().map(|r| r.new_rows).sum();
+        shares.push(f64::from(new) / f64::from(steps.max(1)));
+    }
+    Ok(shares.iter().sum::<f64>() / shares.len().max(1) as f64)
+}
+
+/// A curriculum's total wall time, from its `summary.md`.
+fn wall_time(dir: &Path) -> Result<f64> {
+    let path = dir.join("summary.md");
+    let text = std::fs::read_to_string(&path).at("cannot read", &path)?;
+    text.split("Total wall time: ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .ok_or_else(|| {
+            AppError::from(InputError(format!(
+                "{}: no total wall time",
+                path.display()
+            )))
+        })
+}
+
+/// The median of `v` (0 for none).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+/// One variant's figures.
+fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
+    let dirs = cfg.seed_dirs(&v.variant);
+    let held = claims::measure(&dirs)?
+        .iter()
+        .filter(|o| o.holds())
+        .map(|o| o.claim.number)
+        .collect();
+    let first = seed_dir(&cfg.out, &v.variant.name, cfg.first_seed);
+    let rows = read_rows(&first.join("validation.csv"))?;
+    let ok: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.pass)
+        .map(|r| r.experiment.as_str())
+        .collect();
+    let unseen = rows.iter().map(|r| r.unseen).sum::<f64>() / rows.len().max(1) as f64;
+    let mut new_states = [0.0; 3];
+    for (k, stage) in ["stage1", "reuse-stage2", "reuse-stage3"]
+        .iter()
+        .enumerate()
+    {
+        new_states[k] = new_state_share(&dirs, stage)?;
+    }
+    let walls = dirs
+        .iter()
+        .map(|d| wall_time(d))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Figures {
+        held,
+        validation: format!("{}/{} ({})", ok.len(), rows.len(), ok.join(" ")),
+        unseen,
+        new_states,
+        wall: median(walls),
+    })
+}
+
+/// `1, 2, 3`, or `none`.
+fn numbered(v: &[u8]) -> String {
+    if v.is_empty() {
+        return "none".into();
+    }
+    v.iter().map(u8::to_string).collect::<Vec<_>>().join(", ")
+}
+
+/// The section, markers included, for the learners study in `dir`.
+pub fn section(dir: &Path) -> Result<String> {
+    let (cfg, variants) = open(dir)?;
+    let mut s = format!("{BEGIN}\n## The two learners: the Q-table and the network\n\n");
+    let _ = writeln!(
+        s,
+        "Made by `marta study configs/learners.toml` into {}, and written here by `marta report --learners {} --results <page>`. Both learners ran the same curriculum over the same {} seeds ({}–{}); the variants differ only in `cognition.learner`. Validation: {} episodes per experiment on seed {}. \"Unseen\" is the share of validation steps on a state the memory never met in training; \"new states\" is the share of training steps that met a state for the first time over the last tenth of each stage (reuse arm).\n",
+        dir.display(),
+        dir.display(),
+        cfg.seeds,
+        cfg.first_seed,
+        cfg.first_seed + u64::from(cfg.seeds) - 1,
+        cfg.validation_episodes,
+        cfg.first_seed,
+    );
+    s += "| learner | claims that hold | validation as expected | unseen in validation | new states, stage 1 / 2 / 3 | wall time per curriculum (median) |\n|---|---|---|---|---|---|\n";
+    for v in &variants {
+        let f = figures(&cfg, v)?;
+        let _ = writeln!(
+            s,
+            "| {} | {} of 8 ({}) | {} | {:.3} | {:.4} / {:.4} / {:.4} | {:.0} s |",
+            v.variant.name,
+            f.held.len(),
+            numbered(&f.held),
+            f.validation,
+            f.unseen,
+            f.new_states[0],
+            f.new_states[1],
+            f.new_states[2],
+            f.wall
+        );
+    }
+    s += "\nThe network generalises: a state it never met still gets the Q-values its inputs give, where the table acts on a fresh random row. The wall times were measured with the study's curricula sharing the machine's cores.\n";
+    s += END;
+    s += "\n";
+    Ok(s)
+}
+
+/// Writes the section into `page`: in place of the one there, or appended.
+pub fn write_into(page: &Path, dir: &Path) -> Result<()> {
+    let new = section(dir)?;
+    let old = std::fs::read_to_string(page).at("cannot read", page)?;
+    write_atomic(page, splice(&old, &new).as_bytes())
+}
+
+/// `page` with `section` in place of its marked section, or after its end.
+fn splice(page: &str, section: &str) -> String {
+    match (page.find(BEGIN), page.find(END)) {
+        (Some(a), Some(b)) if a < b => {
+            let after = page[b + END.len()..].trim_start_matches('\n');
+            format!("{}{section}{after}", &page[..a])
+        }
+        _ => format!("{}\n\n{section}", page.trim_end_matches('\n')),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_section_replaces_its_old_self_and_nothing_else() {
+        let first = splice("# Page\n\ntext\n", &format!("{BEGIN}\nold\n{END}\n"));
+        assert_eq!(first, format!("# Page\n\ntext\n\n{BEGIN}\nold\n{END}\n"));
+        let page = format!("{first}## After\n");
+        let again = splice(&page, &format!("{BEGIN}\nnew\n{END}\n"));
+        assert_eq!(
+            again,
+            format!("# Page\n\ntext\n\n{BEGIN}\nnew\n{END}\n## After\n")
+        );
+    }
+
+    #[test]
+    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(Vec::new()), 0.0);
+    }
+}
