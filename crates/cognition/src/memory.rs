@@ -318,48 +318,63 @@ impl ProceduralMemory {
     /// Writes the memory atomically: a temporary file beside `path`, synced, then
     /// renamed over it. A failed save leaves any existing file untouched.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        let io = |error| MemoryError::Io {
-            path: path.to_path_buf(),
-            error,
-        };
-        let tmp = temp_path(path);
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&self.to_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result.map_err(io)
+        write_atomic(path, &self.to_bytes())
     }
 
     /// Reads a memory file as it is.
     pub fn load(path: &Path) -> Result<Self, MemoryError> {
-        let bytes = std::fs::read(path).map_err(|error| MemoryError::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_bytes(&bytes, path)
+        Self::from_bytes(&read_file(path)?, path)
     }
 
     /// Reads a memory file for use in `stage`: a file from the same or an earlier stage
     /// is accepted, and grown from 10 to 17 actions when it enters stage 3.
     pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut m = Self::load(path)?;
-        if m.stage > stage {
-            return Err(MemoryError::WrongStage {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "trained in stage {}, cannot be used in the earlier stage {stage}",
-                    m.stage
-                ),
-            });
-        }
+        usable_in(path, m.stage, stage)?;
         m.grow(stage, stage.actions());
         Ok(m)
     }
+}
+
+/// Writes a memory file atomically: a temporary file beside `path`, synced, then
+/// renamed over it. A failed save leaves any existing file untouched.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryError> {
+    let tmp = temp_path(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(|error| MemoryError::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+/// A memory file's bytes.
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, MemoryError> {
+    std::fs::read(path).map_err(|error| MemoryError::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+/// A memory trained in `trained` serves the same stage or a later one, never an
+/// earlier one.
+pub(crate) fn usable_in(path: &Path, trained: Stage, stage: Stage) -> Result<(), MemoryError> {
+    if trained > stage {
+        return Err(MemoryError::WrongStage {
+            path: path.to_path_buf(),
+            reason: format!(
+                "trained in stage {trained}, cannot be used in the earlier stage {stage}"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The values of a fresh Q-row of `actions` values, uniform in `[0, init_max)` from

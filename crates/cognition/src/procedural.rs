@@ -76,26 +76,14 @@ impl Memory {
 
     /// Reads a memory file of either kind as it is.
     pub fn load(path: &Path) -> Result<Self, MemoryError> {
-        let bytes = std::fs::read(path).map_err(|error| MemoryError::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_bytes(&bytes, path)
+        Self::from_bytes(&memory::read_file(path)?, path)
     }
 
     /// Reads a memory file of either kind for use in `stage`: one from the same or an
     /// earlier stage, grown to stage 3's actions when it enters it.
     pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut m = Self::load(path)?;
-        if m.stage() > stage {
-            return Err(MemoryError::WrongStage {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "trained in stage {}, cannot be used in the earlier stage {stage}",
-                    m.stage()
-                ),
-            });
-        }
+        memory::usable_in(path, m.stage(), stage)?;
         m.grow(stage, stage.actions());
         Ok(m)
     }

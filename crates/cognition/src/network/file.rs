@@ -34,9 +34,8 @@ use super::features::INPUTS;
 use super::mlp::{Mlp, param_count};
 use super::replay::{Replay, Stored};
 use super::seen::SeenStates;
-use crate::memory::{MemoryError, temp_path};
+use crate::memory::{MemoryError, read_file, usable_in, write_atomic};
 use marta_vocab::Stage;
-use std::io::Write;
 use std::path::Path;
 
 /// The file's magic bytes.
@@ -111,29 +110,12 @@ impl QNetwork {
     /// Writes the network atomically: a temporary file beside `path`, synced, then
     /// renamed over it. A failed save leaves any existing file untouched.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        let tmp = temp_path(path);
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&self.to_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result.map_err(|error| MemoryError::Io {
-            path: path.to_path_buf(),
-            error,
-        })
+        write_atomic(path, &self.to_bytes())
     }
 
     /// Reads a network file as it is.
     pub fn load(path: &Path) -> Result<Self, MemoryError> {
-        let bytes = std::fs::read(path).map_err(|error| MemoryError::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_bytes(&bytes, path)
+        Self::from_bytes(&read_file(path)?, path)
     }
 
     /// Reads a network file for use in `stage`: a file from the same or an earlier
@@ -141,15 +123,7 @@ impl QNetwork {
     /// enters stage 3.
     pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut n = Self::load(path)?;
-        if n.stage > stage {
-            return Err(MemoryError::WrongStage {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "trained in stage {}, cannot be used in the earlier stage {stage}",
-                    n.stage
-                ),
-            });
-        }
+        usable_in(path, n.stage, stage)?;
         n.grow(stage, stage.actions());
         Ok(n)
     }
