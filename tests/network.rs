@@ -154,3 +154,26 @@ fn a_truncated_or_corrupt_network_file_is_exit_2_naming_the_file() {
         assert!(err.contains(name), "{err}");
     }
 }
+
+#[test]
+fn a_table_run_from_a_network_file_is_exit_2_naming_the_file_before_writing() {
+    let run = temp("kind-net");
+    finish(train("stage1", &run, "inproc", 1, &[]));
+    let net = run.join("stage1.qmem");
+    let out = temp("kind-table");
+    let o = Command::new(marta_e2e::marta())
+        .arg("train")
+        .arg(repo("configs/stage2.toml"))
+        .args(["--episodes", "1", "--from", net.to_str().unwrap()])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stage1.qmem") && err.contains("cognition.learner"),
+        "{err}"
+    );
+    assert!(!out.join("metrics.csv").exists(), "nothing was written");
+}

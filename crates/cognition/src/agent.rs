@@ -4,7 +4,7 @@
 //! their sum. The procedural memory is the Q-table or the DQN network ([`Memory`]);
 //! the decision and the rewards are the same for both.
 
-use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope, LearnerKind};
+use crate::config::{CognitionConfig, CuriosityMode, CuriosityScope};
 use crate::decision;
 use crate::network;
 use crate::procedural::{self, Memory, Transition};
@@ -60,24 +60,6 @@ pub struct Agent {
     generation: u32,
 }
 
-/// An error unless `memory` is of the kind `cognition.learner` asks for: a config
-/// for the network must not train a table unnoticed, nor the reverse.
-fn check_kind(cfg: &CognitionConfig, memory: &Memory) -> Result<(), CognitionConfigError> {
-    let network = memory.reads_input();
-    if network == (cfg.learner == LearnerKind::Network) {
-        return Ok(());
-    }
-    let (is, wants) = if network {
-        ("a network", "table")
-    } else {
-        ("a table", "network")
-    };
-    Err(CognitionConfigError {
-        key: "cognition.learner".into(),
-        reason: format!("the memory given is {is}, but the config asks for the {wants}"),
-    })
-}
-
 impl Agent {
     /// A learner for `stage` with `memory`, a table or a network (grown to the
     /// stage's actions if it comes from an earlier stage).
@@ -89,7 +71,7 @@ impl Agent {
     ) -> Result<Self, CognitionConfigError> {
         cfg.validate()?;
         let mut memory = memory.into();
-        check_kind(cfg, &memory)?;
+        memory.suits(cfg)?;
         let actions = stage.actions();
         if memory.actions() > actions {
             return Err(CognitionConfigError {

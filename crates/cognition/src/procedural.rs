@@ -1,7 +1,7 @@
 //! The procedural memory the agent learns with: the paper's Q-table or the DQN
 //! network, behind the operations the agent needs.
 
-use crate::config::{CognitionConfig, LearnerKind};
+use crate::config::{CognitionConfig, CognitionConfigError, LearnerKind};
 use crate::learning;
 use crate::memory::{self, MemoryError, ProceduralMemory};
 use crate::network::{self, QNetwork};
@@ -86,6 +86,22 @@ impl Memory {
         memory::usable_in(path, m.stage(), stage)?;
         m.grow(stage, stage.actions());
         Ok(m)
+    }
+
+    /// An error unless this memory is of the kind `cognition.learner` asks for: a
+    /// config for the network must not train a table unnoticed, nor the reverse.
+    pub fn suits(&self, cfg: &CognitionConfig) -> Result<(), CognitionConfigError> {
+        if self.kind() == cfg.learner {
+            return Ok(());
+        }
+        let (is, wants) = match self.kind() {
+            LearnerKind::Network => ("a network", "table"),
+            LearnerKind::Table => ("a table", "network"),
+        };
+        Err(CognitionConfigError {
+            key: "cognition.learner".into(),
+            reason: format!("the memory given is {is}, but the config asks for the {wants}"),
+        })
     }
 
     /// Which learner this memory is.

@@ -338,6 +338,10 @@ impl Learner {
                 .map_err(|e| PyValueError::new_err(e.to_string()))?,
             None => marta_experiments::hosting::agent::empty_memory(&cfg),
         };
+        if learner.is_none() {
+            // The file says which learner it is; only an explicit `learner` can disagree.
+            cfg.cognition.learner = memory.kind();
+        }
         let episodes = episodes.unwrap_or(cfg.training.episodes);
         if episodes == 0 {
             return Err(PyValueError::new_err("episodes must be at least 1"));

@@ -60,9 +60,11 @@ def test_a_network_memorys_q_values_are_read_for_given_maps(tmp_path):
         marta._core.load_memory(str(memory))
 
 
-def test_a_memory_of_the_other_learner_or_an_unknown_learner_is_refused(tmp_path):
+def test_a_memory_file_names_its_learner_and_a_contrary_or_unknown_one_is_refused(tmp_path):
     marta.train(ROOT / "configs" / "stage1.toml", tmp_path / "run", episodes=1, set=NETWORK)
+    memory = tmp_path / "run" / "stage1.qmem"
+    assert marta.Agent(1, memory, mode="test").learner == "network"
     with pytest.raises(ValueError, match="cognition.learner"):
-        marta.Agent(1, tmp_path / "run" / "stage1.qmem")
+        marta.Agent(1, memory, learner="table")
     with pytest.raises(ValueError, match="cognition.learner"):
         marta.Agent(1, learner="forest")

@@ -324,7 +324,7 @@ fn check_shape(stage: u8, sizes: &[usize], path: &Path) -> Result<Stage, MemoryE
             .iter()
             .all(|&h| (1..=4096).contains(&h));
     match Stage::try_from(stage) {
-        Ok(s) if hidden_ok && sizes[0] == INPUTS && (actions == 10 || actions == 17) => Ok(s),
+        Ok(s) if hidden_ok && sizes[0] == INPUTS && actions == s.actions() => Ok(s),
         _ => Err(MemoryError::WrongStage {
             path: path.to_path_buf(),
             reason: format!("stage {stage} with layers {sizes:?} is not a marta network"),

@@ -13,8 +13,7 @@ use crate::store::{AppError, Result};
 use marta_runtime::EpisodeSummary;
 use marta_runtime::graph::Actor;
 use marta_runtime::ipc::{
-    Delivery, Endpoint, Inbox, OpenError, Outbox, Payload, ReceiveError, clean_dead_nodes,
-    is_interrupted,
+    Delivery, Endpoint, Inbox, Outbox, Payload, ReceiveError, clean_dead_nodes, is_interrupted,
 };
 use marta_runtime::messages::{Command, Hello, Message, Settled, StepLog};
 use marta_runtime::node::Clock;
@@ -235,24 +234,17 @@ fn start_lockstep(
 
 /// Whether `e` is a transport's stop (Ctrl-C, SIGTERM), itself or among its causes.
 fn stopped(e: &AppError) -> bool {
-    use std::error::Error;
-    match e {
-        AppError::Open(OpenError::Interrupted) | AppError::Receive(ReceiveError::Interrupted) => {
-            true
-        }
-        AppError::Ipc(e) => e.is_interrupted(),
-        AppError::Context { source, .. } => stopped(source),
-        e => {
-            let mut next = e.source();
-            while let Some(cause) = next {
-                if is_interrupted(cause) {
-                    return true;
-                }
-                next = cause.source();
-            }
-            false
-        }
+    if let AppError::Context { source, .. } = e {
+        return stopped(source);
     }
+    let mut next = e.wrapped();
+    while let Some(cause) = next {
+        if is_interrupted(cause) {
+            return true;
+        }
+        next = cause.source();
+    }
+    false
 }
 
 /// Like [`run`]; with `resume`, continues a stopped run from its checkpoint.

@@ -156,8 +156,50 @@ impl AppError {
             | Self::Render(BadBackendEnv(_)) => 2,
             Self::Interrupted(_) => 130,
             Self::Context { source, .. } => source.exit_code(),
-            other => other.source().map_or(1, cause_code),
+            other => other.wrapped().map_or(1, cause_code),
         }
+    }
+
+    /// The library error a transparent variant wraps: where its chain of causes starts
+    /// (`source()` of a transparent variant skips it).
+    pub fn wrapped(&self) -> Option<&(dyn StdError + 'static)> {
+        Some(match self {
+            Self::Input(_)
+            | Self::Interrupted(_)
+            | Self::Failed(_)
+            | Self::Io { .. }
+            | Self::Context { .. } => return self.source(),
+            Self::Config(e) => e,
+            Self::Override(e) => e,
+            Self::Variant(e) => e,
+            Self::Checkpoint(e) => e,
+            Self::AttentionConfig(e) => e,
+            Self::CognitionConfig(e) => e,
+            Self::Memory(e) => e,
+            Self::Identity(e) => e,
+            Self::Render(e) => e,
+            Self::Batch(e) => e,
+            Self::Node(e) => e,
+            Self::Step(e) => e,
+            Self::Supervise(e) => e,
+            Self::Ipc(e) => e,
+            Self::Codelet(e) => e,
+            Self::Read(e) => e,
+            Self::Record(e) => e,
+            Self::Settings(e) => e,
+            Self::Message(e) => e,
+            Self::Open(e) => e,
+            Self::Send(e) => e,
+            Self::Receive(e) => e,
+            Self::Attention(e) => e,
+            Self::Csv(e) => e,
+            Self::Toml(e) => e,
+            Self::Plot(e) => e,
+            Self::PngEncode(e) => e,
+            Self::PngDecode(e) => e,
+            Self::Fmt(e) => e,
+            Self::Output(e) => e,
+        })
     }
 
     /// A failure told in words.
@@ -281,6 +323,22 @@ impl<T> IoContext<T> for std::io::Result<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_wrapped_library_error_starts_the_chain_it_is_judged_by() {
+        use marta_runtime::ipc::{ReceiveError, is_interrupted};
+        let stop = AppError::from(ReceiveError::Interrupted);
+        assert!(
+            stop.source().is_none(),
+            "transparent: source() skips the stop"
+        );
+        assert!(stop.wrapped().is_some_and(is_interrupted));
+        let bad = AppError::from(marta_cognition::CognitionConfigError {
+            key: "cognition.learner".into(),
+            reason: "no".into(),
+        });
+        assert_eq!(bad.exit_code(), 2);
+    }
 
     #[test]
     fn the_report_joins_the_causes_once() {

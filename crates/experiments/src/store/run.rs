@@ -119,7 +119,9 @@ impl RunDir {
     pub fn open(cfg: &StageConfig, out: &Path, from: Option<&Path>, resume: bool) -> Result<Self> {
         if let Some(p) = from {
             // Fail early, naming the file, before anything is written.
-            Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?;
+            let m = Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?;
+            m.suits(&cfg.cognition)
+                .map_err(|e| InputError(format!("{}: {e}", p.display())))?;
         }
         if resume {
             return Self::reopen(cfg, out, from);
