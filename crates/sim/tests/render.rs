@@ -234,7 +234,7 @@ fn too_many_boxes_is_an_error_not_a_panic() {
 #[test]
 fn a_batch_of_1_3_or_16_scenes_renders_each_as_if_alone() {
     for b in backends() {
-        for res in [64, 128] {
+        for res in [64, 128, 256] {
             let cfg = config(res);
             let worlds: Vec<(World, Vec<SceneBox>)> = (0..16)
                 .map(|k| looking(&cfg, 100 + k, 0.1 * k as f32 - 0.8, 0.05 * (k % 5) as f32))

@@ -49,6 +49,9 @@ impl Adam {
         let c2 = 1.0 / (1.0 - f64::from(BETA2).powf(t as f64));
         let (mut ms, mut vs, mut out) = (Vec::new(), Vec::new(), Vec::new());
         for (k, (p, g)) in params.iter().zip(grads).enumerate() {
+            // The gradient carries its graph: detached, the moments keep only values,
+            // not a chain of every earlier step (a stack overflow when it is dropped).
+            let g = g.detach();
             let m = (self.m.params()[k].affine(BETA1.into(), 0.0)?
                 + g.affine((1.0 - BETA1).into(), 0.0)?)?;
             let v = (self.v.params()[k].affine(BETA2.into(), 0.0)?
@@ -56,8 +59,8 @@ impl Adam {
             let denom = v.affine(c2, 0.0)?.sqrt()?.affine(1.0, EPSILON.into())?;
             let step = (m.affine(c1, 0.0)? / denom)?.affine(learning_rate.into(), 0.0)?;
             out.push((p - step)?);
-            ms.push(m);
-            vs.push(v);
+            ms.push(m.detach());
+            vs.push(v.detach());
         }
         self.m = self.m.with_params(ms);
         self.v = self.v.with_params(vs);

@@ -271,6 +271,16 @@ mod tests {
         n
     }
 
+    /// Regression: Adam's moments kept the gradients' graph, so each update chained to
+    /// the last; after a 200-episode stage the chain overflowed the stack when dropped.
+    #[test]
+    fn moments_and_weights_keep_no_graph_of_earlier_updates() {
+        let n = trained();
+        for net in [&n.online, &n.target, &n.adam.m, &n.adam.v] {
+            assert!(net.params().iter().all(|t| !t.track_op()));
+        }
+    }
+
     #[test]
     fn growth_keeps_old_outputs_and_zeroes_the_new_ones_everywhere() {
         let before = trained();
