@@ -166,7 +166,7 @@ fn runs_of_different_stages_share_a_batch_and_keep_their_bits() {
         .enumerate()
         .map(|(k, c)| run(c.clone(), base.join(format!("batch-{k}"))))
         .collect();
-    let outcomes = train(&batch).unwrap();
+    let outcomes = train(&batch, batch.len()).unwrap();
     assert_eq!(outcomes.len(), 2);
     for (k, c) in cfgs.iter().enumerate() {
         let alone = base.join(format!("alone-{k}"));
@@ -180,16 +180,75 @@ fn runs_of_different_stages_share_a_batch_and_keep_their_bits() {
     std::fs::remove_dir_all(&base).unwrap();
 }
 
+/// Four runs of different lengths through two worlds: when a run ends, the next takes
+/// its world at once, and every run's files are those of the run trained alone.
+#[test]
+fn runs_queued_through_fewer_worlds_take_the_next_free_one_and_keep_their_bits() {
+    let base = temp("batch", "queue");
+    let cfgs = [
+        stage(1, 3, 2),
+        stage(1, 5, 6),
+        stage(1, 7, 3),
+        stage(1, 8, 1),
+    ];
+    let queue: Vec<_> = cfgs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| run(c.clone(), base.join(format!("queue-{k}"))))
+        .collect();
+    let outcomes = train(&queue, 2).unwrap();
+    assert_eq!(outcomes.len(), 4);
+    for (k, c) in cfgs.iter().enumerate() {
+        let alone = base.join(format!("alone-{k}"));
+        marta_experiments::running::train::run(c, &alone, None).unwrap();
+        for f in ["metrics.csv", "stage1.qmem"] {
+            let a = std::fs::read(alone.join(f)).unwrap();
+            let b = std::fs::read(base.join(format!("queue-{k}")).join(f)).unwrap();
+            assert!(a == b, "run {k}: {f} differs");
+        }
+        assert_eq!(
+            outcomes[k].episodes.len() as u32,
+            c.training.episodes,
+            "run {k}"
+        );
+    }
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+/// A queued run of another camera cannot take a world of the batch: an input error.
+#[test]
+fn a_queued_run_of_another_camera_is_an_input_error() {
+    let base = temp("batch", "queue-mixed");
+    let e = train(
+        &[
+            run(stage(1, 1, 1), base.join("a")),
+            run(stage(2, 1, 1), base.join("b")),
+        ],
+        1,
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(e, marta_experiments::store::AppError::Input(_)),
+        "{}",
+        e.report()
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 /// A batch is one camera: stages 1 and 2 as they are (64² and 128²) are an input
 /// error (exit 2 on the command line), not a panic. (The curriculum and the study
 /// batch runs of one camera together, so they never build such a batch.)
 #[test]
 fn a_batch_of_two_resolutions_is_an_input_error() {
     let base = temp("batch", "mixed");
-    let e = train(&[
-        run(stage(1, 1, 2), base.join("a")),
-        run(stage(2, 1, 2), base.join("b")),
-    ])
+    let e = train(
+        &[
+            run(stage(1, 1, 2), base.join("a")),
+            run(stage(2, 1, 2), base.join("b")),
+        ],
+        2,
+    )
     .err()
     .unwrap();
     assert!(

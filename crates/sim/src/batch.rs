@@ -33,12 +33,26 @@ pub enum BatchError {
     Render(#[from] RenderError),
 }
 
+/// A camera and renderer setting, as an error names it.
+fn describe(c: &SimConfig) -> String {
+    format!(
+        "{}×{} px, {}° fov, backend {:?}",
+        c.camera.width,
+        c.camera.height,
+        c.camera.fov_deg,
+        c.render.pin.unwrap_or(c.render.backend)
+    )
+    .to_lowercase()
+}
+
 /// One world's messages for a tick: the command in, the frame and body out.
 pub type WorldIo<'a> = (&'a Command, &'a mut Frame, &'a mut Body);
 
 /// N worlds (each of its own config: worlds of different stages may share a batch
 /// when their cameras agree) and the renderer they share.
 pub struct WorldBatch {
+    /// World 0's config: the camera and renderer every world shares.
+    first: SimConfig,
     rigs: Vec<Rig>,
     renderer: Renderer,
     threads: usize,
@@ -52,16 +66,6 @@ impl WorldBatch {
             .iter()
             .position(|c| c.camera != first.camera || c.render != first.render)
         {
-            let describe = |c: &SimConfig| {
-                format!(
-                    "{}×{} px, {}° fov, backend {:?}",
-                    c.camera.width,
-                    c.camera.height,
-                    c.camera.fov_deg,
-                    c.render.pin.unwrap_or(c.render.backend)
-                )
-                .to_lowercase()
-            };
             return Err(BatchError::MixedCameras {
                 index,
                 expected: describe(first),
@@ -69,10 +73,28 @@ impl WorldBatch {
             });
         }
         Ok(Self {
+            first: first.clone(),
             rigs: configs.iter().map(Rig::new).collect(),
             renderer: Renderer::new(&first.camera, &first.render)?,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         })
+    }
+
+    /// Puts a new world of `config` in place of world `k` (another run takes its
+    /// place); its camera and renderer must be the batch's.
+    pub fn replace(&mut self, k: usize, config: &SimConfig) -> Result<(), BatchError> {
+        let first = &self.first;
+        if config.camera != first.camera || config.render != first.render {
+            return Err(BatchError::MixedCameras {
+                index: k,
+                expected: describe(first),
+                found: describe(config),
+            });
+        }
+        if let Some(rig) = self.rigs.get_mut(k) {
+            *rig = Rig::new(config);
+        }
+        Ok(())
     }
 
     /// How many worlds.

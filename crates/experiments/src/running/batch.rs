@@ -121,59 +121,149 @@ impl Lane {
 /// input.
 pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Result<WorldBatch> {
     let sims: Vec<_> = cfgs.map(StageConfig::sim).collect();
-    WorldBatch::new(&sims).map_err(|e| match e {
+    WorldBatch::new(&sims).map_err(batch_error)
+}
+
+/// Worlds of several cameras, or none, are bad input; the rest fails the run.
+fn batch_error(e: marta_sim::BatchError) -> AppError {
+    match e {
         e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
             AppError::from(InputError(e.to_string()))
         }
         e => AppError::from(e),
-    })
+    }
 }
 
-/// Trains every run on one batch of worlds, with the runs' worlds stepped together;
-/// every run must have the same camera. Returns each run's outcome, in order.
-pub fn train(runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
-    let mut lanes = runs.iter().map(Lane::open).collect::<Result<Vec<_>>>()?;
+/// Trains every run on one batch of at most `width` worlds stepped together; when a
+/// run ends, the next one takes its world, so no run waits for the slowest of a
+/// batch. Every run must have the same camera. Returns each run's outcome, in order.
+pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
+    let width = width.clamp(1, runs.len().max(1));
+    let mut lanes = runs
+        .iter()
+        .take(width)
+        .enumerate()
+        .map(|(k, r)| Open::new(k, r).map(Some))
+        .collect::<Result<Vec<_>>>()?;
     // The lanes' configs are pinned to the renderers their folders store.
-    let mut worlds = world_batch(lanes.iter().map(|l| l.run.config()))?;
+    let mut worlds = world_batch(lanes.iter().flatten().map(|o| o.lane.run.config()))?;
     let total: u32 = runs.iter().map(|r| r.cfg.training.episodes).sum();
     let progress = crate::store::progress::bar(runs[0].cfg.stage, total, 0);
-    progress.set_position(lanes.iter().map(|l| l.run.dir.done.len() as u64).sum());
-    let started = Instant::now();
+    let mut queue = Queue {
+        outcomes: runs.iter().map(|_| None).collect(),
+        next: lanes.len(),
+        closed_episodes: 0,
+        stopped: Vec::new(),
+    };
     crate::store::interrupt::catch();
-    while lanes.iter().any(Lane::running) {
+    loop {
+        queue.refill(&mut lanes, &mut worlds, runs)?;
+        if lanes.iter().all(Option::is_none) {
+            break;
+        }
         let mut io: Vec<Option<WorldIo<'_>>> = lanes
             .iter_mut()
-            .map(|l| l.running().then(|| l.mind.sim_io()))
+            .map(|o| o.as_mut().map(|o| o.lane.mind.sim_io()))
             .collect();
         worlds.process(&mut io)?;
         drop(io);
         think_all(&mut lanes)?;
-        progress.set_position(lanes.iter().map(|l| l.run.dir.done.len() as u64).sum());
+        let open: usize = lanes
+            .iter()
+            .flatten()
+            .map(|o| o.lane.run.dir.done.len())
+            .sum();
+        progress.set_position((queue.closed_episodes + open) as u64);
     }
     progress.finish_and_clear();
-    let seconds = started.elapsed().as_secs_f64();
-    let mut outcomes = Vec::with_capacity(lanes.len());
-    let mut stopped = Vec::new();
-    for lane in lanes {
-        let out = lane.out.clone();
-        match lane.close(seconds)? {
-            Some(o) => outcomes.push(o),
-            None => stopped.push(out.display().to_string()),
+    queue.finish(runs.len())
+}
+
+/// The runs of a batch beyond its worlds, and what the finished ones gave.
+struct Queue {
+    outcomes: Vec<Option<TrainOutcome>>,
+    /// The first run not yet given a world.
+    next: usize,
+    /// Episodes done by the runs closed so far.
+    closed_episodes: usize,
+    /// The folders of runs stopped before their last episode.
+    stopped: Vec<String>,
+}
+
+impl Queue {
+    /// Closes every lane whose run has ended and gives its world to the next run,
+    /// unless a run was stopped (then nothing new starts).
+    fn refill(
+        &mut self,
+        lanes: &mut [Option<Open>],
+        worlds: &mut WorldBatch,
+        runs: &[BatchRun],
+    ) -> Result<()> {
+        for (slot, lane) in lanes.iter_mut().enumerate() {
+            let Some(done) = lane.take_if(|o| !o.lane.running()) else {
+                continue;
+            };
+            self.closed_episodes += done.lane.run.dir.done.len();
+            let (k, out) = (done.index, done.lane.out.clone());
+            match done.close()? {
+                Some(o) => self.outcomes[k] = Some(o),
+                None => self.stopped.push(out.display().to_string()),
+            }
+            if self.next < runs.len() && self.stopped.is_empty() {
+                let next = Open::new(self.next, &runs[self.next])?;
+                worlds
+                    .replace(slot, &next.lane.run.config().sim())
+                    .map_err(batch_error)?;
+                *lane = Some(next);
+                self.next += 1;
+            }
         }
+        Ok(())
     }
-    if !stopped.is_empty() {
-        return Err(AppError::Interrupted(format!(
-            "interrupted between episodes; {} can be resumed",
-            stopped.join(", ")
-        )));
+
+    /// Every run's outcome, in order; interrupted when a run stopped early or never
+    /// started.
+    fn finish(self, runs: usize) -> Result<Vec<TrainOutcome>> {
+        if !self.stopped.is_empty() || self.next < runs {
+            return Err(AppError::Interrupted(format!(
+                "interrupted between episodes; {} can be resumed",
+                self.stopped.join(", ")
+            )));
+        }
+        self.outcomes
+            .into_iter()
+            .map(|o| o.ok_or_else(|| AppError::failed("a run of the batch did not finish")))
+            .collect()
     }
-    Ok(outcomes)
+}
+
+/// A run that holds a world of the batch: its place in the runs, its lane and when it
+/// began.
+struct Open {
+    index: usize,
+    lane: Lane,
+    began: Instant,
+}
+
+impl Open {
+    fn new(index: usize, run: &BatchRun) -> Result<Self> {
+        Ok(Self {
+            index,
+            lane: Lane::open(run)?,
+            began: Instant::now(),
+        })
+    }
+
+    /// The lane closed, its speed over its own wall time.
+    fn close(self) -> Result<Option<TrainOutcome>> {
+        self.lane.close(self.began.elapsed().as_secs_f64())
+    }
 }
 
 /// One agent step of every running lane, the lanes split over the cores.
-fn think_all(lanes: &mut [Lane]) -> Result<()> {
-    each_mut(lanes, |l| {
-        if l.running() {
+fn think_all(lanes: &mut [Option<Open>]) -> Result<()> {
+    each_mut(lanes, |o| {
+        if let Some(l) = o.as_mut().map(|o| &mut o.lane).filter(|l| l.running()) {
             l.think()
                 .with_context(|| format!("the run in {}", l.out.display()))?;
         }
@@ -216,8 +306,8 @@ struct StageRun {
     arm: Arm,
 }
 
-/// Trains every job (those done already are kept), in batches of up to `width` runs
-/// of one camera; the results in the jobs' order.
+/// Trains every job (those done already are kept), the jobs of one camera through
+/// `width` worlds; the results in the jobs' order.
 fn train_stages(jobs: Vec<StageRun>, resume: bool, width: usize) -> Result<Vec<StageResult>> {
     let mut results: Vec<Option<StageResult>> = Vec::with_capacity(jobs.len());
     let mut pending = Vec::new();
@@ -247,28 +337,26 @@ fn train_stages(jobs: Vec<StageRun>, resume: bool, width: usize) -> Result<Vec<S
         }
     }
     for group in groups {
-        for chunk in group.chunks(width.max(1)) {
-            let runs: Vec<BatchRun> = chunk
-                .iter()
-                .map(|&k| BatchRun {
-                    cfg: jobs[k].cfg.clone(),
-                    out: jobs[k].dir.clone(),
-                    from: jobs[k].from.clone(),
-                    resume: resume && jobs[k].dir.join("config.toml").exists(),
-                })
-                .collect();
-            let t = Instant::now();
-            let outcomes = train(&runs)?;
-            let seconds = t.elapsed().as_secs_f64();
-            for (&k, outcome) in chunk.iter().zip(outcomes) {
-                results[k] = Some(StageResult {
-                    arm: jobs[k].arm,
-                    stage: jobs[k].cfg.stage,
-                    outcome,
-                    dir: jobs[k].dir.clone(),
-                    seconds,
-                });
-            }
+        let runs: Vec<BatchRun> = group
+            .iter()
+            .map(|&k| BatchRun {
+                cfg: jobs[k].cfg.clone(),
+                out: jobs[k].dir.clone(),
+                from: jobs[k].from.clone(),
+                resume: resume && jobs[k].dir.join("config.toml").exists(),
+            })
+            .collect();
+        let t = Instant::now();
+        let outcomes = train(&runs, width)?;
+        let seconds = t.elapsed().as_secs_f64();
+        for (&k, outcome) in group.iter().zip(outcomes) {
+            results[k] = Some(StageResult {
+                arm: jobs[k].arm,
+                stage: jobs[k].cfg.stage,
+                outcome,
+                dir: jobs[k].dir.clone(),
+                seconds,
+            });
         }
     }
     results

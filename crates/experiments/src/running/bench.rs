@@ -303,7 +303,7 @@ fn batch_rate(cfg: &crate::store::config::StageConfig, n: usize, round: usize) -
             }
         })
         .collect();
-    let outcomes = crate::running::batch::train(&runs)?;
+    let outcomes = crate::running::batch::train(&runs, runs.len())?;
     for r in &runs {
         let _ = std::fs::remove_dir_all(&r.out);
     }
