@@ -342,12 +342,15 @@ pub enum Bench {
     Pipeline,
     /// Recording.
     Record,
+    /// The curriculum's wall time with each learner.
+    Learners,
 }
 
 impl Bench {
     /// Every choice, by the name `marta bench` takes.
-    pub const NAMES: [&'static str; 6] =
-        ["all", "render", "physics", "latency", "pipeline", "record"];
+    pub const NAMES: [&'static str; 7] = [
+        "all", "render", "physics", "latency", "pipeline", "record", "learners",
+    ];
 }
 
 impl std::str::FromStr for Bench {
@@ -360,6 +363,7 @@ impl std::str::FromStr for Bench {
             "latency" => Bench::Latency,
             "pipeline" => Bench::Pipeline,
             "record" => Bench::Record,
+            "learners" => Bench::Learners,
             _ => {
                 return Err(InputError(format!(
                     "`{s}`: use one of {}",
@@ -388,6 +392,9 @@ pub fn bench(what: Bench, batches: usize) -> Result<()> {
     }
     if wants(Bench::Record) {
         bench::record(batches.clamp(1, 7), 100)?;
+    }
+    if wants(Bench::Learners) {
+        bench::learners(batches.clamp(1, 5), 20)?;
     }
     Ok(())
 }
