@@ -7,7 +7,7 @@ CARGO ?= cargo
 # The Vulkan test path runs on lavapipe; GL (llvmpipe) needs nothing installed.
 APT_PACKAGES := libvulkan1 mesa-vulkan-drivers
 
-.PHONY: test deps rust-test py-deps py-test lint bench bench-py release fuzz fuzz-corpus soak
+.PHONY: test deps rust-test py-deps py-test lint bench bench-py bench-pybullet release fuzz fuzz-corpus soak
 
 test: deps rust-test py-test
 
@@ -61,6 +61,13 @@ bench:
 	$(CARGO) run --release -- bench
 
 # Env.step against the Rust lockstep loop (needs the wheel in .venv: make py-test).
+# marta across processes against PyBullet at 64², side by side (installs pybullet
+# into .venv on first use; not part of `make test`).
+bench-pybullet: py-deps
+	$(CARGO) build --release -p marta-cli
+	@$(PYTHON) -c "import pybullet" 2>/dev/null || $(PYTHON) -m pip install -q "pybullet>=3.2"
+	$(PYTHON) $(CURDIR)/crates/py/benches/vs_pybullet.py 3 10 2000
+
 bench-py:
 	cd /tmp && $(PYTHON) $(CURDIR)/crates/py/benches/env_step.py 5 20
 
