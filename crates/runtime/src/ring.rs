@@ -358,9 +358,22 @@ impl<A: AttentionActor, C: CognitionActor> Mind<A, C> {
     /// with this step.
     pub fn think(
         &mut self,
+        on_step: impl FnMut(&StepLog, &Frame, &Salience),
+    ) -> Result<Option<EpisodeSummary>, StepError> {
+        self.attend()?;
+        self.decide(on_step)
+    }
+
+    /// Attention's part of [`Mind::think`]: the salience of the sim's frame.
+    pub fn attend(&mut self) -> Result<(), StepError> {
+        call(&mut self.attention, &mut self.slots).map(drop)
+    }
+
+    /// The rest of [`Mind::think`], after [`Mind::attend`]: cognition, then `on_step`.
+    pub fn decide(
+        &mut self,
         mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<Option<EpisodeSummary>, StepError> {
-        call(&mut self.attention, &mut self.slots)?;
         call(&mut self.cognition, &mut self.slots)?;
         let s = &self.slots;
         on_step(&s.log, &s.frame, &s.salience);

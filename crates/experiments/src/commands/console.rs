@@ -344,12 +344,14 @@ pub enum Bench {
     Record,
     /// The curriculum's wall time with each learner.
     Learners,
+    /// Where the time of one 64² step goes.
+    Step,
 }
 
 impl Bench {
     /// Every choice, by the name `marta bench` takes.
-    pub const NAMES: [&'static str; 7] = [
-        "all", "render", "physics", "latency", "pipeline", "record", "learners",
+    pub const NAMES: [&'static str; 8] = [
+        "all", "render", "physics", "latency", "pipeline", "record", "learners", "step",
     ];
 }
 
@@ -364,6 +366,7 @@ impl std::str::FromStr for Bench {
             "pipeline" => Bench::Pipeline,
             "record" => Bench::Record,
             "learners" => Bench::Learners,
+            "step" => Bench::Step,
             _ => {
                 return Err(InputError(format!(
                     "`{s}`: use one of {}",
@@ -392,6 +395,9 @@ pub fn bench(what: Bench, batches: usize) -> Result<()> {
     }
     if wants(Bench::Record) {
         bench::record(batches.clamp(1, 7), 100)?;
+    }
+    if wants(Bench::Step) {
+        bench::step_profile(10)?;
     }
     if wants(Bench::Learners) {
         bench::learners(batches.clamp(1, 5), 20)?;
