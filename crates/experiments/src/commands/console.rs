@@ -204,9 +204,14 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         )?,
     )?;
     if let Some(page) = &r.results {
+        let kept = std::fs::read_to_string(page)
+            .ok()
+            .and_then(|t| learners::section_of(&t).map(str::to_string));
         results::write_page(run, page, &r.made_by, r.study.as_deref())?;
-        if let Some(dir) = &r.learners {
-            learners::write_into(page, dir)?;
+        match (&r.learners, kept) {
+            (Some(dir), _) => learners::write_into(page, dir)?,
+            (None, Some(section)) => learners::put(page, &format!("{section}\n"))?,
+            (None, None) => {}
         }
         writeln!(out, "  {}", page.display())?;
     }

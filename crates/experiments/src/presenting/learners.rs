@@ -151,9 +151,22 @@ pub fn section(dir: &Path) -> Result<String> {
 
 /// Writes the section into `page`: in place of the one there, or appended.
 pub fn write_into(page: &Path, dir: &Path) -> Result<()> {
-    let new = section(dir)?;
+    put(page, &section(dir)?)
+}
+
+/// Writes `section` (markers included) into `page`, in place of the one there.
+pub fn put(page: &Path, section: &str) -> Result<()> {
     let old = std::fs::read_to_string(page).at("cannot read", page)?;
-    write_atomic(page, splice(&old, &new).as_bytes())
+    write_atomic(page, splice(&old, section).as_bytes())
+}
+
+/// The marked section of a page's text, markers included, when it has one; a page
+/// regenerated without the study keeps it.
+pub fn section_of(page: &str) -> Option<&str> {
+    match (page.find(BEGIN), page.find(END)) {
+        (Some(a), Some(b)) if a < b => Some(&page[a..b + END.len()]),
+        _ => None,
+    }
 }
 
 /// `page` with `section` in place of its marked section, or after its end.
@@ -170,6 +183,15 @@ fn splice(page: &str, section: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_page_gives_back_its_section_markers_included() {
+        let section = format!("{BEGIN}\nthe table\n{END}");
+        let page = format!("# Page\n\n{section}\n## After\n");
+        assert_eq!(section_of(&page), Some(section.as_str()));
+        assert_eq!(section_of("# Page\n"), None);
+        assert_eq!(splice(&page, &format!("{section}\n")), page);
+    }
 
     #[test]
     fn the_section_replaces_its_old_self_and_nothing_else() {
