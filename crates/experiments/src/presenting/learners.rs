@@ -115,9 +115,12 @@ fn numbered(v: &[u8]) -> String {
 pub fn section(dir: &Path) -> Result<String> {
     let (cfg, variants) = open(dir)?;
     let mut s = format!("{BEGIN}\n## The two learners: the Q-table and the network\n\n");
+    let finished = std::fs::metadata(dir.join("study.md"))
+        .and_then(|m| m.modified())
+        .map_or_else(|_| "an unknown date".into(), crate::store::folder::utc_date);
     let _ = writeln!(
         s,
-        "Made by `marta study configs/learners.toml` into {}, and written here by `marta report --learners {} --results <page>`. Both learners ran the same curriculum over the same {} seeds ({}–{}); the variants differ only in `cognition.learner`. Validation: {} episodes per experiment on seed {}. \"Unseen\" is the share of validation steps on a state the memory never met in training; \"new states\" is the share of training steps that met a state for the first time over the last tenth of each stage (reuse arm).\n",
+        "Made by `marta study configs/learners.toml` into {} (finished on {finished}), and written here by `marta report --learners {} --results <page>`. Both learners ran the same curriculum over the same {} seeds ({}–{}); the variants differ only in `cognition.learner`. Validation: {} episodes per experiment on seed {}. \"Unseen\" is the share of validation steps on a state the memory never met in training; \"new states\" is the share of training steps that met a state for the first time over the last tenth of each stage (reuse arm).\n",
         dir.display(),
         dir.display(),
         cfg.seeds,
@@ -142,6 +145,16 @@ pub fn section(dir: &Path) -> Result<String> {
             f.new_states[2],
             f.wall
         );
+    }
+    if let Some(v) = variants.first() {
+        let summary = dir
+            .join(&v.variant.name)
+            .join(format!("seed-{}", cfg.first_seed))
+            .join("summary.md");
+        let text = std::fs::read_to_string(&summary).unwrap_or_default();
+        if let Some(line) = text.lines().find(|l| l.starts_with("Rendered with")) {
+            let _ = writeln!(s, "\n{line}");
+        }
     }
     s += "\nThe network generalises: a state it never met still gets the Q-values its inputs give, where the table acts on a fresh random row. The wall times were measured with the study's curricula sharing the machine's cores.\n";
     s += END;

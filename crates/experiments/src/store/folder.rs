@@ -186,6 +186,12 @@ pub fn set_aside(path: &Path) -> Result<PathBuf> {
     Ok(target)
 }
 
+/// `YYYY-MM-DD` in UTC.
+pub(crate) fn utc_date(t: std::time::SystemTime) -> String {
+    let s = utc_stamp(t);
+    format!("{}-{}-{}", &s[..4], &s[4..6], &s[6..8])
+}
+
 /// `YYYYMMDD-HHMMSS` in UTC.
 fn utc_stamp(t: std::time::SystemTime) -> String {
     let secs = t
