@@ -392,10 +392,54 @@ pub struct Trained {
 }
 
 /// Trains whole curricula (each one as its child run would, into its own folder: the
-/// stage folders), every stage of every curriculum in batches of up to `width` runs:
-/// stage 1 of all, then stage 2 of both arms of all, then stage 3. What a finished
+/// stage folders), the curricula dealt out to one batch per core, each batch on its
+/// own thread with its own worlds and renderer (see [`train_batch`]). What a finished
 /// folder gets besides (summary, figures, claims) is the caller's.
 pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let parts = cores.min(runs.len()).max(1);
+    if parts == 1 {
+        return train_batch(runs, width);
+    }
+    let started = Instant::now();
+    // Dealt round-robin, so that a variant's seeds (often alike in cost) spread out.
+    let hands: Vec<Vec<ChildRun>> = (0..parts)
+        .map(|p| runs.iter().skip(p).step_by(parts).cloned().collect())
+        .collect();
+    let trained = std::thread::scope(|s| {
+        let handles: Vec<_> = hands
+            .iter()
+            .map(|hand| s.spawn(move || train_batch(hand, width)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .map_err(|_| AppError::failed("a batch's thread panicked"))?
+            })
+            .collect::<Result<Vec<Trained>>>()
+    })?;
+    // Back in the order of `runs`: run k is hand k % parts, place k / parts.
+    let mut hands: Vec<_> = trained
+        .into_iter()
+        .map(|t| (t.runs.into_iter(), t.locks.into_iter()))
+        .collect();
+    let (mut out, mut locks) = (Vec::with_capacity(runs.len()), Vec::new());
+    for k in 0..runs.len() {
+        let (rs, ls) = &mut hands[k % parts];
+        out.extend(rs.next());
+        locks.extend(ls.next());
+    }
+    Ok(Trained {
+        runs: out,
+        locks,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Trains whole curricula in one batch, every stage of every curriculum through up to
+/// `width` worlds: stage 1 of all, then stage 2 of both arms of all, then stage 3.
+fn train_batch(runs: &[ChildRun], width: usize) -> Result<Trained> {
     let started = Instant::now();
     let mut items = Vec::with_capacity(runs.len());
     let mut locks = Vec::with_capacity(runs.len());

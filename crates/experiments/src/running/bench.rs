@@ -328,6 +328,7 @@ pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
     );
     let names = ["table", "network"];
     let mut walls: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut steps: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for round in 0..rounds {
         for (k, learner) in names.iter().enumerate() {
             let set = [crate::store::config::Override::parse(&format!(
@@ -341,18 +342,32 @@ pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
             cfg.out = bench_dir(&format!("learners-{learner}-{round}"));
             cfg.transport = crate::hosting::agent::Transport::Inproc;
             let t = std::time::Instant::now();
-            crate::running::curriculum::run(&cfg, &stages, false)?;
+            let (results, _) = crate::running::curriculum::run(&cfg, &stages, false)?;
             walls[k].push(t.elapsed().as_secs_f64());
+            let n: u64 = results
+                .iter()
+                .flat_map(|r| &r.outcome.episodes)
+                .map(|e| u64::from(e.steps))
+                .sum();
+            steps[k].push(n as f64);
             let _ = std::fs::remove_dir_all(&cfg.out);
         }
     }
     let med: Vec<f64> = walls.iter_mut().map(|w| median(w)).collect();
     for (k, learner) in names.iter().enumerate() {
+        // The learners' episodes end at different steps, so the steps are shown too.
+        let per_step: Vec<f64> = walls[k]
+            .iter()
+            .zip(&steps[k])
+            .map(|(w, n)| 1e6 * w / n.max(1.0))
+            .collect();
         println!(
-            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {}",
+            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {}  steps {}  {:.0} µs of wall time a step (median)",
             med[k],
             med[k] / med[0],
-            spread_secs(&walls[k])
+            spread_secs(&walls[k]),
+            spread(&steps[k]),
+            median(&mut per_step.clone())
         );
     }
     Ok(())
