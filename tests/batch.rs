@@ -215,47 +215,30 @@ fn runs_queued_through_fewer_worlds_take_the_next_free_one_and_keep_their_bits()
     std::fs::remove_dir_all(&base).unwrap();
 }
 
-/// A queued run of another camera cannot take a world of the batch: an input error.
-#[test]
-fn a_queued_run_of_another_camera_is_an_input_error() {
-    let base = temp("batch", "queue-mixed");
-    let e = train(
-        &[
-            run(stage(1, 1, 1), base.join("a")),
-            run(stage(2, 1, 1), base.join("b")),
-        ],
-        1,
-    )
-    .err()
-    .unwrap();
-    assert!(
-        matches!(e, marta_experiments::store::AppError::Input(_)),
-        "{}",
-        e.report()
-    );
-    let _ = std::fs::remove_dir_all(&base);
-}
-
 /// A batch is one camera: stages 1 and 2 as they are (64² and 128²) are an input
-/// error (exit 2 on the command line), not a panic. (The curriculum and the study
-/// batch runs of one camera together, so they never build such a batch.)
+/// error (exit 2 on the command line), not a panic, whether they share the batch from
+/// the start (two worlds) or the second waits for the first's world (one). (The
+/// curriculum and the study batch runs of one camera together, so they never build
+/// such a batch.)
 #[test]
 fn a_batch_of_two_resolutions_is_an_input_error() {
-    let base = temp("batch", "mixed");
-    let e = train(
-        &[
-            run(stage(1, 1, 2), base.join("a")),
-            run(stage(2, 1, 2), base.join("b")),
-        ],
-        2,
-    )
-    .err()
-    .unwrap();
-    assert!(
-        matches!(e, marta_experiments::store::AppError::Input(_)),
-        "{}",
-        e.report()
-    );
-    assert!(e.to_string().contains("128×128"), "{e}");
-    let _ = std::fs::remove_dir_all(&base);
+    for width in [2, 1] {
+        let base = temp("batch", &format!("mixed-{width}"));
+        let e = train(
+            &[
+                run(stage(1, 1, 1), base.join("a")),
+                run(stage(2, 1, 1), base.join("b")),
+            ],
+            width,
+        )
+        .err()
+        .unwrap();
+        assert!(
+            matches!(e, marta_experiments::store::AppError::Input(_)),
+            "{}",
+            e.report()
+        );
+        assert!(e.to_string().contains("128×128"), "{width} worlds: {e}");
+        let _ = std::fs::remove_dir_all(&base);
+    }
 }
