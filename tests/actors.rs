@@ -20,28 +20,17 @@ fn train(out: &Path, transport: &str, episodes: u32) -> Child {
 
 /// [`train`] with more arguments.
 fn train_with(out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Child {
-    Command::new(marta_e2e::marta())
-        .args([
-            "train",
-            repo("configs/stage1.toml").to_str().unwrap(),
-            "--episodes",
-            &episodes.to_string(),
-        ])
-        .args(["--transport", transport, "--out", out.to_str().unwrap()])
-        .args(extra)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-/// Waits for the run; returns its log.
-fn finish(child: Child) -> String {
-    let out = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{log}");
-    log
+    marta_e2e::spawn_run(
+        Command::new(marta_e2e::marta())
+            .args([
+                "train",
+                repo("configs/stage1.toml").to_str().unwrap(),
+                "--episodes",
+                &episodes.to_string(),
+            ])
+            .args(["--transport", transport, "--out", out.to_str().unwrap()])
+            .args(extra),
+    )
 }
 
 fn files(dir: &Path) -> (String, Vec<u8>) {
@@ -62,7 +51,7 @@ fn all_three_transports_and_a_repeated_run_give_the_same_metrics_and_memory() {
         .iter()
         .zip(["inproc", "threads", "processes", "processes"])
     {
-        finish(train(dir, t, 4));
+        marta_e2e::finish_ok(train(dir, t, 4));
     }
     let reference = files(&dirs[0]);
     assert_eq!(reference.0.lines().count(), 5);
@@ -74,7 +63,7 @@ fn all_three_transports_and_a_repeated_run_give_the_same_metrics_and_memory() {
 fn crash_run(kind: &str) {
     let episodes = 10;
     let clean = temp(&format!("crash-ref-{kind}"));
-    finish(train(&clean, "inproc", episodes));
+    marta_e2e::finish_ok(train(&clean, "inproc", episodes));
     let out = temp(&format!("crash-{kind}"));
     let child = train(&out, "processes", episodes);
     let launcher = child.id();
@@ -88,7 +77,7 @@ fn crash_run(kind: &str) {
         .unwrap();
     assert!(st.success());
     let killed_during = rows(&out);
-    let log = finish(child);
+    let log = marta_e2e::finish_ok(child);
     assert!(
         killed_during < episodes as usize,
         "the kill came after the run"
@@ -139,7 +128,7 @@ fn a_run_that_records_nothing_runs_no_recorder_actor() {
         None,
         "an idle recorder runs"
     );
-    finish(child);
+    marta_e2e::finish_ok(child);
     assert_eq!(rows(&out), 8);
 }
 
@@ -154,7 +143,7 @@ fn a_run_after_a_killed_run_starts_cleanly() {
     }
     let _ = child.wait();
     let next = temp("after-killed");
-    finish(train(&next, "processes", 2));
+    marta_e2e::finish_ok(train(&next, "processes", 2));
     assert_eq!(rows(&next), 2);
 }
 
@@ -187,9 +176,9 @@ fn the_actors_stop_when_their_launcher_is_killed() {
 fn two_runs_in_parallel_do_not_interfere() {
     let (a, b, reference) = (temp("par-a"), temp("par-b"), temp("par-ref"));
     let (ca, cb) = (train(&a, "processes", 3), train(&b, "processes", 3));
-    finish(ca);
-    finish(cb);
-    finish(train(&reference, "inproc", 3));
+    marta_e2e::finish_ok(ca);
+    marta_e2e::finish_ok(cb);
+    marta_e2e::finish_ok(train(&reference, "inproc", 3));
     assert_eq!(files(&a), files(&reference));
     assert_eq!(files(&b), files(&reference));
 }
@@ -238,9 +227,9 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    finish(resumed);
+    marta_e2e::finish_ok(resumed);
     let reference = temp("ctrlc-ref");
-    finish(train_with(&reference, "inproc", episodes, &short));
+    marta_e2e::finish_ok(train_with(&reference, "inproc", episodes, &short));
     assert_eq!(files(&out), files(&reference));
 }
 
@@ -262,7 +251,7 @@ fn resume_of_something_that_is_not_a_run_is_exit_2() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("not a run to resume"));
     // A run of another configuration is not resumed with this one, and nothing is overwritten.
     let run = temp("other-config");
-    finish(train(&run, "inproc", 2));
+    marta_e2e::finish_ok(train(&run, "inproc", 2));
     let before = files(&run);
     let o = Command::new(marta_e2e::marta())
         .args([
@@ -283,7 +272,7 @@ fn resume_of_something_that_is_not_a_run_is_exit_2() {
 #[test]
 fn a_from_file_of_another_format_version_is_exit_2() {
     let run = temp("version");
-    finish(train(&run, "inproc", 1));
+    marta_e2e::finish_ok(train(&run, "inproc", 1));
     let mut bytes = std::fs::read(run.join("stage1.qmem")).unwrap();
     bytes[8] = 9;
     let bad = run.join("v9.qmem");

@@ -6,7 +6,7 @@
 
 use marta_e2e::{actor_pid, repo, rows, wait_for};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command};
 use std::time::Duration;
 
 /// Every run here uses the network learner, with short episodes to keep it quick.
@@ -23,32 +23,21 @@ fn temp(name: &str) -> PathBuf {
 
 /// `marta train <stage file> --episodes n --transport t --out out` with the network.
 fn train(stage: &str, out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Child {
-    Command::new(marta_e2e::marta())
-        .arg("train")
-        .arg(repo(&format!("configs/{stage}.toml")))
-        .args([
-            "--episodes",
-            &episodes.to_string(),
-            "--transport",
-            transport,
-        ])
-        .arg("--out")
-        .arg(out)
-        .args(NETWORK)
-        .args(extra)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-/// Waits for the run and checks it succeeded; returns its log.
-fn finish(child: Child) -> String {
-    let out: Output = marta_e2e::finish(child, marta_e2e::CHILD_LIMIT);
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{log}");
-    log
+    marta_e2e::spawn_run(
+        Command::new(marta_e2e::marta())
+            .arg("train")
+            .arg(repo(&format!("configs/{stage}.toml")))
+            .args([
+                "--episodes",
+                &episodes.to_string(),
+                "--transport",
+                transport,
+            ])
+            .arg("--out")
+            .arg(out)
+            .args(NETWORK)
+            .args(extra),
+    )
 }
 
 /// The run's metrics and memory file.
@@ -64,7 +53,7 @@ fn a_network_run_gives_the_same_files_on_every_transport() {
     let mut runs = Vec::new();
     for t in ["inproc", "threads", "processes"] {
         let dir = temp(&format!("transport-{t}"));
-        finish(train("stage1", &dir, t, 3, &[]));
+        marta_e2e::finish_ok(train("stage1", &dir, t, 3, &[]));
         runs.push((t, files(&dir, 1)));
     }
     let (_, reference) = &runs[0];
@@ -79,7 +68,7 @@ fn a_network_run_gives_the_same_files_on_every_transport() {
 fn kill_9_of_cognition_with_the_network_is_survived_bit_for_bit() {
     let episodes = 6;
     let clean = temp("crash-ref");
-    finish(train("stage1", &clean, "inproc", episodes, &[]));
+    marta_e2e::finish_ok(train("stage1", &clean, "inproc", episodes, &[]));
     let out = temp("crash");
     let child = train("stage1", &out, "processes", episodes, &[]);
     wait_for("two episodes", Duration::from_secs(120), || rows(&out) >= 2);
@@ -90,7 +79,7 @@ fn kill_9_of_cognition_with_the_network_is_survived_bit_for_bit() {
         .unwrap();
     assert!(killed.success());
     let during = rows(&out);
-    let log = finish(child);
+    let log = marta_e2e::finish_ok(child);
     assert!(during < episodes as usize, "the kill came after the run");
     assert!(log.contains("restarting from the last checkpoint"), "{log}");
     assert!(
@@ -102,15 +91,15 @@ fn kill_9_of_cognition_with_the_network_is_survived_bit_for_bit() {
 #[test]
 fn a_stage_two_network_reuses_stage_one_and_stage_three_grows_to_seventeen_actions() {
     let s1 = temp("reuse-1");
-    finish(train("stage1", &s1, "inproc", 2, &[]));
+    marta_e2e::finish_ok(train("stage1", &s1, "inproc", 2, &[]));
     let s2 = temp("reuse-2");
     let from1 = s1.join("stage1.qmem");
     let from1 = from1.to_str().unwrap();
-    finish(train("stage2", &s2, "inproc", 2, &["--from", from1]));
+    marta_e2e::finish_ok(train("stage2", &s2, "inproc", 2, &["--from", from1]));
     let s3 = temp("reuse-3");
     let from2 = s2.join("stage2.qmem");
     let from2 = from2.to_str().unwrap();
-    finish(train("stage3", &s3, "inproc", 2, &["--from", from2]));
+    marta_e2e::finish_ok(train("stage3", &s3, "inproc", 2, &["--from", from2]));
     let m = marta_cognition::Memory::load_for_stage(
         &s3.join("stage3.qmem"),
         marta_cognition::Stage::Three,
@@ -138,7 +127,7 @@ fn refuse(bad: &Path) -> (Option<i32>, String) {
 #[test]
 fn a_truncated_or_corrupt_network_file_is_exit_2_naming_the_file() {
     let run = temp("bad-files");
-    finish(train("stage1", &run, "inproc", 1, &[]));
+    marta_e2e::finish_ok(train("stage1", &run, "inproc", 1, &[]));
     let bytes = std::fs::read(run.join("stage1.qmem")).unwrap();
     let truncated = run.join("truncated.qmem");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
@@ -158,7 +147,7 @@ fn a_truncated_or_corrupt_network_file_is_exit_2_naming_the_file() {
 #[test]
 fn a_table_run_from_a_network_file_is_exit_2_naming_the_file_before_writing() {
     let run = temp("kind-net");
-    finish(train("stage1", &run, "inproc", 1, &[]));
+    marta_e2e::finish_ok(train("stage1", &run, "inproc", 1, &[]));
     let net = run.join("stage1.qmem");
     let out = temp("kind-table");
     let o = Command::new(marta_e2e::marta())

@@ -125,6 +125,24 @@ pub fn interrupt(child: std::process::Child) -> std::process::Output {
     out
 }
 
+/// Starts `cmd` as a run of `marta`: warnings only, standard output discarded,
+/// standard error kept for [`finish_ok`].
+pub fn spawn_run(cmd: &mut std::process::Command) -> std::process::Child {
+    cmd.env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("marta starts")
+}
+
+/// Waits for a run started by [`spawn_run`] and checks it succeeded; returns its log.
+pub fn finish_ok(child: std::process::Child) -> String {
+    let out = finish(child, CHILD_LIMIT);
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{log}");
+    log
+}
+
 /// Waits for `child` like `wait_with_output`, but kills it and fails, with what it
 /// printed, when it runs past `limit`.
 pub fn finish(mut child: std::process::Child, limit: std::time::Duration) -> std::process::Output {

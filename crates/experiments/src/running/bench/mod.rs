@@ -1,6 +1,12 @@
 //! `marta bench`: figures for docs/performance.md, measured as medians of repeated
 //! batches so that a noisy, shared machine disturbs them less.
 
+mod learners;
+mod step;
+
+pub use learners::learners;
+pub use step::step_profile;
+
 use crate::store::{AppError, Result};
 use marta_sim::config::{Backend, RenderConfig};
 use marta_sim::{JointTargets, Renderer, SimConfig, World};
@@ -317,69 +323,6 @@ fn batch_rate(cfg: &crate::store::config::StageConfig, n: usize, round: usize) -
     Ok(steps as f64 / seconds)
 }
 
-/// Wall time of the default curriculum (`configs/curriculum.toml`, both arms, in this
-/// process) with each learner, `episodes` per stage, the learners in turn within each
-/// of `rounds` rounds; prints the medians and their ratio.
-pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
-    let file = std::path::Path::new("configs/curriculum.toml");
-    println!(
-        "learners: the curriculum of {} with {episodes} episodes per stage, inproc, median of {rounds}",
-        file.display()
-    );
-    let names = ["table", "network"];
-    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    let mut steps: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    for round in 0..rounds {
-        for (k, learner) in names.iter().enumerate() {
-            let set = [crate::store::config::Override::parse(&format!(
-                "cognition.learner=\"{learner}\""
-            ))?];
-            let (mut cfg, mut stages) =
-                crate::running::curriculum::CurriculumConfig::load(file, &set)?;
-            for s in &mut stages {
-                s.training.episodes = episodes;
-            }
-            cfg.out = bench_dir(&format!("learners-{learner}-{round}"));
-            cfg.transport = crate::hosting::agent::Transport::Inproc;
-            let t = std::time::Instant::now();
-            let (results, _) = crate::running::curriculum::run(&cfg, &stages, false)?;
-            walls[k].push(t.elapsed().as_secs_f64());
-            let n: u64 = results
-                .iter()
-                .flat_map(|r| &r.outcome.episodes)
-                .map(|e| u64::from(e.steps))
-                .sum();
-            steps[k].push(n as f64);
-            let _ = std::fs::remove_dir_all(&cfg.out);
-        }
-    }
-    let med: Vec<f64> = walls.iter_mut().map(|w| median(w)).collect();
-    for (k, learner) in names.iter().enumerate() {
-        // The learners' episodes end at different steps, so the steps are shown too.
-        let per_step: Vec<f64> = walls[k]
-            .iter()
-            .zip(&steps[k])
-            .map(|(w, n)| 1e6 * w / n.max(1.0))
-            .collect();
-        println!(
-            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {}  steps {}  {:.0} µs of wall time a step (median)",
-            med[k],
-            med[k] / med[0],
-            spread_secs(&walls[k]),
-            spread(&steps[k]),
-            median(&mut per_step.clone())
-        );
-    }
-    Ok(())
-}
-
-/// The lowest and highest of the samples in seconds, as `lo–hi s`.
-fn spread_secs(samples: &[f64]) -> String {
-    let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = samples.iter().copied().fold(0.0, f64::max);
-    format!("{lo:.1}–{hi:.1} s")
-}
-
 /// Round-trip latency over iceoryx2 between two threads: a small message out and back,
 /// and a full frame out with a small reply.
 pub fn latency(iterations: usize) -> Result<()> {
@@ -537,95 +480,5 @@ pub fn record(rounds: usize, episodes: u32) -> Result<()> {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    Ok(())
-}
-
-/// Where the time of one 64² stage-1 step goes, per backend: the sim's physics and
-/// its frame (record, submit, wait, unpack), attention and cognition, by direct calls
-/// over `episodes` episodes (medians of every step, µs); then what crossing processes
-/// over iceoryx2 adds per step (processes against inproc, same episodes).
-pub fn step_profile(episodes: u32) -> Result<()> {
-    use crate::hosting::agent::{Transport, inproc_agent, start_memory, world_seed};
-    use crate::store::config::StageConfig;
-    let mut base = StageConfig::default().without_recording_at_all();
-    base.training.episodes = episodes;
-    for backend in [Backend::Vulkan, Backend::Gl] {
-        let mut cfg = base.clone();
-        cfg.render.backend = backend;
-        let Ok(mut ring) = inproc_agent(
-            &cfg,
-            start_memory(&cfg, None)?,
-            marta_cognition::Mode::Train,
-        ) else {
-            println!("step {backend:?}: no adapter");
-            continue;
-        };
-        let mut phases: [Vec<f64>; 8] = Default::default();
-        for episode in 1..=episodes {
-            ring.mind.begin(episode, world_seed(&cfg, episode));
-            loop {
-                let t0 = Instant::now();
-                marta_runtime::ring::call(&mut ring.sim, ring.mind.slots())?;
-                let t1 = Instant::now();
-                let f = ring.sim.0.renderer().frame_times();
-                ring.mind.attend()?;
-                let t2 = Instant::now();
-                let ended = ring.mind.decide(|_, _, _| {})?;
-                let t3 = Instant::now();
-                let frame = f.record + f.submit + f.wait + f.unpack;
-                let us = |d: Duration| d.as_secs_f64() * 1e6;
-                let values = [
-                    us((t1 - t0).saturating_sub(frame)),
-                    us(f.record),
-                    us(f.submit),
-                    us(f.wait),
-                    us(f.unpack),
-                    us(t2 - t1),
-                    us(t3 - t2),
-                    us(t3 - t0),
-                ];
-                for (v, p) in values.into_iter().zip(&mut phases) {
-                    p.push(v);
-                }
-                if ended.is_some() {
-                    break;
-                }
-            }
-        }
-        let steps = phases[0].len();
-        let m: Vec<f64> = phases.iter_mut().map(|p| median(p)).collect();
-        println!(
-            "step  64² {:>6}  physics {:5.1}  record {:5.1}  submit {:6.1}  wait {:6.1}  unpack {:5.1}  attention {:5.1}  cognition {:5.1}  = step {:6.1} µs (medians of {steps} steps)",
-            ring.sim.0.renderer().backend_name(),
-            m[0],
-            m[1],
-            m[2],
-            m[3],
-            m[4],
-            m[5],
-            m[6],
-            m[7]
-        );
-        let mut per_step = [0.0f64; 2];
-        for (k, t) in [Transport::Inproc, Transport::Processes]
-            .into_iter()
-            .enumerate()
-        {
-            let dir = bench_dir(&format!("profile-{backend:?}-{k}"));
-            let o = match t {
-                Transport::Inproc => crate::running::train::run(&cfg, &dir, None)?,
-                t => crate::hosting::launcher::run(&cfg, &dir, None, t, None)?,
-            };
-            let _ = std::fs::remove_dir_all(&dir);
-            per_step[k] = 1e6 / o.steps_per_second;
-        }
-        println!(
-            "step  64² {:>6}  inproc {:6.1} µs, processes {:6.1} µs: crossing processes adds {:5.1} µs a step",
-            ring.sim.0.renderer().backend_name(),
-            per_step[0],
-            per_step[1],
-            per_step[1] - per_step[0]
-        );
-    }
     Ok(())
 }

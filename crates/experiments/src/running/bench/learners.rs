@@ -1,0 +1,67 @@
+//! The curriculum's wall time with each learner, side by side.
+
+use super::{bench_dir, median, spread};
+use crate::store::Result;
+
+/// Wall time of the default curriculum (`configs/curriculum.toml`, both arms, in this
+/// process) with each learner, `episodes` per stage, the learners in turn within each
+/// of `rounds` rounds; prints the medians and their ratio.
+pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
+    let file = std::path::Path::new("configs/curriculum.toml");
+    println!(
+        "learners: the curriculum of {} with {episodes} episodes per stage, inproc, median of {rounds}",
+        file.display()
+    );
+    let names = ["table", "network"];
+    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut steps: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for round in 0..rounds {
+        for (k, learner) in names.iter().enumerate() {
+            let set = [crate::store::config::Override::parse(&format!(
+                "cognition.learner=\"{learner}\""
+            ))?];
+            let (mut cfg, mut stages) =
+                crate::running::curriculum::CurriculumConfig::load(file, &set)?;
+            for s in &mut stages {
+                s.training.episodes = episodes;
+            }
+            cfg.out = bench_dir(&format!("learners-{learner}-{round}"));
+            cfg.transport = crate::hosting::agent::Transport::Inproc;
+            let t = std::time::Instant::now();
+            let (results, _) = crate::running::curriculum::run(&cfg, &stages, false)?;
+            walls[k].push(t.elapsed().as_secs_f64());
+            let n: u64 = results
+                .iter()
+                .flat_map(|r| &r.outcome.episodes)
+                .map(|e| u64::from(e.steps))
+                .sum();
+            steps[k].push(n as f64);
+            let _ = std::fs::remove_dir_all(&cfg.out);
+        }
+    }
+    let med: Vec<f64> = walls.iter_mut().map(|w| median(w)).collect();
+    for (k, learner) in names.iter().enumerate() {
+        // The learners' episodes end at different steps, so the steps are shown too.
+        let per_step: Vec<f64> = walls[k]
+            .iter()
+            .zip(&steps[k])
+            .map(|(w, n)| 1e6 * w / n.max(1.0))
+            .collect();
+        println!(
+            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {}  steps {}  {:.0} µs of wall time a step (median)",
+            med[k],
+            med[k] / med[0],
+            spread_secs(&walls[k]),
+            spread(&steps[k]),
+            median(&mut per_step.clone())
+        );
+    }
+    Ok(())
+}
+
+/// The lowest and highest of the samples in seconds, as `lo–hi s`.
+fn spread_secs(samples: &[f64]) -> String {
+    let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = samples.iter().copied().fold(0.0, f64::max);
+    format!("{lo:.1}–{hi:.1} s")
+}
