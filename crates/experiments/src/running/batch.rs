@@ -163,7 +163,11 @@ pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
         }
         let mut io: Vec<Option<WorldIo<'_>>> = lanes
             .iter_mut()
-            .map(|o| o.as_mut().map(|o| o.lane.mind.sim_io()))
+            .map(|o| {
+                o.as_mut()
+                    .filter(|o| o.lane.running())
+                    .map(|o| o.lane.mind.sim_io())
+            })
             .collect();
         worlds.process(&mut io)?;
         drop(io);
@@ -176,7 +180,7 @@ pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
         progress.set_position((queue.closed_episodes + open) as u64);
     }
     progress.finish_and_clear();
-    queue.finish(runs.len())
+    queue.finish(runs)
 }
 
 /// The runs of a batch beyond its worlds, and what the finished ones gave.
@@ -191,8 +195,9 @@ struct Queue {
 }
 
 impl Queue {
-    /// Closes every lane whose run has ended and gives its world to the next run,
-    /// unless a run was stopped (then nothing new starts).
+    /// Closes every lane whose run has ended and gives its world to the next run (a
+    /// run with nothing left to train closes at once and the next one is tried), unless
+    /// a stop was asked for or a run stopped early: then nothing new starts.
     fn refill(
         &mut self,
         lanes: &mut [Option<Open>],
@@ -200,31 +205,42 @@ impl Queue {
         runs: &[BatchRun],
     ) -> Result<()> {
         for (slot, lane) in lanes.iter_mut().enumerate() {
-            let Some(done) = lane.take_if(|o| !o.lane.running()) else {
-                continue;
-            };
-            self.closed_episodes += done.lane.run.dir.done.len();
-            let (k, out) = (done.index, done.lane.out.clone());
-            match done.close()? {
-                Some(o) => self.outcomes[k] = Some(o),
-                None => self.stopped.push(out.display().to_string()),
-            }
-            if self.next < runs.len() && self.stopped.is_empty() {
+            while let Some(done) = lane.take_if(|o| !o.lane.running()) {
+                self.close(done)?;
+                let stopping = !self.stopped.is_empty() || crate::store::interrupt::requested();
+                if self.next >= runs.len() || stopping {
+                    break;
+                }
                 let next = Open::new(self.next, &runs[self.next])?;
+                self.next += 1;
                 worlds
                     .replace(slot, &next.lane.run.config().sim())
                     .map_err(batch_error)?;
                 *lane = Some(next);
-                self.next += 1;
             }
+        }
+        Ok(())
+    }
+
+    /// Closes a lane whose run has ended: its outcome, or its folder among the stopped.
+    fn close(&mut self, done: Open) -> Result<()> {
+        self.closed_episodes += done.lane.run.dir.done.len();
+        let (k, out) = (done.index, done.lane.out.clone());
+        match done.close()? {
+            Some(o) => self.outcomes[k] = Some(o),
+            None => self.stopped.push(out.display().to_string()),
         }
         Ok(())
     }
 
     /// Every run's outcome, in order; interrupted when a run stopped early or never
     /// started.
-    fn finish(self, runs: usize) -> Result<Vec<TrainOutcome>> {
-        if !self.stopped.is_empty() || self.next < runs {
+    fn finish(mut self, runs: &[BatchRun]) -> Result<Vec<TrainOutcome>> {
+        if !self.stopped.is_empty() || self.next < runs.len() {
+            let unstarted = runs[self.next..]
+                .iter()
+                .map(|r| r.out.display().to_string());
+            self.stopped.extend(unstarted);
             return Err(AppError::Interrupted(format!(
                 "interrupted between episodes; {} can be resumed",
                 self.stopped.join(", ")
@@ -411,13 +427,14 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
             .iter()
             .map(|hand| s.spawn(move || train_batch(hand, width)))
             .collect();
-        handles
+        let results: Vec<Result<Trained>> = handles
             .into_iter()
             .map(|h| {
                 h.join()
                     .map_err(|_| AppError::failed("a batch's thread panicked"))?
             })
-            .collect::<Result<Vec<Trained>>>()
+            .collect();
+        every_batch(results)
     })?;
     // Back in the order of `runs`: run k is hand k % parts, place k / parts.
     let mut hands: Vec<_> = trained
@@ -435,6 +452,24 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
         locks,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Every batch's result, once all have ended: a failure before any stop, and the
+/// stops of all batches in one message, so that every resumable folder is named.
+fn every_batch(results: Vec<Result<Trained>>) -> Result<Vec<Trained>> {
+    let (mut done, mut stops) = (Vec::new(), Vec::new());
+    for r in results {
+        match r {
+            Ok(t) => done.push(t),
+            Err(AppError::Interrupted(what)) => stops.push(what),
+            Err(e) => return Err(e),
+        }
+    }
+    if stops.is_empty() {
+        Ok(done)
+    } else {
+        Err(AppError::Interrupted(stops.join("; ")))
+    }
 }
 
 /// Trains whole curricula in one batch, every stage of every curriculum through up to
