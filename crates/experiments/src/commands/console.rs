@@ -204,15 +204,15 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         )?,
     )?;
     if let Some(page) = &r.results {
-        let kept = std::fs::read_to_string(page)
-            .ok()
-            .and_then(|t| learners::section_of(&t).map(str::to_string));
-        results::write_page(run, page, &r.made_by, r.study.as_deref())?;
-        match (&r.learners, kept) {
-            (Some(dir), _) => learners::write_into(page, dir)?,
-            (None, Some(section)) => learners::put(page, &format!("{section}\n"))?,
-            (None, None) => {}
-        }
+        // The learners' section: made afresh from their study, else the page's own.
+        let section = match &r.learners {
+            Some(dir) => Some(learners::section(dir)?),
+            None => std::fs::read_to_string(page)
+                .ok()
+                .and_then(|t| learners::section_of(&t).map(|s| format!("{s}\n"))),
+        };
+        let (made_by, study) = (&r.made_by, r.study.as_deref());
+        results::write_page(run, page, made_by, study, section.as_deref())?;
         writeln!(out, "  {}", page.display())?;
     }
     Ok(())

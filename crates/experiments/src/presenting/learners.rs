@@ -183,7 +183,7 @@ pub fn section_of(page: &str) -> Option<&str> {
 }
 
 /// `page` with `section` in place of its marked section, or after its end.
-fn splice(page: &str, section: &str) -> String {
+pub(crate) fn splice(page: &str, section: &str) -> String {
     match (page.find(BEGIN), page.find(END)) {
         (Some(a), Some(b)) if a < b => {
             let after = page[b + END.len()..].trim_start_matches('\n');

@@ -203,7 +203,13 @@ fn backend(run: &Path) -> Result<String> {
 
 /// Writes the results page of `run` to `page`, copying the figures beside it into
 /// `img/`; `command` is the command line that made the run.
-pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) -> Result<()> {
+pub fn write_page(
+    run: &Path,
+    page: &Path,
+    command: &str,
+    study: Option<&Path>,
+    learners: Option<&str>,
+) -> Result<()> {
     let runs = seed_runs(run);
     let dir = page.parent().unwrap_or(Path::new("."));
     let img = dir.join("img");
@@ -273,6 +279,9 @@ pub fn write_page(run: &Path, page: &Path, command: &str, study: Option<&Path>) 
     p += validation.trim_start_matches(|c| c != '|');
     if let Some(study) = study {
         p += &crate::presenting::study::results_section(study, &img)?;
+    }
+    if let Some(section) = learners {
+        p = crate::presenting::learners::splice(&p, section);
     }
     write_atomic(page, p.as_bytes())
 }
