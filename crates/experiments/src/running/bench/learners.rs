@@ -1,6 +1,6 @@
 //! The curriculum's wall time with each learner, side by side.
 
-use super::{bench_dir, median, spread};
+use super::{bench_dir, median, spread, spread_to, steps_of};
 use crate::store::Result;
 
 /// Wall time of the default curriculum (`configs/curriculum.toml`, both arms, in this
@@ -30,38 +30,26 @@ pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
             let t = std::time::Instant::now();
             let (results, _) = crate::running::curriculum::run(&cfg, &stages, false)?;
             walls[k].push(t.elapsed().as_secs_f64());
-            let n: u64 = results
-                .iter()
-                .flat_map(|r| &r.outcome.episodes)
-                .map(|e| u64::from(e.steps))
-                .sum();
-            steps[k].push(n as f64);
+            steps[k].push(steps_of(results.iter().map(|r| &r.outcome)) as f64);
             let _ = std::fs::remove_dir_all(&cfg.out);
         }
     }
     let med: Vec<f64> = walls.iter_mut().map(|w| median(w)).collect();
     for (k, learner) in names.iter().enumerate() {
         // The learners' episodes end at different steps, so the steps are shown too.
-        let per_step: Vec<f64> = walls[k]
+        let mut per_step: Vec<f64> = walls[k]
             .iter()
             .zip(&steps[k])
             .map(|(w, n)| 1e6 * w / n.max(1.0))
             .collect();
         println!(
-            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {}  steps {}  {:.0} µs of wall time a step (median)",
+            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {} s  steps {}  {:.0} µs of wall time a step (median)",
             med[k],
             med[k] / med[0],
-            spread_secs(&walls[k]),
+            spread_to(&walls[k], 1),
             spread(&steps[k]),
-            median(&mut per_step.clone())
+            median(&mut per_step)
         );
     }
     Ok(())
-}
-
-/// The lowest and highest of the samples in seconds, as `lo–hi s`.
-fn spread_secs(samples: &[f64]) -> String {
-    let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = samples.iter().copied().fold(0.0, f64::max);
-    format!("{lo:.1}–{hi:.1} s")
 }

@@ -7,6 +7,7 @@ mod step;
 pub use learners::learners;
 pub use step::step_profile;
 
+use crate::hosting::agent::TrainOutcome;
 use crate::store::{AppError, Result};
 use marta_sim::config::{Backend, RenderConfig};
 use marta_sim::{JointTargets, Renderer, SimConfig, World};
@@ -289,9 +290,23 @@ fn bench_dir(name: &str) -> std::path::PathBuf {
 
 /// The lowest and highest of the samples, as `lo–hi`.
 fn spread(samples: &[f64]) -> String {
+    spread_to(samples, 0)
+}
+
+/// The lowest and highest of the samples, as `lo–hi` with `decimals` decimals.
+fn spread_to(samples: &[f64], decimals: usize) -> String {
     let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = samples.iter().copied().fold(0.0, f64::max);
-    format!("{lo:.0}–{hi:.0}")
+    format!("{lo:.decimals$}–{hi:.decimals$}")
+}
+
+/// The agent steps of every episode of these runs.
+fn steps_of<'a>(outcomes: impl IntoIterator<Item = &'a TrainOutcome>) -> u64 {
+    outcomes
+        .into_iter()
+        .flat_map(|o| &o.episodes)
+        .map(|e| u64::from(e.steps))
+        .sum()
 }
 
 /// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained in one batch, over
@@ -315,12 +330,7 @@ fn batch_rate(cfg: &crate::store::config::StageConfig, n: usize, round: usize) -
     for r in &runs {
         let _ = std::fs::remove_dir_all(&r.out);
     }
-    let steps: u64 = outcomes
-        .iter()
-        .flat_map(|o| &o.episodes)
-        .map(|e| u64::from(e.steps))
-        .sum();
-    Ok(steps as f64 / seconds)
+    Ok(steps_of(&outcomes) as f64 / seconds)
 }
 
 /// Round-trip latency over iceoryx2 between two threads: a small message out and back,
