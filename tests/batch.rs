@@ -1,6 +1,7 @@
 //! Training in batches: many runs in one process, their worlds stepped together, give
 //! the very files of the same runs trained apart; runs of different stages share a
-//! batch, runs of different cameras cannot, and bad batch settings are exit 2.
+//! batch, runs of different cameras train in batches of their own, and bad batch
+//! settings are exit 2.
 
 #![allow(clippy::unwrap_used)]
 
@@ -215,30 +216,32 @@ fn runs_queued_through_fewer_worlds_take_the_next_free_one_and_keep_their_bits()
     std::fs::remove_dir_all(&base).unwrap();
 }
 
-/// A batch is one camera: stages 1 and 2 as they are (64² and 128²) are an input
-/// error (exit 2 on the command line), not a panic, whether they share the batch from
-/// the start (two worlds) or the second waits for the first's world (one). (The
-/// curriculum and the study batch runs of one camera together, so they never build
-/// such a batch.)
+/// Runs of two cameras (stages 1 and 2 as they are: 64² and 128²) train in batches
+/// of their own, whether both are under way at once (two worlds) or the second waits
+/// for the first's world (one), and each keeps the files of the run trained alone.
 #[test]
-fn a_batch_of_two_resolutions_is_an_input_error() {
-    for width in [2, 1] {
-        let base = temp("batch", &format!("mixed-{width}"));
-        let e = train(
-            &[
-                run(stage(1, 1, 1), base.join("a")),
-                run(stage(2, 1, 1), base.join("b")),
-            ],
-            width,
-        )
-        .err()
-        .unwrap();
-        assert!(
-            matches!(e, marta_experiments::store::AppError::Input(_)),
-            "{}",
-            e.report()
-        );
-        assert!(e.to_string().contains("128×128"), "{width} worlds: {e}");
-        let _ = std::fs::remove_dir_all(&base);
+fn runs_of_two_resolutions_train_in_batches_of_their_own_and_keep_their_bits() {
+    let base = temp("batch", "mixed");
+    let cfgs = [stage(1, 1, 2), stage(2, 1, 2)];
+    for (k, c) in cfgs.iter().enumerate() {
+        marta_experiments::running::train::run(c, &base.join(format!("alone-{k}")), None)
+            .unwrap();
     }
+    for width in [2, 1] {
+        let runs: Vec<_> = cfgs
+            .iter()
+            .enumerate()
+            .map(|(k, c)| run(c.clone(), base.join(format!("{width}-{k}"))))
+            .collect();
+        let outcomes = train(&runs, width).unwrap();
+        assert_eq!(outcomes.len(), 2);
+        for (k, c) in cfgs.iter().enumerate() {
+            for f in ["metrics.csv", &format!("stage{}.qmem", c.stage)] {
+                let a = std::fs::read(base.join(format!("alone-{k}")).join(f)).unwrap();
+                let b = std::fs::read(base.join(format!("{width}-{k}")).join(f)).unwrap();
+                assert!(a == b, "{width} worlds, stage {}: {f} differs", c.stage);
+            }
+        }
+    }
+    std::fs::remove_dir_all(&base).unwrap();
 }

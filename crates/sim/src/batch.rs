@@ -1,14 +1,15 @@
-//! Many independent worlds stepped together: each world's physics on its own (over
-//! the cores when there are several), then every frame drawn in one submission by
-//! [`Renderer::render_batch`]. A world's frame has the bits the sim codelet gives it
-//! alone.
+//! Many independent worlds stepped together. The worlds are split into parts, one
+//! per core, each part with a renderer of its own; the parts step at once, each on its
+//! own thread: its worlds' physics, then its frames in one submission by
+//! [`Renderer::render_batch`]. So one part's physics runs while another's frames are
+//! drawn, and both cores stay busy although a software renderer draws a small frame
+//! on one thread. A world's frame has the bits the sim codelet gives it alone.
 
 use crate::codelet::{Rig, SimCodelet, images};
 use crate::config::SimConfig;
 use crate::render::{ImageMut, RenderError, Renderer, Scene};
 use marta_runtime::messages::{Body, Command, Frame};
 use marta_runtime::{Codelet, CodeletError};
-use rapier3d::math::Pose;
 
 /// Why a batch of worlds could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -49,18 +50,29 @@ fn describe(c: &SimConfig) -> String {
 pub type WorldIo<'a> = (&'a Command, &'a mut Frame, &'a mut Body);
 
 /// N worlds (each of its own config: worlds of different stages may share a batch
-/// when their cameras agree) and the renderer they share.
+/// when their cameras agree) in parts of `part` worlds, a renderer to each part.
 pub struct WorldBatch {
     /// World 0's config: the camera and renderer every world shares.
     first: SimConfig,
     rigs: Vec<Rig>,
-    renderer: Renderer,
-    threads: usize,
+    /// One per part, all of one camera and renderer setting.
+    renderers: Vec<Renderer>,
+    /// Worlds per part (the last part may hold fewer).
+    part: usize,
 }
 
 impl WorldBatch {
-    /// One world per config; every config must have the same camera and renderer.
+    /// One world per config, in a part per core; every config must have the same
+    /// camera and renderer.
     pub fn new(configs: &[SimConfig]) -> Result<Self, BatchError> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self::with_parts(configs, cores)
+    }
+
+    /// One world per config, in at most `parts` parts (each with a renderer of its
+    /// own, stepped on a thread of its own); every config must have the same camera
+    /// and renderer.
+    pub fn with_parts(configs: &[SimConfig], parts: usize) -> Result<Self, BatchError> {
         let first = configs.first().ok_or(BatchError::Empty)?;
         if let Some(index) = configs
             .iter()
@@ -72,22 +84,30 @@ impl WorldBatch {
                 found: describe(&configs[index]),
             });
         }
+        let part = configs.len().div_ceil(parts.clamp(1, configs.len()));
+        let renderers = (0..configs.len().div_ceil(part))
+            .map(|_| Renderer::new(&first.camera, &first.render))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             first: first.clone(),
             rigs: configs.iter().map(Rig::new).collect(),
-            renderer: Renderer::new(&first.camera, &first.render)?,
-            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            renderers,
+            part,
         })
+    }
+
+    /// Whether a world of `config` may join: its camera and renderer are the batch's.
+    pub fn accepts(&self, config: &SimConfig) -> bool {
+        config.camera == self.first.camera && config.render == self.first.render
     }
 
     /// Puts a new world of `config` in place of world `k` (another run takes its
     /// place); its camera and renderer must be the batch's.
     pub fn replace(&mut self, k: usize, config: &SimConfig) -> Result<(), BatchError> {
-        let first = &self.first;
-        if config.camera != first.camera || config.render != first.render {
+        if !self.accepts(config) {
             return Err(BatchError::MixedCameras {
                 index: k,
-                expected: describe(first),
+                expected: describe(&self.first),
                 found: describe(config),
             });
         }
@@ -107,13 +127,13 @@ impl WorldBatch {
         self.rigs.is_empty()
     }
 
-    /// The renderer they share.
+    /// The renderer of the first part (every part's has the same setting).
     pub fn renderer(&self) -> &Renderer {
-        &self.renderer
+        &self.renderers[0]
     }
 
     /// Steps world k with `io[k]` (a world whose entry is `None` waits this tick),
-    /// then renders every stepped world's frame in one batch.
+    /// then renders every stepped world's frame; the parts step at once.
     pub fn process(&mut self, io: &mut [Option<WorldIo<'_>>]) -> Result<(), CodeletError> {
         if io.len() != self.rigs.len() {
             return Err(CodeletError::failed(
@@ -121,59 +141,54 @@ impl WorldBatch {
                 format!("{} inputs for {} worlds", io.len(), self.rigs.len()),
             ));
         }
-        let cameras = self.advance(io)?;
-        let mut scenes = Vec::with_capacity(io.len());
-        let mut outs: Vec<ImageMut<'_>> = Vec::with_capacity(io.len());
-        let size = self.renderer.size();
-        for ((rig, slot), camera) in self.rigs.iter().zip(io.iter_mut()).zip(&cameras) {
-            if let (Some((_, frame, _)), Some(camera)) = (slot, camera) {
-                scenes.push(Scene {
-                    boxes: rig.scene(),
-                    camera,
-                });
-                outs.push(images(frame, size));
-            }
+        let alone = self.renderers.len() < 2 || io.iter().filter(|s| s.is_some()).count() < 2;
+        let mut parts = self
+            .renderers
+            .iter_mut()
+            .zip(self.rigs.chunks_mut(self.part))
+            .zip(io.chunks_mut(self.part));
+        if alone {
+            return parts.try_for_each(|((r, rigs), io)| step_part(r, rigs, io));
         }
-        self.renderer
-            .render_batch(&scenes, &mut outs)
-            .map_err(|e| CodeletError::failed(SimCodelet::NAME, e))
-    }
-
-    /// Each world's physics, split over the cores; the camera pose of each stepped
-    /// world.
-    fn advance(
-        &mut self,
-        io: &mut [Option<WorldIo<'_>>],
-    ) -> Result<Vec<Option<Pose>>, CodeletError> {
-        let step = |rigs: &mut [Rig], io: &mut [Option<WorldIo<'_>>]| {
-            rigs.iter_mut()
-                .zip(io.iter_mut())
-                .map(|(rig, slot)| match slot {
-                    Some((cmd, frame, body)) => rig.advance(cmd, frame, body).map(Some),
-                    None => Ok(None),
-                })
-                .collect::<Result<Vec<_>, _>>()
-        };
-        let active = io.iter().filter(|s| s.is_some()).count();
-        if self.threads < 2 || active < 2 {
-            return step(&mut self.rigs, io);
-        }
-        let (n, chunk) = (self.rigs.len(), self.rigs.len().div_ceil(self.threads));
         std::thread::scope(|s| {
-            let handles: Vec<_> = self
-                .rigs
-                .chunks_mut(chunk)
-                .zip(io.chunks_mut(chunk))
-                .map(|(rigs, io)| s.spawn(move || step(rigs, io)))
+            let handles: Vec<_> = parts
+                .map(|((r, rigs), io)| s.spawn(move || step_part(r, rigs, io)))
                 .collect();
-            let mut cameras = Vec::with_capacity(n);
-            for h in handles {
-                let part = h.join().map_err(|_| {
-                    CodeletError::failed(SimCodelet::NAME, "a world's physics panicked")
-                })?;
-                cameras.extend(part?);
-            }
-            Ok(cameras)
+            handles.into_iter().try_for_each(|h| {
+                h.join().map_err(|_| {
+                    CodeletError::failed(SimCodelet::NAME, "a part of the batch panicked")
+                })?
+            })
         })
     }
+}
+
+/// One part's tick: each stepped world's physics, then its frames in one submission.
+fn step_part(
+    renderer: &mut Renderer,
+    rigs: &mut [Rig],
+    io: &mut [Option<WorldIo<'_>>],
+) -> Result<(), CodeletError> {
+    let mut cameras = Vec::with_capacity(io.len());
+    for (rig, slot) in rigs.iter_mut().zip(io.iter_mut()) {
+        cameras.push(match slot {
+            Some((cmd, frame, body)) => Some(rig.advance(cmd, frame, body)?),
+            None => None,
+        });
+    }
+    let size = renderer.size();
+    let mut scenes = Vec::with_capacity(io.len());
+    let mut outs: Vec<ImageMut<'_>> = Vec::with_capacity(io.len());
+    for ((rig, slot), camera) in rigs.iter().zip(io.iter_mut()).zip(&cameras) {
+        if let (Some((_, frame, _)), Some(camera)) = (slot, camera) {
+            scenes.push(Scene {
+                boxes: rig.scene(),
+                camera,
+            });
+            outs.push(images(frame, size));
+        }
+    }
+    renderer
+        .render_batch(&scenes, &mut outs)
+        .map_err(|e| CodeletError::failed(SimCodelet::NAME, e))
 }

@@ -177,7 +177,7 @@ impl Renderer {
         outs: &mut [ImageMut<'_>],
     ) -> Result<(), RenderError> {
         let mut enc = self.device.create_command_encoder(&Default::default());
-        for (k, (scene, layer)) in scenes.iter().zip(&batch.layers).enumerate() {
+        for (scene, layer) in scenes.iter().zip(&batch.layers) {
             let count = self.write_scene(
                 scene.boxes,
                 scene.camera,
@@ -192,6 +192,8 @@ impl Renderer {
                 &layer.color_view,
                 &layer.aux_view,
             );
+        }
+        for k in 0..scenes.len() {
             self.encode_copies_of(
                 &mut enc,
                 &batch.color_tex,

@@ -1,0 +1,391 @@
+//! The board of a batched training: every run is a job, waiting for the job before it
+//! or ready or under way or done. One worker per core (each on its own thread) takes
+//! the first ready job whenever it has a world free, and steps its runs in batches,
+//! one [`WorldBatch`] per camera setting, so runs of different stages train side by
+//! side and no world waits for the slowest run of a wave.
+
+use super::{BatchRun, Lane, batch_error};
+use crate::hosting::agent::TrainOutcome;
+use crate::running::curriculum::{Arm, StageJob, completed};
+use crate::store::config::StageConfig;
+use crate::store::{AppError, Context, Result};
+use indicatif::ProgressBar;
+use marta_sim::{SimConfig, WorldBatch, WorldIo};
+use marta_vocab::Stage;
+use std::path::{Path, PathBuf};
+use std::sync::{Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+/// One run to train, and what it waits for.
+pub(super) struct Job {
+    run: BatchRun,
+    /// The job that must finish first, and whether this one starts from its memory.
+    after: Option<(usize, bool)>,
+    /// A curriculum's stage: its arm and its curriculum folder. Once the job it waits
+    /// for is done, it renders on stage 1's renderer and, when its folder already
+    /// holds the whole stage, it is done without training.
+    stage: Option<(Arm, PathBuf)>,
+}
+
+impl Job {
+    /// A run that waits for nothing.
+    pub(super) fn run(run: BatchRun) -> Self {
+        Self {
+            run,
+            after: None,
+            stage: None,
+        }
+    }
+
+    /// Stage job `job` of the curriculum in `out`, whose jobs begin at `base` on the
+    /// board.
+    pub(super) fn stage(cfg: StageConfig, out: &Path, job: StageJob, base: usize) -> Self {
+        Self {
+            run: BatchRun {
+                cfg,
+                out: out.join(job.arm.dir(job.stage)),
+                from: None,
+                resume: false,
+            },
+            after: job.after.map(|a| (base + a, job.reuses)),
+            stage: Some((job.arm, out.to_path_buf())),
+        }
+    }
+}
+
+/// Where a job stands.
+enum State {
+    Waiting,
+    Ready,
+    Running,
+    /// Stopped by Ctrl-C before its last episode.
+    Stopped,
+    /// Its outcome and wall time.
+    Done(TrainOutcome, f64),
+}
+
+/// The jobs and their states, shared by the workers under one lock.
+struct Board {
+    jobs: Vec<Job>,
+    states: Vec<State>,
+    /// Whether a curriculum that had begun is continued.
+    resume: bool,
+    /// A worker failed: the others stop.
+    failed: bool,
+}
+
+impl Board {
+    fn new(jobs: Vec<Job>, resume: bool) -> Result<Self> {
+        let mut board = Self {
+            states: jobs.iter().map(|_| State::Waiting).collect(),
+            jobs,
+            resume,
+            failed: false,
+        };
+        for k in 0..board.jobs.len() {
+            if board.jobs[k].after.is_none() {
+                board.make_ready(k)?;
+            }
+        }
+        Ok(board)
+    }
+
+    /// Job k's wait is over: it starts from what it waits for, or it is done already.
+    fn make_ready(&mut self, k: usize) -> Result<()> {
+        let from = match self.jobs[k].after {
+            Some((a, true)) => match &self.states[a] {
+                State::Done(o, _) => Some(o.memory.clone()),
+                _ => return Ok(()),
+            },
+            _ => self.jobs[k].run.from.clone(),
+        };
+        let resume = self.resume;
+        let job = &mut self.jobs[k];
+        job.run.from = from;
+        if let Some((arm, out)) = &job.stage {
+            if job.run.cfg.stage != Stage::One {
+                // Every stage renders on stage 1's backend.
+                crate::store::run::pin_to_stored(
+                    &mut job.run.cfg,
+                    &out.join(Arm::Both.dir(Stage::One)),
+                )?;
+            }
+            let run = &mut job.run;
+            if let Some(r) = completed(&run.cfg, &run.out, run.from.as_deref(), *arm, resume)? {
+                return self.finish(k, Some(r.outcome), r.seconds);
+            }
+            run.resume = resume && run.out.join("config.toml").exists();
+        }
+        self.states[k] = State::Ready;
+        Ok(())
+    }
+
+    /// Job k ended: done with its outcome (the jobs that wait for it are ready), or
+    /// stopped early.
+    fn finish(&mut self, k: usize, outcome: Option<TrainOutcome>, seconds: f64) -> Result<()> {
+        let Some(o) = outcome else {
+            self.states[k] = State::Stopped;
+            return Ok(());
+        };
+        self.states[k] = State::Done(o, seconds);
+        for j in 0..self.jobs.len() {
+            if self.jobs[j].after.is_some_and(|(a, _)| a == k) {
+                self.make_ready(j)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether no new job may start: a failure, a stopped run or Ctrl-C.
+    fn stopping(&self) -> bool {
+        self.failed
+            || crate::store::interrupt::requested()
+            || self.states.iter().any(|s| matches!(s, State::Stopped))
+    }
+
+    /// The first ready job, now under way.
+    fn take(&mut self) -> Option<(usize, BatchRun)> {
+        if self.stopping() {
+            return None;
+        }
+        let k = self.states.iter().position(|s| matches!(s, State::Ready))?;
+        self.states[k] = State::Running;
+        Some((k, self.jobs[k].run.clone()))
+    }
+
+    /// Whether a worker with nothing under way is done: no job will become ready for
+    /// it (none is ready, and none runs that another waits for), or a stop was asked.
+    fn over(&self) -> bool {
+        let any = |f: fn(&State) -> bool| self.states.iter().any(f);
+        self.stopping()
+            || !(any(|s| matches!(s, State::Ready))
+                || (any(|s| matches!(s, State::Running)) && any(|s| matches!(s, State::Waiting))))
+    }
+
+    /// Every job's outcome and wall time, in order; interrupted when a run stopped
+    /// early or a ready one never started.
+    fn results(self) -> Result<Vec<(TrainOutcome, f64)>> {
+        let resumable: Vec<String> = self
+            .states
+            .iter()
+            .zip(&self.jobs)
+            .filter(|(s, _)| matches!(s, State::Stopped | State::Ready))
+            .map(|(_, j)| j.run.out.display().to_string())
+            .collect();
+        if !resumable.is_empty() {
+            return Err(AppError::Interrupted(format!(
+                "interrupted between episodes; {} can be resumed",
+                resumable.join(", ")
+            )));
+        }
+        self.states
+            .into_iter()
+            .map(|s| match s {
+                State::Done(o, seconds) => Ok((o, seconds)),
+                _ => Err(AppError::failed("a run of the batch did not finish")),
+            })
+            .collect()
+    }
+}
+
+/// The board under its lock, and the signal that a job ended.
+struct Shared {
+    board: Mutex<Board>,
+    ended: Condvar,
+    progress: ProgressBar,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Board> {
+        // A worker that panicked holding the lock fails the batch through its join.
+        self.board.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Trains every job through at most `width` worlds at once, split over one worker per
+/// core; every job's outcome and wall time, in order.
+pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(TrainOutcome, f64)>> {
+    let Some(first) = jobs.first() else {
+        return Ok(Vec::new());
+    };
+    let total: u32 = jobs.iter().map(|j| j.run.cfg.training.episodes).sum();
+    let progress = crate::store::progress::bar(first.run.cfg.stage, total, 0);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = cores.min(width).min(jobs.len()).max(1);
+    let lanes = width.max(1).div_ceil(workers);
+    let shared = Shared {
+        board: Mutex::new(Board::new(jobs, resume)?),
+        ended: Condvar::new(),
+        progress,
+    };
+    crate::store::interrupt::catch();
+    let worked: Vec<Result<()>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| s.spawn(|| work(&shared, lanes)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .map_err(|_| AppError::failed("a thread of the batch panicked"))?
+            })
+            .collect()
+    });
+    shared.progress.finish_and_clear();
+    worked.into_iter().collect::<Result<()>>()?;
+    shared
+        .board
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .results()
+}
+
+/// One worker: its runs through up to `lanes` worlds, until the board is over; a
+/// failure stops the other workers.
+fn work(shared: &Shared, lanes: usize) -> Result<()> {
+    let mut worker = Worker {
+        benches: Vec::new(),
+        lanes,
+    };
+    let r = worker.go(shared);
+    if r.is_err() {
+        shared.lock().failed = true;
+        shared.ended.notify_all();
+    }
+    r
+}
+
+/// A run that holds a world: its job and when it began.
+struct Open {
+    job: usize,
+    lane: Lane,
+    began: Instant,
+}
+
+/// The worlds of one camera setting and the runs in them.
+struct Bench {
+    worlds: WorldBatch,
+    seats: Vec<Option<Open>>,
+}
+
+/// A worker's batches, one per camera setting, and how many runs it may hold.
+struct Worker {
+    benches: Vec<Bench>,
+    lanes: usize,
+}
+
+impl Worker {
+    fn go(&mut self, shared: &Shared) -> Result<()> {
+        loop {
+            self.fill(shared)?;
+            if self.under_way() == 0 {
+                let board = shared.lock();
+                if board.over() {
+                    return Ok(());
+                }
+                // Woken when a job ends elsewhere (the timeout also sees Ctrl-C).
+                drop(shared.ended.wait_timeout(board, Duration::from_millis(100)));
+                continue;
+            }
+            for bench in &mut self.benches {
+                bench.tick(&shared.progress)?;
+            }
+            self.close_ended(shared)?;
+        }
+    }
+
+    /// Runs holding a world.
+    fn under_way(&self) -> usize {
+        self.benches
+            .iter()
+            .flat_map(|b| &b.seats)
+            .filter(|s| s.is_some())
+            .count()
+    }
+
+    /// Takes ready jobs while a world is free.
+    fn fill(&mut self, shared: &Shared) -> Result<()> {
+        while self.under_way() < self.lanes {
+            let Some((job, run)) = shared.lock().take() else {
+                return Ok(());
+            };
+            let lane = Lane::open(&run)?;
+            shared.progress.inc(lane.run.dir.done.len() as u64);
+            self.seat(Open {
+                job,
+                lane,
+                began: Instant::now(),
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Gives a run a free world of its camera setting (its config is pinned to the
+    /// renderer its folder stores), in a new batch when none has one.
+    fn seat(&mut self, open: Open) -> Result<()> {
+        let sim: SimConfig = open.lane.run.config().sim();
+        let free = self.benches.iter_mut().find_map(|b| {
+            let k = b.seats.iter().position(Option::is_none)?;
+            b.worlds.accepts(&sim).then_some((b, k))
+        });
+        match free {
+            Some((bench, k)) => {
+                bench.worlds.replace(k, &sim).map_err(batch_error)?;
+                bench.seats[k] = Some(open);
+            }
+            None => {
+                // One part: the workers already keep the cores busy.
+                let worlds =
+                    WorldBatch::with_parts(&vec![sim; self.lanes], 1).map_err(batch_error)?;
+                let mut seats: Vec<Option<Open>> = (0..self.lanes).map(|_| None).collect();
+                seats[0] = Some(open);
+                self.benches.push(Bench { worlds, seats });
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes every run that has ended and tells the board.
+    fn close_ended(&mut self, shared: &Shared) -> Result<()> {
+        for seat in self.benches.iter_mut().flat_map(|b| &mut b.seats) {
+            let Some(done) = seat.take_if(|o| !o.lane.running()) else {
+                continue;
+            };
+            let seconds = done.began.elapsed().as_secs_f64();
+            let outcome = done.lane.close(seconds)?;
+            shared.lock().finish(done.job, outcome, seconds)?;
+            shared.ended.notify_all();
+        }
+        Ok(())
+    }
+}
+
+impl Bench {
+    /// One lockstep tick of every running run: the sim of all, then each one's agent.
+    fn tick(&mut self, progress: &ProgressBar) -> Result<()> {
+        let mut io: Vec<Option<WorldIo<'_>>> = self
+            .seats
+            .iter_mut()
+            .map(|o| {
+                o.as_mut()
+                    .filter(|o| o.lane.running())
+                    .map(|o| o.lane.mind.sim_io())
+            })
+            .collect();
+        if io.iter().all(Option::is_none) {
+            return Ok(());
+        }
+        self.worlds.process(&mut io)?;
+        drop(io);
+        for lane in self.seats.iter_mut().flatten().map(|o| &mut o.lane) {
+            if lane.running()
+                && lane
+                    .think()
+                    .with_context(|| format!("the run in {}", lane.out.display()))?
+            {
+                progress.inc(1);
+            }
+        }
+        Ok(())
+    }
+}
