@@ -224,8 +224,7 @@ fn runs_of_two_resolutions_train_in_batches_of_their_own_and_keep_their_bits() {
     let base = temp("batch", "mixed");
     let cfgs = [stage(1, 1, 2), stage(2, 1, 2)];
     for (k, c) in cfgs.iter().enumerate() {
-        marta_experiments::running::train::run(c, &base.join(format!("alone-{k}")), None)
-            .unwrap();
+        marta_experiments::running::train::run(c, &base.join(format!("alone-{k}")), None).unwrap();
     }
     for width in [2, 1] {
         let runs: Vec<_> = cfgs

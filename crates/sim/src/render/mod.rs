@@ -808,18 +808,27 @@ const _: () = assert!(
 );
 
 /// Prepares the process for headless rendering; call it first thing in `main`, before
-/// any other thread exists. Mesa's Vulkan device-selection layer picks the GPU that
-/// drives the desktop by connecting to Wayland, which prints "XDG_RUNTIME_DIR is
-/// invalid or not set" on a machine without a session. marta picks its adapter itself
-/// (see [`resolve_backend`]), so it turns that layer off (`NODEVICE_SELECT=1`, the
-/// layer's own switch) unless the user has set the variable.
+/// any other thread exists. Each variable is set only when the user has not set it:
+/// - Mesa's Vulkan device-selection layer picks the GPU that drives the desktop by
+///   connecting to Wayland, which prints "XDG_RUNTIME_DIR is invalid or not set" on a
+///   machine without a session. marta picks its adapter itself (see
+///   [`resolve_backend`]), so it turns that layer off (`NODEVICE_SELECT=1`, the
+///   layer's own switch).
+/// - llvmpipe, the software renderer, hands each frame to raster threads of its own
+///   and waits for them (`LP_NUM_THREADS`, one per core by default). marta's frames are
+///   small and its batches already keep a worker on every core, so the hand-offs cost
+///   more than they give: marta has llvmpipe rasterise on the thread that submits
+///   (`LP_NUM_THREADS=0`). The pixels are the same: each tile is drawn whole by one
+///   thread either way. A real GPU ignores the variable.
 pub fn prepare_headless_process() {
-    if std::env::var_os("NODEVICE_SELECT").is_none() {
-        // SAFETY: setting a variable races with other threads reading the environment;
-        // callers run this before they start any thread.
-        #[allow(unsafe_code)]
-        unsafe {
-            std::env::set_var("NODEVICE_SELECT", "1");
+    for (name, value) in [("NODEVICE_SELECT", "1"), ("LP_NUM_THREADS", "0")] {
+        if std::env::var_os(name).is_none() {
+            // SAFETY: setting a variable races with other threads reading the
+            // environment; callers run this before they start any thread.
+            #[allow(unsafe_code)]
+            unsafe {
+                std::env::set_var(name, value);
+            }
         }
     }
 }

@@ -72,15 +72,18 @@ struct Board {
     resume: bool,
     /// A worker failed: the others stop.
     failed: bool,
+    /// Episodes done, over all jobs.
+    progress: ProgressBar,
 }
 
 impl Board {
-    fn new(jobs: Vec<Job>, resume: bool) -> Result<Self> {
+    fn new(jobs: Vec<Job>, resume: bool, progress: ProgressBar) -> Result<Self> {
         let mut board = Self {
             states: jobs.iter().map(|_| State::Waiting).collect(),
             jobs,
             resume,
             failed: false,
+            progress,
         };
         for k in 0..board.jobs.len() {
             if board.jobs[k].after.is_none() {
@@ -112,6 +115,7 @@ impl Board {
             }
             let run = &mut job.run;
             if let Some(r) = completed(&run.cfg, &run.out, run.from.as_deref(), *arm, resume)? {
+                self.progress.inc(r.outcome.episodes.len() as u64);
                 return self.finish(k, Some(r.outcome), r.seconds);
             }
             run.resume = resume && run.out.join("config.toml").exists();
@@ -188,7 +192,7 @@ impl Board {
     }
 }
 
-/// The board under its lock, and the signal that a job ended.
+/// The board under its lock, the signal that a job ended, and the episodes done.
 struct Shared {
     board: Mutex<Board>,
     ended: Condvar,
@@ -214,7 +218,7 @@ pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(Tra
     let workers = cores.min(width).min(jobs.len()).max(1);
     let lanes = width.max(1).div_ceil(workers);
     let shared = Shared {
-        board: Mutex::new(Board::new(jobs, resume)?),
+        board: Mutex::new(Board::new(jobs, resume, progress.clone())?),
         ended: Condvar::new(),
         progress,
     };
@@ -278,9 +282,11 @@ impl Worker {
     fn go(&mut self, shared: &Shared) -> Result<()> {
         loop {
             self.fill(shared)?;
-            if self.under_way() == 0 {
+            if self.under_way() == 0 || shared.lock().failed {
                 let board = shared.lock();
-                if board.over() {
+                // Another worker's failure ends the batch at once, as a lone run's
+                // failure ends it.
+                if board.failed || board.over() {
                     return Ok(());
                 }
                 // Woken when a job ends elsewhere (the timeout also sees Ctrl-C).

@@ -120,6 +120,7 @@ pub fn render(batches: usize) -> Result<Vec<RenderFigure>> {
                 );
             }
             render_batched(&mut r, &cfg, batches)?;
+            render_parted(&cfg, backend, batches)?;
         }
     }
     Ok(out)
@@ -150,22 +151,28 @@ fn phases(
     })
 }
 
+/// `n` worlds of seeds 1…n, each after one step with its head turned its own way, and
+/// the boxes each one shows.
+fn views(cfg: &SimConfig, n: usize) -> Vec<(World, Vec<marta_sim::SceneBox>)> {
+    (0..n)
+        .map(|k| {
+            let mut w = World::new(cfg, 1 + k as u64);
+            w.step(JointTargets {
+                yaw: 0.1 * k as f32 - 0.4,
+                pitch: 0.2,
+            });
+            let mut scene = Vec::new();
+            w.scene(&mut scene);
+            (w, scene)
+        })
+        .collect()
+}
+
 /// Aggregate frames/s of batches of 4 and 16 different views in one submission.
 fn render_batched(r: &mut Renderer, cfg: &SimConfig, batches: usize) -> Result<()> {
     let res = cfg.camera.width;
     for n in [4usize, 16] {
-        let worlds: Vec<(World, Vec<marta_sim::SceneBox>)> = (0..n)
-            .map(|k| {
-                let mut w = World::new(cfg, 1 + k as u64);
-                w.step(JointTargets {
-                    yaw: 0.1 * k as f32 - 0.4,
-                    pitch: 0.2,
-                });
-                let mut scene = Vec::new();
-                w.scene(&mut scene);
-                (w, scene)
-            })
-            .collect();
+        let worlds = views(cfg, n);
         let scenes: Vec<marta_sim::Scene> = worlds
             .iter()
             .map(|(w, s)| marta_sim::Scene {
@@ -187,6 +194,59 @@ fn render_batched(r: &mut Renderer, cfg: &SimConfig, batches: usize) -> Result<(
             n as f64 / secs,
         );
     }
+    Ok(())
+}
+
+/// Aggregate frames/s of 16 different views split over a renderer per core, the
+/// parts drawn at once, each on its own thread, as a `WorldBatch` steps its parts.
+fn render_parted(cfg: &SimConfig, backend: Backend, batches: usize) -> Result<()> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (res, n) = (cfg.camera.width, 16usize);
+    let render = RenderConfig {
+        backend,
+        ..Default::default()
+    };
+    let mut parts = (0..cores)
+        .map(|_| Renderer::new(&cfg.camera, &render))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let worlds = views(cfg, n);
+    let scenes: Vec<marta_sim::Scene> = worlds
+        .iter()
+        .map(|(w, s)| marta_sim::Scene {
+            boxes: s,
+            camera: &w.info().camera,
+        })
+        .collect();
+    let mut frames: Vec<marta_sim::Image> =
+        (0..n).map(|_| marta_sim::Image::new(res, res)).collect();
+    let chunk = n.div_ceil(cores);
+    let per = (200_000 / (res * res * n as u32) as usize).clamp(10, 200);
+    let secs = time_median(batches, per, || {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = parts
+                .iter_mut()
+                .zip(scenes.chunks(chunk))
+                .zip(frames.chunks_mut(chunk))
+                .map(|((r, scenes), frames)| {
+                    s.spawn(move || {
+                        let mut outs: Vec<_> = frames.iter_mut().map(|f| f.view_mut()).collect();
+                        r.render_batch(scenes, &mut outs)
+                    })
+                })
+                .collect();
+            for h in handles {
+                h.join()
+                    .map_err(|_| AppError::failed("a renderer's thread panicked"))??;
+            }
+            Ok(())
+        })
+    })?;
+    println!(
+        "render  {:>6} {:>3}²  {:>8.0} frames/s  in batches of {n} over {cores} renderers at once (a part per core)",
+        parts[0].backend_name(),
+        res,
+        n as f64 / secs,
+    );
     Ok(())
 }
 
@@ -218,7 +278,8 @@ pub fn physics(batches: usize) -> Result<f64> {
 /// The whole pipeline (physics, render, attention, cognition): steps/s of a short
 /// stage-1 training per resolution and transport, side by side (`rounds` rounds, each
 /// running inproc, threads and processes in turn; medians), then the aggregate
-/// steps/s of batches of 1, 4 and 16 worlds at 64² in one process.
+/// steps/s of batches of 1, 4 and 16 worlds at 64² in one process (the sizes in turn
+/// within each round).
 pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
     use crate::hosting::agent::Transport;
     use crate::store::config::StageConfig;
@@ -264,20 +325,25 @@ pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
             );
         }
     }
-    let mut one = 0.0;
-    for n in [1usize, 4, 16] {
-        let mut rates = Vec::new();
-        for round in 0..rounds {
-            rates.push(batch_rate(&at(64), n, round)?);
+    // The batch sizes in turn within each round, so that a slow spell of the
+    // machine falls on all of them.
+    let sizes = [1usize, 4, 16];
+    let mut rates: Vec<Vec<f64>> = vec![Vec::new(); sizes.len()];
+    for round in 0..rounds {
+        for (k, &n) in sizes.iter().enumerate() {
+            rates[k].push(batch_rate(&at(64), n, round)?);
         }
-        let med = median(&mut rates);
+    }
+    let mut one = 0.0;
+    for (&n, rates) in sizes.iter().zip(&mut rates) {
+        let med = median(rates);
         if n == 1 {
             one = med;
         }
         println!(
             "pipeline  64²  batch {n:>2}  {med:>6.0} steps/s aggregate  ({:.2}× batch 1)  runs {}",
             med / one,
-            spread(&rates)
+            spread(rates)
         );
     }
     Ok(())
