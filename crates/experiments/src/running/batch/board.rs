@@ -13,6 +13,7 @@ use indicatif::ProgressBar;
 use marta_sim::{SimConfig, WorldBatch, WorldIo};
 use marta_vocab::Stage;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -56,6 +57,8 @@ impl Job {
 /// Where a job stands.
 enum State {
     Waiting,
+    /// Its wait is over; a worker prepares it (outside the lock).
+    Preparing,
     Ready,
     Running,
     /// Stopped by Ctrl-C before its last episode.
@@ -64,86 +67,113 @@ enum State {
     Done(TrainOutcome, f64),
 }
 
+/// A job whose wait is over, to be prepared outside the board's lock.
+struct Unblocked {
+    job: usize,
+    run: BatchRun,
+    stage: Option<(Arm, PathBuf)>,
+}
+
+/// What preparing a job found: it is ready to train, or done already.
+enum Prepared {
+    Ready(Box<BatchRun>),
+    Done(TrainOutcome, f64),
+}
+
+impl Unblocked {
+    /// Pins a stage to stage 1's renderer and finds it done when its folder already
+    /// holds the whole stage (a continued curriculum).
+    fn prepare(mut self, resume: bool) -> Result<(usize, Prepared)> {
+        if let Some((arm, out)) = &self.stage {
+            let run = &mut self.run;
+            if run.cfg.stage != Stage::One {
+                // Every stage renders on stage 1's backend.
+                crate::store::run::pin_to_stored(
+                    &mut run.cfg,
+                    &out.join(Arm::Both.dir(Stage::One)),
+                )?;
+            }
+            if let Some(r) = completed(&run.cfg, &run.out, run.from.as_deref(), *arm, resume)? {
+                return Ok((self.job, Prepared::Done(r.outcome, r.seconds)));
+            }
+            run.resume = resume && run.out.join("config.toml").exists();
+        }
+        Ok((self.job, Prepared::Ready(Box::new(self.run))))
+    }
+}
+
 /// The jobs and their states, shared by the workers under one lock.
 struct Board {
     jobs: Vec<Job>,
     states: Vec<State>,
-    /// Whether a curriculum that had begun is continued.
-    resume: bool,
-    /// A worker failed: the others stop.
-    failed: bool,
     /// Episodes done, over all jobs.
     progress: ProgressBar,
 }
 
 impl Board {
-    fn new(jobs: Vec<Job>, resume: bool, progress: ProgressBar) -> Result<Self> {
+    /// The board, and the jobs that wait for nothing.
+    fn new(jobs: Vec<Job>, progress: ProgressBar) -> (Self, Vec<Unblocked>) {
         let mut board = Self {
             states: jobs.iter().map(|_| State::Waiting).collect(),
             jobs,
-            resume,
-            failed: false,
             progress,
         };
-        for k in 0..board.jobs.len() {
-            if board.jobs[k].after.is_none() {
-                board.make_ready(k)?;
-            }
-        }
-        Ok(board)
+        let free = (0..board.jobs.len())
+            .filter(|&k| board.jobs[k].after.is_none())
+            .collect::<Vec<_>>();
+        let todo = free.into_iter().map(|k| board.unblock(k)).collect();
+        (board, todo)
     }
 
-    /// Job k's wait is over: it starts from what it waits for, or it is done already.
-    fn make_ready(&mut self, k: usize) -> Result<()> {
-        let from = match self.jobs[k].after {
-            Some((a, true)) => match &self.states[a] {
-                State::Done(o, _) => Some(o.memory.clone()),
-                _ => return Ok(()),
-            },
-            _ => self.jobs[k].run.from.clone(),
-        };
-        let resume = self.resume;
+    /// Job k's wait is over: it starts from the memory of the job it follows when it
+    /// reuses it.
+    fn unblock(&mut self, k: usize) -> Unblocked {
         let job = &mut self.jobs[k];
-        job.run.from = from;
-        if let Some((arm, out)) = &job.stage {
-            if job.run.cfg.stage != Stage::One {
-                // Every stage renders on stage 1's backend.
-                crate::store::run::pin_to_stored(
-                    &mut job.run.cfg,
-                    &out.join(Arm::Both.dir(Stage::One)),
-                )?;
-            }
-            let run = &mut job.run;
-            if let Some(r) = completed(&run.cfg, &run.out, run.from.as_deref(), *arm, resume)? {
-                self.progress.inc(r.outcome.episodes.len() as u64);
-                return self.finish(k, Some(r.outcome), r.seconds);
-            }
-            run.resume = resume && run.out.join("config.toml").exists();
+        if let Some((a, true)) = job.after
+            && let State::Done(o, _) = &self.states[a]
+        {
+            job.run.from = Some(o.memory.clone());
         }
-        self.states[k] = State::Ready;
-        Ok(())
+        self.states[k] = State::Preparing;
+        Unblocked {
+            job: k,
+            run: job.run.clone(),
+            stage: job.stage.clone(),
+        }
     }
 
-    /// Job k ended: done with its outcome (the jobs that wait for it are ready), or
-    /// stopped early.
-    fn finish(&mut self, k: usize, outcome: Option<TrainOutcome>, seconds: f64) -> Result<()> {
+    /// Job k, prepared: ready, or done (and the jobs that wait for it unblocked).
+    fn settle(&mut self, k: usize, prepared: Prepared) -> Vec<Unblocked> {
+        match prepared {
+            Prepared::Ready(run) => {
+                self.jobs[k].run = *run;
+                self.states[k] = State::Ready;
+                Vec::new()
+            }
+            Prepared::Done(o, seconds) => {
+                self.progress.inc(o.episodes.len() as u64);
+                self.finish(k, Some(o), seconds)
+            }
+        }
+    }
+
+    /// Job k ended: done with its outcome (the jobs that wait for it are unblocked),
+    /// or stopped early.
+    fn finish(&mut self, k: usize, outcome: Option<TrainOutcome>, seconds: f64) -> Vec<Unblocked> {
         let Some(o) = outcome else {
             self.states[k] = State::Stopped;
-            return Ok(());
+            return Vec::new();
         };
         self.states[k] = State::Done(o, seconds);
-        for j in 0..self.jobs.len() {
-            if self.jobs[j].after.is_some_and(|(a, _)| a == k) {
-                self.make_ready(j)?;
-            }
-        }
-        Ok(())
+        let next: Vec<usize> = (0..self.jobs.len())
+            .filter(|&j| self.jobs[j].after.is_some_and(|(a, _)| a == k))
+            .collect();
+        next.into_iter().map(|j| self.unblock(j)).collect()
     }
 
-    /// Whether no new job may start: a failure, a stopped run or Ctrl-C.
+    /// Whether no new job may start: a stopped run or Ctrl-C.
     fn stopping(&self) -> bool {
-        self.failed
-            || crate::store::interrupt::requested()
+        crate::store::interrupt::requested()
             || self.states.iter().any(|s| matches!(s, State::Stopped))
     }
 
@@ -158,11 +188,12 @@ impl Board {
     }
 
     /// Whether a worker with nothing under way is done: no job will become ready for
-    /// it (none is ready, and none runs that another waits for), or a stop was asked.
+    /// it (none is ready or being prepared, and none runs that another waits for), or
+    /// a stop was asked for.
     fn over(&self) -> bool {
         let any = |f: fn(&State) -> bool| self.states.iter().any(f);
         self.stopping()
-            || !(any(|s| matches!(s, State::Ready))
+            || !(any(|s| matches!(s, State::Ready | State::Preparing))
                 || (any(|s| matches!(s, State::Running)) && any(|s| matches!(s, State::Waiting))))
     }
 
@@ -192,17 +223,54 @@ impl Board {
     }
 }
 
-/// The board under its lock, the signal that a job ended, and the episodes done.
+/// The board under its lock, the signal that a job ended, the episodes done, whether
+/// a continued curriculum is trained, and whether a worker failed.
 struct Shared {
     board: Mutex<Board>,
     ended: Condvar,
     progress: ProgressBar,
+    resume: bool,
+    failed: AtomicBool,
 }
 
 impl Shared {
     fn lock(&self) -> MutexGuard<'_, Board> {
         // A worker that panicked holding the lock fails the batch through its join.
         self.board.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Whether a worker failed: the others stop at once.
+    fn failed(&self) -> bool {
+        self.failed.load(Ordering::Relaxed)
+    }
+
+    /// A worker failed: every worker stops.
+    fn fail(&self) {
+        self.failed.store(true, Ordering::Relaxed);
+        self.ended.notify_all();
+    }
+
+    /// Prepares the unblocked jobs outside the lock and settles each on the board,
+    /// with the jobs that their being done already unblocks.
+    fn settle(&self, mut todo: Vec<Unblocked>) -> Result<()> {
+        while let Some(u) = todo.pop() {
+            let (k, prepared) = u.prepare(self.resume)?;
+            todo.extend(self.lock().settle(k, prepared));
+            self.ended.notify_all();
+        }
+        Ok(())
+    }
+}
+
+/// Marks the batch failed when its worker's thread unwinds from a panic, so that no
+/// other worker waits for the jobs it held.
+struct FailOnPanic<'a>(&'a Shared);
+
+impl Drop for FailOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.fail();
+        }
     }
 }
 
@@ -215,17 +283,24 @@ pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(Tra
     let total: u32 = jobs.iter().map(|j| j.run.cfg.training.episodes).sum();
     let progress = crate::store::progress::bar(first.run.cfg.stage, total, 0);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let width = width.max(1);
     let workers = cores.min(width).min(jobs.len()).max(1);
-    let lanes = width.max(1).div_ceil(workers);
+    let (board, todo) = Board::new(jobs, progress.clone());
     let shared = Shared {
-        board: Mutex::new(Board::new(jobs, resume, progress.clone())?),
+        board: Mutex::new(board),
         ended: Condvar::new(),
         progress,
+        resume,
+        failed: AtomicBool::new(false),
     };
     crate::store::interrupt::catch();
+    shared.settle(todo)?;
     let worked: Vec<Result<()>> = std::thread::scope(|s| {
+        let shared = &shared;
         let handles: Vec<_> = (0..workers)
-            .map(|_| s.spawn(|| work(&shared, lanes)))
+            // The worlds dealt out: the first `width % workers` workers get one more.
+            .map(|i| width / workers + usize::from(i < width % workers))
+            .map(|lanes| s.spawn(move || work(shared, lanes)))
             .collect();
         handles
             .into_iter()
@@ -245,16 +320,16 @@ pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(Tra
 }
 
 /// One worker: its runs through up to `lanes` worlds, until the board is over; a
-/// failure stops the other workers.
+/// failure (an error or a panic) stops the other workers.
 fn work(shared: &Shared, lanes: usize) -> Result<()> {
+    let _guard = FailOnPanic(shared);
     let mut worker = Worker {
         benches: Vec::new(),
         lanes,
     };
     let r = worker.go(shared);
     if r.is_err() {
-        shared.lock().failed = true;
-        shared.ended.notify_all();
+        shared.fail();
     }
     r
 }
@@ -281,12 +356,15 @@ struct Worker {
 impl Worker {
     fn go(&mut self, shared: &Shared) -> Result<()> {
         loop {
+            // Another worker's failure ends the batch at once, as a lone run's failure
+            // ends it.
+            if shared.failed() {
+                return Ok(());
+            }
             self.fill(shared)?;
-            if self.under_way() == 0 || shared.lock().failed {
+            if self.under_way() == 0 {
                 let board = shared.lock();
-                // Another worker's failure ends the batch at once, as a lone run's
-                // failure ends it.
-                if board.failed || board.over() {
+                if shared.failed() || board.over() {
                     return Ok(());
                 }
                 // Woken when a job ends elsewhere (the timeout also sees Ctrl-C).
@@ -359,8 +437,9 @@ impl Worker {
             };
             let seconds = done.began.elapsed().as_secs_f64();
             let outcome = done.lane.close(seconds)?;
-            shared.lock().finish(done.job, outcome, seconds)?;
+            let todo = shared.lock().finish(done.job, outcome, seconds);
             shared.ended.notify_all();
+            shared.settle(todo)?;
         }
         Ok(())
     }

@@ -13,7 +13,7 @@ use board::Job;
 use crate::hosting::agent::{TrainOutcome, rate, start_memory, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::RunRecorder;
-use crate::running::curriculum::{ChildRun, CurriculumConfig, Part, Plan, StageResult};
+use crate::running::curriculum::{Arm, ChildRun, CurriculumConfig, Part, Plan, StageResult};
 use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
@@ -23,6 +23,7 @@ use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Mind;
 use marta_sim::WorldBatch;
+use marta_vocab::Stage;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -140,10 +141,10 @@ fn batch_error(e: marta_sim::BatchError) -> AppError {
     }
 }
 
-/// Trains every run through at most `width` worlds at once, split over one batch per
-/// core (each on its own thread); when a run ends, the next one takes its world, so no
-/// run waits for the slowest. Runs of different cameras train in batches of their own.
-/// Returns each run's outcome, in order.
+/// Trains every run through at most `width` worlds at once, split over one worker per
+/// core (each on its own thread, with a batch per camera setting); when a run ends,
+/// the next one takes its world, so no run waits for the slowest. Returns each run's
+/// outcome, in order.
 pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
     let jobs = runs.iter().cloned().map(Job::run).collect();
     let done = board::run(jobs, width, false)?;
@@ -151,7 +152,7 @@ pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
 }
 
 /// Trains whole curricula (each one as its child run would, into its own folder: the
-/// stage folders) through at most `width` worlds at once, split over one batch per
+/// stage folders) through at most `width` worlds at once, split over one worker per
 /// core: every stage is a job that starts once the stage it follows is done, so the
 /// stages of different curricula train together. What a finished folder gets besides
 /// (summary, figures, claims) is the caller's.
@@ -171,19 +172,7 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
         items.push((cfg, stages));
     }
     let resume = runs.iter().any(ChildRun::started);
-    // Each curriculum's jobs in plan order, the curricula one after another: the
-    // board starts the first ready job, so a curriculum's later stages go before the
-    // next curriculum's first.
-    let (mut jobs, mut owner) = (Vec::new(), Vec::new());
-    for (i, (cfg, stages)) in items.iter().enumerate() {
-        let plan = Plan::new(cfg.scratch, Part::All);
-        let base = jobs.len();
-        for job in &plan.jobs {
-            let stage = stages[usize::from(job.stage.number()) - 1].clone();
-            owner.push((i, job.arm, job.stage, cfg.out.join(job.arm.dir(job.stage))));
-            jobs.push(Job::stage(stage, &cfg.out, *job, base));
-        }
-    }
+    let (jobs, owner) = curriculum_jobs(&items);
     let done = board::run(jobs, width, resume)?;
     let mut results: Vec<Vec<StageResult>> = items.iter().map(|_| Vec::new()).collect();
     for ((i, arm, stage, dir), (outcome, seconds)) in owner.into_iter().zip(done) {
@@ -209,6 +198,26 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
         locks,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Where a stage job's result goes: its curriculum, arm, stage and folder.
+type Owner = (usize, Arm, Stage, PathBuf);
+
+/// Every curriculum's stage jobs in plan order, the curricula one after another (the
+/// board starts the first ready job, so a curriculum's later stages go before the
+/// next curriculum's first), and where each one's result goes.
+fn curriculum_jobs(items: &[(CurriculumConfig, [StageConfig; 3])]) -> (Vec<Job>, Vec<Owner>) {
+    let (mut jobs, mut owner) = (Vec::new(), Vec::new());
+    for (i, (cfg, stages)) in items.iter().enumerate() {
+        let plan = Plan::new(cfg.scratch, Part::All);
+        let base = jobs.len();
+        for job in &plan.jobs {
+            let stage = stages[usize::from(job.stage.number()) - 1].clone();
+            owner.push((i, job.arm, job.stage, cfg.out.join(job.arm.dir(job.stage))));
+            jobs.push(Job::stage(stage, &cfg.out, *job, base));
+        }
+    }
+    (jobs, owner)
 }
 
 /// `f` on every item, the items split over the cores; the results in order.
