@@ -26,6 +26,9 @@ pub(super) struct Job {
     /// for is done, it renders on stage 1's renderer and, when its folder already
     /// holds the whole stage, it is done without training.
     stage: Option<(Arm, PathBuf)>,
+    /// How many jobs come before it in its chain: ready jobs start shallowest first,
+    /// so the last jobs to end are many short ones side by side, not one long chain.
+    depth: usize,
 }
 
 impl Job {
@@ -35,6 +38,7 @@ impl Job {
             run,
             after: None,
             stage: None,
+            depth: 0,
         }
     }
 
@@ -50,6 +54,7 @@ impl Job {
             },
             after: job.after.map(|a| (base + a, job.reuses)),
             stage: Some((job.arm, out.to_path_buf())),
+            depth: usize::from(job.stage.number()) - 1,
         }
     }
 }
@@ -177,12 +182,14 @@ impl Board {
             || self.states.iter().any(|s| matches!(s, State::Stopped))
     }
 
-    /// The first ready job, now under way.
+    /// The shallowest ready job (the first of those), now under way.
     fn take(&mut self) -> Option<(usize, BatchRun)> {
         if self.stopping() {
             return None;
         }
-        let k = self.states.iter().position(|s| matches!(s, State::Ready))?;
+        let k = (0..self.jobs.len())
+            .filter(|&k| matches!(self.states[k], State::Ready))
+            .min_by_key(|&k| (self.jobs[k].depth, k))?;
         self.states[k] = State::Running;
         Some((k, self.jobs[k].run.clone()))
     }

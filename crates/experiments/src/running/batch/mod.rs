@@ -203,9 +203,8 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
 /// Where a stage job's result goes: its curriculum, arm, stage and folder.
 type Owner = (usize, Arm, Stage, PathBuf);
 
-/// Every curriculum's stage jobs in plan order, the curricula one after another (the
-/// board starts the first ready job, so a curriculum's later stages go before the
-/// next curriculum's first), and where each one's result goes.
+/// Every curriculum's stage jobs in plan order, the curricula one after another, and
+/// where each one's result goes.
 fn curriculum_jobs(items: &[(CurriculumConfig, [StageConfig; 3])]) -> (Vec<Job>, Vec<Owner>) {
     let (mut jobs, mut owner) = (Vec::new(), Vec::new());
     for (i, (cfg, stages)) in items.iter().enumerate() {
