@@ -168,20 +168,28 @@ fn views(cfg: &SimConfig, n: usize) -> Vec<(World, Vec<marta_sim::SceneBox>)> {
         .collect()
 }
 
+/// Each world's boxes seen from its camera.
+fn scenes_of(worlds: &[(World, Vec<marta_sim::SceneBox>)]) -> Vec<marta_sim::Scene<'_>> {
+    worlds
+        .iter()
+        .map(|(w, s)| marta_sim::Scene {
+            boxes: s,
+            camera: &w.info().camera,
+        })
+        .collect()
+}
+
+/// `n` empty frames of `res`² pixels.
+fn frames_for(n: usize, res: u32) -> Vec<marta_sim::Image> {
+    (0..n).map(|_| marta_sim::Image::new(res, res)).collect()
+}
+
 /// Aggregate frames/s of batches of 4 and 16 different views in one submission.
 fn render_batched(r: &mut Renderer, cfg: &SimConfig, batches: usize) -> Result<()> {
     let res = cfg.camera.width;
     for n in [4usize, 16] {
         let worlds = views(cfg, n);
-        let scenes: Vec<marta_sim::Scene> = worlds
-            .iter()
-            .map(|(w, s)| marta_sim::Scene {
-                boxes: s,
-                camera: &w.info().camera,
-            })
-            .collect();
-        let mut frames: Vec<marta_sim::Image> =
-            (0..n).map(|_| marta_sim::Image::new(res, res)).collect();
+        let (scenes, mut frames) = (scenes_of(&worlds), frames_for(n, res));
         let per = (200_000 / (res * res * n as u32) as usize).clamp(10, 200);
         let secs = time_median(batches, per, || {
             let mut outs: Vec<_> = frames.iter_mut().map(|f| f.view_mut()).collect();
@@ -210,15 +218,7 @@ fn render_parted(cfg: &SimConfig, backend: Backend, batches: usize) -> Result<()
         .map(|_| Renderer::new(&cfg.camera, &render))
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let worlds = views(cfg, n);
-    let scenes: Vec<marta_sim::Scene> = worlds
-        .iter()
-        .map(|(w, s)| marta_sim::Scene {
-            boxes: s,
-            camera: &w.info().camera,
-        })
-        .collect();
-    let mut frames: Vec<marta_sim::Image> =
-        (0..n).map(|_| marta_sim::Image::new(res, res)).collect();
+    let (scenes, mut frames) = (scenes_of(&worlds), frames_for(n, res));
     let chunk = n.div_ceil(cores);
     let per = (200_000 / (res * res * n as u32) as usize).clamp(10, 200);
     let secs = time_median(batches, per, || {
