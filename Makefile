@@ -29,7 +29,8 @@ rust-test:
 	  $(CARGO) nextest run --workspace --exclude marta-py --release --no-fail-fast; \
 	else \
 	  $(CARGO) test --workspace --exclude marta-py --release --no-fail-fast; \
-	fi
+	fi; rc=$$?; \
+	if [ $$rc = 0 ]; then rm -rf "$${TMPDIR:-/tmp}/marta-tests"; fi; exit $$rc
 
 VENV := $(CURDIR)/.venv
 PYTHON := $(VENV)/bin/python

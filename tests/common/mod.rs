@@ -10,9 +10,17 @@ pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
 }
 
-/// A fresh (removed) temporary folder for `suite`'s test `name`.
+/// Where the tests' temporary folders go: `marta-tests` in the temporary directory,
+/// which `make test` removes after a passing run (a failing run's stay to be read).
+pub fn temp_root() -> PathBuf {
+    let root = std::env::temp_dir().join("marta-tests");
+    std::fs::create_dir_all(&root).expect("the temporary directory is writable");
+    root
+}
+
+/// A fresh (removed) temporary folder for `suite`'s test `name`, in [`temp_root`].
 pub fn temp(suite: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-{suite}-{name}-{}", std::process::id()));
+    let d = temp_root().join(format!("{suite}-{name}-{}", std::process::id()));
     // Absent is the usual case.
     let _ = std::fs::remove_dir_all(&d);
     d

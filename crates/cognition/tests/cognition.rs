@@ -613,7 +613,10 @@ fn growth_from_10_to_17_actions_keeps_the_old_values() {
 }
 
 fn temp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-mem-{name}-{}", std::process::id()));
+    // In `marta-tests`, which `make test` removes after a passing run.
+    let d = std::env::temp_dir()
+        .join("marta-tests")
+        .join(format!("mem-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -38,7 +38,10 @@ fn input(cell: usize) -> Vec<f32> {
 }
 
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-qnet-{name}-{}", std::process::id()));
+    // In `marta-tests`, which `make test` removes after a passing run.
+    let d = std::env::temp_dir()
+        .join("marta-tests")
+        .join(format!("qnet-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -49,7 +49,10 @@ fn messages(step: u32) -> (Box<StepLog>, Box<Frame>, Box<Salience>) {
 }
 
 fn temp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("marta-record-{name}-{}", std::process::id()));
+    // In `marta-tests`, which `make test` removes after a passing run.
+    let d = std::env::temp_dir()
+        .join("marta-tests")
+        .join(format!("record-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

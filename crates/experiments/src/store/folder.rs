@@ -268,5 +268,6 @@ mod tests {
         assert!(olds[0].path().join("metrics.csv").exists());
         drop(kept);
         let _ = std::fs::remove_dir_all(olds[0].path());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
