@@ -18,7 +18,7 @@ fn marta(args: &[&str], envs: &[(&str, &str)]) -> Output {
 }
 
 fn temp_dir_path(name: &str) -> PathBuf {
-    marta_e2e::temp_root().join(format!("cli-{name}-{}", std::process::id()))
+    marta_e2e::temp_path("cli", name)
 }
 
 fn temp_dir(name: &str) -> PathBuf {

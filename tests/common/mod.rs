@@ -18,9 +18,14 @@ pub fn temp_root() -> PathBuf {
     root
 }
 
+/// The temporary folder of `suite`'s test `name`, in [`temp_root`], as it is.
+pub fn temp_path(suite: &str, name: &str) -> PathBuf {
+    temp_root().join(format!("{suite}-{name}-{}", std::process::id()))
+}
+
 /// A fresh (removed) temporary folder for `suite`'s test `name`, in [`temp_root`].
 pub fn temp(suite: &str, name: &str) -> PathBuf {
-    let d = temp_root().join(format!("{suite}-{name}-{}", std::process::id()));
+    let d = temp_path(suite, name);
     // Absent is the usual case.
     let _ = std::fs::remove_dir_all(&d);
     d
