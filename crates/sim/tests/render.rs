@@ -229,6 +229,34 @@ fn too_many_boxes_is_an_error_not_a_panic() {
     assert!(r.render(&scene, &rapier3d::math::Pose::IDENTITY).is_err());
 }
 
+/// The renderer leaves out boxes wholly outside the view; one that reaches into the
+/// view by a sliver, at its right edge, must still be drawn, and one just beyond must not.
+#[test]
+fn a_box_reaching_into_the_edge_of_the_view_is_drawn() {
+    for b in backends() {
+        let cfg = config(64);
+        let mut r = renderer(&cfg, b);
+        let cube = |y: f32| SceneBox {
+            pose: rapier3d::math::Pose::from_translation(Vec3::new(2.0, y, 0.0)),
+            half_extents: Vec3::splat(0.1),
+            color: [1.0; 3],
+            id: object_id::PIONEER,
+        };
+        let cols = |f: &marta_sim::Image| -> Vec<usize> {
+            (0..f.ids.len())
+                .filter(|&i| f.ids[i] == object_id::PIONEER)
+                .map(|i| i % 64)
+                .collect()
+        };
+        let eye = rapier3d::math::Pose::IDENTITY;
+        let edge = cols(r.render(&[cube(-0.86)], &eye).unwrap());
+        assert!(!edge.is_empty(), "{b:?}: the box at the edge was not drawn");
+        assert!(edge.iter().all(|&c| c >= 56), "{b:?}: columns {edge:?}");
+        let beyond = cols(r.render(&[cube(-1.0)], &eye).unwrap());
+        assert!(beyond.is_empty(), "{b:?}: columns {beyond:?}");
+    }
+}
+
 /// N different worlds (seeds, head poses) rendered in one batch give, frame by frame,
 /// the bits that rendering each alone gives; a second, smaller batch reuses the layers.
 #[test]

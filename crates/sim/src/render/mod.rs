@@ -11,6 +11,7 @@ mod identity;
 pub use batch::Scene;
 pub use identity::{IdentityError, RenderIdentity};
 
+use camera::outside_frustum;
 pub use camera::{Intrinsics, view_matrix};
 
 use crate::config::{Backend, CameraConfig, RenderConfig};
@@ -402,20 +403,23 @@ impl Renderer {
         if scene.len() > MAX_BOXES {
             return Err(RenderError::TooManyBoxes(scene.len()));
         }
+        let view = view_matrix(camera);
+        let view_proj = self.intrinsics.projection() * view;
         self.instances.clear();
-        self.instances.extend(scene.iter().map(|b| {
+        // A box wholly outside the view draws no pixel, so leaving it out keeps the
+        // frame's bits and spares llvmpipe its vertices.
+        self.instances.extend(scene.iter().filter_map(|b| {
             let m = b.pose.to_mat4() * Mat4::from_scale(b.half_extents);
-            Instance {
+            (!outside_frustum(&(view_proj * m))).then(|| Instance {
                 model: m.to_cols_array_2d(),
                 color: [b.color[0], b.color[1], b.color[2], 1.0],
                 id: u32::from(b.id),
                 _pad: [0; 3],
-            }
+            })
         }));
-        let view = view_matrix(camera);
         let light = Vec3::new(0.3, 0.5, 0.8).normalize();
         Ok(CameraUniform {
-            view_proj: (self.intrinsics.projection() * view).to_cols_array_2d(),
+            view_proj: view_proj.to_cols_array_2d(),
             view: view.to_cols_array_2d(),
             light: [light.x, light.y, light.z, 0.0],
         })
