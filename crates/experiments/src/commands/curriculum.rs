@@ -7,8 +7,8 @@ use crate::presenting::report::{PANEL_STEP, figures};
 use crate::running::batch::train_curricula;
 use crate::running::claims;
 use crate::running::curriculum::{
-    ChildRun, CurriculumConfig, DEFAULT_FILE, Part, run, run_part, seed_runs, seeds_summary,
-    summary,
+    ChildRun, CurriculumConfig, DEFAULT_FILE, Part, chain_seconds, run, run_part, seed_runs,
+    seeds_summary, summary,
 };
 use crate::store::InputError;
 use crate::store::config::Override;
@@ -248,7 +248,7 @@ pub fn curricula(runs: &[ChildRun], width: usize) -> Result<f64> {
     for (cfg, rs) in &trained.runs {
         write_atomic(
             &cfg.out.join("summary.md"),
-            summary(rs, seconds)?.as_bytes(),
+            summary(rs, chain_seconds(rs))?.as_bytes(),
         )?;
         figures(&cfg.out, Stage::Three, PANEL_STEP)?;
         claims::write(&cfg.out)?;

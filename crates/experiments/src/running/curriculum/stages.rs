@@ -30,7 +30,11 @@ impl StageResult {
     /// Mean reward and steps over the last `n` episodes.
     pub fn last_means(&self, n: usize) -> (f64, f64) {
         let last: Vec<_> = self.outcome.episodes.iter().rev().take(n).collect();
-        let k = last.len().max(1) as f64;
+        if last.is_empty() {
+            // An empty float sum is -0.0, which a summary would print as such.
+            return (0.0, 0.0);
+        }
+        let k = last.len() as f64;
         (
             last.iter().map(|s| f64::from(s.reward)).sum::<f64>() / k,
             last.iter().map(|s| f64::from(s.steps)).sum::<f64>() / k,
@@ -212,6 +216,32 @@ pub fn run_part(
     Ok((results, seconds))
 }
 
+/// A curriculum's time along its longest chain of stages: stage 1, then the slower
+/// arm's stages one after another, as a lone curriculum trains its two arms side by
+/// side. A batched study times each curriculum so, not by the batch's wall time.
+pub fn chain_seconds(results: &[StageResult]) -> f64 {
+    let arm = |a: Arm| -> f64 {
+        results
+            .iter()
+            .filter(|r| r.arm == a)
+            .map(|r| r.seconds)
+            .sum()
+    };
+    arm(Arm::Both) + arm(Arm::Reuse).max(arm(Arm::Scratch))
+}
+
+/// A stage row's steps/s and wall time: dashes for a stage its folder already held,
+/// which this invocation did not time.
+fn timing_cells(r: &StageResult) -> (String, String) {
+    if r.outcome.steps_per_second.is_nan() {
+        return ("–".into(), "–".into());
+    }
+    (
+        format!("{:.0}", r.outcome.steps_per_second),
+        format!("{:.1}", r.seconds),
+    )
+}
+
 /// The run's summary in Markdown, naming the renderer its stages store.
 pub fn summary(results: &[StageResult], seconds: f64) -> Result<String> {
     let mut s = String::from(
@@ -219,16 +249,18 @@ pub fn summary(results: &[StageResult], seconds: f64) -> Result<String> {
     );
     for r in results {
         let (reward, steps) = r.last_means(20);
+        let (rate, wall) = timing_cells(r);
         s += &format!(
-            "| {} | {} | {} | {:.1} | {:.1} | {:.0} | {:.1} |\n",
+            "| {} | {} | {} | {:.1} | {:.1} | {rate} | {wall} |\n",
             r.arm,
             r.stage,
             r.outcome.episodes.len(),
             reward,
             steps,
-            r.outcome.steps_per_second,
-            r.seconds
         );
+    }
+    if results.iter().any(|r| r.outcome.steps_per_second.is_nan()) {
+        s += "\n–: the folder already held the whole stage; this invocation continued the run and did not time it.\n";
     }
     s += &format!("\nTotal wall time: {seconds:.1} s.\n");
     let dirs: Vec<(String, PathBuf)> = results
@@ -245,4 +277,55 @@ fn dir_name(dir: &Path) -> String {
         || dir.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(arm: Arm, stage: Stage, seconds: f64, steps_per_second: f64) -> StageResult {
+        StageResult {
+            arm,
+            stage,
+            outcome: TrainOutcome {
+                episodes: Vec::new(),
+                memory: PathBuf::new(),
+                steps_per_second,
+                restarts: 0,
+            },
+            dir: PathBuf::from("no-such-folder"),
+            seconds,
+        }
+    }
+
+    #[test]
+    fn a_curriculum_is_timed_along_its_slower_arm() {
+        let rs = [
+            result(Arm::Both, Stage::One, 10.0, 1.0),
+            result(Arm::Reuse, Stage::Two, 20.0, 1.0),
+            result(Arm::Reuse, Stage::Three, 30.0, 1.0),
+            result(Arm::Scratch, Stage::Two, 25.0, 1.0),
+            result(Arm::Scratch, Stage::Three, 35.0, 1.0),
+        ];
+        assert_eq!(chain_seconds(&rs), 10.0 + 60.0);
+        assert_eq!(chain_seconds(&rs[..3]), 60.0);
+    }
+
+    #[test]
+    fn a_stage_done_before_a_resume_shows_dashes_not_nan() {
+        let rs = [
+            result(Arm::Both, Stage::One, 0.0, f64::NAN),
+            result(Arm::Reuse, Stage::Two, 12.5, 2_000.4),
+        ];
+        let s = summary(&rs, 12.5).unwrap();
+        assert!(!s.contains("NaN"), "{s}");
+        assert!(s.contains("| both | 1 | 0 | 0.0 | 0.0 | – | – |"), "{s}");
+        assert!(
+            s.contains("| reuse | 2 | 0 | 0.0 | 0.0 | 2000 | 12.5 |"),
+            "{s}"
+        );
+        assert!(s.contains("did not time it"), "{s}");
+        let timed = summary(&rs[1..], 12.5).unwrap();
+        assert!(!timed.contains("did not time it"), "{timed}");
+    }
 }
