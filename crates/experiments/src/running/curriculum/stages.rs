@@ -27,6 +27,12 @@ pub struct StageResult {
 }
 
 impl StageResult {
+    /// Whether this invocation trained and timed it: a stage its folder already held
+    /// (see [`completed`]) carries no rate.
+    pub fn timed(&self) -> bool {
+        !self.outcome.steps_per_second.is_nan()
+    }
+
     /// Mean reward and steps over the last `n` episodes.
     pub fn last_means(&self, n: usize) -> (f64, f64) {
         let last: Vec<_> = self.outcome.episodes.iter().rev().take(n).collect();
@@ -233,7 +239,7 @@ pub fn chain_seconds(results: &[StageResult]) -> f64 {
 /// A stage row's steps/s and wall time: dashes for a stage its folder already held,
 /// which this invocation did not time.
 fn timing_cells(r: &StageResult) -> (String, String) {
-    if r.outcome.steps_per_second.is_nan() {
+    if !r.timed() {
         return ("–".into(), "–".into());
     }
     (
@@ -259,7 +265,7 @@ pub fn summary(results: &[StageResult], seconds: f64) -> Result<String> {
             steps,
         );
     }
-    if results.iter().any(|r| r.outcome.steps_per_second.is_nan()) {
+    if !results.iter().all(StageResult::timed) {
         s += "\n–: the folder already held the whole stage; this invocation continued the run and did not time it.\n";
     }
     s += &format!("\nTotal wall time: {seconds:.1} s.\n");
