@@ -14,11 +14,12 @@ It prints the median over rounds of each and their ratio.
 
     .venv/bin/python crates/py/benches/vs_pybullet.py [rounds] [episodes] [steps]
 
-Needs the release binary (`cargo build --release -p marta-cli`) and `pybullet` in the
-venv (`make bench-pybullet` installs it).
+Needs the release binary (`cargo build --release -p marta-cli`; `MARTA_BIN` names
+another) and `pybullet` in the venv (`make bench-pybullet` installs it).
 """
 
 import math
+import os
 import re
 import statistics
 import subprocess
@@ -31,7 +32,8 @@ import numpy as np
 import pybullet as p
 
 ROOT = Path(__file__).resolve().parents[3]
-MARTA = ROOT / "target" / "release" / "marta"
+# Another build to compare: MARTA_BIN=path/to/marta.
+MARTA = Path(os.environ.get("MARTA_BIN", ROOT / "target" / "release" / "marta"))
 STAGE1 = ROOT / "configs" / "stage1.toml"
 SIZE = 64
 

@@ -4,9 +4,8 @@
 //! layer's pass is the single renderer's pass with that scene's uniform and instances,
 //! so each frame has the bits that rendering its scene alone gives.
 
-use super::{
-    CameraUniform, ImageMut, Instance, MAX_BOXES, RenderError, Renderer, SceneBox, padded,
-};
+use super::upload::Upload;
+use super::{ImageMut, RenderError, Renderer, SceneBox, padded};
 use rapier3d::math::Pose;
 
 /// One scene of a batch: its boxes and the camera that sees them.
@@ -24,15 +23,14 @@ pub(super) struct Batch {
     color_tex: wgpu::Texture,
     aux_tex: wgpu::Texture,
     layers: Vec<Layer>,
+    /// Every scene's uniform and instances, written in two writes.
+    upload: Upload,
     readback: wgpu::Buffer,
     /// Bytes one layer takes in the readback buffer.
     layer_bytes: u64,
 }
 
 struct Layer {
-    camera_buf: wgpu::Buffer,
-    instance_buf: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
     color_view: wgpu::TextureView,
     aux_view: wgpu::TextureView,
 }
@@ -68,34 +66,9 @@ impl Batch {
             })
         };
         let layers = (0..capacity)
-            .map(|k| {
-                let camera_buf = r.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("batch camera"),
-                    size: std::mem::size_of::<CameraUniform>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let instance_buf = r.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("batch instances"),
-                    size: (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
-                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let bind_group = r.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("batch camera"),
-                    layout: &layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: camera_buf.as_entire_binding(),
-                    }],
-                });
-                Layer {
-                    camera_buf,
-                    instance_buf,
-                    bind_group,
-                    color_view: layer_view(&color_tex, k),
-                    aux_view: layer_view(&aux_tex, k),
-                }
+            .map(|k| Layer {
+                color_view: layer_view(&color_tex, k),
+                aux_view: layer_view(&aux_tex, k),
             })
             .collect();
         let layer_bytes = r.aux_offset + u64::from(r.aux_row) * u64::from(h);
@@ -111,6 +84,7 @@ impl Batch {
             color_tex,
             aux_tex,
             layers,
+            upload: Upload::new(&r.device, &layout, capacity),
             readback,
             layer_bytes,
         }
@@ -162,33 +136,32 @@ impl Renderer {
         {
             self.batch = Some(Batch::new(self, scenes.len()));
         }
-        let Some(batch) = self.batch.take() else {
+        let Some(mut batch) = self.batch.take() else {
             return Ok(());
         };
-        let r = self.draw_batch(&batch, scenes, outs);
+        let r = self.draw_batch(&mut batch, scenes, outs);
         self.batch = Some(batch);
         r
     }
 
     fn draw_batch(
         &mut self,
-        batch: &Batch,
+        batch: &mut Batch,
         scenes: &[Scene<'_>],
         outs: &mut [ImageMut<'_>],
     ) -> Result<(), RenderError> {
+        batch.upload.packed.clear();
+        for scene in scenes {
+            let uniform = self.prepare(scene.boxes, scene.camera)?;
+            batch.upload.packed.push(&uniform, &self.instances);
+        }
+        batch.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());
-        for (scene, layer) in scenes.iter().zip(&batch.layers) {
-            let count = self.write_scene(
-                scene.boxes,
-                scene.camera,
-                &layer.camera_buf,
-                &layer.instance_buf,
-            )?;
+        for (slot, layer) in batch.upload.packed.slots().iter().zip(&batch.layers) {
             self.encode_pass_into(
                 &mut enc,
-                &layer.bind_group,
-                &layer.instance_buf,
-                count,
+                &batch.upload,
+                *slot,
                 &layer.color_view,
                 &layer.aux_view,
             );

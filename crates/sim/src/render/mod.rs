@@ -7,6 +7,7 @@
 mod batch;
 mod camera;
 mod identity;
+mod upload;
 
 pub use batch::Scene;
 pub use identity::{IdentityError, RenderIdentity};
@@ -155,9 +156,8 @@ pub struct Renderer {
     info: wgpu::AdapterInfo,
     intrinsics: Intrinsics,
     pipeline: wgpu::RenderPipeline,
-    bind_group: wgpu::BindGroup,
-    camera_buf: wgpu::Buffer,
-    instance_buf: wgpu::Buffer,
+    /// The uniform and instances of a single frame.
+    upload: upload::Upload,
     color_view: wgpu::TextureView,
     color_tex: wgpu::Texture,
     aux_view: wgpu::TextureView,
@@ -267,26 +267,15 @@ impl Renderer {
             targets.aux_offset + u64::from(targets.aux_row) * u64::from(h),
             wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         );
-        let camera_buf = buffer(
-            "camera",
-            std::mem::size_of::<CameraUniform>() as u64,
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        );
-        let instance_buf = buffer(
-            "instances",
-            (MAX_BOXES * std::mem::size_of::<Instance>()) as u64,
-            wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-        );
-        let (pipeline, bind_group) = box_pipeline(&device, &camera_buf);
+        let (pipeline, camera_layout) = box_pipeline(&device);
+        let upload = upload::Upload::new(&device, &camera_layout, 1);
         Ok(Self {
             device,
             queue,
             info,
             intrinsics: Intrinsics::new(camera),
             pipeline,
-            bind_group,
-            camera_buf,
-            instance_buf,
+            upload,
             color_view: targets.color_view,
             color_tex: targets.color_tex,
             aux_view: targets.aux_view,
@@ -349,16 +338,14 @@ impl Renderer {
         }
         let t0 = std::time::Instant::now();
         let uniform = self.prepare(scene, camera)?;
-        self.queue
-            .write_buffer(&self.camera_buf, 0, bytemuck::bytes_of(&uniform));
-        self.queue
-            .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
+        self.upload.packed.clear();
+        let slot = self.upload.packed.push(&uniform, &self.instances);
+        self.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());
         self.encode_pass_into(
             &mut enc,
-            &self.bind_group,
-            &self.instance_buf,
-            self.instances.len() as u32,
+            &self.upload,
+            slot,
             &self.color_view,
             &self.aux_view,
         );
@@ -425,31 +412,12 @@ impl Renderer {
         })
     }
 
-    /// Writes `scene`'s uniform and instances into the given buffers; returns the
-    /// instance count.
-    fn write_scene(
-        &mut self,
-        scene: &[SceneBox],
-        camera: &Pose,
-        camera_buf: &wgpu::Buffer,
-        instance_buf: &wgpu::Buffer,
-    ) -> Result<u32, RenderError> {
-        let uniform = self.prepare(scene, camera)?;
-        self.queue
-            .write_buffer(camera_buf, 0, bytemuck::bytes_of(&uniform));
-        self.queue
-            .write_buffer(instance_buf, 0, bytemuck::cast_slice(&self.instances));
-        Ok(self.instances.len() as u32)
-    }
-
     /// The one render pass of a frame: colour (id in alpha) and linear depth.
-    #[allow(clippy::too_many_arguments)]
     fn encode_pass_into(
         &self,
         enc: &mut wgpu::CommandEncoder,
-        bind_group: &wgpu::BindGroup,
-        instance_buf: &wgpu::Buffer,
-        count: u32,
+        upload: &upload::Upload,
+        slot: upload::Slot,
         color_view: &wgpu::TextureView,
         aux_view: &wgpu::TextureView,
     ) {
@@ -487,9 +455,9 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
-        pass.set_vertex_buffer(0, instance_buf.slice(..));
-        pass.draw(0..36, 0..count);
+        pass.set_bind_group(0, upload.bind_group(slot), &[]);
+        pass.set_vertex_buffer(0, upload.instances().slice(slot.instances_at..));
+        pass.draw(0..36, 0..slot.count);
     }
 
     /// Copies layer `layer` of both targets into `readback` at `base`.
@@ -707,12 +675,9 @@ impl Targets {
     }
 }
 
-/// The camera uniform's bind group and its layout.
-fn camera_binding(
-    device: &wgpu::Device,
-    camera_buf: &wgpu::Buffer,
-) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
-    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+/// The layout of the camera uniform.
+fn camera_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("camera"),
         entries: &[wgpu::BindGroupLayoutEntry {
             binding: 0,
@@ -724,28 +689,16 @@ fn camera_binding(
             },
             count: None,
         }],
-    });
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("camera"),
-        layout: &bgl,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: camera_buf.as_entire_binding(),
-        }],
-    });
-    (bgl, bind_group)
+    })
 }
 
-/// The instanced-box pipeline and its camera bind group.
-fn box_pipeline(
-    device: &wgpu::Device,
-    camera_buf: &wgpu::Buffer,
-) -> (wgpu::RenderPipeline, wgpu::BindGroup) {
+/// The instanced-box pipeline and the layout of its camera uniform.
+fn box_pipeline(device: &wgpu::Device) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("boxes"),
         source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
     });
-    let (bgl, bind_group) = camera_binding(device, camera_buf);
+    let bgl = camera_layout(device);
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("boxes"),
         bind_group_layouts: &[Some(&bgl)],
@@ -794,7 +747,7 @@ fn box_pipeline(
         multiview_mask: None,
         cache: None,
     });
-    (pipeline, bind_group)
+    (pipeline, bgl)
 }
 
 /// Sky colour, seen above the walls; its alpha 0 is the id of nothing.

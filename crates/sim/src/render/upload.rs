@@ -1,0 +1,217 @@
+//! The camera uniforms and box instances of one submission, packed on the CPU and
+//! written to the GPU with two `write_buffer`s. wgpu stages every write in a buffer
+//! of its own, so a batch pays for two, not for two per scene.
+//!
+//! Each scene's uniform is bound by a bind group of its own at a fixed offset (no
+//! dynamic offset) and its instances by a vertex-buffer slice, so a lone frame binds
+//! exactly what it did with a buffer of each kind to itself.
+
+use super::{CameraUniform, Instance, MAX_BOXES};
+
+/// Where one scene's data lies in the upload buffers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Slot {
+    /// The scene's place in the submission: its uniform's bind group.
+    pub scene: usize,
+    /// Byte offset of the first instance: where the vertex buffer starts.
+    pub instances_at: u64,
+    /// Number of instances.
+    pub count: u32,
+}
+
+/// A submission's uniforms and instances as bytes, each uniform at an offset the
+/// device can bind.
+#[derive(Debug)]
+pub(super) struct Packed {
+    uniforms: Vec<u8>,
+    instances: Vec<u8>,
+    slots: Vec<Slot>,
+    /// Bytes from one scene's uniform to the next: the uniform's size rounded up to
+    /// the device's alignment of uniform offsets.
+    stride: usize,
+}
+
+impl Packed {
+    fn new(align: usize, scenes: usize) -> Self {
+        let stride = size_of::<CameraUniform>().next_multiple_of(align.max(1));
+        Self {
+            uniforms: Vec::with_capacity(scenes * stride),
+            instances: Vec::with_capacity(scenes * MAX_BOXES * size_of::<Instance>()),
+            slots: Vec::with_capacity(scenes),
+            stride,
+        }
+    }
+
+    /// Forgets the scenes pushed so far.
+    pub fn clear(&mut self) {
+        self.uniforms.clear();
+        self.instances.clear();
+        self.slots.clear();
+    }
+
+    /// Adds one scene's uniform and instances; returns where they lie.
+    pub fn push(&mut self, uniform: &CameraUniform, instances: &[Instance]) -> Slot {
+        let scene = self.slots.len();
+        self.uniforms.resize(scene * self.stride, 0);
+        self.uniforms.extend_from_slice(bytemuck::bytes_of(uniform));
+        let slot = Slot {
+            scene,
+            instances_at: self.instances.len() as u64,
+            count: instances.len() as u32,
+        };
+        self.instances
+            .extend_from_slice(bytemuck::cast_slice(instances));
+        self.slots.push(slot);
+        slot
+    }
+
+    /// The scenes pushed since the last clear, in order.
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+
+    /// Where scene `k`'s uniform starts.
+    fn uniform_at(&self, k: usize) -> usize {
+        k * self.stride
+    }
+}
+
+/// The GPU buffers of a submission's uniforms and instances, with a bind group per
+/// scene.
+pub(super) struct Upload {
+    uniforms: wgpu::Buffer,
+    instances: wgpu::Buffer,
+    bind_groups: Vec<wgpu::BindGroup>,
+    /// What the next write sends.
+    pub packed: Packed,
+}
+
+impl Upload {
+    /// An upload for at most `scenes` scenes, each uniform bound through `layout`.
+    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, scenes: usize) -> Self {
+        let scenes = scenes.max(1);
+        let align = device.limits().min_uniform_buffer_offset_alignment as usize;
+        let packed = Packed::new(align, scenes);
+        let buffer = |label, size: usize, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let uniforms = buffer(
+            "camera uniforms",
+            scenes * packed.stride,
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let instances = buffer(
+            "instances",
+            scenes * MAX_BOXES * size_of::<Instance>(),
+            wgpu::BufferUsages::VERTEX,
+        );
+        let bind_groups = (0..scenes)
+            .map(|k| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("camera"),
+                    layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &uniforms,
+                            offset: packed.uniform_at(k) as u64,
+                            size: wgpu::BufferSize::new(size_of::<CameraUniform>() as u64),
+                        }),
+                    }],
+                })
+            })
+            .collect();
+        Self {
+            uniforms,
+            instances,
+            bind_groups,
+            packed,
+        }
+    }
+
+    /// Sends everything pushed since the last clear: one write a buffer.
+    pub fn write(&self, queue: &wgpu::Queue) {
+        for (buffer, bytes) in [
+            (&self.uniforms, &self.packed.uniforms),
+            (&self.instances, &self.packed.instances),
+        ] {
+            if !bytes.is_empty() {
+                queue.write_buffer(buffer, 0, bytes);
+            }
+        }
+    }
+
+    /// The instance buffer, for the vertex slices of the scenes.
+    pub fn instances(&self) -> &wgpu::Buffer {
+        &self.instances
+    }
+
+    /// The bind group of scene `slot`'s camera uniform.
+    pub fn bind_group(&self, slot: Slot) -> &wgpu::BindGroup {
+        &self.bind_groups[slot.scene]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn uniform(k: f32) -> CameraUniform {
+        CameraUniform {
+            view_proj: [[k; 4]; 4],
+            view: [[k; 4]; 4],
+            light: [k; 4],
+        }
+    }
+
+    fn instance(id: u32) -> Instance {
+        Instance {
+            model: [[1.0; 4]; 4],
+            color: [0.5; 4],
+            id,
+            _pad: [0; 3],
+        }
+    }
+
+    #[test]
+    fn each_scene_lies_where_its_slot_says_with_its_uniform_aligned() {
+        let align = 256;
+        let mut p = Packed::new(align, 3);
+        let scenes: Vec<(f32, Vec<Instance>)> = [(1.0, 3), (2.0, 0), (3.0, MAX_BOXES)]
+            .into_iter()
+            .map(|(k, n)| (k, (0..n as u32).map(instance).collect()))
+            .collect();
+        for (k, inst) in &scenes {
+            p.push(&uniform(*k), inst);
+        }
+        assert!(p.uniforms.len() <= scenes.len() * p.stride);
+        for (slot, (k, inst)) in p.slots().iter().zip(&scenes) {
+            let at = p.uniform_at(slot.scene);
+            assert_eq!(at % align, 0);
+            let u: CameraUniform =
+                bytemuck::pod_read_unaligned(&p.uniforms[at..at + size_of::<CameraUniform>()]);
+            assert_eq!(u.light[0], *k);
+            let from = slot.instances_at as usize;
+            let got: Vec<Instance> = p.instances[from..from + inst.len() * size_of::<Instance>()]
+                .chunks(size_of::<Instance>())
+                .map(bytemuck::pod_read_unaligned)
+                .collect();
+            assert_eq!(slot.count as usize, inst.len());
+            assert!(got.iter().zip(inst).all(|(a, b)| a.id == b.id));
+        }
+    }
+
+    #[test]
+    fn a_clear_starts_the_next_submission_at_the_front() {
+        let mut p = Packed::new(64, 2);
+        p.push(&uniform(1.0), &[instance(7)]);
+        p.clear();
+        let s = p.push(&uniform(2.0), &[]);
+        assert_eq!((s.scene, s.instances_at, p.slots().len()), (0, 0, 1));
+    }
+}
