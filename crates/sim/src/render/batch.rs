@@ -5,7 +5,7 @@
 //! so each frame has the bits that rendering its scene alone gives.
 
 use super::upload::Upload;
-use super::{ImageMut, RenderError, Renderer, SceneBox, padded};
+use super::{ImageMut, RenderError, Renderer, SceneBox, pack_scene, padded};
 use rapier3d::math::Pose;
 
 /// One scene of a batch: its boxes and the camera that sees them.
@@ -152,8 +152,12 @@ impl Renderer {
     ) -> Result<(), RenderError> {
         batch.upload.packed.clear();
         for scene in scenes {
-            let uniform = self.prepare(scene.boxes, scene.camera)?;
-            batch.upload.packed.push(&uniform, &self.instances);
+            pack_scene(
+                &self.intrinsics,
+                scene.boxes,
+                scene.camera,
+                &mut batch.upload.packed,
+            )?;
         }
         batch.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());

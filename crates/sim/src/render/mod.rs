@@ -112,7 +112,7 @@ impl Image {
 }
 
 #[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
 struct Instance {
     model: [[f32; 4]; 4],
     color: [f32; 4],
@@ -167,7 +167,6 @@ pub struct Renderer {
     color_row: u32,
     aux_row: u32,
     aux_offset: u64,
-    instances: Vec<Instance>,
     map_state: Arc<AtomicU8>,
     times: FrameTimes,
     frame_size: (u32, u32),
@@ -285,7 +284,6 @@ impl Renderer {
             color_row: targets.color_row,
             aux_row: targets.aux_row,
             aux_offset: targets.aux_offset,
-            instances: Vec::with_capacity(MAX_BOXES),
             map_state: Arc::new(AtomicU8::new(0)),
             times: FrameTimes::default(),
             frame_size: (w, h),
@@ -337,9 +335,8 @@ impl Renderer {
             )));
         }
         let t0 = std::time::Instant::now();
-        let uniform = self.prepare(scene, camera)?;
         self.upload.packed.clear();
-        let slot = self.upload.packed.push(&uniform, &self.instances);
+        let slot = pack_scene(&self.intrinsics, scene, camera, &mut self.upload.packed)?;
         self.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());
         self.encode_pass_into(
@@ -383,33 +380,6 @@ impl Renderer {
     /// [`Renderer::render_into`]).
     pub fn frame_times(&self) -> FrameTimes {
         self.times
-    }
-
-    /// The instances of `scene` (in `self.instances`) and the camera uniform.
-    fn prepare(&mut self, scene: &[SceneBox], camera: &Pose) -> Result<CameraUniform, RenderError> {
-        if scene.len() > MAX_BOXES {
-            return Err(RenderError::TooManyBoxes(scene.len()));
-        }
-        let view = view_matrix(camera);
-        let view_proj = self.intrinsics.projection() * view;
-        self.instances.clear();
-        // A box wholly outside the view draws no pixel, so leaving it out keeps the
-        // frame's bits and spares llvmpipe its vertices.
-        self.instances.extend(scene.iter().filter_map(|b| {
-            let m = b.pose.to_mat4() * Mat4::from_scale(b.half_extents);
-            (!outside_frustum(&(view_proj * m))).then(|| Instance {
-                model: m.to_cols_array_2d(),
-                color: [b.color[0], b.color[1], b.color[2], 1.0],
-                id: u32::from(b.id),
-                _pad: [0; 3],
-            })
-        }));
-        let light = Vec3::new(0.3, 0.5, 0.8).normalize();
-        Ok(CameraUniform {
-            view_proj: view_proj.to_cols_array_2d(),
-            view: view.to_cols_array_2d(),
-            light: [light.x, light.y, light.z, 0.0],
-        })
     }
 
     /// The one render pass of a frame: colour (id in alpha) and linear depth.
@@ -673,6 +643,39 @@ impl Targets {
             aux_offset: u64::from(color_row) * u64::from(h),
         }
     }
+}
+
+/// Packs `scene` seen from `camera` into the submission: its camera uniform and the
+/// instances of the boxes in view.
+fn pack_scene(
+    intrinsics: &Intrinsics,
+    scene: &[SceneBox],
+    camera: &Pose,
+    packed: &mut upload::Packed,
+) -> Result<upload::Slot, RenderError> {
+    if scene.len() > MAX_BOXES {
+        return Err(RenderError::TooManyBoxes(scene.len()));
+    }
+    let view = view_matrix(camera);
+    let view_proj = intrinsics.projection() * view;
+    let light = Vec3::new(0.3, 0.5, 0.8).normalize();
+    let uniform = CameraUniform {
+        view_proj: view_proj.to_cols_array_2d(),
+        view: view.to_cols_array_2d(),
+        light: [light.x, light.y, light.z, 0.0],
+    };
+    // A box wholly outside the view draws no pixel, so leaving it out keeps the
+    // frame's bits and spares llvmpipe its vertices.
+    let in_view = scene.iter().filter_map(|b| {
+        let m = b.pose.to_mat4() * Mat4::from_scale(b.half_extents);
+        (!outside_frustum(&(view_proj * m))).then(|| Instance {
+            model: m.to_cols_array_2d(),
+            color: [b.color[0], b.color[1], b.color[2], 1.0],
+            id: u32::from(b.id),
+            _pad: [0; 3],
+        })
+    });
+    Ok(packed.push(&uniform, in_view))
 }
 
 /// The layout of the camera uniform.

@@ -24,7 +24,7 @@ pub(super) struct Slot {
 #[derive(Debug)]
 pub(super) struct Packed {
     uniforms: Vec<u8>,
-    instances: Vec<u8>,
+    instances: Vec<Instance>,
     slots: Vec<Slot>,
     /// Bytes from one scene's uniform to the next: the uniform's size rounded up to
     /// the device's alignment of uniform offsets.
@@ -36,7 +36,7 @@ impl Packed {
         let stride = size_of::<CameraUniform>().next_multiple_of(align.max(1));
         Self {
             uniforms: Vec::with_capacity(scenes * stride),
-            instances: Vec::with_capacity(scenes * MAX_BOXES * size_of::<Instance>()),
+            instances: Vec::with_capacity(scenes * MAX_BOXES),
             slots: Vec::with_capacity(scenes),
             stride,
         }
@@ -50,17 +50,21 @@ impl Packed {
     }
 
     /// Adds one scene's uniform and instances; returns where they lie.
-    pub fn push(&mut self, uniform: &CameraUniform, instances: &[Instance]) -> Slot {
+    pub fn push(
+        &mut self,
+        uniform: &CameraUniform,
+        instances: impl IntoIterator<Item = Instance>,
+    ) -> Slot {
         let scene = self.slots.len();
         self.uniforms.resize(scene * self.stride, 0);
         self.uniforms.extend_from_slice(bytemuck::bytes_of(uniform));
+        let first = self.instances.len();
+        self.instances.extend(instances);
         let slot = Slot {
             scene,
-            instances_at: self.instances.len() as u64,
-            count: instances.len() as u32,
+            instances_at: (first * size_of::<Instance>()) as u64,
+            count: (self.instances.len() - first) as u32,
         };
-        self.instances
-            .extend_from_slice(bytemuck::cast_slice(instances));
         self.slots.push(slot);
         slot
     }
@@ -137,8 +141,11 @@ impl Upload {
     /// Sends everything pushed since the last clear: one write a buffer.
     pub fn write(&self, queue: &wgpu::Queue) {
         for (buffer, bytes) in [
-            (&self.uniforms, &self.packed.uniforms),
-            (&self.instances, &self.packed.instances),
+            (&self.uniforms, self.packed.uniforms.as_slice()),
+            (
+                &self.instances,
+                bytemuck::cast_slice(&self.packed.instances),
+            ),
         ] {
             if !bytes.is_empty() {
                 queue.write_buffer(buffer, 0, bytes);
@@ -187,7 +194,7 @@ mod tests {
             .map(|(k, n)| (k, (0..n as u32).map(instance).collect()))
             .collect();
         for (k, inst) in &scenes {
-            p.push(&uniform(*k), inst);
+            p.push(&uniform(*k), inst.iter().copied());
         }
         assert!(p.uniforms.len() <= scenes.len() * p.stride);
         for (slot, (k, inst)) in p.slots().iter().zip(&scenes) {
@@ -196,11 +203,8 @@ mod tests {
             let u: CameraUniform =
                 bytemuck::pod_read_unaligned(&p.uniforms[at..at + size_of::<CameraUniform>()]);
             assert_eq!(u.light[0], *k);
-            let from = slot.instances_at as usize;
-            let got: Vec<Instance> = p.instances[from..from + inst.len() * size_of::<Instance>()]
-                .chunks(size_of::<Instance>())
-                .map(bytemuck::pod_read_unaligned)
-                .collect();
+            let from = slot.instances_at as usize / size_of::<Instance>();
+            let got = &p.instances[from..from + inst.len()];
             assert_eq!(slot.count as usize, inst.len());
             assert!(got.iter().zip(inst).all(|(a, b)| a.id == b.id));
         }
@@ -209,9 +213,9 @@ mod tests {
     #[test]
     fn a_clear_starts_the_next_submission_at_the_front() {
         let mut p = Packed::new(64, 2);
-        p.push(&uniform(1.0), &[instance(7)]);
+        p.push(&uniform(1.0), [instance(7)]);
         p.clear();
-        let s = p.push(&uniform(2.0), &[]);
+        let s = p.push(&uniform(2.0), []);
         assert_eq!((s.scene, s.instances_at, p.slots().len()), (0, 0, 1));
     }
 }
