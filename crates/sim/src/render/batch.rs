@@ -1,11 +1,12 @@
 //! Many scenes in one submission: each scene is drawn by its own render pass into its
 //! own layer of two array textures (colour with the id in alpha, linear depth bits),
-//! every layer is copied into one readback buffer, and the buffer is mapped once. A
+//! two copies take every layer into one readback buffer (each texture's layers one
+//! after the other), and the buffer is mapped once. A
 //! layer's pass is the single renderer's pass with that scene's uniform and instances,
 //! so each frame has the bits that rendering its scene alone gives.
 
 use super::upload::Upload;
-use super::{ImageMut, RenderError, Renderer, SceneBox, pack_scene, padded};
+use super::{ImageMut, RenderError, Renderer, SceneBox, pack_scene};
 use rapier3d::math::Pose;
 
 /// One scene of a batch: its boxes and the camera that sees them.
@@ -23,11 +24,9 @@ pub(super) struct Batch {
     color_tex: wgpu::Texture,
     aux_tex: wgpu::Texture,
     layers: Vec<Layer>,
-    /// Every scene's uniform and instances, written in two writes.
+    /// Every scene's uniform and instances, copied from one staging buffer.
     upload: Upload,
     readback: wgpu::Buffer,
-    /// Bytes one layer takes in the readback buffer.
-    layer_bytes: u64,
 }
 
 struct Layer {
@@ -71,14 +70,12 @@ impl Batch {
                 aux_view: layer_view(&aux_tex, k),
             })
             .collect();
-        let layer_bytes = r.aux_offset + u64::from(r.aux_row) * u64::from(h);
         let readback = r.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("batch readback"),
-            size: layer_bytes * capacity as u64,
+            size: r.readback_bytes(capacity as u32),
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        debug_assert_eq!(layer_bytes % u64::from(padded(1)), 0);
         Self {
             capacity,
             color_tex,
@@ -86,7 +83,6 @@ impl Batch {
             layers,
             upload: Upload::new(&r.device, &layout, capacity),
             readback,
-            layer_bytes,
         }
     }
 }
@@ -159,8 +155,8 @@ impl Renderer {
                 &mut batch.upload.packed,
             )?;
         }
-        batch.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());
+        batch.upload.encode(&mut enc)?;
         for (slot, layer) in batch.upload.packed.slots().iter().zip(&batch.layers) {
             self.encode_pass_into(
                 &mut enc,
@@ -170,27 +166,24 @@ impl Renderer {
                 &layer.aux_view,
             );
         }
-        for k in 0..scenes.len() {
-            self.encode_copies_of(
-                &mut enc,
-                &batch.color_tex,
-                &batch.aux_tex,
-                k as u32,
-                &batch.readback,
-                batch.layer_bytes * k as u64,
-            );
-        }
+        let layers = scenes.len() as u32;
+        self.encode_copies_of(
+            &mut enc,
+            &batch.color_tex,
+            &batch.aux_tex,
+            layers,
+            &batch.readback,
+        );
         self.queue.submit(Some(enc.finish()));
+        batch.upload.remap();
         self.map_buffer(&batch.readback)?;
         let result = (|| {
             let data = batch
                 .readback
                 .get_mapped_range(..)
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for (k, out) in outs.iter_mut().enumerate() {
-                let start = (batch.layer_bytes * k as u64) as usize;
-                let end = start + batch.layer_bytes as usize;
-                self.unpack_from(&data[start..end], out)?;
+            for (k, out) in (0..layers).zip(outs.iter_mut()) {
+                self.unpack_from(&data, (k, layers), out)?;
             }
             Ok(())
         })();

@@ -166,7 +166,6 @@ pub struct Renderer {
     readback: wgpu::Buffer,
     color_row: u32,
     aux_row: u32,
-    aux_offset: u64,
     map_state: Arc<AtomicU8>,
     times: FrameTimes,
     frame_size: (u32, u32),
@@ -263,7 +262,8 @@ impl Renderer {
         };
         let readback = buffer(
             "readback",
-            targets.aux_offset + u64::from(targets.aux_row) * u64::from(h),
+            // One layer's colour rows, then its depth rows (`readback_bytes(1)`).
+            u64::from(targets.color_row + targets.aux_row) * u64::from(h),
             wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         );
         let (pipeline, camera_layout) = box_pipeline(&device);
@@ -283,7 +283,6 @@ impl Renderer {
             readback,
             color_row: targets.color_row,
             aux_row: targets.aux_row,
-            aux_offset: targets.aux_offset,
             map_state: Arc::new(AtomicU8::new(0)),
             times: FrameTimes::default(),
             frame_size: (w, h),
@@ -337,8 +336,8 @@ impl Renderer {
         let t0 = std::time::Instant::now();
         self.upload.packed.clear();
         let slot = pack_scene(&self.intrinsics, scene, camera, &mut self.upload.packed)?;
-        self.upload.write(&self.queue);
         let mut enc = self.device.create_command_encoder(&Default::default());
+        self.upload.encode(&mut enc)?;
         self.encode_pass_into(
             &mut enc,
             &self.upload,
@@ -346,16 +345,10 @@ impl Renderer {
             &self.color_view,
             &self.aux_view,
         );
-        self.encode_copies_of(
-            &mut enc,
-            &self.color_tex,
-            &self.aux_tex,
-            0,
-            &self.readback,
-            0,
-        );
+        self.encode_copies_of(&mut enc, &self.color_tex, &self.aux_tex, 1, &self.readback);
         let t1 = std::time::Instant::now();
         self.queue.submit(Some(enc.finish()));
+        self.upload.remap();
         let t2 = std::time::Instant::now();
         self.map_buffer(&self.readback)?;
         let t3 = std::time::Instant::now();
@@ -364,7 +357,7 @@ impl Renderer {
                 .readback
                 .get_mapped_range(..)
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
-            self.unpack_from(&data, &mut out)
+            self.unpack_from(&data, (0, 1), &mut out)
         })();
         self.readback.unmap();
         self.times = FrameTimes {
@@ -430,41 +423,37 @@ impl Renderer {
         pass.draw(0..36, 0..slot.count);
     }
 
-    /// Copies layer `layer` of both targets into `readback` at `base`.
+    /// Copies the first `layers` layers of both targets into `readback` with two
+    /// copies: every layer's colour rows, then every layer's depth rows.
     fn encode_copies_of(
         &self,
         enc: &mut wgpu::CommandEncoder,
         color_tex: &wgpu::Texture,
         aux_tex: &wgpu::Texture,
-        layer: u32,
+        layers: u32,
         readback: &wgpu::Buffer,
-        base: u64,
     ) {
         let (w, h) = self.frame_size;
         let size = wgpu::Extent3d {
             width: w,
             height: h,
-            depth_or_array_layers: 1,
+            depth_or_array_layers: layers,
         };
         for (tex, offset, row) in [
             (color_tex, 0, self.color_row),
-            (aux_tex, self.aux_offset, self.aux_row),
+            (aux_tex, self.aux_block(layers), self.aux_row),
         ] {
             enc.copy_texture_to_buffer(
                 wgpu::TexelCopyTextureInfo {
                     texture: tex,
                     mip_level: 0,
-                    origin: wgpu::Origin3d {
-                        x: 0,
-                        y: 0,
-                        z: layer,
-                    },
+                    origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
                 wgpu::TexelCopyBufferInfo {
                     buffer: readback,
                     layout: wgpu::TexelCopyBufferLayout {
-                        offset: base + offset,
+                        offset,
                         bytes_per_row: Some(row),
                         rows_per_image: Some(h),
                     },
@@ -472,6 +461,17 @@ impl Renderer {
                 size,
             );
         }
+    }
+
+    /// Where the depth rows start in a readback of `layers` layers.
+    fn aux_block(&self, layers: u32) -> u64 {
+        u64::from(layers) * u64::from(self.color_row) * u64::from(self.frame_size.1)
+    }
+
+    /// The size of a readback of `layers` layers.
+    fn readback_bytes(&self, layers: u32) -> u64 {
+        self.aux_block(layers)
+            + u64::from(layers) * u64::from(self.aux_row) * u64::from(self.frame_size.1)
     }
 
     /// Maps `buffer` for reading and waits for it.
@@ -492,18 +492,24 @@ impl Renderer {
         Ok(())
     }
 
-    /// Unpacks one frame's rows into the output: rgb and id from the colour target,
-    /// depth bits from the auxiliary one.
-    fn unpack_from(&self, data: &[u8], out: &mut ImageMut<'_>) -> Result<(), RenderError> {
+    /// Unpacks layer `layer` of a readback of `layers` layers into the output: rgb
+    /// and id from the colour rows, depth bits from the auxiliary ones.
+    fn unpack_from(
+        &self,
+        data: &[u8],
+        (layer, layers): (u32, u32),
+        out: &mut ImageMut<'_>,
+    ) -> Result<(), RenderError> {
         let (cr, ar) = (self.color_row as usize, self.aux_row as usize);
-        let aux0 = self.aux_offset as usize;
         let (w, h) = (self.frame_size.0 as usize, self.frame_size.1 as usize);
-        if data.len() < aux0 + ar * h {
+        if layer >= layers || (data.len() as u64) < self.readback_bytes(layers) {
             return Err(RenderError::Readback("the readback is too short".into()));
         }
+        let color0 = layer as usize * cr * h;
+        let aux0 = self.aux_block(layers) as usize + layer as usize * ar * h;
         for y in 0..h {
             unpack_color_row(
-                &data[y * cr..y * cr + 4 * w],
+                &data[color0 + y * cr..color0 + y * cr + 4 * w],
                 &mut out.rgb[3 * w * y..3 * w * (y + 1)],
                 &mut out.ids[y * w..(y + 1) * w],
             );
@@ -602,7 +608,6 @@ struct Targets {
     depth_view: wgpu::TextureView,
     color_row: u32,
     aux_row: u32,
-    aux_offset: u64,
 }
 
 impl Targets {
@@ -640,7 +645,6 @@ impl Targets {
             aux_tex,
             color_row,
             aux_row: padded(4 * w),
-            aux_offset: u64::from(color_row) * u64::from(h),
         }
     }
 }

@@ -1,11 +1,18 @@
-//! The camera uniforms and box instances of one submission, packed on the CPU and
-//! written to the GPU with two `write_buffer`s. wgpu stages every write in a buffer
-//! of its own, so a batch pays for two, not for two per scene.
+//! The camera uniforms and box instances of one submission, packed on the CPU into a
+//! mapped staging buffer and copied from it into the uniform and instance buffers
+//! inside the frame's own command buffer. `queue.write_buffer` would stage every
+//! write in a buffer it creates and frees and send a second command buffer with the
+//! frame; the staging buffer here lives as long as the renderer and is mapped again
+//! when the frame that read it is done.
 //!
 //! Each scene's uniform is bound by a bind group of its own at a fixed offset (no
 //! dynamic offset) and its instances by a vertex-buffer slice, so a lone frame binds
 //! exactly what it did with a buffer of each kind to itself.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use super::RenderError;
 use super::{CameraUniform, Instance, MAX_BOXES};
 
 /// Where one scene's data lies in the upload buffers.
@@ -81,14 +88,23 @@ impl Packed {
 }
 
 /// The GPU buffers of a submission's uniforms and instances, with a bind group per
-/// scene.
+/// scene, and the staging buffer they are copied from.
 pub(super) struct Upload {
     uniforms: wgpu::Buffer,
     instances: wgpu::Buffer,
     bind_groups: Vec<wgpu::BindGroup>,
-    /// What the next write sends.
+    /// Mappable copy source: uniforms at 0, instances at `instances_from`.
+    staging: wgpu::Buffer,
+    instances_from: u64,
+    /// The staging buffer's map: [`UNMAPPED`], [`MAPPED`] or [`MAP_FAILED`].
+    map: Arc<AtomicU8>,
+    /// What the next copy sends.
     pub packed: Packed,
 }
+
+const UNMAPPED: u8 = 0;
+const MAPPED: u8 = 1;
+const MAP_FAILED: u8 = 2;
 
 impl Upload {
     /// An upload for at most `scenes` scenes, each uniform bound through `layout`.
@@ -96,23 +112,34 @@ impl Upload {
         let scenes = scenes.max(1);
         let align = device.limits().min_uniform_buffer_offset_alignment as usize;
         let packed = Packed::new(align, scenes);
-        let buffer = |label, size: usize, usage| {
+        let uniform_bytes = (scenes * packed.stride) as u64;
+        let instance_bytes = (scenes * MAX_BOXES * size_of::<Instance>()) as u64;
+        let buffer = |label, size, usage, mapped_at_creation| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: size as u64,
-                usage: usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
+                size,
+                usage,
+                mapped_at_creation,
             })
         };
+        let into = wgpu::BufferUsages::COPY_DST;
         let uniforms = buffer(
             "camera uniforms",
-            scenes * packed.stride,
-            wgpu::BufferUsages::UNIFORM,
+            uniform_bytes,
+            wgpu::BufferUsages::UNIFORM | into,
+            false,
         );
         let instances = buffer(
             "instances",
-            scenes * MAX_BOXES * size_of::<Instance>(),
-            wgpu::BufferUsages::VERTEX,
+            instance_bytes,
+            wgpu::BufferUsages::VERTEX | into,
+            false,
+        );
+        let staging = buffer(
+            "upload staging",
+            uniform_bytes + instance_bytes,
+            wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+            true,
         );
         let bind_groups = (0..scenes)
             .map(|k| {
@@ -134,23 +161,57 @@ impl Upload {
             uniforms,
             instances,
             bind_groups,
+            staging,
+            instances_from: uniform_bytes,
+            map: Arc::new(AtomicU8::new(MAPPED)),
             packed,
         }
     }
 
-    /// Sends everything pushed since the last clear: one write a buffer.
-    pub fn write(&self, queue: &wgpu::Queue) {
-        for (buffer, bytes) in [
-            (&self.uniforms, self.packed.uniforms.as_slice()),
+    /// Fills the staging buffer with everything pushed since the last clear, unmaps
+    /// it and records its copies into the uniform and instance buffers. Call
+    /// [`Upload::remap`] once the submission that holds `enc` is sent.
+    pub fn encode(&self, enc: &mut wgpu::CommandEncoder) -> Result<(), RenderError> {
+        if self.map.load(Ordering::Acquire) != MAPPED {
+            return Err(RenderError::Readback(
+                "the upload staging buffer could not be mapped".into(),
+            ));
+        }
+        let parts = [
+            (0, &self.uniforms, self.packed.uniforms.as_slice()),
             (
+                self.instances_from,
                 &self.instances,
                 bytemuck::cast_slice(&self.packed.instances),
             ),
-        ] {
-            if !bytes.is_empty() {
-                queue.write_buffer(buffer, 0, bytes);
-            }
+        ];
+        for (at, _, bytes) in parts.iter().filter(|p| !p.2.is_empty()) {
+            let mut view = self
+                .staging
+                .get_mapped_range_mut(*at..*at + bytes.len() as u64)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            view.copy_from_slice(bytes);
         }
+        self.staging.unmap();
+        self.map.store(UNMAPPED, Ordering::Release);
+        for (at, to, bytes) in parts.iter().filter(|p| !p.2.is_empty()) {
+            enc.copy_buffer_to_buffer(&self.staging, *at, to, 0, bytes.len() as u64);
+        }
+        Ok(())
+    }
+
+    /// Asks for the staging buffer to be mapped again; the device's next wait for
+    /// the submission that copies from it maps it.
+    pub fn remap(&self) {
+        let map = Arc::clone(&self.map);
+        self.staging
+            .slice(..)
+            .map_async(wgpu::MapMode::Write, move |r| {
+                map.store(
+                    if r.is_ok() { MAPPED } else { MAP_FAILED },
+                    Ordering::Release,
+                );
+            });
     }
 
     /// The instance buffer, for the vertex slices of the scenes.
