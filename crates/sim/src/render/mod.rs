@@ -7,6 +7,7 @@
 mod batch;
 mod camera;
 mod identity;
+mod unpack;
 mod upload;
 
 pub use batch::Scene;
@@ -507,8 +508,14 @@ impl Renderer {
         }
         let color0 = layer as usize * cr * h;
         let aux0 = self.aux_block(layers) as usize + layer as usize * ar * h;
-        for y in 0..h {
-            unpack_color_row(
+        // Rows without padding (widths of a multiple of 64) are one run of pixels.
+        let (rows, w) = if cr == 4 * w && ar == 4 * w {
+            (1, w * h)
+        } else {
+            (h, w)
+        };
+        for y in 0..rows {
+            unpack::unpack_color(
                 &data[color0 + y * cr..color0 + y * cr + 4 * w],
                 &mut out.rgb[3 * w * y..3 * w * (y + 1)],
                 &mut out.ids[y * w..(y + 1) * w],
@@ -528,39 +535,6 @@ impl Renderer {
     /// The last rendered frame.
     pub fn frame(&self) -> &Image {
         &self.frame
-    }
-}
-
-/// Splits one row of rgba8 pixels into rgb bytes and ids (alpha). Four pixels at a
-/// time as words: three u32 stores of rgb instead of twelve byte stores.
-fn unpack_color_row(src: &[u8], rgb: &mut [u8], ids: &mut [u16]) {
-    let mut s = src.chunks_exact(16);
-    let mut d = rgb.chunks_exact_mut(12);
-    let mut i = ids.chunks_exact_mut(4);
-    for ((s4, d4), i4) in (&mut s).zip(&mut d).zip(&mut i) {
-        let p =
-            |k: usize| u32::from_le_bytes([s4[4 * k], s4[4 * k + 1], s4[4 * k + 2], s4[4 * k + 3]]);
-        let (p0, p1, p2, p3) = (p(0), p(1), p(2), p(3));
-        let words = [
-            (p0 & 0x00ff_ffff) | (p1 << 24),
-            ((p1 >> 8) & 0xffff) | (p2 << 16),
-            ((p2 >> 16) & 0xff) | (p3 << 8),
-        ];
-        for (dst, w) in d4.chunks_exact_mut(4).zip(words) {
-            dst.copy_from_slice(&w.to_le_bytes());
-        }
-        for (id, px) in i4.iter_mut().zip([p0, p1, p2, p3]) {
-            *id = (px >> 24) as u16;
-        }
-    }
-    let (s, d, i) = (s.remainder(), d.into_remainder(), i.into_remainder());
-    for ((px, dst), id) in s
-        .chunks_exact(4)
-        .zip(d.chunks_exact_mut(3))
-        .zip(i.iter_mut())
-    {
-        dst.copy_from_slice(&px[..3]);
-        *id = u16::from(px[3]);
     }
 }
 
@@ -792,24 +766,6 @@ pub fn prepare_headless_process() {
             #[allow(unsafe_code)]
             unsafe {
                 std::env::set_var(name, value);
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::unpack_color_row;
-
-    #[test]
-    fn word_unpacking_equals_pixel_by_pixel_unpacking_at_every_width() {
-        for w in [1usize, 3, 4, 5, 64, 67] {
-            let src: Vec<u8> = (0..4 * w).map(|k| (k * 37 + 11) as u8).collect();
-            let (mut rgb, mut ids) = (vec![0u8; 3 * w], vec![0u16; w]);
-            unpack_color_row(&src, &mut rgb, &mut ids);
-            for (k, px) in src.chunks_exact(4).enumerate() {
-                assert_eq!(&rgb[3 * k..3 * k + 3], &px[..3], "width {w}, pixel {k}");
-                assert_eq!(ids[k], u16::from(px[3]), "width {w}, pixel {k}");
             }
         }
     }
