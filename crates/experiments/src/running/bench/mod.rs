@@ -376,7 +376,8 @@ fn steps_of<'a>(outcomes: impl IntoIterator<Item = &'a TrainOutcome>) -> u64 {
 }
 
 /// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained in one batch, over
-/// the batch's stepping time (as a lone run's rate is over its episodes).
+/// the whole batch's wall time: opening each run and each worker's renderer counts,
+/// where a lone run's rate counts its episodes only.
 fn batch_rate(cfg: &crate::store::config::StageConfig, n: usize, round: usize) -> Result<f64> {
     let runs: Vec<_> = (0..n)
         .map(|k| {
