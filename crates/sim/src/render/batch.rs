@@ -1,9 +1,9 @@
 //! Many scenes in one submission: each scene is drawn by its own render pass into its
 //! own layer of two array textures (colour with the id in alpha, linear depth bits),
 //! two copies take every layer into one readback buffer (each texture's layers one
-//! after the other), and the buffer is mapped once. A
-//! layer's pass is the single renderer's pass with that scene's uniform and instances,
-//! so each frame has the bits that rendering its scene alone gives.
+//! after the other), and the buffer is mapped once. A layer's pass is the single
+//! renderer's pass with that scene's uniform and instances, so each frame has the bits
+//! that rendering its scene alone gives.
 
 use super::upload::Upload;
 use super::{ImageMut, RenderError, Renderer, SceneBox, pack_scene};

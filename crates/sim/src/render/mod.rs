@@ -7,6 +7,7 @@
 mod batch;
 mod camera;
 mod identity;
+mod map;
 mod unpack;
 mod upload;
 
@@ -21,8 +22,6 @@ use crate::scene::SceneBox;
 use bytemuck::{Pod, Zeroable};
 use rapier3d::glamx::Mat4;
 use rapier3d::math::{Pose, Vec3};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU8, Ordering};
 
 /// The most boxes one frame may hold.
 pub const MAX_BOXES: usize = 256;
@@ -52,6 +51,9 @@ pub enum RenderError {
     /// Reading the frame back failed.
     #[error("reading the frame back failed: {0}")]
     Readback(String),
+    /// Sending the frame's uniforms and instances failed.
+    #[error("uploading the scene failed: {0}")]
+    Upload(String),
     /// The scene holds more boxes than the renderer was sized for.
     #[error("the scene has {0} boxes; the renderer holds at most {MAX_BOXES}")]
     TooManyBoxes(usize),
@@ -167,7 +169,7 @@ pub struct Renderer {
     readback: wgpu::Buffer,
     color_row: u32,
     aux_row: u32,
-    map_state: Arc<AtomicU8>,
+    map_state: map::MapState,
     times: FrameTimes,
     frame_size: (u32, u32),
     frame: Image,
@@ -263,8 +265,7 @@ impl Renderer {
         };
         let readback = buffer(
             "readback",
-            // One layer's colour rows, then its depth rows (`readback_bytes(1)`).
-            u64::from(targets.color_row + targets.aux_row) * u64::from(h),
+            readback_bytes(targets.color_row, targets.aux_row, h, 1),
             wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         );
         let (pipeline, camera_layout) = box_pipeline(&device);
@@ -284,7 +285,7 @@ impl Renderer {
             readback,
             color_row: targets.color_row,
             aux_row: targets.aux_row,
-            map_state: Arc::new(AtomicU8::new(0)),
+            map_state: map::MapState::new(false),
             times: FrameTimes::default(),
             frame_size: (w, h),
             frame: Image::new(w, h),
@@ -466,26 +467,21 @@ impl Renderer {
 
     /// Where the depth rows start in a readback of `layers` layers.
     fn aux_block(&self, layers: u32) -> u64 {
-        u64::from(layers) * u64::from(self.color_row) * u64::from(self.frame_size.1)
+        readback_bytes(self.color_row, 0, self.frame_size.1, layers)
     }
 
     /// The size of a readback of `layers` layers.
     fn readback_bytes(&self, layers: u32) -> u64 {
-        self.aux_block(layers)
-            + u64::from(layers) * u64::from(self.aux_row) * u64::from(self.frame_size.1)
+        readback_bytes(self.color_row, self.aux_row, self.frame_size.1, layers)
     }
 
     /// Maps `buffer` for reading and waits for it.
     fn map_buffer(&self, buffer: &wgpu::Buffer) -> Result<(), RenderError> {
-        self.map_state.store(0, Ordering::SeqCst);
-        let state = Arc::clone(&self.map_state);
-        buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            state.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
-        });
+        self.map_state.request(buffer, wgpu::MapMode::Read);
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        if self.map_state.load(Ordering::SeqCst) != 1 {
+        if !self.map_state.is_mapped() {
             return Err(RenderError::Readback(
                 "the buffer could not be mapped".into(),
             ));
@@ -536,6 +532,12 @@ impl Renderer {
     pub fn frame(&self) -> &Image {
         &self.frame
     }
+}
+
+/// The bytes of a readback of `layers` layers of `h` rows: every layer's colour rows,
+/// then every layer's depth rows.
+fn readback_bytes(color_row: u32, aux_row: u32, h: u32, layers: u32) -> u64 {
+    u64::from(layers) * u64::from(color_row + aux_row) * u64::from(h)
 }
 
 /// The adapter the setting picks, and its device.

@@ -9,10 +9,8 @@
 //! dynamic offset) and its instances by a vertex-buffer slice, so a lone frame binds
 //! exactly what it did with a buffer of each kind to itself.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU8, Ordering};
-
 use super::RenderError;
+use super::map::MapState;
 use super::{CameraUniform, Instance, MAX_BOXES};
 
 /// Where one scene's data lies in the upload buffers.
@@ -96,15 +94,11 @@ pub(super) struct Upload {
     /// Mappable copy source: uniforms at 0, instances at `instances_from`.
     staging: wgpu::Buffer,
     instances_from: u64,
-    /// The staging buffer's map: [`UNMAPPED`], [`MAPPED`] or [`MAP_FAILED`].
-    map: Arc<AtomicU8>,
+    /// Where the staging buffer's map stands.
+    map: MapState,
     /// What the next copy sends.
     pub packed: Packed,
 }
-
-const UNMAPPED: u8 = 0;
-const MAPPED: u8 = 1;
-const MAP_FAILED: u8 = 2;
 
 impl Upload {
     /// An upload for at most `scenes` scenes, each uniform bound through `layout`.
@@ -163,7 +157,7 @@ impl Upload {
             bind_groups,
             staging,
             instances_from: uniform_bytes,
-            map: Arc::new(AtomicU8::new(MAPPED)),
+            map: MapState::new(true),
             packed,
         }
     }
@@ -172,8 +166,8 @@ impl Upload {
     /// it and records its copies into the uniform and instance buffers. Call
     /// [`Upload::remap`] once the submission that holds `enc` is sent.
     pub fn encode(&self, enc: &mut wgpu::CommandEncoder) -> Result<(), RenderError> {
-        if self.map.load(Ordering::Acquire) != MAPPED {
-            return Err(RenderError::Readback(
+        if !self.map.is_mapped() {
+            return Err(RenderError::Upload(
                 "the upload staging buffer could not be mapped".into(),
             ));
         }
@@ -189,11 +183,11 @@ impl Upload {
             let mut view = self
                 .staging
                 .get_mapped_range_mut(*at..*at + bytes.len() as u64)
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
+                .map_err(|e| RenderError::Upload(e.to_string()))?;
             view.copy_from_slice(bytes);
         }
         self.staging.unmap();
-        self.map.store(UNMAPPED, Ordering::Release);
+        self.map.unmapped();
         for (at, to, bytes) in parts.iter().filter(|p| !p.2.is_empty()) {
             enc.copy_buffer_to_buffer(&self.staging, *at, to, 0, bytes.len() as u64);
         }
@@ -203,15 +197,7 @@ impl Upload {
     /// Asks for the staging buffer to be mapped again; the device's next wait for
     /// the submission that copies from it maps it.
     pub fn remap(&self) {
-        let map = Arc::clone(&self.map);
-        self.staging
-            .slice(..)
-            .map_async(wgpu::MapMode::Write, move |r| {
-                map.store(
-                    if r.is_ok() { MAPPED } else { MAP_FAILED },
-                    Ordering::Release,
-                );
-            });
+        self.map.request(&self.staging, wgpu::MapMode::Write);
     }
 
     /// The instance buffer, for the vertex slices of the scenes.
