@@ -68,6 +68,18 @@ pub(crate) struct Pioneer {
     escape: Option<f32>,
 }
 
+/// Each sonar ray in the body's frame: its direction, and how far from the centre it
+/// leaves the hull (rays start on the outline, so the range counts from the hull).
+/// Computed once: every sub-step of every world casts the same 16.
+static SONAR_RAYS: std::sync::LazyLock<[(Vec3, f32); SONAR_COUNT]> =
+    std::sync::LazyLock::new(|| {
+        SONAR_ANGLES.map(|deg| {
+            let (s, c) = deg.to_radians().sin_cos();
+            let edge = (HALF_EXTENTS.x / c.abs().max(1e-6)).min(HALF_EXTENTS.y / s.abs().max(1e-6));
+            (Vec3::new(c, s, 0.0), edge)
+        })
+    });
+
 /// The Pioneer's query groups: it senses the environment and Marta's body.
 fn sensing() -> InteractionGroups {
     InteractionGroups::new(
@@ -135,11 +147,8 @@ impl Pioneer {
         let query = physics.query(filter);
         let rot = Rot3::from_rotation_z(self.state.heading);
         let centre = Vec3::new(self.state.x, self.state.y, SONAR_HEIGHT);
-        for (i, deg) in SONAR_ANGLES.iter().enumerate() {
-            let (s, c) = deg.to_radians().sin_cos();
-            // Rays start on the body's outline, so the range counts from the hull.
-            let edge = (HALF_EXTENTS.x / c.abs().max(1e-6)).min(HALF_EXTENTS.y / s.abs().max(1e-6));
-            let dir = rot * Vec3::new(c, s, 0.0);
+        for (i, &(local, edge)) in SONAR_RAYS.iter().enumerate() {
+            let dir = rot * local;
             let ray = Ray::new(centre + dir * edge, dir);
             self.state.sonar[i] = match query.cast_ray(&ray, self.range, true) {
                 Some((_, toi)) => (1.0 - toi / self.range).clamp(0.0, 1.0),

@@ -278,8 +278,9 @@ pub fn physics(batches: usize) -> Result<f64> {
 /// The whole pipeline (physics, render, attention, cognition): steps/s of a short
 /// stage-1 training per resolution and transport, side by side (`rounds` rounds, each
 /// running inproc, threads and processes in turn; medians), then the aggregate
-/// steps/s of batches of 1, 4 and 16 worlds at 64² in one process (the sizes in turn
-/// within each round).
+/// steps/s of batches of 1, 4 and 16 worlds at 64² in one process, and of the 16 runs
+/// of the batch of 16 trained through one world, one after another (the same work as
+/// that batch; all four in turn within each round).
 pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
     use crate::hosting::agent::Transport;
     use crate::store::config::StageConfig;
@@ -326,25 +327,30 @@ pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
         }
     }
     // The batch sizes in turn within each round, so that a slow spell of the
-    // machine falls on all of them.
-    let sizes = [1usize, 4, 16];
+    // machine falls on all of them; last, batch 16's runs through one world.
+    let sizes = [(1usize, 1usize), (4, 4), (16, 16), (16, 1)];
     let mut rates: Vec<Vec<f64>> = vec![Vec::new(); sizes.len()];
     for round in 0..rounds {
-        for (k, &n) in sizes.iter().enumerate() {
-            rates[k].push(batch_rate(&at(64), n, round)?);
+        for (k, &(n, width)) in sizes.iter().enumerate() {
+            rates[k].push(batch_rate(&at(64), n, width, round)?);
         }
     }
-    let mut one = 0.0;
-    for (&n, rates) in sizes.iter().zip(&mut rates) {
-        let med = median(rates);
-        if n == 1 {
-            one = med;
-        }
-        println!(
-            "pipeline  64²  batch {n:>2}  {med:>6.0} steps/s aggregate  ({:.2}× batch 1)  runs {}",
-            med / one,
-            spread(rates)
-        );
+    let med: Vec<f64> = rates.iter_mut().map(|r| median(r)).collect();
+    for (k, &(n, width)) in sizes.iter().enumerate() {
+        let line = if n == width {
+            format!(
+                "batch {n:>2}  {:>6.0} steps/s aggregate  ({:.2}× batch 1)",
+                med[k],
+                med[k] / med[0]
+            )
+        } else {
+            format!(
+                "batch 16's {n} runs through 1 world  {:>6.0} steps/s  (batch 16 {:.2}× this)",
+                med[k],
+                med[2] / med[k]
+            )
+        };
+        println!("pipeline  64²  {line}  runs {}", spread(&rates[k]));
     }
     Ok(())
 }
@@ -375,24 +381,29 @@ fn steps_of<'a>(outcomes: impl IntoIterator<Item = &'a TrainOutcome>) -> u64 {
         .sum()
 }
 
-/// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained in one batch, over
-/// the whole batch's wall time: opening each run and each worker's renderer counts,
-/// where a lone run's rate counts its episodes only.
-fn batch_rate(cfg: &crate::store::config::StageConfig, n: usize, round: usize) -> Result<f64> {
+/// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained through `width`
+/// worlds at once, over the whole wall time: opening each run and each worker's
+/// renderer counts, where a lone run's rate counts its episodes only.
+fn batch_rate(
+    cfg: &crate::store::config::StageConfig,
+    n: usize,
+    width: usize,
+    round: usize,
+) -> Result<f64> {
     let runs: Vec<_> = (0..n)
         .map(|k| {
             let mut c = cfg.clone();
             c.training.seed = k as u64 + 1;
             crate::running::batch::BatchRun {
                 cfg: c,
-                out: bench_dir(&format!("batch{n}-{round}-{k}")),
+                out: bench_dir(&format!("batch{n}x{width}-{round}-{k}")),
                 from: None,
                 resume: false,
             }
         })
         .collect();
     let t = std::time::Instant::now();
-    let outcomes = crate::running::batch::train(&runs, runs.len())?;
+    let outcomes = crate::running::batch::train(&runs, width)?;
     let seconds = t.elapsed().as_secs_f64();
     for r in &runs {
         let _ = std::fs::remove_dir_all(&r.out);
