@@ -241,18 +241,19 @@ fn check_batch(batch: u32, seeds: u32, part: Part, transport: Option<Transport>)
 /// Runs whole curricula in this process (each one as its child run would, into its
 /// own folder: the stage folders, the summary, figures and claims), every stage of
 /// every curriculum trained in batches of up to `width` runs (see
-/// [`train_curricula`]). Returns the wall time.
+/// [`train_curricula`]); the curricula's summaries, figures and claims are written
+/// over the cores, each into its own folder. Returns the wall time.
 pub fn curricula(runs: &[ChildRun], width: usize) -> Result<f64> {
-    let trained = train_curricula(runs, width)?;
+    let mut trained = train_curricula(runs, width)?;
     let seconds = trained.seconds;
-    for (cfg, rs) in &trained.runs {
+    crate::running::batch::each_mut(&mut trained.runs, |(cfg, rs)| {
         write_atomic(
             &cfg.out.join("summary.md"),
             summary(rs, chain_seconds(rs))?.as_bytes(),
         )?;
         figures(&cfg.out, Stage::Three, PANEL_STEP)?;
-        claims::write(&cfg.out)?;
-    }
+        claims::write(&cfg.out)
+    })?;
     drop(trained);
     Ok(seconds)
 }
