@@ -4,7 +4,7 @@
 //! 16 and `batchrun 16 10 1` the same runs through one world (width 0 or none: as
 //! many worlds as runs).
 
-use marta_experiments::running::batch::{BatchRun, train};
+use marta_experiments::running::bench::batch_rate;
 use marta_experiments::store::config::StageConfig;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -17,33 +17,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         0 => n,
         w => w,
     };
-    let mut base = StageConfig::default().without_recording_at_all();
-    base.training.episodes = episodes;
-    let root = std::env::temp_dir().join(format!("marta-batchrun-{}", std::process::id()));
-    let runs: Vec<BatchRun> = (0..n)
-        .map(|k| {
-            let mut cfg = base.clone();
-            cfg.training.seed = k as u64 + 1;
-            BatchRun {
-                cfg,
-                out: root.join(k.to_string()),
-                from: None,
-                resume: false,
-            }
-        })
-        .collect();
-    let t = std::time::Instant::now();
-    let outcomes = train(&runs, width);
-    let seconds = t.elapsed().as_secs_f64();
-    let _ = std::fs::remove_dir_all(&root);
-    let steps: u64 = outcomes?
-        .iter()
-        .flat_map(|o| &o.episodes)
-        .map(|e| u64::from(e.steps))
-        .sum();
-    println!(
-        "{n} runs through {width} worlds: {steps} steps in {seconds:.2} s, {:.0} steps/s",
-        steps as f64 / seconds
-    );
+    let mut cfg = StageConfig::default().without_recording_at_all();
+    cfg.training.episodes = episodes;
+    cfg.camera.width = 64;
+    cfg.camera.height = 64;
+    let rate = batch_rate(&cfg, n, width, 0)?;
+    println!("{n} runs through {width} worlds: {rate:.0} steps/s");
     Ok(())
 }

@@ -336,18 +336,26 @@ pub fn pipeline(rounds: usize, episodes: u32) -> Result<()> {
         }
     }
     let med: Vec<f64> = rates.iter_mut().map(|r| median(r)).collect();
+    // The median of the batch of `n` runs through `n` worlds.
+    let batch = |n: usize| {
+        sizes
+            .iter()
+            .position(|&s| s == (n, n))
+            .map_or(f64::NAN, |k| med[k])
+    };
     for (k, &(n, width)) in sizes.iter().enumerate() {
         let line = if n == width {
             format!(
                 "batch {n:>2}  {:>6.0} steps/s aggregate  ({:.2}× batch 1)",
                 med[k],
-                med[k] / med[0]
+                med[k] / batch(1)
             )
         } else {
             format!(
-                "batch 16's {n} runs through 1 world  {:>6.0} steps/s  (batch 16 {:.2}× this)",
+                "batch {n}'s {n} runs through {width} world{}  {:>6.0} steps/s  (batch {n} {:.2}× this)",
+                if width == 1 { "" } else { "s" },
                 med[k],
-                med[2] / med[k]
+                batch(n) / med[k]
             )
         };
         println!("pipeline  64²  {line}  runs {}", spread(&rates[k]));
@@ -384,7 +392,7 @@ fn steps_of<'a>(outcomes: impl IntoIterator<Item = &'a TrainOutcome>) -> u64 {
 /// Aggregate steps/s of `n` runs of `cfg` (seeds 1..=n) trained through `width`
 /// worlds at once, over the whole wall time: opening each run and each worker's
 /// renderer counts, where a lone run's rate counts its episodes only.
-fn batch_rate(
+pub fn batch_rate(
     cfg: &crate::store::config::StageConfig,
     n: usize,
     width: usize,
