@@ -102,8 +102,14 @@ fn footprint(pose: &Pose, half: Vec3) -> Vec<(f32, f32)> {
         .collect()
 }
 
-/// Draws the top-down overview, with Marta's forward (+x) pointing up and +y to the left.
+/// Draws the top-down overview into a PNG file (see [`overview_rgb`]).
 pub fn draw_overview(path: &Path, o: &Overview<'_>, size: u32) -> Result<()> {
+    write_png(path, size, size, &overview_rgb(o, size)?, 1)
+}
+
+/// The top-down overview as `size`×`size` RGB bytes, with Marta's forward (+x) pointing
+/// up and +y to the left.
+pub fn overview_rgb(o: &Overview<'_>, size: u32) -> Result<Vec<u8>> {
     let mut buf = vec![0u8; (size * size * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (size, size)).into_drawing_area();
@@ -161,7 +167,7 @@ pub fn draw_overview(path: &Path, o: &Overview<'_>, size: u32) -> Result<()> {
         )))?;
         root.present()?;
     }
-    write_png(path, size, size, &buf, 1)
+    Ok(buf)
 }
 
 /// A 16×16 map in viridis, values scaled by 1/`max`, as 16×16 RGB bytes.

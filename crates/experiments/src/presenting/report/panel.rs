@@ -90,7 +90,6 @@ pub fn panel_image(
 ) -> Result<(u32, u32, Vec<u8>)> {
     let side = 320u32;
     let [camera, overlay, map] = camera_tiles(frame, salience, side);
-    let tmp = std::env::temp_dir().join(format!("marta-overview-{}.png", std::process::id()));
     let c = frame.camera;
     let pioneer = Pose::from_parts(
         Vec3::new(frame.pioneer[0], frame.pioneer[1], 0.12),
@@ -98,8 +97,8 @@ pub fn panel_image(
     );
     let world = marta_sim::World::new(&cfg.sim(), 0);
     let renderer_intrinsics = marta_sim::Intrinsics::new(&cfg.camera);
-    viz::draw_overview(
-        &tmp,
+    // Drawn in memory: panels of several runs are drawn at once, in one process.
+    let overview = viz::overview_rgb(
         &viz::Overview {
             arena_size: cfg.world.arena_size,
             arena_center: cfg.world.arena_center,
@@ -115,18 +114,7 @@ pub fn panel_image(
         },
         side,
     )?;
-    let overview = decode_png(&tmp)?;
-    let _ = std::fs::remove_file(&tmp);
     viz::tile_titled(&[camera, overlay, map, overview], &PANEL_TITLES, side, 4)
-}
-
-pub(super) fn decode_png(path: &Path) -> Result<Vec<u8>> {
-    let f = std::fs::File::open(path).at("cannot read", path)?;
-    let mut r = png::Decoder::new(std::io::BufReader::new(f)).read_info()?;
-    let mut buf = vec![0; r.output_buffer_size().context("png size")?];
-    let info = r.next_frame(&mut buf)?;
-    buf.truncate(info.buffer_size());
-    Ok(buf)
 }
 
 /// The stage folder whose config and memory the panel of `stage` shows.
