@@ -7,6 +7,7 @@ use super::{BACKEND_ENV, RenderError, pick_adapter};
 use crate::config::{Backend, RenderConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// The backend and adapter that rendered a run or a recording.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -102,10 +103,26 @@ impl RenderIdentity {
     }
 
     /// The adapter a renderer of `render` would open here (after `MARTA_BACKEND` and
-    /// the pin), without opening a device.
+    /// the pin), without opening a device. Found once a process for each backend:
+    /// finding it opens a graphics instance, which loads every driver on the machine.
     pub fn probe(render: &RenderConfig) -> Result<Self, RenderError> {
-        let adapter = pick_adapter(super::resolve_backend(render)?)?;
-        Ok(Self::of(&adapter.get_info()))
+        static PROBED: Mutex<Vec<(Backend, RenderIdentity)>> = Mutex::new(Vec::new());
+        let backend = super::resolve_backend(render)?;
+        // The list only ever grows by whole entries, so a poisoned lock is still sound.
+        let known = |list: &[(Backend, RenderIdentity)]| {
+            list.iter()
+                .find(|(b, _)| *b == backend)
+                .map(|(_, id)| id.clone())
+        };
+        if let Some(id) = known(&PROBED.lock().unwrap_or_else(|e| e.into_inner())) {
+            return Ok(id);
+        }
+        let id = Self::of(&pick_adapter(backend)?.get_info());
+        let mut list = PROBED.lock().unwrap_or_else(|e| e.into_inner());
+        if known(&list).is_none() {
+            list.push((backend, id.clone()));
+        }
+        Ok(id)
     }
 
     /// An identity from its two fields as stored; `path` labels the errors.
