@@ -1,6 +1,6 @@
 //! Times what opening a renderer costs: probing the adapter's identity (the first
-//! probe of a process and the ones after it), a fresh instance with its adapters (what
-//! every probe cost before probes were kept), and whole renderers one after another.
+//! probe of a process and the ones after it), finding it afresh with an instance of
+//! its own (what every probe cost before probes were kept), and whole renderers.
 //! `cargo run --release -p marta-sim --example opening -- vulkan` (or `gl`, `auto`).
 
 use marta_sim::config::RenderConfig;
@@ -25,26 +25,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let id = RenderIdentity::probe(&render)?;
         println!("probe {k}: {:.1} ms ({id})", ms(t));
     }
-    let backends = match backend {
-        Backend::Gl => wgpu::Backends::GL,
-        Backend::Vulkan => wgpu::Backends::VULKAN,
-        Backend::Auto => wgpu::Backends::VULKAN | wgpu::Backends::GL,
-    };
     for k in 0..3 {
         let t = Instant::now();
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends,
-            flags: wgpu::InstanceFlags::empty(),
-            memory_budget_thresholds: Default::default(),
-            backend_options: Default::default(),
-            display: None,
-        });
-        let opened = ms(t);
-        let adapters = pollster::block_on(instance.enumerate_adapters(backends)).len();
-        println!(
-            "instance {k}: {opened:.1} ms, with its {adapters} adapter(s) {:.1} ms",
-            ms(t)
-        );
+        RenderIdentity::find(backend)?;
+        println!("found afresh {k}: {:.1} ms", ms(t));
     }
     for k in 0..5 {
         let t = Instant::now();

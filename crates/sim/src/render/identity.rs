@@ -7,7 +7,7 @@ use super::{BACKEND_ENV, RenderError, pick_adapter};
 use crate::config::{Backend, RenderConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, PoisonError};
 
 /// The backend and adapter that rendered a run or a recording.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -103,26 +103,26 @@ impl RenderIdentity {
     }
 
     /// The adapter a renderer of `render` would open here (after `MARTA_BACKEND` and
-    /// the pin), without opening a device. Found once a process for each backend:
-    /// finding it opens a graphics instance, which loads every driver on the machine.
+    /// the pin), without opening a device. Found once a process for each backend (see
+    /// [`RenderIdentity::find`]).
     pub fn probe(render: &RenderConfig) -> Result<Self, RenderError> {
         static PROBED: Mutex<Vec<(Backend, RenderIdentity)>> = Mutex::new(Vec::new());
         let backend = super::resolve_backend(render)?;
-        // The list only ever grows by whole entries, so a poisoned lock is still sound.
-        let known = |list: &[(Backend, RenderIdentity)]| {
-            list.iter()
-                .find(|(b, _)| *b == backend)
-                .map(|(_, id)| id.clone())
-        };
-        if let Some(id) = known(&PROBED.lock().unwrap_or_else(|e| e.into_inner())) {
-            return Ok(id);
+        // Held while finding, so runs opening at once find it once. The list only ever
+        // grows by whole entries, so a poisoned lock is still sound.
+        let mut probed = PROBED.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, id)) = probed.iter().find(|(b, _)| *b == backend) {
+            return Ok(id.clone());
         }
-        let id = Self::of(&pick_adapter(backend)?.get_info());
-        let mut list = PROBED.lock().unwrap_or_else(|e| e.into_inner());
-        if known(&list).is_none() {
-            list.push((backend, id.clone()));
-        }
+        let id = Self::find(backend)?;
+        probed.push((backend, id.clone()));
         Ok(id)
+    }
+
+    /// The adapter a renderer of `backend` would open here, found afresh: it opens a
+    /// graphics instance, which loads every driver on the machine.
+    pub fn find(backend: Backend) -> Result<Self, RenderError> {
+        Ok(Self::of(&pick_adapter(backend)?.get_info()))
     }
 
     /// An identity from its two fields as stored; `path` labels the errors.
