@@ -1,5 +1,5 @@
 //! The board of a batched training: every run is a job, waiting for the job before it
-//! or ready or under way or done. Two workers per core (each on its own thread) take
+//! or ready or under way or done. A worker per core (each on its own thread) takes
 //! the first ready job whenever one has a world free, and each steps its runs in
 //! batches, one [`WorldBatch`] per camera setting, so runs of different stages train side by
 //! side and no world waits for the slowest run of a wave.
@@ -281,7 +281,7 @@ impl Drop for FailOnPanic<'_> {
     }
 }
 
-/// Trains every job through at most `width` worlds at once, split over two workers per
+/// Trains every job through at most `width` worlds at once, split over a worker per
 /// core; every job's outcome and wall time, in order.
 pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(TrainOutcome, f64)>> {
     let Some(first) = jobs.first() else {
@@ -291,9 +291,10 @@ pub(super) fn run(jobs: Vec<Job>, width: usize, resume: bool) -> Result<Vec<(Tra
     let progress = crate::store::progress::bar(first.run.cfg.stage, total, 0);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let width = width.max(1);
-    // Two workers a core: a worker waits on its renderer for much of a frame, and the
-    // other one's physics, attention and cognition fill that wait.
-    let workers = (2 * cores).min(width).min(jobs.len()).max(1);
+    // A worker a core: lavapipe draws a submission on a thread of its own, which fills
+    // the core while its worker waits, and the more scenes a submission carries, the
+    // less llvmpipe spends a frame.
+    let workers = cores.min(width).min(jobs.len()).max(1);
     let (board, todo) = Board::new(jobs, progress.clone());
     let shared = Shared {
         board: Mutex::new(board),

@@ -141,7 +141,7 @@ fn batch_error(e: marta_sim::BatchError) -> AppError {
     }
 }
 
-/// Trains every run through at most `width` worlds at once, split over two workers per
+/// Trains every run through at most `width` worlds at once, split over a worker per
 /// core (each on its own thread, with a batch per camera setting); when a run ends,
 /// the next one takes its world, so no run waits for the slowest. Returns each run's
 /// outcome, in order.
@@ -152,7 +152,7 @@ pub fn train(runs: &[BatchRun], width: usize) -> Result<Vec<TrainOutcome>> {
 }
 
 /// Trains whole curricula (each one as its child run would, into its own folder: the
-/// stage folders) through at most `width` worlds at once, split over two workers per
+/// stage folders) through at most `width` worlds at once, split over a worker per
 /// core: every stage is a job that starts once the stage it follows is done, so the
 /// stages of different curricula train together. What a finished folder gets besides
 /// (summary, figures, claims) is the caller's.
