@@ -1,5 +1,11 @@
 //! `marta`: run Marta's developmental-robotics experiments.
 
+/// mimalloc instead of the system allocator: rapier's solver and wgpu's encoders
+/// allocate on every step, and glibc's malloc and free took about 4% of a batch's
+/// CPU time. Allocation never reaches a result, so the bits are the same.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     one_tensor_thread();
     std::process::ExitCode::from(marta_cli::main_with(std::env::args_os()))

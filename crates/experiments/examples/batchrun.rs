@@ -4,6 +4,10 @@
 //! 16 and `batchrun 16 10 1` the same runs through one world (width 0 or none: as
 //! many worlds as runs).
 
+/// The allocator `marta` runs with, so that the workload is the bench's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use marta_experiments::running::bench::batch_rate;
 use marta_experiments::store::config::StageConfig;
 
