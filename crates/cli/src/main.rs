@@ -1,8 +1,8 @@
 //! `marta`: run Marta's developmental-robotics experiments.
 
 /// mimalloc instead of the system allocator: rapier's solver and wgpu's encoders
-/// allocate on every step, and glibc's malloc and free took about 4% of a batch's
-/// CPU time. Allocation never reaches a result, so the bits are the same.
+/// allocate on every step, and glibc's malloc and free took about 5% of a batch's
+/// samples. Allocation never reaches a result, so the bits are the same.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
