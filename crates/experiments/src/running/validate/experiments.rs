@@ -55,25 +55,11 @@ pub fn run_policy(
     memory: Option<&Path>,
 ) -> Result<Sample> {
     let cfg = validation_config(stage);
+    if policy == Policy::Still || policy.aim().is_some() {
+        return run_scripted(scenario, &cfg, policy);
+    }
     let half = half_fov(&cfg);
     let mut episodes = Vec::with_capacity(scenario.episodes as usize);
-    if policy == Policy::Still {
-        let mut env = crate::running::env::Env::new(&cfg)?;
-        for episode in 1..=scenario.episodes {
-            let mut t = Tracker::new(half);
-            let mut j = env.reset(Some(episode))?;
-            loop {
-                t.judged(j.step, j.terms.actuator, j.terms.top_down, j.terms.penalty);
-                if j.end.is_some() {
-                    break;
-                }
-                t.act(env.frame(), env.salience(), None)?;
-                j = env.step(ActionId::STAY)?;
-            }
-            episodes.push(t.finish());
-        }
-        return Ok(Sample { policy, episodes });
-    }
     let (m, mode) = match (policy, memory) {
         (Policy::Random, _) => (crate::hosting::agent::empty_memory(&cfg), Mode::Random),
         (_, Some(p)) => (
@@ -112,8 +98,39 @@ pub fn run_policy(
     Ok(Sample { policy, episodes })
 }
 
-/// Runs one experiment: the learned memory, the random policy, the still reference
-/// and the earlier memories its criteria name (found in `source`, a run folder).
+/// Runs `scenario`'s episodes with a scripted policy (the still reference or a
+/// control) through the environment, on `cfg` (already the validation's).
+fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Result<Sample> {
+    let half = half_fov(cfg);
+    let mut control = policy.aim().map(|aim| Control::new(aim, cfg));
+    let mut env = crate::running::env::Env::new(cfg)?;
+    let mut episodes = Vec::with_capacity(scenario.episodes as usize);
+    for episode in 1..=scenario.episodes {
+        let mut t = Tracker::new(half);
+        if let Some(c) = control.as_mut() {
+            c.begin();
+        }
+        let mut j = env.reset(Some(episode))?;
+        loop {
+            t.judged(j.step, j.terms.actuator, j.terms.top_down, j.terms.penalty);
+            if j.end.is_some() {
+                break;
+            }
+            t.act(env.frame(), env.salience(), None)?;
+            let view = View::of(env.frame());
+            let action = control
+                .as_mut()
+                .map_or(ActionId::STAY, |c| c.decide(&view, env.task().fovea()));
+            j = env.step(action)?;
+        }
+        episodes.push(t.finish());
+    }
+    Ok(Sample { policy, episodes })
+}
+
+/// Runs one experiment: the learned memory, the random policy, the still reference,
+/// the two controls and the earlier memories its criteria name (found in `source`, a
+/// run folder).
 pub fn run_experiment(
     scenario: Scenario,
     stage: &StageConfig,
@@ -124,6 +141,8 @@ pub fn run_experiment(
     let mut others = vec![
         run_policy(&scenario, stage, Policy::Random, None)?,
         run_policy(&scenario, stage, Policy::Still, None)?,
+        run_policy(&scenario, stage, Policy::Tracker, None)?,
+        run_policy(&scenario, stage, Policy::Averter, None)?,
     ];
     let mut earlier: Vec<Stage> = scenario
         .judge

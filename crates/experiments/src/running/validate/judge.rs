@@ -107,6 +107,68 @@ impl Check {
     }
 }
 
+/// One control on one declared measure, judged on the threshold alone (the
+/// comparisons are the learned memory's).
+#[derive(Debug, Clone)]
+pub struct ControlCheck {
+    /// The tracker or the averter.
+    pub policy: Policy,
+    /// The judged measure.
+    pub measure: Measure,
+    /// The outcome the scenario file declares.
+    pub declared: Outcome,
+    /// The control's mean with its interval (`None`: it did not run, or no episode
+    /// gave the measure a value).
+    pub mean: Option<Interval>,
+    /// Whether its mean passed the threshold (`None`: no mean).
+    pub observed: Option<Outcome>,
+}
+
+impl ControlCheck {
+    /// Judges `policy`'s declared outcome `declared` on criterion `c`.
+    pub fn judge(c: &Criterion, policy: Policy, declared: Outcome, others: &[Sample]) -> Self {
+        let mean = others
+            .iter()
+            .find(|s| s.policy == policy)
+            .and_then(|s| s.mean(c.measure));
+        let observed = mean.map(|m| {
+            if c.meets(m.mean) {
+                Outcome::Pass
+            } else {
+                Outcome::Fail
+            }
+        });
+        Self {
+            policy,
+            measure: c.measure,
+            declared,
+            mean,
+            observed,
+        }
+    }
+
+    /// Whether the control came out as declared.
+    pub fn as_declared(&self) -> bool {
+        self.observed == Some(self.declared)
+    }
+}
+
+/// Every declared control outcome of `scenario`, judged on the samples.
+fn judge_controls(scenario: &Scenario, others: &[Sample]) -> Vec<ControlCheck> {
+    let mut checks = Vec::new();
+    for e in &scenario.controls {
+        let Some(c) = scenario.judge.iter().find(|c| c.measure == e.measure) else {
+            continue;
+        };
+        for p in Policy::CONTROLS {
+            if let Some(declared) = e.of(p) {
+                checks.push(ControlCheck::judge(c, p, declared, others));
+            }
+        }
+    }
+    checks
+}
+
 /// One experiment's outcome.
 #[derive(Debug, Clone)]
 pub struct Verdict {
@@ -114,16 +176,20 @@ pub struct Verdict {
     pub scenario: Scenario,
     /// The learned memory's episodes.
     pub learned: Sample,
-    /// The baselines' and the reference's episodes (random, still, earlier stages).
+    /// The baselines', the reference's and the controls' episodes (random, still,
+    /// tracker, averter, earlier stages).
     pub others: Vec<Sample>,
     /// Each criterion, judged.
     pub checks: Vec<Check>,
     /// As expected: every criterion holds.
     pub pass: bool,
+    /// Each declared control outcome, judged on its threshold.
+    pub controls: Vec<ControlCheck>,
 }
 
 impl Verdict {
-    /// Judges every criterion of `scenario` on the samples.
+    /// Judges every criterion of `scenario` on the samples, and the controls'
+    /// declared outcomes.
     pub fn judge(scenario: Scenario, learned: Sample, others: Vec<Sample>) -> Self {
         let checks: Vec<Check> = scenario
             .judge
@@ -131,13 +197,21 @@ impl Verdict {
             .map(|c| Check::judge(c, &learned, &others))
             .collect();
         let pass = !checks.is_empty() && checks.iter().all(|c| c.holds);
+        let controls = judge_controls(&scenario, &others);
         Self {
             scenario,
             learned,
             others,
             checks,
             pass,
+            controls,
         }
+    }
+
+    /// Whether every declared control outcome came out as declared (and one was
+    /// declared).
+    pub fn controls_as_declared(&self) -> bool {
+        !self.controls.is_empty() && self.controls.iter().all(ControlCheck::as_declared)
     }
 
     /// The sample of `policy`, if it ran.

@@ -93,12 +93,19 @@ impl Tracker {
         unseen: Option<bool>,
     ) -> Result<(), marta_runtime::MessageError> {
         let cell = winner_cell(frame, sal)?;
+        self.observe(&View::of(frame), cell, unseen);
+        Ok(())
+    }
+
+    /// A step at which an action is taken: its ground truth `view` and what the
+    /// winner's cell holds (`None`: no winner).
+    pub(super) fn observe(&mut self, view: &View, cell: Option<Cell>, unseen: Option<bool>) {
         let on = cell == Some(Cell::Pioneer);
-        let error = gaze_error(&frame.camera, pioneer_centre(&frame.pioneer));
+        let error = gaze_error(&view.camera, pioneer_centre(&view.pioneer));
         let cone = error <= self.half_fov;
-        let (bearing, distance) = bearing(&frame.camera, &frame.pioneer);
+        let (bearing, distance) = bearing(&view.camera, &view.pioneer);
         let in_view = bearing.abs() <= self.half_fov;
-        self.yaw = f64::from(frame.yaw);
+        self.yaw = f64::from(view.yaw);
         if !in_view && self.left.is_none() {
             self.left = Some((self.yaw, bearing.signum()));
         }
@@ -129,7 +136,6 @@ impl Tracker {
             self.on_far.add(on);
         }
         self.steps += 1;
-        Ok(())
     }
 
     pub(super) fn finish(&self) -> Episode {

@@ -18,20 +18,25 @@
 //!   never seen.
 //!
 //! Every experiment also runs the random policy, the still policy (always action 1, a
-//! reference) and, where a scenario compares stages, the earlier stages' memories, on
-//! the same scenario and episode seeds. A scenario file names its judged measures,
+//! reference), two controls that read the ground truth (the tracker turns the gaze
+//! onto the Pioneer, the averter away from it) and, where a scenario compares stages,
+//! the earlier stages' memories, on the same scenario and episode seeds. A scenario
+//! file declares, before they run, which side of each judged threshold the controls
+//! should come out on; the table shows whether they did. A scenario file names its judged measures,
 //! each with a threshold and its reason, written before any trained memory was
 //! validated; a criterion holds when the mean lies on the expected side of its
 //! threshold and every comparison it names has a 95% bootstrap interval of the paired
 //! difference that excludes zero in the expected direction. An experiment is "as
 //! expected" when all its criteria hold.
 
+mod control;
 mod experiments;
 mod judge;
 mod measure;
 mod scenario;
 mod table;
 
+pub use control::*;
 pub use experiments::*;
 pub use judge::*;
 pub use measure::*;
@@ -158,6 +163,7 @@ mod tests {
                 jitter: None,
             },
             judge: vec![criterion(Some(0.3), None, vec![Baseline::Random])],
+            controls: vec![],
         };
         let others = || vec![sample(Policy::Random, 0.2), sample(Policy::Still, 0.0)];
         let v = Verdict::judge(scenario.clone(), sample(Policy::Learned, 0.5), others());

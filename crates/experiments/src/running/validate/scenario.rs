@@ -146,18 +146,93 @@ pub enum Policy {
     Random,
     /// Always action 1, stay (a reference, never a bar to beat).
     Still,
+    /// A control that turns the gaze onto the Pioneer, reading the ground truth.
+    Tracker,
+    /// A control that turns the gaze away from the Pioneer, reading the ground truth.
+    Averter,
     /// An earlier stage's memory, grown to this stage's actions, in test mode.
     Earlier(Stage),
 }
 
 impl Policy {
+    /// The two controls, in the order tables show them.
+    pub const CONTROLS: [Policy; 2] = [Policy::Tracker, Policy::Averter];
+
     /// How tables name it.
     pub fn label(self) -> String {
         match self {
             Self::Learned => "learned".into(),
             Self::Random => "random".into(),
             Self::Still => "still (reference)".into(),
+            Self::Tracker => "tracker (control, reads ground truth)".into(),
+            Self::Averter => "averter (control, reads ground truth)".into(),
             Self::Earlier(s) => format!("stage {s} memory"),
+        }
+    }
+
+    /// Its short name: `tracker`, `averter`, `random`, …
+    pub fn name(self) -> String {
+        match self {
+            Self::Tracker => "tracker".into(),
+            Self::Averter => "averter".into(),
+            Self::Still => "still".into(),
+            other => other.label(),
+        }
+    }
+
+    /// Which way it turns the gaze, for the two controls.
+    pub fn aim(self) -> Option<Aim> {
+        match self {
+            Self::Tracker => Some(Aim::Toward),
+            Self::Averter => Some(Aim::Away),
+            _ => None,
+        }
+    }
+}
+
+/// How a control is declared to come out on a judged measure's threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Its mean lies on the expected side of the threshold.
+    Pass,
+    /// Its mean lies on the other side.
+    Fail,
+}
+
+impl Outcome {
+    /// `passes` or `fails`.
+    pub fn verb(self) -> &'static str {
+        match self {
+            Self::Pass => "passes",
+            Self::Fail => "fails",
+        }
+    }
+}
+
+/// What the controls are declared to do on one judged measure, written before they
+/// ran: a measure that detects what it claims lets the tracker and the averter
+/// through on opposite sides of its threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Expectation {
+    /// A measure the scenario judges (its threshold is the bar).
+    pub measure: Measure,
+    /// The tracker's declared outcome (none: no expectation).
+    pub tracker: Option<Outcome>,
+    /// The averter's declared outcome (none: no expectation).
+    pub averter: Option<Outcome>,
+    /// Why, in one line.
+    pub reason: String,
+}
+
+impl Expectation {
+    /// The declared outcome of `policy` (a control), if any.
+    pub fn of(&self, policy: Policy) -> Option<Outcome> {
+        match policy {
+            Policy::Tracker => self.tracker,
+            Policy::Averter => self.averter,
+            _ => None,
         }
     }
 }
@@ -178,6 +253,9 @@ pub struct Scenario {
     pub pioneer: ScenarioPioneer,
     /// The judged measures; the experiment is as expected when all hold.
     pub judge: Vec<Criterion>,
+    /// What the tracker and the averter are declared to do on the judged measures.
+    #[serde(default)]
+    pub controls: Vec<Expectation>,
 }
 
 impl Scenario {
@@ -205,50 +283,91 @@ impl Scenario {
                 "at least one judged measure is needed",
             ));
         }
-        for (i, c) in self.judge.iter().enumerate() {
-            let key = |k: &str| format!("judge[{i}].{k}");
-            match (c.at_least, c.at_most) {
-                (Some(_), Some(_)) | (None, None) => {
-                    return Err(InvalidValue::new(
-                        key("at_least"),
-                        "give exactly one of at_least and at_most",
-                    ));
-                }
-                (Some(t), None) | (None, Some(t)) if !t.is_finite() => {
-                    let k = if c.at_least.is_some() {
-                        "at_least"
-                    } else {
-                        "at_most"
-                    };
-                    return Err(InvalidValue::new(key(k), format!("{t} is not finite")));
-                }
-                _ => {}
+        self.judge
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, c)| check_criterion(i, c, stage))?;
+        self.check_controls()
+    }
+
+    /// Checks the declared controls: each on a judged measure, once, with an outcome
+    /// and a reason.
+    fn check_controls(&self) -> Result<(), InvalidValue> {
+        for (i, e) in self.controls.iter().enumerate() {
+            let key = |k: &str| format!("controls[{i}].{k}");
+            if !self.judge.iter().any(|c| c.measure == e.measure) {
+                return Err(InvalidValue::new(
+                    key("measure"),
+                    format!("`{}` is not a judged measure", e.measure.name()),
+                ));
             }
-            if c.reason.trim().is_empty() {
+            if self.controls[..i].iter().any(|o| o.measure == e.measure) {
+                return Err(InvalidValue::new(
+                    key("measure"),
+                    format!("`{}` is declared twice", e.measure.name()),
+                ));
+            }
+            if e.tracker.is_none() && e.averter.is_none() {
+                return Err(InvalidValue::new(
+                    key("tracker"),
+                    "declare the tracker's or the averter's outcome, pass or fail",
+                ));
+            }
+            if e.reason.trim().is_empty() {
                 return Err(InvalidValue::new(
                     key("reason"),
-                    "say in one line why the threshold is where it is",
+                    "say in one line why the controls should come out so",
                 ));
-            }
-            if c.versus == Some(c.measure) {
-                return Err(InvalidValue::new(
-                    key("versus"),
-                    "a measure cannot be compared with itself",
-                ));
-            }
-            for b in &c.against {
-                if let Policy::Earlier(s) = b.policy()
-                    && s >= stage
-                {
-                    return Err(InvalidValue::new(
-                        key("against"),
-                        format!("the stage-{s} memory is not earlier than stage {stage}"),
-                    ));
-                }
             }
         }
         Ok(())
     }
+}
+
+/// Checks criterion `i`: one finite threshold, a reason, comparisons with earlier
+/// stages only.
+fn check_criterion(i: usize, c: &Criterion, stage: Stage) -> Result<(), InvalidValue> {
+    let key = |k: &str| format!("judge[{i}].{k}");
+    match (c.at_least, c.at_most) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err(InvalidValue::new(
+                key("at_least"),
+                "give exactly one of at_least and at_most",
+            ));
+        }
+        (Some(t), None) | (None, Some(t)) if !t.is_finite() => {
+            let k = if c.at_least.is_some() {
+                "at_least"
+            } else {
+                "at_most"
+            };
+            return Err(InvalidValue::new(key(k), format!("{t} is not finite")));
+        }
+        _ => {}
+    }
+    if c.reason.trim().is_empty() {
+        return Err(InvalidValue::new(
+            key("reason"),
+            "say in one line why the threshold is where it is",
+        ));
+    }
+    if c.versus == Some(c.measure) {
+        return Err(InvalidValue::new(
+            key("versus"),
+            "a measure cannot be compared with itself",
+        ));
+    }
+    for b in &c.against {
+        if let Policy::Earlier(s) = b.policy()
+            && s >= stage
+        {
+            return Err(InvalidValue::new(
+                key("against"),
+                format!("the stage-{s} memory is not earlier than stage {stage}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The Pioneer of a scenario.

@@ -52,12 +52,49 @@ pub(super) fn verdict_word(pass: bool) -> &'static str {
     }
 }
 
+/// The controls' declared outcomes on `measure` (every measure: `None`), as they
+/// came out: `tracker passes ✓, averter fails ✓`, or a dash when none is declared.
+pub fn controls_line(v: &Verdict, measure: Option<Measure>) -> String {
+    let shown: Vec<String> = v
+        .controls
+        .iter()
+        .filter(|c| measure.is_none_or(|m| c.measure == m))
+        .map(|c| {
+            let on = if measure.is_none() {
+                format!(" `{}`", c.measure.name())
+            } else {
+                String::new()
+            };
+            match (c.observed, c.as_declared()) {
+                (Some(o), true) => format!("{} {}{on} ✓", c.policy.name(), o.verb()),
+                (Some(o), false) => format!(
+                    "{} {}{on} ✗ (declared: {})",
+                    c.policy.name(),
+                    o.verb(),
+                    c.declared.verb()
+                ),
+                (None, _) => format!(
+                    "{}{on}: no value ✗ (declared: {})",
+                    c.policy.name(),
+                    c.declared.verb()
+                ),
+            }
+        })
+        .collect();
+    if shown.is_empty() {
+        "—".into()
+    } else {
+        shown.join(", ")
+    }
+}
+
 /// The verdicts as Markdown: one row per judged measure (the learned memory's mean and
-/// interval, the threshold, the baselines, the still reference, the unseen share and
-/// the paired differences), then every policy's measures, then the thresholds' reasons.
+/// interval, the threshold, the baselines, the still reference, the controls, the
+/// unseen share and the paired differences), then every policy's measures, then the
+/// controls and the thresholds' reasons.
 pub fn table(verdicts: &[Verdict]) -> String {
     let mut s = String::from(
-        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | still (reference) | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | still (reference) | tracker (control, reads ground truth) | averter (control, reads ground truth) | controls | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for v in verdicts {
         let unseen = mean_of(Some(&v.learned), Measure::Unseen);
@@ -65,7 +102,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
             let m = c.criterion.measure;
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 v.scenario.experiment,
                 m.name(),
                 c.criterion.threshold(),
@@ -74,6 +111,9 @@ pub fn table(verdicts: &[Verdict]) -> String {
                 mean_of(v.sample(Policy::Earlier(Stage::One)), m),
                 mean_of(v.sample(Policy::Earlier(Stage::Two)), m),
                 mean_of(v.sample(Policy::Still), m),
+                mean_of(v.sample(Policy::Tracker), m),
+                mean_of(v.sample(Policy::Averter), m),
+                controls_line(v, Some(m)),
                 unseen,
                 comparisons(c),
                 if c.holds { "✓" } else { "✗" },
@@ -81,7 +121,8 @@ pub fn table(verdicts: &[Verdict]) -> String {
             );
         }
     }
-    s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat):\n\n| exp | policy | episodes | steps | reward | synchrony | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    s += &controls_section(verdicts);
+    s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat; the tracker and the averter are controls that read the ground truth):\n\n| exp | policy | episodes | steps | reward | synchrony | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|\n";
     for v in verdicts {
         for sample in std::iter::once(&v.learned).chain(&v.others) {
             let _ = write!(
@@ -121,6 +162,31 @@ pub fn table(verdicts: &[Verdict]) -> String {
     s
 }
 
+/// One line per experiment: whether each control came out as declared on its
+/// threshold, and the reasons the scenario file gives.
+fn controls_section(verdicts: &[Verdict]) -> String {
+    let mut s = String::from(
+        "\nControls, scripted policies that read the ground truth (the tracker turns the gaze onto the Pioneer, the averter away from it), judged on each threshold alone; a measure that detects what it claims lets them through on the sides declared before they ran:\n\n",
+    );
+    for v in verdicts {
+        let mark = if v.controls_as_declared() {
+            "✓"
+        } else {
+            "✗"
+        };
+        let _ = writeln!(
+            s,
+            "- {} controls {mark}: {}",
+            v.scenario.experiment,
+            controls_line(v, None)
+        );
+        for e in &v.scenario.controls {
+            let _ = writeln!(s, "  - `{}`: {}", e.measure.name(), e.reason);
+        }
+    }
+    s
+}
+
 /// One verdict as a row of `validation.csv`, for the study to read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VerdictRow {
@@ -134,12 +200,29 @@ pub struct VerdictRow {
     pub random: f64,
     /// With the still policy (a reference).
     pub still: f64,
+    /// With the tracker (a control that reads the ground truth).
+    #[serde(default = "no_value")]
+    pub tracker: f64,
+    /// With the averter (a control that reads the ground truth).
+    #[serde(default = "no_value")]
+    pub averter: f64,
+    /// The controls' declared outcomes as they came out, `tracker passes `found` ✓, …`.
+    #[serde(default)]
+    pub controls: String,
+    /// Every declared control outcome came out as declared.
+    #[serde(default)]
+    pub controls_as_declared: bool,
     /// The learned memory's share of steps on states it had never seen.
     pub unseen: f64,
     /// Every comparison with its paired interval.
     pub difference: String,
     /// As expected.
     pub pass: bool,
+}
+
+/// The value of a column an older `validation.csv` lacks.
+fn no_value() -> f64 {
+    f64::NAN
 }
 
 impl From<&Verdict> for VerdictRow {
@@ -162,6 +245,10 @@ impl From<&Verdict> for VerdictRow {
             learned: of(Policy::Learned),
             random: of(Policy::Random),
             still: of(Policy::Still),
+            tracker: of(Policy::Tracker),
+            averter: of(Policy::Averter),
+            controls: controls_line(v, None),
+            controls_as_declared: v.controls_as_declared(),
             unseen: v.learned.mean(Measure::Unseen).map_or(f64::NAN, |i| i.mean),
             difference: v
                 .checks
