@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
                     }),
                     top_down_at_winner: Some(0.75),
                     fell: false,
-                    limit_exceeded: false,
+                    limit: None,
                 };
                 let cmd = cog.step(black_box(&obs)).command;
                 if cog.ended() {

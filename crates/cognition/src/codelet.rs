@@ -64,7 +64,7 @@ pub fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, 
         top_down_at_winner: (emphasis.is_some() && winner.is_some())
             .then_some(s.top_down_at_winner),
         fell: body.flags & body_flags::FELL != 0,
-        limit_exceeded: optional::<JointLimit>(Body::NAME, "limit", body.limit)?.is_some(),
+        limit: optional::<JointLimit>(Body::NAME, "limit", body.limit)?,
     })
 }
 

@@ -12,6 +12,18 @@ pub struct CognitionConfigError {
     pub reason: String,
 }
 
+/// The default `goal_color_tolerance`: half the chromaticity distance (L∞) from the
+/// Pioneer's red to the nearest other colour of the scene (Marta's cloth, 0.385);
+/// docs/cognition.md derives it.
+pub const GOAL_COLOR_TOLERANCE: f32 = 0.19;
+/// The default `goal_distance_tolerance`, metres: the Pioneer's half length (0.2275 m, rounded up), so that
+/// a cell on its body counts at the goal distance when its centre is there.
+pub const GOAL_DISTANCE_TOLERANCE: f32 = 0.23;
+/// The default `object_saturation`: midway between the most saturated background
+/// colour (the sky, 0.067) and the least saturated block or Pioneer colour (the
+/// green block, 0.367).
+pub const OBJECT_SATURATION: f32 = 0.22;
+
 /// Every parameter of the cognitive system.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -32,12 +44,20 @@ pub struct CognitionConfig {
     pub curiosity: bool,
     /// Top-down attention and volition (stage 3).
     pub volition: bool,
-    /// Steps without salience that end an episode.
+    /// An episode ends when more than this many steps in a row had no salience.
     pub no_salience_limit: u32,
     /// Steps after which an episode ends.
     pub max_steps: u32,
     /// The failure reward.
     pub penalty: f32,
+    /// The reward of the step that reaches `max_steps` (0 in the paper; the
+    /// authors' code: −100).
+    pub max_steps_penalty: f32,
+    /// A reward paid on every step (0 in the paper; the authors' code: +1).
+    pub step_reward: f32,
+    /// A reward for each attentional action 11–14 in stage 3, whatever it does (0
+    /// in the paper; the authors' code: +1).
+    pub attentional_reward: f32,
     /// A top-down hit needs the active map to be at least this at the winner.
     pub top_down_threshold: f32,
     /// The default colour goal (the Pioneer's red), RGB 0–255.
@@ -49,8 +69,19 @@ pub struct CognitionConfig {
     /// Where an action counts as tried: anywhere this episode, in this state this
     /// episode, or in this state since its row was made.
     pub curiosity_scope: CuriosityScope,
-    /// What the motor reward looks at: the winner after the move, or before it.
+    /// What the motor reward looks at: the winner at the edge after the move, in the
+    /// half after it, or before it.
     pub motor_reward: MotorReward,
+    /// What pays the top-down term: the winner's cell holding the emphasised goal
+    /// (`feature`), the active map ≥ the threshold (`band`), or nothing (`off`).
+    pub top_down_reward: TopDownReward,
+    /// Under `feature`: the largest chromaticity distance (L∞) from the goal colour.
+    pub goal_color_tolerance: f32,
+    /// Under `feature`: the largest distance from the goal distance, metres.
+    pub goal_distance_tolerance: f32,
+    /// Under `feature`: the least chromatic saturation (L∞ distance from grey) of an
+    /// object, so that floor, walls and sky are never at the goal distance.
+    pub object_saturation: f32,
     /// Which head moves actions 11–14 make (stage 3).
     pub attentional_actions: AttentionalActions,
     /// When a top-down hit is credited: after every action, or only a top-down one.
@@ -136,13 +167,32 @@ pub enum CuriosityScope {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MotorReward {
-    /// After the move, the winner lies in the half the head moved toward; a still
-    /// head is paid for a winner in the centre (the paper's figure, the authors' code).
+    /// After the move, the winner lies in the outermost column or row on the side
+    /// the head moved toward; a still head is paid for a winner in the centre (the
+    /// paper's figure, the authors' code).
     #[default]
+    Edge,
+    /// As `edge`, with the half of the image toward the move in place of the
+    /// outermost column or row (an earlier reading).
     Emerge,
     /// The winner is in the centre after the action, or the head moved toward the
     /// half where the winner was before it (an earlier reading).
     Toward,
+}
+
+/// What pays the top-down reward term (stage 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TopDownReward {
+    /// The winner's cell holds the emphasised goal: its colour, or an object at its
+    /// distance, or (region) either of these inside the goal region.
+    #[default]
+    Feature,
+    /// The active top-down map is at least `top_down_threshold` at the winner (an
+    /// earlier reading; it pays on the floor too).
+    Band,
+    /// No top-down term (the authors' tabular code).
+    Off,
 }
 
 /// Which head moves the attentional actions 11–14 make.
@@ -191,6 +241,20 @@ pub enum LimitRule {
     Clamp,
 }
 
+impl AttentionalActions {
+    /// The short name of `action` under this reading (11–14 differ by reading).
+    pub fn action_name(self, action: marta_vocab::ActionId) -> &'static str {
+        match (self, action.get()) {
+            (Self::WinnerFovea, 11) => "yaw-to-winner",
+            (Self::WinnerFovea, 12) => "pitch-to-winner",
+            (Self::WinnerFovea, 13) => "yaw-to-fovea",
+            (Self::WinnerFovea, 14) => "pitch-to-fovea",
+            // The vocabulary names 11–14 as the default reading moves the head.
+            _ => action.name(),
+        }
+    }
+}
+
 impl Default for CognitionConfig {
     fn default() -> Self {
         Self {
@@ -205,12 +269,19 @@ impl Default for CognitionConfig {
             no_salience_limit: 5,
             max_steps: 500,
             penalty: -10.0,
+            max_steps_penalty: 0.0,
+            step_reward: 0.0,
+            attentional_reward: 0.0,
             top_down_threshold: 0.5,
             goal_color: [139.0, 15.0, 12.0],
             goal_distance: 1.5,
             curiosity_mode: CuriosityMode::Reward,
             curiosity_scope: CuriosityScope::Episode,
-            motor_reward: MotorReward::Emerge,
+            motor_reward: MotorReward::Edge,
+            top_down_reward: TopDownReward::Feature,
+            goal_color_tolerance: GOAL_COLOR_TOLERANCE,
+            goal_distance_tolerance: GOAL_DISTANCE_TOLERANCE,
+            object_saturation: OBJECT_SATURATION,
             attentional_actions: AttentionalActions::Fovea,
             top_down_credit: TopDownCredit::EveryStep,
             goals: GoalSource::Config,
@@ -241,6 +312,17 @@ impl CognitionConfig {
         range("init_max", self.init_max, 0.0, 1.0)?;
         range("neck_step", self.neck_step, 0.001, 1.0)?;
         range("penalty", self.penalty, -1000.0, 0.0)?;
+        range("max_steps_penalty", self.max_steps_penalty, -1000.0, 0.0)?;
+        range("step_reward", self.step_reward, -100.0, 100.0)?;
+        range("attentional_reward", self.attentional_reward, -100.0, 100.0)?;
+        range("goal_color_tolerance", self.goal_color_tolerance, 0.0, 1.0)?;
+        range(
+            "goal_distance_tolerance",
+            self.goal_distance_tolerance,
+            0.0,
+            100.0,
+        )?;
+        range("object_saturation", self.object_saturation, 0.0, 1.0)?;
         range("top_down_threshold", self.top_down_threshold, 0.0, 1.0)?;
         range("goal_distance", self.goal_distance, 0.01, 100.0)?;
         for (i, c) in self.goal_color.iter().enumerate() {

@@ -21,7 +21,7 @@ pub mod task;
 pub use agent::{Act, Agent};
 pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
-    GoalSource, LearnerKind, LimitRule, MotorReward, NetworkConfig, TopDownCredit,
+    GoalSource, LearnerKind, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
 };
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
@@ -59,8 +59,9 @@ pub struct Observation<'a> {
     pub top_down_at_winner: Option<f32>,
     /// The simulator says Marta fell.
     pub fell: bool,
-    /// The last action would have driven a joint beyond its limit.
-    pub limit_exceeded: bool,
+    /// The joint limit the last action would have driven a joint beyond (the joint
+    /// was held at it), if any.
+    pub limit: Option<marta_vocab::JointLimit>,
 }
 
 /// The chosen action and its effect on the actuators and on attention.

@@ -3,10 +3,12 @@
 //! (the actuator rule, top-down, the penalty); and when the episode ends. The terms
 //! that only the learner can judge (a new row, curiosity) are [`Agent`](crate::Agent)'s.
 
-use crate::config::{AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit};
-use crate::reward::{self, RewardTerms};
+use crate::config::{
+    AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit, TopDownReward,
+};
+use crate::reward::{self, FeatureTolerance, RewardTerms};
 use crate::{Decision, Goals, Observation, WinnerInfo};
-use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, Region};
+use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region};
 
 /// What the last action was, for judging its outcome.
 #[derive(Debug, Clone, Copy)]
@@ -32,7 +34,7 @@ impl Judgement {
     /// The world's reward for the last action: the actuator, top-down and penalty
     /// terms (the new-row and curiosity terms are the learner's own).
     pub fn reward(&self) -> f32 {
-        self.terms.actuator + self.terms.top_down + self.terms.penalty
+        self.terms.actuator + self.terms.top_down + self.terms.penalty + self.terms.bonus
     }
 
     /// Whether the episode ran out of steps (a Gym truncation).
@@ -129,9 +131,9 @@ impl Task {
     fn end(&self, obs: &Observation<'_>) -> Option<EpisodeEnd> {
         if obs.fell {
             Some(EpisodeEnd::Fell)
-        } else if obs.limit_exceeded && self.last.is_some() && self.cfg.limits == LimitRule::End {
+        } else if obs.limit.is_some() && self.last.is_some() && self.cfg.limits == LimitRule::End {
             Some(EpisodeEnd::JointLimit)
-        } else if self.no_salience_run >= self.cfg.no_salience_limit {
+        } else if self.no_salience_run > self.cfg.no_salience_limit {
             Some(EpisodeEnd::NoSalience)
         } else if self.t >= self.cfg.max_steps {
             Some(EpisodeEnd::MaxSteps)
@@ -152,28 +154,53 @@ impl Task {
             last.action,
             last.winner,
             winner,
-            (last.yaw, last.pitch),
+            made(last.yaw, last.pitch, obs.limit),
             self.fovea,
         ) {
             terms.actuator = 1.0;
         }
-        let credited = match self.cfg.top_down_credit {
-            TopDownCredit::EveryStep => true,
-            TopDownCredit::OnAction => last.action.group() == ActionGroup::TopDown,
-        };
-        if self.cfg.volition
-            && credited
-            && self.emphasis.is_some()
-            && obs
-                .top_down_at_winner
-                .is_some_and(|v| v >= self.cfg.top_down_threshold)
-        {
+        if self.top_down_paid(obs, last.action) {
             terms.top_down = 1.0;
         }
-        if end.is_some_and(EpisodeEnd::is_failure) {
-            terms.penalty = self.cfg.penalty;
+        terms.bonus = self.cfg.step_reward;
+        if last.action.group() == ActionGroup::Attentional {
+            terms.bonus += self.cfg.attentional_reward;
         }
+        terms.penalty = match end {
+            Some(EpisodeEnd::MaxSteps) => self.cfg.max_steps_penalty,
+            Some(_) => self.cfg.penalty,
+            None => 0.0,
+        };
         terms
+    }
+
+    /// Whether the top-down term pays for the last action, by `top_down_reward`.
+    fn top_down_paid(&self, obs: &Observation<'_>, action: ActionId) -> bool {
+        let credited = match self.cfg.top_down_credit {
+            TopDownCredit::EveryStep => true,
+            TopDownCredit::OnAction => action.group() == ActionGroup::TopDown,
+        };
+        let Some(emphasis) = self.emphasis.filter(|_| self.cfg.volition && credited) else {
+            return false;
+        };
+        match self.cfg.top_down_reward {
+            TopDownReward::Off => false,
+            TopDownReward::Band => obs
+                .top_down_at_winner
+                .is_some_and(|v| v >= self.cfg.top_down_threshold),
+            TopDownReward::Feature => obs
+                .winner
+                .is_some_and(|w| reward::holds_goal(emphasis, &w, &self.goals, &self.tolerance())),
+        }
+    }
+
+    /// The `feature` rule's tolerances.
+    fn tolerance(&self) -> FeatureTolerance {
+        FeatureTolerance {
+            color: self.cfg.goal_color_tolerance,
+            distance: self.cfg.goal_distance_tolerance,
+            saturation: self.cfg.object_saturation,
+        }
     }
 
     /// Applies `action` (seen with `winner`): its effect on the head, the fovea and the
@@ -271,6 +298,16 @@ impl Task {
     fn emphasise(&mut self, e: Emphasis) -> (f32, f32) {
         self.emphasis = Some(e);
         (0.0, 0.0)
+    }
+}
+
+/// The head step actually made: an axis held at the joint limit it was driven
+/// beyond did not move (under `limits = "clamp"`; under `end` the episode ends).
+fn made(yaw: f32, pitch: f32, limit: Option<JointLimit>) -> (f32, f32) {
+    match limit {
+        Some(JointLimit::YawLow | JointLimit::YawHigh) => (0.0, pitch),
+        Some(JointLimit::PitchLow | JointLimit::PitchHigh) => (yaw, 0.0),
+        None => (yaw, pitch),
     }
 }
 

@@ -8,7 +8,7 @@ use marta_cognition::Region;
 use marta_cognition::decision;
 use marta_cognition::learning::q_update;
 use marta_cognition::memory::{self, MemoryError, ProceduralMemory};
-use marta_cognition::reward::{actuator_on_winner, motor_on_winner};
+use marta_cognition::reward::{FeatureTolerance, actuator_on_winner, holds_goal, motor_on_winner};
 use marta_cognition::state::encode;
 use marta_cognition::*;
 use marta_cognition::{ActionGroup, ActionId, Stage};
@@ -275,7 +275,7 @@ fn obs(l: &[f32; 256], cell: Option<usize>) -> Observation<'_> {
         winner: cell.map(winner),
         top_down_at_winner: None,
         fell: false,
-        limit_exceeded: false,
+        limit: None,
     }
 }
 
@@ -354,11 +354,12 @@ fn actuator_reward_is_credited_to_the_previous_action() {
 }
 
 #[test]
-fn top_down_reward_needs_an_emphasis_and_a_map_value_of_0_5() {
+fn top_down_reward_band_needs_an_emphasis_and_a_map_value_of_0_5() {
     let l = salience(Some(CENTRE));
     let s = encode(&l);
     let cfg = CognitionConfig {
         volition: true,
+        top_down_reward: TopDownReward::Band,
         ..Default::default()
     };
     let mut c = forced(3, s, 15, cfg.clone());
@@ -399,6 +400,7 @@ fn top_down_credit_on_action_pays_only_after_a_top_down_action() {
     ] {
         let cfg = CognitionConfig {
             volition: true,
+            top_down_reward: TopDownReward::Band,
             top_down_credit: credit,
             epsilon_start: 0.0,
             epsilon_end: 0.0,
@@ -442,7 +444,7 @@ fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
         (
             "limit",
             Box::new(|o: Observation<'static>| Observation {
-                limit_exceeded: true,
+                limit: Some(marta_vocab::JointLimit::YawHigh),
                 ..o
             }),
         ),
@@ -455,10 +457,10 @@ fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
         assert!(r.end.is_some_and(EpisodeEnd::is_failure), "{name}");
         assert!(r.command.is_none() && c.ended());
     }
-    // Five steps in a row without salience; four do not end it.
+    // Six steps in a row without salience (more than 5); five do not end it.
     let mut c = cognition(1, CognitionConfig::default());
     c.step(&obs(&l, Some(CENTRE)));
-    for _ in 0..4 {
+    for _ in 0..5 {
         let r = c.step(&obs(&none, None)).clone();
         assert!(r.end.is_none() && r.reward.penalty == 0.0);
     }
@@ -468,7 +470,7 @@ fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
     // Salience in between resets the count.
     let mut c = cognition(1, CognitionConfig::default());
     for k in 0..20 {
-        let r = if k % 4 == 3 {
+        let r = if k % 6 == 5 {
             c.step(&obs(&l, Some(CENTRE))).clone()
         } else {
             c.step(&obs(&none, None)).clone()
@@ -853,7 +855,7 @@ fn limits_clamp_lets_the_episode_go_on_without_penalty() {
     for _ in 0..10 {
         let r = c
             .step(&Observation {
-                limit_exceeded: true,
+                limit: Some(marta_vocab::JointLimit::YawHigh),
                 ..obs(&l, Some(CENTRE))
             })
             .clone();
@@ -1059,4 +1061,273 @@ fn goals_come_from_the_config_unless_the_winner_variant_is_chosen() {
     assert_eq!(g.color, winner(LEFT_TOP).color);
     assert_eq!(g.distance, winner(LEFT_TOP).depth);
     assert_eq!(g.region, Region::TopLeft);
+}
+
+/// The authors' motor rule: after a head step the winner lies in the outermost column
+/// or row of the 4×4 grid on the side the head moved toward.
+#[test]
+fn motor_reward_edge_pays_a_winner_at_the_edge_toward_the_move() {
+    let e = MotorReward::Edge;
+    let left_column = 6 * 16 + 2; // 4×4 column 0
+    let right_column = 6 * 16 + 13; // 4×4 column 3
+    let top_row = 2 * 16 + 6; // 4×4 row 0
+    let bottom_row = 13 * 16 + 6; // 4×4 row 3
+    let left_half_inner = 6 * 16 + 5; // 4×4 column 1: the left half, not the edge
+    // Left (+yaw) → the left column; right → the right column.
+    assert!(motor_on_winner(e, None, Some(left_column), 0.1, 0.0));
+    assert!(!motor_on_winner(e, None, Some(left_column), -0.1, 0.0));
+    assert!(motor_on_winner(e, None, Some(right_column), -0.1, 0.0));
+    // Up (−pitch) → the top row; down → the bottom row.
+    assert!(motor_on_winner(e, None, Some(top_row), 0.0, -0.1));
+    assert!(motor_on_winner(e, None, Some(bottom_row), 0.0, 0.1));
+    assert!(!motor_on_winner(e, None, Some(top_row), 0.0, 0.1));
+    // The half toward the move is not enough, which `emerge` pays.
+    assert!(!motor_on_winner(e, None, Some(left_half_inner), 0.1, 0.0));
+    assert!(motor_on_winner(
+        MotorReward::Emerge,
+        None,
+        Some(left_half_inner),
+        0.1,
+        0.0
+    ));
+    // A still head: the centre, as before; no winner, nothing.
+    assert!(motor_on_winner(e, None, Some(CENTRE), 0.0, 0.0));
+    assert!(!motor_on_winner(e, None, Some(left_column), 0.0, 0.0));
+    assert!(!motor_on_winner(e, None, None, 0.1, 0.0));
+    assert_eq!(CognitionConfig::default().motor_reward, MotorReward::Edge);
+}
+
+/// The bug: under `limits = "clamp"` the motor reward judged the requested step, so a
+/// saturated joint was paid for a move it did not make.
+#[test]
+fn clamp_judges_the_move_made_not_the_one_asked_for() {
+    let left_column = 6 * 16 + 2;
+    let l = salience(Some(left_column));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        limits: LimitRule::Clamp,
+        ..CognitionConfig::default()
+    };
+    // Action 3 (yaw left): paid for a winner in the left column after a real move...
+    let mut c = forced(1, s, 3, cfg.clone());
+    c.step(&obs(&l, Some(left_column)));
+    assert_eq!(c.step(&obs(&l, Some(left_column))).reward.actuator, 1.0);
+    // ...not when the yaw joint was held at its upper limit: no move, and a still
+    // head is paid only for a centred winner.
+    let mut c = forced(1, s, 3, cfg);
+    c.step(&obs(&l, Some(left_column)));
+    let held = Observation {
+        limit: Some(marta_vocab::JointLimit::YawHigh),
+        ..obs(&l, Some(left_column))
+    };
+    let r = c.step(&held).clone();
+    assert_eq!(r.reward.actuator, 0.0);
+    assert_eq!(r.end, None);
+}
+
+fn tolerance() -> FeatureTolerance {
+    let c = CognitionConfig::default();
+    FeatureTolerance {
+        color: c.goal_color_tolerance,
+        distance: c.goal_distance_tolerance,
+        saturation: c.object_saturation,
+    }
+}
+
+fn seen(cell: usize, color: [f32; 3], depth: f32) -> WinnerInfo {
+    WinnerInfo {
+        cell,
+        top_down: true,
+        color,
+        depth,
+        moving: false,
+    }
+}
+
+fn goals() -> Goals {
+    let c = CognitionConfig::default();
+    Goals {
+        color: c.goal_color,
+        distance: c.goal_distance,
+        region: Region::Centre,
+    }
+}
+
+/// The scene's colours as the renderer shades them (0.6 to 1.0 of the material).
+const FLOOR: [f32; 3] = [0.55 * 255.0 * 0.8; 3];
+const WALL: [f32; 3] = [0.8 * 204.0, 0.78 * 204.0, 0.72 * 204.0];
+const SKY: [f32; 3] = [158.0, 194.0, 235.0];
+const BLUE: [f32; 3] = [0.1 * 200.0, 0.2 * 200.0, 0.85 * 200.0];
+const GREEN: [f32; 3] = [0.1 * 160.0, 0.7 * 160.0, 0.2 * 160.0];
+const PIONEER: [f32; 3] = [0.85 * 170.0, 0.08 * 170.0, 0.06 * 170.0];
+
+#[test]
+fn top_down_feature_pays_nothing_under_colour_without_a_goal_coloured_object() {
+    let (g, t) = (goals(), tolerance());
+    for c in [FLOOR, WALL, SKY, BLUE, GREEN] {
+        assert!(
+            !holds_goal(Emphasis::Color, &seen(CENTRE, c, 1.5), &g, &t),
+            "{c:?}"
+        );
+    }
+}
+
+#[test]
+fn top_down_feature_pays_for_the_pioneer_in_the_winners_cell() {
+    let (g, t) = (goals(), tolerance());
+    for emphasis in [Emphasis::Color, Emphasis::Distance, Emphasis::Region] {
+        assert!(
+            holds_goal(emphasis, &seen(CENTRE, PIONEER, 1.6), &g, &t),
+            "{emphasis:?}"
+        );
+    }
+    // Three quarters red over the floor still reads as the goal colour.
+    let mix = [0, 1, 2].map(|k| 0.75 * PIONEER[k] + 0.25 * FLOOR[k]);
+    assert!(holds_goal(Emphasis::Color, &seen(3, mix, 4.0), &g, &t));
+}
+
+#[test]
+fn top_down_feature_distance_does_not_pay_for_the_floor_at_the_goal_distance() {
+    let (g, t) = (goals(), tolerance());
+    for c in [FLOOR, WALL, SKY] {
+        assert!(
+            !holds_goal(Emphasis::Distance, &seen(CENTRE, c, 1.5), &g, &t),
+            "{c:?}"
+        );
+    }
+    // A block at the goal distance is an object there; one far away is not.
+    assert!(holds_goal(
+        Emphasis::Distance,
+        &seen(CENTRE, BLUE, 1.5),
+        &g,
+        &t
+    ));
+    assert!(!holds_goal(
+        Emphasis::Distance,
+        &seen(CENTRE, GREEN, 3.0),
+        &g,
+        &t
+    ));
+}
+
+#[test]
+fn top_down_feature_region_needs_the_goal_region_and_the_goal_colour_or_distance() {
+    let (g, t) = (goals(), tolerance());
+    // In the centre, the floor (which the region emphasis itself makes salient) does
+    // not pay; the Pioneer or a block at the goal distance does.
+    assert!(!holds_goal(
+        Emphasis::Region,
+        &seen(CENTRE, FLOOR, 1.5),
+        &g,
+        &t
+    ));
+    assert!(holds_goal(
+        Emphasis::Region,
+        &seen(CENTRE, PIONEER, 4.0),
+        &g,
+        &t
+    ));
+    assert!(holds_goal(
+        Emphasis::Region,
+        &seen(CENTRE, GREEN, 1.4),
+        &g,
+        &t
+    ));
+    // The Pioneer outside the goal region does not pay under the region emphasis.
+    assert!(!holds_goal(
+        Emphasis::Region,
+        &seen(LEFT_TOP, PIONEER, 1.5),
+        &g,
+        &t
+    ));
+}
+
+#[test]
+fn top_down_reward_feature_is_the_default_and_off_pays_nothing() {
+    let cfg = CognitionConfig {
+        volition: true,
+        ..Default::default()
+    };
+    assert_eq!(cfg.top_down_reward, TopDownReward::Feature);
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let on = |cell, color| Observation {
+        winner: Some(seen(cell, color, 1.5)),
+        top_down_at_winner: Some(1.0),
+        ..obs(&l, Some(cell))
+    };
+    let mut c = forced(3, s, 15, cfg.clone());
+    c.step(&on(CENTRE, FLOOR));
+    assert_eq!(
+        c.step(&on(CENTRE, FLOOR)).reward.top_down,
+        0.0,
+        "the map alone"
+    );
+    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward.top_down, 1.0);
+    let off = CognitionConfig {
+        top_down_reward: TopDownReward::Off,
+        ..cfg
+    };
+    let mut c = forced(3, s, 15, off);
+    c.step(&on(CENTRE, PIONEER));
+    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward.top_down, 0.0);
+}
+
+#[test]
+fn the_authors_fixed_rewards_pay_every_step_each_attentional_action_and_the_step_limit() {
+    let l = salience(Some(CENTRE));
+    let s = encode(&l);
+    let cfg = CognitionConfig {
+        volition: true,
+        step_reward: 1.0,
+        attentional_reward: 1.0,
+        max_steps_penalty: -100.0,
+        max_steps: 3,
+        ..Default::default()
+    };
+    // Action 11 with the fovea in the centre does not move the head: still +1 + 1.
+    let mut c = forced(3, s, 11, cfg.clone());
+    c.step(&obs(&l, Some(CENTRE)));
+    let r = c.step(&obs(&l, Some(CENTRE))).clone();
+    assert_eq!(r.reward.bonus, 2.0);
+    c.step(&obs(&l, Some(CENTRE)));
+    let r = c.step(&obs(&l, Some(CENTRE))).clone();
+    assert_eq!(r.end, Some(EpisodeEnd::MaxSteps));
+    assert_eq!(r.reward.penalty, -100.0);
+    // Another action earns the step reward only.
+    let mut c = forced(3, s, 1, cfg);
+    c.step(&obs(&l, Some(CENTRE)));
+    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward.bonus, 1.0);
+    // By default there is none.
+    let mut c = forced(3, s, 11, CognitionConfig::default());
+    c.step(&obs(&l, Some(CENTRE)));
+    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward.bonus, 0.0);
+}
+
+/// The bug: figures named ids 11–14 "yaw-to-winner, pitch-to-winner, yaw-to-fovea,
+/// pitch-to-fovea" under the default `fovea` reading, where 13 is a pitch move.
+#[test]
+fn attentional_action_names_follow_the_reading() {
+    let f = AttentionalActions::Fovea;
+    let w = AttentionalActions::WinnerFovea;
+    let names = |r: AttentionalActions| (11..=14).map(|i| r.action_name(id(i))).collect::<Vec<_>>();
+    assert_eq!(
+        names(f),
+        [
+            "yaw-toward-fovea",
+            "yaw-away-from-fovea",
+            "pitch-toward-fovea",
+            "pitch-away-from-fovea"
+        ]
+    );
+    assert_eq!(
+        names(w),
+        [
+            "yaw-to-winner",
+            "pitch-to-winner",
+            "yaw-to-fovea",
+            "pitch-to-fovea"
+        ]
+    );
+    assert_eq!(f.action_name(id(3)), "yaw+");
 }

@@ -36,7 +36,7 @@ fn run(cog: &mut Cognition, episodes: u32, seed: u64, mut h: u64) -> u64 {
                 }),
                 top_down_at_winner: Some((k % 10) as f32 / 10.0),
                 fell: k == 250 && ep % 3 == 0,
-                limit_exceeded: false,
+                limit: None,
             };
             h = fnv(h, format!("{:?}", cog.step(&obs)).as_bytes());
             if cog.ended() {

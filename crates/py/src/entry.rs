@@ -51,6 +51,7 @@ pub fn train(
     let request = TrainRequest {
         config,
         set: overrides(set)?,
+        profile: None,
         seed,
         episodes,
         from: start_from,
@@ -141,6 +142,7 @@ pub fn curriculum(
     let request = marta_experiments::commands::curriculum::CurriculumRequest {
         config,
         set: overrides(set)?,
+        profile: None,
         episodes,
         seed,
         seeds,
@@ -181,6 +183,7 @@ pub fn study(
         resume,
         force,
         batch,
+        profile: None,
     };
     Ok(detached(py, || request.run())?.out)
 }
@@ -284,6 +287,7 @@ impl StudyPlan {
             resume,
             force,
             batch: 1,
+            profile: None,
         };
         let open = || -> marta_experiments::store::Result<StudyPlan> {
             let (cfg, variants, curriculum) = request.resolve()?;

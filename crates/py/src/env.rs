@@ -251,6 +251,7 @@ impl StageWorld {
         terms.set_item("actuator", j.terms.actuator)?;
         terms.set_item("top_down", j.terms.top_down)?;
         terms.set_item("penalty", j.terms.penalty)?;
+        terms.set_item("bonus", j.terms.bonus)?;
         d.set_item("reward_terms", terms)?;
         let winner = s.flags & salience_flags::WINNER != 0;
         // -1 for no salience, as StageWorlds: an int that is sometimes None cannot be
@@ -468,9 +469,10 @@ fn world_terms(d: &Bound<'_, PyDict>) -> PyResult<RewardTerms> {
             "actuator" => t.actuator = value,
             "top_down" => t.top_down = value,
             "penalty" => t.penalty = value,
+            "bonus" => t.bonus = value,
             _ => {
                 return Err(PyValueError::new_err(format!(
-                    "reward term `{key}`: the world's terms are actuator, top_down and penalty"
+                    "reward term `{key}`: the world's terms are actuator, top_down, penalty and bonus"
                 )));
             }
         }
@@ -489,6 +491,7 @@ fn act_dict<'py>(py: Python<'py>, a: &Act) -> PyResult<Bound<'py, PyDict>> {
     r.set_item("top_down", a.reward.top_down)?;
     r.set_item("curiosity", a.reward.curiosity)?;
     r.set_item("penalty", a.reward.penalty)?;
+    r.set_item("bonus", a.reward.bonus)?;
     d.set_item("reward_terms", r)?;
     d.set_item("reward", a.reward.total())?;
     d.set_item("epsilon", a.epsilon)?;

@@ -279,6 +279,10 @@ impl StageWorlds {
             "penalty",
             PyArray1::from_vec(py, col(&|w| w.judgement().terms.penalty)),
         )?;
+        d.set_item(
+            "bonus",
+            PyArray1::from_vec(py, col(&|w| w.judgement().terms.bonus)),
+        )?;
         let winners: Vec<i32> = self
             .batch
             .lanes()

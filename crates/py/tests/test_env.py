@@ -99,21 +99,21 @@ def python_run(stage, episodes, seed):
         steps, new_rows, reward = 0, 0, f32(0)
         choices = {"explore": 0, "exploit": 0, "curious": 0}
         terms = {k: f32(0) for k in ("new_row", "motor", "virtual", "top_down", "curiosity",
-                                     "penalty")}
+                                     "penalty", "bonus")}
         last = None
         actions = [0] * 17
         while True:
             action = agent.act(obs, info)
             r = agent.last["reward_terms"]
             step_sum = f32(0)
-            for k in ("new_row", "actuator", "top_down", "curiosity", "penalty"):
+            for k in ("new_row", "actuator", "top_down", "curiosity", "penalty", "bonus"):
                 step_sum = f32(step_sum + f32(r[k]))
             reward = f32(reward + step_sum)
             new_rows += agent.last["new_row"]
             actuator = "virtual" if last is not None and 6 <= last + 1 <= 10 else "motor"
             for k, v in (("new_row", "new_row"), (actuator, "actuator"),
                          ("top_down", "top_down"), ("curiosity", "curiosity"),
-                         ("penalty", "penalty")):
+                         ("penalty", "penalty"), ("bonus", "bonus")):
                 terms[k] = f32(terms[k] + f32(r[v]))
             if action is None:
                 break
@@ -240,8 +240,8 @@ def test_bad_arguments_are_clear_exceptions(tmp_path):
         agent.act({"salience": np.zeros(256, np.float32)}, info)
     with pytest.raises(ValueError, match="16, 16"):
         agent.act({"salience": np.zeros((8, 32), np.float32)}, info)
-    with pytest.raises(ValueError, match="reward term `bonus`"):
-        agent.act(obs, {**info, "reward_terms": {"bonus": 1.0}})
+    with pytest.raises(ValueError, match="reward term `tip`"):
+        agent.act(obs, {**info, "reward_terms": {"tip": 1.0}})
     with pytest.raises(ValueError, match="episode end named `tired`"):
         agent.act(obs, {**info, "end": "tired"})
     with pytest.raises(ValueError, match="mode `greedy`"):

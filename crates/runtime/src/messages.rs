@@ -519,8 +519,8 @@ pub struct StepLog {
     pub choice: u32,
     /// 1 when the state had no row yet.
     pub new_row: u32,
-    /// Reward terms: new row, actuator, top-down, curiosity, penalty.
-    pub reward: [f32; 5],
+    /// Reward terms: new row, actuator, top-down, curiosity, penalty, bonus.
+    pub reward: [f32; 6],
     /// ε this episode.
     pub epsilon: f32,
     /// Curiosity activation.

@@ -20,6 +20,8 @@ pub struct EpisodeTerms {
     pub curiosity: f32,
     /// The penalty.
     pub penalty: f32,
+    /// The fixed rewards (every step, each attentional action), 0 by default.
+    pub bonus: f32,
 }
 
 /// How an episode went.
@@ -98,6 +100,7 @@ impl EpisodeSummary {
         terms.top_down += t.top_down;
         terms.curiosity += t.curiosity;
         terms.penalty += t.penalty;
+        terms.bonus += t.bonus;
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
         self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
         self.goals = log.goals()?;

@@ -244,6 +244,9 @@ pub struct MartaConfig {
     pub servo_gain: f32,
     /// Largest joint speed, rad/s.
     pub max_speed: f32,
+    /// A head pitched down past this (radians) counts as a fall, as a head pitched far
+    /// down in the authors' scene did; `inf` (the default) never.
+    pub fall_pitch: f32,
 }
 
 impl Default for MartaConfig {
@@ -255,6 +258,7 @@ impl Default for MartaConfig {
             joint_noise: 0.02,
             servo_gain: 12.0,
             max_speed: 4.0,
+            fall_pitch: f32::INFINITY,
         }
     }
 }
@@ -279,7 +283,14 @@ impl MartaConfig {
         check_range("world.marta.start_pitch", self.start_pitch, lo, hi)?;
         check_range("world.marta.joint_noise", self.joint_noise, 0.0, 0.2)?;
         check_range("world.marta.servo_gain", self.servo_gain, 0.1, 100.0)?;
-        check_range("world.marta.max_speed", self.max_speed, 0.01, 20.0)
+        check_range("world.marta.max_speed", self.max_speed, 0.01, 20.0)?;
+        if self.fall_pitch.is_nan() || self.fall_pitch <= 0.0 {
+            return Err(InvalidValue::new(
+                "world.marta.fall_pitch",
+                format!("{} must be a pitch > 0 (or inf: never)", self.fall_pitch),
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -247,3 +247,29 @@ fn a_jittered_start_differs_by_seed_within_its_bounds_and_repeats_by_seed() {
     let fixed = start(&cfg, 11);
     assert_eq!((fixed.x, fixed.y, fixed.heading), (0.8, 0.0, 1.2));
 }
+
+#[test]
+fn a_head_pitched_down_past_fall_pitch_is_a_fall_and_not_before() {
+    let mut cfg = config();
+    cfg.world.marta.pitch_limits = [-0.4, 0.8];
+    cfg.world.marta.fall_pitch = 0.6;
+    let mut w = World::new(&cfg, 6);
+    let mut pitch = 0.0;
+    while pitch < 0.55 {
+        pitch += 0.1;
+        let i = w.step(JointTargets { yaw: 0.0, pitch });
+        assert!(!i.fell, "pitch {} is not past 0.6", i.pitch);
+    }
+    let i = w.step(JointTargets {
+        yaw: 0.0,
+        pitch: 0.7,
+    });
+    assert!(i.pitch > 0.6 && i.fell, "pitch {}", i.pitch);
+    // By default no pitch is a fall.
+    let mut w = World::new(&config(), 6);
+    let i = w.step(JointTargets {
+        yaw: 0.0,
+        pitch: 0.6,
+    });
+    assert!(!i.fell);
+}

@@ -19,7 +19,8 @@ pub enum ActionGroup {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ActionId(u8);
 
-/// Short names for logs, by id − 1.
+/// Short names for logs, by id − 1; 11–14 as the default `fovea` reading moves the
+/// head (cognition's `AttentionalActions::action_name` names them under any reading).
 const NAMES: [&str; 17] = [
     "stay",
     "yaw-",
@@ -31,10 +32,10 @@ const NAMES: [&str; 17] = [
     "fovea-q2",
     "fovea-q3",
     "fovea-centre",
-    "yaw-to-winner",
-    "pitch-to-winner",
-    "yaw-to-fovea",
-    "pitch-to-fovea",
+    "yaw-toward-fovea",
+    "yaw-away-from-fovea",
+    "pitch-toward-fovea",
+    "pitch-away-from-fovea",
     "emphasise-colour",
     "emphasise-distance",
     "emphasise-region",

@@ -27,39 +27,46 @@ pub struct RewardTerms {
     pub new_row: f32,
     /// +1: the actuator was held on or directed to the attention winner.
     pub actuator: f32,
-    /// +1 (stage 3): the winner lies where the active top-down map is ≥ 0.5.
+    /// +1 (stage 3): the winner's cell holds the emphasised goal (by the reading).
     pub top_down: f32,
     /// +c (`curiosity_mode = reward`): the action was untried when chosen.
     pub curiosity: f32,
-    /// −10: a fall, a joint limit or too long without salience ended the episode.
+    /// −10: a fall, a joint limit or too long without salience ended the episode
+    /// (and, where configured, the step limit).
     pub penalty: f32,
+    /// Fixed rewards of the authors' code, 0 by default: every step, and each
+    /// attentional action whatever it does.
+    pub bonus: f32,
 }
 
 impl RewardTerms {
     /// The sum of the terms.
     pub fn total(&self) -> f32 {
-        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty
+        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty + self.bonus
     }
 
-    /// The terms in their fixed order: new row, actuator, top-down, curiosity, penalty.
-    pub fn to_array(&self) -> [f32; 5] {
+    /// The terms in their fixed order: new row, actuator, top-down, curiosity,
+    /// penalty, bonus.
+    pub fn to_array(&self) -> [f32; 6] {
         [
             self.new_row,
             self.actuator,
             self.top_down,
             self.curiosity,
             self.penalty,
+            self.bonus,
         ]
     }
 
     /// The terms from [`to_array`](Self::to_array)'s order.
-    pub fn from_array([new_row, actuator, top_down, curiosity, penalty]: [f32; 5]) -> Self {
+    pub fn from_array([new_row, actuator, top_down, curiosity, penalty, bonus]: [f32; 6]) -> Self {
         Self {
             new_row,
             actuator,
             top_down,
             curiosity,
             penalty,
+            bonus,
         }
     }
 }

@@ -12,6 +12,7 @@ use crate::running::curriculum::{
 };
 use crate::store::InputError;
 use crate::store::config::Override;
+use crate::store::profile::Profile;
 use crate::store::write_atomic;
 use crate::store::{AppError, Result};
 use marta_vocab::Stage;
@@ -65,6 +66,10 @@ pub struct CurriculumRequest {
     /// `stage<k>.section.key=value` in one (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
     pub set: Vec<Override>,
+    /// A profile's overrides, before `--set`: a built-in name (`authors-mechanics`)
+    /// or a profile file.
+    #[arg(long, value_name = "NAME", value_parser = Profile::parse)]
+    pub profile: Option<Profile>,
     /// Override every stage's episodes.
     #[arg(long)]
     pub episodes: Option<u32>,
@@ -106,6 +111,7 @@ impl Default for CurriculumRequest {
         Self {
             config: DEFAULT_FILE.into(),
             set: Vec::new(),
+            profile: None,
             episodes: None,
             seed: None,
             seeds: 1,
@@ -155,7 +161,7 @@ impl CurriculumRequest {
 
     /// Runs the curriculum, then writes its figures and claims.
     pub fn run(&self) -> Result<CurriculumOutcome> {
-        let mut set = self.set.clone();
+        let mut set = Profile::then(self.profile.as_ref(), &self.set);
         set.extend(self.record.overrides()?);
         let (mut cfg, mut stages) = CurriculumConfig::load(&self.config, &set)?;
         for s in &mut stages {

@@ -86,6 +86,10 @@ pub struct StudyRequest {
     /// files are those of separate runs).
     #[arg(long, default_value_t = 1)]
     pub batch: u32,
+    /// A profile whose overrides every variant takes before its own: a built-in name
+    /// (`authors-mechanics`) or a profile file.
+    #[arg(long, value_name = "NAME", value_parser = crate::store::profile::Profile::parse)]
+    pub profile: Option<crate::store::profile::Profile>,
 }
 
 /// What a study left.
@@ -111,6 +115,11 @@ impl StudyRequest {
             cfg.seeds = n;
             cfg.variant.iter_mut().for_each(|v| v.seeds = None);
             variants.iter_mut().for_each(|v| v.variant.seeds = None);
+        }
+        if let Some(p) = &self.profile {
+            for v in &mut variants {
+                v.overrides = crate::store::profile::Profile::then(Some(p), &v.overrides);
+            }
         }
         cfg.validation_seeds = cfg.validation_seeds.min(cfg.fewest_seeds());
         cfg.episodes = self.episodes.or(cfg.episodes);

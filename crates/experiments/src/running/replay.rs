@@ -103,7 +103,7 @@ pub fn summary(rec: &Recording) -> Result<String> {
         )?;
         writeln!(
             out,
-            "choices: explore {:.4}, exploit {:.4}, curious {:.4}; reward terms: new row {}, motor {}, virtual {}, top-down {}, curiosity {}, penalty {}",
+            "choices: explore {:.4}, exploit {:.4}, curious {:.4}; reward terms: new row {}, motor {}, virtual {}, top-down {}, curiosity {}, penalty {}, bonus {}",
             e.explore,
             e.exploit,
             e.curious,
@@ -112,7 +112,8 @@ pub fn summary(rec: &Recording) -> Result<String> {
             e.r_virtual,
             e.r_top_down,
             e.r_curiosity,
-            e.r_penalty
+            e.r_penalty,
+            e.r_bonus
         )?;
     }
     Ok(out)

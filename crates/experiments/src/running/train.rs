@@ -6,6 +6,7 @@ use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::{RecordFlags, RunRecorder};
 use crate::store::InputError;
 use crate::store::config::{Override, StageConfig};
+use crate::store::profile::Profile;
 use crate::store::{AppError, Result};
 use marta_cognition::Mode;
 use marta_runtime::EpisodeSummary;
@@ -22,6 +23,11 @@ pub struct TrainRequest {
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
     #[serde(default)]
     pub set: Vec<Override>,
+    /// A profile's overrides, before `--set`: a built-in name (`authors-mechanics`)
+    /// or a profile file.
+    #[arg(long, value_name = "NAME", value_parser = Profile::parse)]
+    #[serde(default)]
+    pub profile: Option<Profile>,
     /// Override `training.seed`.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -56,7 +62,7 @@ impl TrainRequest {
     /// Loads the stage file with the overrides, checks it, claims the folder and
     /// trains.
     pub fn run(&self) -> Result<(StageConfig, TrainOutcome)> {
-        let mut set = self.set.clone();
+        let mut set = Profile::then(self.profile.as_ref(), &self.set);
         set.extend(self.record.overrides()?);
         let mut cfg = StageConfig::load_with(&self.config, &set)?;
         cfg.training.seed = self.seed.unwrap_or(cfg.training.seed);

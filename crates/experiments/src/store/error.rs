@@ -53,6 +53,9 @@ pub enum AppError {
     /// A study variant whose override cannot be used: exit code 1.
     #[error(transparent)]
     Variant(#[from] super::config::VariantError),
+    /// A profile that cannot be used: exit code 2.
+    #[error(transparent)]
+    Profile(#[from] super::profile::ProfileError),
     /// A checkpoint that cannot be read back (it names the file): exit code 1.
     #[error(transparent)]
     Checkpoint(#[from] super::run::CorruptCheckpoint),
@@ -150,6 +153,7 @@ impl AppError {
         match self {
             Self::Input(_)
             | Self::Config(_)
+            | Self::Profile(_)
             | Self::AttentionConfig(_)
             | Self::CognitionConfig(_)
             | Self::Identity(_)
@@ -172,6 +176,7 @@ impl AppError {
             Self::Config(e) => e,
             Self::Override(e) => e,
             Self::Variant(e) => e,
+            Self::Profile(e) => e,
             Self::Checkpoint(e) => e,
             Self::AttentionConfig(e) => e,
             Self::CognitionConfig(e) => e,
@@ -237,6 +242,7 @@ fn cause_code(first: &(dyn StdError + 'static)) -> u8 {
 fn is_bad_input(e: &(dyn StdError + 'static)) -> bool {
     e.is::<InputError>()
         || e.is::<super::config::ConfigError>()
+        || e.is::<super::profile::ProfileError>()
         || e.is::<marta_attention::AttentionConfigError>()
         || e.is::<marta_cognition::CognitionConfigError>()
         || e.is::<marta_sim::IdentityError>()

@@ -19,7 +19,11 @@ limit,last_action,emphasis,goal"
 }
 
 /// The header of `metrics.csv`.
-pub const METRICS_HEADER: &str = concat!(columns_before_actions!(), ",actions");
+pub const METRICS_HEADER: &str = concat!(columns_before_actions!(), ",actions,r_bonus");
+
+/// The header of a `metrics.csv` written before the `r_bonus` column: it still
+/// reads, with no bonus.
+pub const HEADER_WITHOUT_BONUS: &str = concat!(columns_before_actions!(), ",actions");
 
 /// The header of a `metrics.csv` written before the `actions` column: it still reads,
 /// with the actions unknown.
@@ -94,6 +98,10 @@ pub struct MetricsRow {
         deserialize_with = "counts_from_text"
     )]
     pub actions: Option<[u32; ACTIONS]>,
+    /// Fixed rewards (every step, each attentional action); 0 in a file written
+    /// before the column.
+    #[serde(default, serialize_with = "shortest")]
+    pub r_bonus: f32,
 }
 
 fn counts_text<S: Serializer>(c: &Option<[u32; ACTIONS]>, s: S) -> Result<S::Ok, S::Error> {
@@ -210,6 +218,7 @@ impl MetricsRow {
                 String::new()
             },
             actions: Some(s.actions),
+            r_bonus: s.terms.bonus,
         })
     }
 
@@ -236,6 +245,7 @@ impl MetricsRow {
                 top_down: self.r_top_down,
                 curiosity: self.r_curiosity,
                 penalty: self.r_penalty,
+                bonus: self.r_bonus,
             },
             actions: self.actions.unwrap_or_default(),
             last_action: self.last_action.and_then(ActionId::new),
@@ -306,7 +316,7 @@ pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, 
         .headers()
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     let header = header.iter().collect::<Vec<_>>().join(",");
-    if header != METRICS_HEADER && header != HEADER_WITHOUT_ACTIONS {
+    if ![METRICS_HEADER, HEADER_WITHOUT_BONUS, HEADER_WITHOUT_ACTIONS].contains(&header.as_str()) {
         return Err(InputError(format!(
             "{}: not a marta metrics file (its header is not `{METRICS_HEADER}`)",
             path.display()
@@ -378,6 +388,7 @@ mod tests {
             top_down: 0.0,
             curiosity: 0.0,
             penalty: -10.0,
+            bonus: 0.0,
         };
         s.last_action = ActionId::new(12);
         s.limit = Some(JointLimit::PitchHigh);
@@ -397,7 +408,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5\n"
+                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5,0\n"
             )
         );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
@@ -418,14 +429,14 @@ mod tests {
         assert_eq!(back[0].reward, 12.0);
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,\n"),
+            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,,\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2 is malformed"), "{e}");
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2\n"),
+            format!("{METRICS_HEADER}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2,0\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();

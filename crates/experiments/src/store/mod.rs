@@ -10,6 +10,7 @@ mod file;
 pub mod folder;
 pub mod interrupt;
 pub mod metrics;
+pub mod profile;
 pub mod progress;
 pub mod run;
 

@@ -43,7 +43,8 @@ pub struct StepInfo {
     pub pioneer: PioneerState,
     /// The blocks (static; repeated here so a step is self-contained).
     pub blocks: Vec<BlockInfo>,
-    /// Marta fell: camera below 0.35 m or torso tilted more than 45°.
+    /// Marta fell: camera below 0.35 m, torso tilted more than 45°, or the head
+    /// pitched down past `fall_pitch`.
     pub fell: bool,
     /// A requested target lay beyond a joint limit (it was clamped): the first of yaw
     /// and pitch that did.
@@ -259,7 +260,9 @@ impl World {
         info.pitch = pitch;
         info.camera = camera;
         info.pioneer = self.pioneer.state;
-        info.fell = camera.translation.z < FALL_HEIGHT || tilt > FALL_TILT;
+        info.fell = camera.translation.z < FALL_HEIGHT
+            || tilt > FALL_TILT
+            || pitch > self.config.world.marta.fall_pitch;
         info.limit = limit;
     }
 

@@ -148,6 +148,15 @@ pub(super) fn legend(
     Ok(())
 }
 
+/// The `attentional_actions` reading of the first seed's stage-3 runs (the default
+/// when none has a readable config), which names actions 11–14.
+fn attentional_reading(runs: &[PathBuf]) -> marta_cognition::AttentionalActions {
+    runs.iter()
+        .flat_map(|r| ["reuse-stage3", "scratch-stage3"].map(|d| r.join(d).join("config.toml")))
+        .find_map(|p| crate::store::config::StageConfig::load(&p).ok())
+        .map_or_else(Default::default, |c| c.cognition.attentional_actions)
+}
+
 /// Writes `plots/actions.png`: per stage folder, over every seed, the share of each
 /// action and how the episodes ended, per bin of episodes over training. Without
 /// action counts (a `metrics.csv` written before them) only the endings are drawn.
@@ -194,11 +203,12 @@ pub fn actions_figure(run: &Path) -> Result<PathBuf> {
             .map(|(e, c)| (e.name().to_string(), c))
             .collect();
         if with_actions {
+            let reading = attentional_reading(&runs);
             let actions: Vec<(String, RGBColor)> = (0..crate::store::metrics::ACTIONS)
                 .filter_map(marta_vocab::ActionId::from_index)
                 .map(|a| {
                     (
-                        format!("{} {}", a.get(), a.name()),
+                        format!("{} {}", a.get(), reading.action_name(a)),
                         ACTION_COLORS[a.index()],
                     )
                 })

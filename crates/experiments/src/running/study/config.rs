@@ -3,6 +3,7 @@
 use crate::hosting::agent::Transport;
 use crate::store::InputError;
 use crate::store::config::{ConfigError, Override, VariantError};
+use crate::store::profile::Profile;
 use crate::store::{IoContext, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -19,6 +20,9 @@ pub struct Variant {
     /// Dotted stage-file keys and their values (`stage<k>.` limits a key to stage k).
     #[serde(default)]
     pub set: toml::Table,
+    /// A profile whose overrides come before `set` (a built-in name or a file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
     /// Seeds of this variant, when not the study's `seeds` (the default reading runs
     /// over more seeds, so that its claims carry narrow intervals).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -92,9 +96,10 @@ impl StudyConfig {
 }
 
 impl Variant {
-    /// The variant with each of its overrides checked alone against a stage file.
-    fn checked(&self) -> Result<Checked, VariantError> {
-        let overrides = self
+    /// The variant with its profile's overrides, then each of its own, checked alone
+    /// against a stage file.
+    fn checked(&self) -> Result<Checked, crate::store::AppError> {
+        let set = self
             .set
             .iter()
             .map(|(k, val)| Override::new(k, val.clone()))
@@ -103,9 +108,10 @@ impl Variant {
                 variant: self.name.clone(),
                 error,
             })?;
+        let profile = self.profile.as_deref().map(Profile::parse).transpose()?;
         Ok(Checked {
             variant: self.clone(),
-            overrides,
+            overrides: Profile::then(profile.as_ref(), &set),
         })
     }
 }
