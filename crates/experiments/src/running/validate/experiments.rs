@@ -122,6 +122,13 @@ fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Resul
                 .as_mut()
                 .map_or(ActionId::STAY, |c| c.decide(&view, env.task().fovea()));
             j = env.step(action)?;
+            if control.is_some() && env.body().limit != 0 {
+                return Err(crate::store::AppError::Failed(format!(
+                    "the {} asked for a joint target beyond a limit at step {} of episode {episode}",
+                    policy.name(),
+                    j.step
+                )));
+            }
         }
         episodes.push(t.finish());
     }

@@ -24,6 +24,28 @@ impl Share {
     }
 }
 
+/// A sum and the count of its terms.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Sum {
+    of: u32,
+    total: f64,
+}
+
+impl Sum {
+    fn add(&mut self, x: f64) {
+        self.of += 1;
+        self.total += x;
+    }
+
+    fn mean(self) -> f64 {
+        if self.of == 0 {
+            f64::NAN
+        } else {
+            self.total / f64::from(self.of)
+        }
+    }
+}
+
 /// Accumulates one episode's measures, step by step.
 #[derive(Debug, Clone)]
 pub(super) struct Tracker {
@@ -44,9 +66,11 @@ pub(super) struct Tracker {
     cone_in_view: Share,
     cone_outside: Share,
     on_far: Share,
-    /// The yaw when the Pioneer first left the start view, and the side (±1) it left.
-    left: Option<(f64, f64)>,
-    yaw: f64,
+    /// Whether the Pioneer has left the start view.
+    left: bool,
+    /// The yaw toward the Pioneer's side, summed over the steps it is outside the
+    /// start view.
+    toward: Sum,
 }
 
 impl Tracker {
@@ -70,8 +94,8 @@ impl Tracker {
             cone_in_view: Share::default(),
             cone_outside: Share::default(),
             on_far: Share::default(),
-            left: None,
-            yaw: 0.0,
+            left: false,
+            toward: Sum::default(),
         }
     }
 
@@ -105,9 +129,9 @@ impl Tracker {
         let cone = error <= self.half_fov;
         let (bearing, distance) = bearing(&view.camera, &view.pioneer);
         let in_view = bearing.abs() <= self.half_fov;
-        self.yaw = f64::from(view.yaw);
-        if !in_view && self.left.is_none() {
-            self.left = Some((self.yaw, bearing.signum()));
+        if !in_view {
+            self.left = true;
+            self.toward.add(f64::from(view.yaw) * bearing.signum());
         }
         if let Some(u) = unseen {
             self.unseen.add(u);
@@ -128,7 +152,7 @@ impl Tracker {
         } else {
             self.cone_outside.add(cone);
         }
-        if self.left.is_some() {
+        if self.left {
             self.on_after.add(on);
             self.follow.add(cone);
         }
@@ -163,9 +187,7 @@ impl Tracker {
             in_cone_in_view: self.cone_in_view.get(),
             in_cone_outside: self.cone_outside.get(),
             on_target_far: self.on_far.get(),
-            turn_toward: self
-                .left
-                .map_or(f64::NAN, |(yaw, side)| (self.yaw - yaw) * side),
+            turn_toward: self.toward.mean(),
         }
     }
 }
@@ -208,7 +230,8 @@ pub struct Episode {
     pub in_cone_outside: f64,
     /// On-target share while at least 2 m away.
     pub on_target_far: f64,
-    /// Yaw turned toward where it left the start view, radians.
+    /// The head's yaw toward the Pioneer's side while it is outside the start view,
+    /// radians (mean over those steps).
     pub turn_toward: f64,
 }
 
@@ -277,8 +300,9 @@ pub enum Measure {
     InConeOutside,
     /// On-target share over the steps with the Pioneer at least 2 m away.
     OnTargetFar,
-    /// Yaw turned toward the side where the Pioneer left the start view, from then to
-    /// the end of the episode, radians.
+    /// The head's yaw from the start pose toward the side the Pioneer is on (yaw times
+    /// the sign of its bearing), averaged over the steps it is outside the start
+    /// view, radians.
     TurnToward,
 }
 

@@ -69,6 +69,8 @@ pub const EARLY_STEPS: u32 = 20;
 const BOOTSTRAP_SEED: u64 = 0xB007_5712;
 
 #[cfg(test)]
+mod control_tests;
+#[cfg(test)]
 mod tests {
     use super::*;
 
