@@ -12,7 +12,11 @@
 //! 11–14 relative to the fovea) and the memory file took its tried-action masks
 //! (format version 2); the whole-file hashes once more when `metrics.csv` gained its
 //! `actions` column, and stage 3's when the colour goal was measured again from
-//! the start pose at pitch 0. A change that moves any of them changes what a run computes.
+//! the start pose at pitch 0. Every hash was pinned again when the defaults took the
+//! authors' motor rule (the winner at the edge toward the move), the top-down term
+//! that can be missed (the winner's cell holds the goal), the move made judged under
+//! clamp and the no-salience end after more than 5 steps, and `metrics.csv` gained its
+//! `r_bonus` column. A change that moves any of them changes what a run computes.
 //!
 //! The renderer is pinned to GL (llvmpipe, present on every machine here): Vulkan
 //! (lavapipe) rasterises some edge pixels differently, so its runs, deterministic in
@@ -27,18 +31,18 @@ use std::path::Path;
 const STAGE1_20: [(&str, &str); 2] = [
     (
         "metrics.csv",
-        "f3c53b428d979e2ab2d4d465a13fc71a39c3c1b0ec41dd6feea36c6e2b67d357",
+        "18ceca8cc1de3c2606c603d3b8677a44549c5645043062555f112d62612020d8",
     ),
     (
         "stage1.qmem",
-        "05849e6772cf71cf8b4e9932b6526312e7e253d3265d299c3f6f3a94231ed18f",
+        "a11bfb07877d54d7b8b7fdcf5cc68e3fafb725ecf5600c69ad0125c7bf537e06",
     ),
 ];
 
 /// The whole `metrics.csv` of the stage-1 run, diagnostic columns included.
 const STAGE1_20_METRICS: [(&str, &str); 1] = [(
     "metrics.csv",
-    "7277d9334ada5b17f82500c23af6753c33b9bc4e5a52f8a7f510a7a4847a6117",
+    "d137e7d1448b3cf3b46b23eba3d2fe25c09f228ad8d191aca14723ed66279a52",
 )];
 
 /// Every stage folder's files of the default curriculum, seed 1 (stage 3 pinned with
@@ -46,43 +50,43 @@ const STAGE1_20_METRICS: [(&str, &str); 1] = [(
 const CURRICULUM: [(&str, &str); 10] = [
     (
         "stage1/metrics.csv",
-        "c5f360a7371b9d3b9298fa85c12e6f7f986fb7640075b94288f57893fffdff15",
+        "b35bc60057a8ee737a31baeaa43ba40fb30effe91e0725fcbeb4f2abfe9cb27c",
     ),
     (
         "stage1/stage1.qmem",
-        "a6d8340f85a39640c753ef9f6d62d79b67b63e82a363e11f05c436a63c6fb115",
+        "e56e3082ec35c28057ff1bc82ba69a53abaea0a975ded49d95a47a46be5e340b",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "ef90d4683f7dc9227679752f03a9623876354f9f8160bc5d2c2ce71542789713",
+        "5f9168428396e72bb73f92389d95e7000450a114523d54aad8bc2db194d982d7",
     ),
     (
         "reuse-stage2/stage2.qmem",
-        "afcbba75205eeea75b447386279f5c67e4907c8e48fedbaf60d113f7fd016c35",
+        "795fdce734567d25f34fa4275a25c8bfecfdaa2522a807ff901becd4be0a5cc9",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "9dba0d9ef17939cdf11e4e89a86d18e293f2d62a37c7d0a1573b1fc6a1960f65",
+        "2312d0c2653514289e3697883138b02191b02ee281d7eab7b942302c7d5c5774",
     ),
     (
         "reuse-stage3/stage3.qmem",
-        "202908a2e6e07a7ca668d82be497e8029bdfacdf653d0e9bc088b5ab2b09663e",
+        "c9e1b3d0ce95ff35b38bb6a9a6dca262612c89fb83929d1fd7bf5017bebcdadf",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "54561e2306f57e7f8179732bd278784a398a512860e3e50fcddbfdef99bdab06",
+        "a7c9ce50f990e6bb6f5c0cee11f0315a24cbea5bf2dc7f3429827e04afe61b60",
     ),
     (
         "scratch-stage2/stage2.qmem",
-        "2dabeccd71346794c1fb63f6d6cf001f1a9092a154888c46726eb084c2c9935a",
+        "ee757ee8129a629ac204250c5a2111e961fb3f20e57a16ff1438e1f755201aa9",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "d85d84d12433eda685ce1202a55f8d02f9c3a24afdee71caa9a838a74069ed79",
+        "fc444d1eb9915759cfcfb6bcf9d4ebaa6bbd20513eb69892ecd33133395a3df2",
     ),
     (
         "scratch-stage3/stage3.qmem",
-        "662ea951ad9faad4a2b2d78a00e86a46bcec1eec126fc3554c1a445adcfa5e13",
+        "f9e03d71315556c84b07b4f47d38d436bb26a81659cbbc90ee98781468743877",
     ),
 ];
 
@@ -90,23 +94,23 @@ const CURRICULUM: [(&str, &str); 10] = [
 const CURRICULUM_METRICS: [(&str, &str); 5] = [
     (
         "stage1/metrics.csv",
-        "2da6534dd3aad7bb28998444a825eb384feba3c887903dab294ffa37fea0d1e9",
+        "9129a4929bfa8c95659f54a9adfdc05fcd1f894b3af6593c4353818a3b5a78d7",
     ),
     (
         "reuse-stage2/metrics.csv",
-        "5667b92adafc0b1e18139bc9e8074e84fcd175db47c77f3ff3fcdf2a136db88d",
+        "4c1e73dce3e42dfbdc75769bbaff9a6a42b9ac802d772c3eb2eaa5f36f3fc3c8",
     ),
     (
         "reuse-stage3/metrics.csv",
-        "9173a314fb9d48df0c6d19aa78332f64527d62b096bd6aab444f7fa265798c72",
+        "393bdedc9024342a2bb4d8d841aba6d917268646a92ed0af3f2b46c0948e4558",
     ),
     (
         "scratch-stage2/metrics.csv",
-        "f3684504827c1f1e75ab94f55c4b6e1aec22d95c2e9204d83cbdceaa3d2d1232",
+        "591b2314d41162afaf9a4409bec5f7f23f2f225426ff6791b85dacfa531c7902",
     ),
     (
         "scratch-stage3/metrics.csv",
-        "c733de8e8a792c8e53309f73b5e739a39d74da6020f333bb8612ee05386b7430",
+        "2d49d7bdbf5ba20e2a40f35940cbd79cc6cb807758e9b832ca8a17f3194e21a8",
     ),
 ];
 

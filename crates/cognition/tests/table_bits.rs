@@ -1,5 +1,7 @@
 //! The table learner's bits are pinned: a synthetic run of every stage, in training
-//! and in test mode, hashes to what it gave before the network learner existed.
+//! and in test mode, hashes to what it gave before the network learner existed
+//! (pinned again when the readings of the motor and top-down terms, the no-salience
+//! end and the reward's bonus term changed the reports).
 
 #![allow(clippy::unwrap_used)]
 
@@ -70,5 +72,5 @@ fn the_table_learner_gives_the_bits_it_gave_before_the_network_learner() {
         let mut test = Cognition::new(&cfg, stage, memory.clone(), Mode::Test).unwrap();
         h = run(&mut test, 2, 7, h);
     }
-    assert_eq!(format!("{h:016x}"), "2889f8327b2b1124");
+    assert_eq!(format!("{h:016x}"), "e4de1f2f0f73d39c");
 }
