@@ -88,12 +88,19 @@ fn limit_causes(rows: &[MetricsRow]) -> String {
     format!("its joint-limit endings were {joints}, after the actions {actions}")
 }
 
+/// The share of the steps of `rows` whose top-down term was paid (it pays +1).
+fn paid_share(rows: &[MetricsRow]) -> f64 {
+    let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
+    let paid: f64 = rows.iter().map(|r| f64::from(r.r_top_down)).sum();
+    if steps == 0 { 0.0 } else { paid / steps as f64 }
+}
+
 /// Per stage folder, over the last episodes of every seed: how choices were made, the
 /// reward by term, and for the episodes that ended on a joint limit, which joint and
 /// which last action.
 fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     let mut t = String::from(
-        "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | curiosity | penalty | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | top-down share | curiosity | penalty | bonus | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (dir, arm, stage) in STAGE_DIRS {
         let rows = last_rows(runs, dir)?;
@@ -103,7 +110,7 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
         let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| tally(&rows, key);
         writeln!(
             t,
-            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} |",
+            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} | {:.1} | {:.1} | {:.1} | {} | {} |",
             mean(&|r| r.explore),
             mean(&|r| r.exploit),
             mean(&|r| r.curious),
@@ -111,8 +118,10 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
             mean(&|r| r.r_motor),
             mean(&|r| r.r_virtual),
             mean(&|r| r.r_top_down),
+            paid_share(&rows),
             mean(&|r| r.r_curiosity),
             mean(&|r| r.r_penalty),
+            mean(&|r| r.r_bonus),
             count(&|r| r.limit.map(|l| l.name().to_string())),
             count(&|r| r.limit.and(r.last_action).map(|a| format!("a{a}"))),
         )?;
@@ -272,7 +281,7 @@ pub fn write_page(
     writeln!(p, "\n## Diagnostics\n")?;
     writeln!(
         p,
-        "Means per episode over the last {LAST} episodes of every seed: the share of choices that explored,\nexploited or followed curiosity; the reward by term; and, for the episodes that ended on a\njoint limit, which joint and side, and which action came last.\n"
+        "Means per episode over the last {LAST} episodes of every seed: the share of choices that explored,\nexploited or followed curiosity; the reward by term; the top-down share, the share of those\nepisodes' steps on which the top-down term was paid; and, for the episodes that ended on a\njoint limit, which joint and side, and which action came last.\n"
     )?;
     p += &diagnostics(&runs)?;
     writeln!(p, "\n## Validation\n")?;

@@ -59,9 +59,20 @@ pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
 /// Writes `study.md` and `study.png`; returns the page.
 pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
     let mut s = format!("# Study: {}\n\n", seeds_line(cfg, variants));
+    let more: Vec<String> = variants
+        .iter()
+        .map(|v| &v.variant)
+        .filter(|v| cfg.validation_episodes_of(v) != cfg.validation_episodes)
+        .map(|v| format!("{} for `{}`", cfg.validation_episodes_of(v), v.name))
+        .collect();
+    let more = if more.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", more.join(", "))
+    };
     let _ = writeln!(
         s,
-        "{} Validation: {} episodes per experiment on the first {} seed(s).\n",
+        "{} Validation: {} episodes per experiment{more} on the first {} seed(s).\n",
         claims::rule(cfg.fewest_seeds() as usize),
         cfg.validation_episodes,
         cfg.validation_seeds

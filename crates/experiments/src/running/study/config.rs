@@ -27,6 +27,9 @@ pub struct Variant {
     /// over more seeds, so that its claims carry narrow intervals).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seeds: Option<u32>,
+    /// Episodes per validation experiment of this variant, when not the study's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_episodes: Option<u32>,
 }
 
 /// The study file.
@@ -76,6 +79,11 @@ impl StudyConfig {
     /// The seeds `v` runs over.
     pub fn seeds_of(&self, v: &Variant) -> u32 {
         v.seeds.unwrap_or(self.seeds)
+    }
+
+    /// The episodes per validation experiment of `v`.
+    pub fn validation_episodes_of(&self, v: &Variant) -> u32 {
+        v.validation_episodes.unwrap_or(self.validation_episodes)
     }
 
     /// The fewest seeds of any variant.
@@ -218,6 +226,8 @@ pub struct PlannedRun {
     pub overrides: Vec<Override>,
     /// Whether the study validates it.
     pub validate: bool,
+    /// Episodes per validation experiment.
+    pub validation_episodes: u32,
 }
 
 /// Every curriculum of the study, variant by variant.
@@ -232,6 +242,7 @@ pub fn plan(cfg: &StudyConfig, variants: &[Checked]) -> Vec<PlannedRun> {
                 out: seed_dir(&cfg.out, &v.variant.name, seed),
                 overrides: study_overrides(&v.overrides),
                 validate: k < u64::from(cfg.validation_seeds),
+                validation_episodes: cfg.validation_episodes_of(&v.variant),
             });
         }
     }

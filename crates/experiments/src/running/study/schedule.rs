@@ -83,23 +83,33 @@ impl Job {
     }
 }
 
+/// Variant by variant, in the study file's order: its curricula, then the validation
+/// of its first seeds, so that the first variants (the default, the profile) are whole
+/// first.
 fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> {
     let runs = plan(cfg, variants);
-    let train = runs.iter().map(|r| {
-        Job::Train(ChildRun {
-            config: curriculum.to_path_buf(),
-            seed: r.seed,
-            out: r.out.clone(),
-            episodes: cfg.episodes,
-            overrides: r.overrides.clone(),
-            transport: Some(cfg.transport),
-        })
-    });
-    let validate = runs.iter().filter(|r| r.validate).map(|r| Job::Validate {
-        run: r.out.clone(),
-        episodes: cfg.validation_episodes,
-    });
-    train.chain(validate).collect()
+    let mut jobs = Vec::with_capacity(2 * runs.len());
+    for v in variants {
+        let mine: Vec<_> = runs
+            .iter()
+            .filter(|r| r.variant == v.variant.name)
+            .collect();
+        jobs.extend(mine.iter().map(|r| {
+            Job::Train(ChildRun {
+                config: curriculum.to_path_buf(),
+                seed: r.seed,
+                out: r.out.clone(),
+                episodes: cfg.episodes,
+                overrides: r.overrides.clone(),
+                transport: Some(cfg.transport),
+            })
+        }));
+        jobs.extend(mine.iter().filter(|r| r.validate).map(|r| Job::Validate {
+            run: r.out.clone(),
+            episodes: r.validation_episodes,
+        }));
+    }
+    jobs
 }
 
 /// Episodes one curriculum folder holds so far.
@@ -157,7 +167,7 @@ pub fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<crate::store::fol
 }
 
 /// The study's jobs that are not done yet: every curriculum of every variant and
-/// seed, then the validation of the first seeds.
+/// seed, and the validation of the first seeds, variant by variant.
 pub fn pending(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> {
     jobs(cfg, variants, curriculum)
         .into_iter()
