@@ -129,6 +129,30 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     Ok(t)
 }
 
+/// The top-down share in validation (test mode) of the learned memory and of the
+/// random policy, for each experiment where it was paid to either.
+fn validation_top_down(run: &Path) -> Result<String> {
+    let rows = crate::running::validate::read_rows(&run.join("validation.csv"))?;
+    let shares: Vec<String> = rows
+        .iter()
+        .filter(|r| r.top_down_learned > 0.0 || r.top_down_random > 0.0)
+        .map(|r| {
+            format!(
+                "{} learned memory {:.3}, random policy {:.3}",
+                r.experiment, r.top_down_learned, r.top_down_random
+            )
+        })
+        .collect();
+    Ok(if shares.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "\nThe top-down share in validation (test mode, the first seed, per experiment): {}.\n",
+            shares.join("; ")
+        )
+    })
+}
+
 /// The line that names the claims that hold and those that fail (or, under the seeds
 /// a verdict needs, the direction of each).
 fn summary_line(outcomes: &[crate::running::claims::Outcome]) -> String {
@@ -284,6 +308,7 @@ pub fn write_page(
         "Means per episode over the last {LAST} episodes of every seed: the share of choices that explored,\nexploited or followed curiosity; the reward by term; the top-down share, the share of those\nepisodes' steps on which the top-down term was paid; and, for the episodes that ended on a\njoint limit, which joint and side, and which action came last.\n"
     )?;
     p += &diagnostics(&runs)?;
+    p += &validation_top_down(run)?;
     writeln!(p, "\n## Validation\n")?;
     p += validation.trim_start_matches(|c| c != '|');
     if let Some(study) = study {

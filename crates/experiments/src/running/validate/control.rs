@@ -66,7 +66,11 @@ impl Control {
             aim,
             step: cfg.cognition.neck_step,
             yaw_limits: cfg.world.marta.yaw_limits,
-            pitch_limits: cfg.world.marta.pitch_limits,
+            // A head pitched down past `fall_pitch` falls: the control keeps above it.
+            pitch_limits: [
+                cfg.world.marta.pitch_limits[0],
+                cfg.world.marta.pitch_limits[1].min(cfg.world.marta.fall_pitch),
+            ],
             fov_y: f64::from(cfg.camera.fov_deg).to_radians(),
             aspect: f64::from(cfg.camera.width) / f64::from(cfg.camera.height),
             target: None,

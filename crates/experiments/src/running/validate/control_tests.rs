@@ -222,6 +222,27 @@ fn a_control_never_commands_a_target_past_a_joint_limit() {
     }
 }
 
+/// Under the authors' mechanics a head pitched down past `fall_pitch` falls: a control
+/// keeps above it, as above a joint limit.
+#[test]
+fn a_control_never_pitches_down_past_the_fall_pitch() {
+    let mut cfg = stage("stage2.toml");
+    cfg.world.marta.pitch_limits = [-0.4, 0.8];
+    cfg.world.marta.fall_pitch = 0.04;
+    // The Pioneer close below the axis: the tracker would look down.
+    let mut v = view(0.0, 0.0);
+    v.pioneer = [0.6, 0.0, 0.0];
+    let mut tracker = Control::new(Aim::Toward, &cfg);
+    assert_ne!(
+        tracker.decide(&v, Region::Centre).get(),
+        5,
+        "a step down would fall"
+    );
+    cfg.world.marta.fall_pitch = f32::INFINITY;
+    let mut tracker = Control::new(Aim::Toward, &cfg);
+    assert_eq!(tracker.decide(&v, Region::Centre).get(), 5);
+}
+
 #[test]
 fn every_scenario_declares_an_outcome_for_each_control_and_bad_declarations_are_named() {
     for exp in ["1A", "1B", "1C", "2A", "2B", "2C", "3A", "3B"] {

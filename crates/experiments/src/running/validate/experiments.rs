@@ -83,7 +83,7 @@ pub fn run_policy(
                 return;
             }
             let r = log.terms();
-            t.judged(log.header.step, r.actuator, r.top_down, r.penalty);
+            t.judged(log.header.step, &r);
             if log.end == 0
                 && let Err(e) = t.act(frame, sal, Some(log.new_row != 0))
             {
@@ -112,7 +112,7 @@ fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Resul
         }
         let mut j = env.reset(Some(episode))?;
         loop {
-            t.judged(j.step, j.terms.actuator, j.terms.top_down, j.terms.penalty);
+            t.judged(j.step, &j.terms);
             if j.end.is_some() {
                 break;
             }

@@ -53,6 +53,7 @@ pub(super) struct Tracker {
     steps: u32,
     reward: f64,
     synchrony: Share,
+    top_down: Share,
     unseen: Share,
     on_target: Share,
     early: bool,
@@ -81,6 +82,7 @@ impl Tracker {
             steps: 0,
             reward: 0.0,
             synchrony: Share::default(),
+            top_down: Share::default(),
             unseen: Share::default(),
             on_target: Share::default(),
             early: false,
@@ -100,11 +102,12 @@ impl Tracker {
     }
 
     /// A judgement of the last action (every step; none before the first action at
-    /// step 0): its actuator, top-down and penalty terms.
-    pub(super) fn judged(&mut self, step: u32, actuator: f32, top_down: f32, penalty: f32) {
-        self.reward += f64::from(actuator + top_down + penalty);
+    /// step 0): the world's terms of its reward (the learner's own are zero here).
+    pub(super) fn judged(&mut self, step: u32, r: &marta_vocab::RewardTerms) {
+        self.reward += f64::from(r.actuator + r.top_down + r.penalty + r.bonus);
         if step > 0 {
-            self.synchrony.add(actuator >= 1.0);
+            self.synchrony.add(r.actuator >= 1.0);
+            self.top_down.add(r.top_down >= 1.0);
         }
     }
 
@@ -169,6 +172,7 @@ impl Tracker {
             steps,
             reward: self.reward,
             synchrony: self.synchrony.get(),
+            top_down: self.top_down.get(),
             unseen: self.unseen.get(),
             on_target: self.on_target.get(),
             early: flag(self.early),
@@ -198,10 +202,12 @@ impl Tracker {
 pub struct Episode {
     /// Actions taken.
     pub steps: f64,
-    /// The world's reward (actuator, top-down, penalty).
+    /// The world's reward (actuator, top-down, penalty, bonus).
     pub reward: f64,
     /// Share of judged steps whose actuator term is +1.
     pub synchrony: f64,
+    /// Share of judged steps whose top-down term is +1.
+    pub top_down: f64,
     /// Share of steps on states the memory had never seen.
     pub unseen: f64,
     /// Share of steps with the winner on the Pioneer.
@@ -243,6 +249,7 @@ impl Episode {
             steps: n,
             reward: n,
             synchrony: n,
+            top_down: n,
             unseen: n,
             on_target: n,
             early: n,
@@ -272,6 +279,8 @@ pub enum Measure {
     Reward,
     /// Share of judged steps whose actuator term is +1.
     Synchrony,
+    /// Share of judged steps whose top-down term is +1 (stage 3).
+    TopDown,
     /// Share of steps on states the memory had never seen.
     Unseen,
     /// Share of steps with the winner on the Pioneer.
@@ -313,6 +322,7 @@ impl Measure {
             Self::Steps => "steps",
             Self::Reward => "reward",
             Self::Synchrony => "synchrony",
+            Self::TopDown => "top_down",
             Self::Unseen => "unseen",
             Self::OnTarget => "on_target",
             Self::Early => "early",
@@ -337,6 +347,7 @@ impl Measure {
             Self::Steps => e.steps,
             Self::Reward => e.reward,
             Self::Synchrony => e.synchrony,
+            Self::TopDown => e.top_down,
             Self::Unseen => e.unseen,
             Self::OnTarget => e.on_target,
             Self::Early => e.early,

@@ -122,7 +122,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
         }
     }
     s += &controls_section(verdicts);
-    s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat; the tracker and the averter are controls that read the ground truth):\n\n| exp | policy | episodes | steps | reward | synchrony | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat; the tracker and the averter are controls that read the ground truth):\n\n| exp | policy | episodes | steps | reward | synchrony | top-down paid | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for v in verdicts {
         for sample in std::iter::once(&v.learned).chain(&v.others) {
             let _ = write!(
@@ -136,6 +136,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
                 Measure::Steps,
                 Measure::Reward,
                 Measure::Synchrony,
+                Measure::TopDown,
                 Measure::GazeError,
                 Measure::InCone,
                 Measure::OnTarget,
@@ -218,6 +219,12 @@ pub struct VerdictRow {
     pub difference: String,
     /// As expected.
     pub pass: bool,
+    /// The learned memory's share of judged steps whose top-down term was paid.
+    #[serde(default = "no_value")]
+    pub top_down_learned: f64,
+    /// The random policy's.
+    #[serde(default = "no_value")]
+    pub top_down_random: f64,
 }
 
 /// The value of a column an older `validation.csv` lacks.
@@ -228,11 +235,12 @@ fn no_value() -> f64 {
 impl From<&Verdict> for VerdictRow {
     fn from(v: &Verdict) -> Self {
         let first = v.scenario.judge.first().map(|c| c.measure);
-        let of = |p: Policy| {
-            first
-                .and_then(|m| v.sample(p).and_then(|s| s.mean(m)))
+        let mean = |p: Policy, m: Option<Measure>| {
+            m.and_then(|m| v.sample(p).and_then(|s| s.mean(m)))
                 .map_or(f64::NAN, |i| i.mean)
         };
+        let of = |p: Policy| mean(p, first);
+        let top_down = |p: Policy| mean(p, Some(Measure::TopDown));
         Self {
             experiment: v.scenario.experiment.clone(),
             judged: v
@@ -258,6 +266,8 @@ impl From<&Verdict> for VerdictRow {
                 .collect::<Vec<_>>()
                 .join(" | "),
             pass: v.pass,
+            top_down_learned: top_down(Policy::Learned),
+            top_down_random: top_down(Policy::Random),
         }
     }
 }
