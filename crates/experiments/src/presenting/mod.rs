@@ -4,6 +4,7 @@
 
 pub mod attention_view;
 pub mod learners;
+pub mod mechanics;
 pub mod render;
 pub mod replay;
 pub mod report;

@@ -244,6 +244,7 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
     s += &defaults_in_use(&cfg, &variants)?;
     s += &against_the_defaults(&cfg, &variants)?;
     s += &unreproduced(&cfg, &variants)?;
+    s += &crate::presenting::mechanics::section(&cfg, &variants)?;
     Ok(s)
 }
 
@@ -256,7 +257,7 @@ fn reading<T: Serialize>(v: &T) -> String {
 }
 
 /// How the defaults were chosen, for the results page.
-const RULE_FOR_DEFAULTS: &str = "## The rule for defaults\n\nA default follows the paper's text where the text is explicit (`limits = end`, a small stage-1\nfield of view, no curiosity in stage 1, a reward for each new row, α, γ and the ε schedule). Where\nthe text admits several readings, the authors' public experiment code decides (curiosity through\nthe reward, counted over the episode; the motor reward on the winner after the move; the\nattentional actions relative to the fovea; the head reset to 0/0). Where both are silent the choice\nis ours. No default was chosen by its results: every other reading is a variant above.\n";
+const RULE_FOR_DEFAULTS: &str = "## The rule for defaults\n\nA default follows the paper's text where the text is explicit (`limits = end`, a small stage-1\nfield of view, no curiosity in stage 1, a reward for each new row, α, γ and the ε schedule). Where\nthe text admits several readings, the authors' public experiment code decides (curiosity through\nthe reward, counted over the episode; the motor reward on the winner after the move, at the edge\ntoward it; the attentional actions relative to the fovea; the no-salience end after more than 5\nsteps; the head reset to 0/0). Where both are silent the choice is ours (the top-down term paid\nwhen the winner's cell holds the goal, among others). No default was chosen by its results: every\nother reading is a variant above.\n";
 
 /// What the study's default variant ran with: every reading, from its stage-3 file.
 fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
@@ -272,6 +273,7 @@ fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
         ("curiosity_mode", reading(&c.curiosity_mode)),
         ("curiosity_scope", reading(&c.curiosity_scope)),
         ("motor_reward", reading(&c.motor_reward)),
+        ("top_down_reward", reading(&c.top_down_reward)),
         ("attentional_actions", reading(&c.attentional_actions)),
         ("top_down_credit", reading(&c.top_down_credit)),
         ("goals", reading(&c.goals)),

@@ -84,6 +84,10 @@ pub fn run_policy(
             }
             let r = log.terms();
             t.judged(log.header.step, &r);
+            if let Some(a) = u8::try_from(log.action).ok().and_then(ActionId::new) {
+                t.took(a);
+            }
+            t.ended(log.end().ok().flatten());
             if log.end == 0
                 && let Err(e) = t.act(frame, sal, Some(log.new_row != 0))
             {
@@ -114,6 +118,7 @@ fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Resul
         loop {
             t.judged(j.step, &j.terms);
             if j.end.is_some() {
+                t.ended(j.end);
                 break;
             }
             t.act(env.frame(), env.salience(), None)?;
@@ -121,6 +126,7 @@ fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Resul
             let action = control
                 .as_mut()
                 .map_or(ActionId::STAY, |c| c.decide(&view, env.task().fovea()));
+            t.took(action);
             j = env.step(action)?;
             if control.is_some() && env.body().limit != 0 {
                 return Err(crate::store::AppError::Failed(format!(

@@ -72,6 +72,11 @@ pub(super) struct Tracker {
     /// The yaw toward the Pioneer's side, summed over the steps it is outside the
     /// start view.
     toward: Sum,
+    /// Actions taken, by id − 1, and the last one.
+    actions: [u32; marta_vocab::MAX_ACTIONS],
+    last_action: Option<u8>,
+    /// How the episode ended.
+    end: Option<marta_vocab::EpisodeEnd>,
 }
 
 impl Tracker {
@@ -98,7 +103,21 @@ impl Tracker {
             on_far: Share::default(),
             left: false,
             toward: Sum::default(),
+            actions: [0; marta_vocab::MAX_ACTIONS],
+            last_action: None,
+            end: None,
         }
+    }
+
+    /// The action taken at this step (a cause of how the episode ends).
+    pub(super) fn took(&mut self, action: ActionId) {
+        self.actions[action.index()] += 1;
+        self.last_action = Some(action.get());
+    }
+
+    /// How the episode ended.
+    pub(super) fn ended(&mut self, end: Option<marta_vocab::EpisodeEnd>) {
+        self.end = end;
     }
 
     /// A judgement of the last action (every step; none before the first action at
@@ -192,6 +211,9 @@ impl Tracker {
             in_cone_outside: self.cone_outside.get(),
             on_target_far: self.on_far.get(),
             turn_toward: self.toward.mean(),
+            end: self.end,
+            last_action: self.last_action,
+            actions: self.actions,
         }
     }
 }
@@ -239,6 +261,12 @@ pub struct Episode {
     /// The head's yaw toward the Pioneer's side while it is outside the start view,
     /// radians (mean over those steps).
     pub turn_toward: f64,
+    /// How it ended (not a measure: a cause of the others).
+    pub end: Option<marta_vocab::EpisodeEnd>,
+    /// The last action taken.
+    pub last_action: Option<u8>,
+    /// Actions taken, by id − 1.
+    pub actions: [u32; marta_vocab::MAX_ACTIONS],
 }
 
 impl Episode {
@@ -265,6 +293,9 @@ impl Episode {
             in_cone_outside: n,
             on_target_far: n,
             turn_toward: n,
+            end: None,
+            last_action: None,
+            actions: [0; marta_vocab::MAX_ACTIONS],
         }
     }
 }

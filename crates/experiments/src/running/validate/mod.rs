@@ -193,6 +193,42 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_failing_experiment_says_how_the_learned_memorys_episodes_ended_and_what_it_did() {
+        let scenario = Scenario {
+            experiment: "X".into(),
+            stage: "s.toml".into(),
+            episodes: 40,
+            max_steps: 10,
+            pioneer: ScenarioPioneer {
+                start: [0.0; 3],
+                speed: 0.0,
+                jitter: None,
+            },
+            judge: vec![criterion(Some(0.9), None, vec![])],
+            controls: Vec::new(),
+        };
+        let mut learned = sample(Policy::Learned, 0.5);
+        for (i, e) in learned.episodes.iter_mut().enumerate() {
+            let limit = i % 4 != 0;
+            e.end = Some(if limit {
+                marta_vocab::EpisodeEnd::JointLimit
+            } else {
+                marta_vocab::EpisodeEnd::MaxSteps
+            });
+            e.last_action = Some(if limit { 2 } else { 1 });
+            e.actions[1] = 3;
+            e.actions[5] = 1;
+        }
+        let v = Verdict::judge(scenario, learned, vec![sample(Policy::Random, 0.2)]);
+        assert!(!v.pass);
+        let t = table(&[v]);
+        assert!(
+            t.contains("- X: of 40 episodes, 30 joint-limit, 10 max-steps; before a failure: 30 a2; most taken: a2 75%, a6 25%."),
+            "{t}"
+        );
+    }
+
     /// A camera pose `[x, y, z, quaternion]` at `z` with yaw (about z, left) and pitch
     /// (about y, down).
     fn camera(z: f32, yaw: f32, pitch: f32) -> [f32; 7] {

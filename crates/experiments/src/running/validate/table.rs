@@ -122,6 +122,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
         }
     }
     s += &controls_section(verdicts);
+    s += &causes(verdicts);
     s += "\nMeans over episodes, per policy (the still policy is a reference, never a bar to beat; the tracker and the averter are controls that read the ground truth):\n\n| exp | policy | episodes | steps | reward | synchrony | top-down paid | gaze error (°) | in cone | on-target | unseen |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for v in verdicts {
         for sample in std::iter::once(&v.learned).chain(&v.others) {
@@ -184,6 +185,77 @@ fn controls_section(verdicts: &[Verdict]) -> String {
         for e in &v.scenario.controls {
             let _ = writeln!(s, "  - `{}`: {}", e.measure.name(), e.reason);
         }
+    }
+    s
+}
+
+/// For each experiment not as expected, what the learned memory did: how its episodes
+/// ended, the last action before each failure, and the actions it took most.
+fn causes(verdicts: &[Verdict]) -> String {
+    let failing: Vec<&Verdict> = verdicts.iter().filter(|v| !v.pass).collect();
+    if failing.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\nWhat the learned memory did in the experiments not as expected (how its episodes ended, the action before each failure, and its most taken actions):\n\n",
+    );
+    for v in failing {
+        let eps = &v.learned.episodes;
+        let mut ends = std::collections::BTreeMap::<&str, usize>::new();
+        let mut before = std::collections::BTreeMap::<u8, usize>::new();
+        let mut actions = [0u64; marta_vocab::MAX_ACTIONS];
+        for e in eps {
+            if let Some(end) = e.end {
+                *ends.entry(end.name()).or_default() += 1;
+                if let (true, Some(a)) = (end.is_failure(), e.last_action) {
+                    *before.entry(a).or_default() += 1;
+                }
+            }
+            for (t, n) in actions.iter_mut().zip(e.actions) {
+                *t += u64::from(n);
+            }
+        }
+        let total = actions.iter().sum::<u64>().max(1) as f64;
+        let mut top: Vec<(usize, u64)> = actions.iter().copied().enumerate().collect();
+        top.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        let top: Vec<String> = top
+            .iter()
+            .take(3)
+            .filter(|(_, n)| *n > 0)
+            .map(|(i, n)| format!("a{} {:.0}%", i + 1, 100.0 * *n as f64 / total))
+            .collect();
+        let tally = |m: Vec<(String, usize)>| {
+            let mut m = m;
+            m.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+            m.iter()
+                .map(|(k, n)| format!("{n} {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let ends = tally(ends.into_iter().map(|(k, n)| (k.to_string(), n)).collect());
+        let before = tally(
+            before
+                .into_iter()
+                .map(|(a, n)| (format!("a{a}"), n))
+                .collect(),
+        );
+        let _ = writeln!(
+            s,
+            "- {}: of {} episodes, {}; before a failure: {}; most taken: {}.",
+            v.scenario.experiment,
+            eps.len(),
+            if ends.is_empty() {
+                "no ending recorded".into()
+            } else {
+                ends
+            },
+            if before.is_empty() {
+                "no failure".into()
+            } else {
+                before
+            },
+            top.join(", ")
+        );
     }
     s
 }
