@@ -341,3 +341,101 @@ fn config_check_accepts_every_reading_and_names_a_bad_one() {
         }
     }
 }
+
+#[test]
+fn config_check_resolves_the_motor_and_top_down_readings_and_names_a_bad_one() {
+    let out = marta(&["config", "check", &repo_file("configs/stage3.toml")], &[]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    assert!(text.contains("motor_reward = \"edge\""), "{text}");
+    assert!(text.contains("top_down_reward = \"feature\""), "{text}");
+    let default = |key: &str| {
+        if key == "motor_reward" {
+            "edge"
+        } else {
+            "feature"
+        }
+    };
+    for (key, value) in [
+        ("top_down_reward", "band"),
+        ("top_down_reward", "off"),
+        ("motor_reward", "emerge"),
+        ("motor_reward", "toward"),
+        ("top_down_reward", "bogus"),
+        ("motor_reward", "bogus"),
+    ] {
+        let (code, err, path) = check_edited(&format!("{key}-{value}"), |s| {
+            s.replace(
+                &format!("{key} = \"{}\"", default(key)),
+                &format!("{key} = \"{value}\""),
+            )
+        });
+        if value == "bogus" {
+            assert_eq!(code, 2, "{err}");
+            let named =
+                err.contains(path.to_str().unwrap()) && err.contains(&format!("cognition.{key}"));
+            assert!(named, "{err}");
+        } else {
+            assert_eq!(code, 0, "{key} = {value}: {err}");
+        }
+    }
+}
+
+#[test]
+fn a_curriculum_with_the_authors_mechanics_profile_runs_and_resolves_every_setting() {
+    let out = temp_dir_path("profile");
+    let run = marta(
+        &[
+            "curriculum",
+            &repo_file("configs/curriculum.toml"),
+            "--profile",
+            "authors-mechanics",
+            "--episodes",
+            "3",
+            "--transport",
+            "inproc",
+            "--set",
+            "record.episodes=\"none\"",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[("MARTA_BACKEND", "gl")],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for dir in ["stage1", "reuse-stage2", "reuse-stage3", "scratch-stage3"] {
+        let cfg = std::fs::read_to_string(out.join(dir).join("config.toml")).unwrap();
+        for line in [
+            "limits = \"clamp\"",
+            "fall_pitch = 0.6",
+            "penalty = -100.0",
+            "max_steps_penalty = -100.0",
+            "step_reward = 1.0",
+            "neck_step = 0.1",
+            "alpha = 0.5",
+            "gamma = 0.9",
+            "top_down_reward = \"off\"",
+        ] {
+            assert!(cfg.contains(line), "{dir}: {line}");
+        }
+        let attentional = if dir.ends_with("stage3") {
+            "1.0"
+        } else {
+            "0.0"
+        };
+        assert!(
+            cfg.contains(&format!("attentional_reward = {attentional}")),
+            "{dir}"
+        );
+    }
+    let bad = marta(
+        &["curriculum", "--profile", "nonesuch", "--episodes", "1"],
+        &[],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("nonesuch"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
