@@ -5,8 +5,8 @@
 //! renderer's pass with that scene's uniform and instances, so each frame has the bits
 //! that rendering its scene alone gives.
 
-use super::upload::Upload;
-use super::{ImageMut, RenderError, Renderer, SceneBox, pack_scene};
+use super::upload::{Upload, pack_scene};
+use super::{ImageMut, RenderError, Renderer, SceneBox};
 use rapier3d::math::Pose;
 
 /// One scene of a batch: its boxes and the camera that sees them.

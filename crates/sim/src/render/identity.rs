@@ -3,7 +3,8 @@
 //! a run's identity: what continues or re-simulates a run renders on the stored one,
 //! and refuses when asked for another.
 
-use super::{BACKEND_ENV, RenderError, pick_adapter};
+use super::device::pick_adapter;
+use super::{BACKEND_ENV, RenderError};
 use crate::config::{Backend, RenderConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -10,8 +10,29 @@
 //! exactly what it did with a buffer of each kind to itself.
 
 use super::RenderError;
+use super::camera::{Intrinsics, outside_frustum, view_matrix};
 use super::map::MapState;
-use super::{CameraUniform, Instance, MAX_BOXES};
+use super::{MAX_BOXES, SceneBox};
+use bytemuck::{Pod, Zeroable};
+use rapier3d::glamx::Mat4;
+use rapier3d::math::{Pose, Vec3};
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub(super) struct Instance {
+    model: [[f32; 4]; 4],
+    color: [f32; 4],
+    id: u32,
+    _pad: [u32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(super) struct CameraUniform {
+    view_proj: [[f32; 4]; 4],
+    view: [[f32; 4]; 4],
+    light: [f32; 4],
+}
 
 /// Where one scene's data lies in the upload buffers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -209,6 +230,39 @@ impl Upload {
     pub fn bind_group(&self, slot: Slot) -> &wgpu::BindGroup {
         &self.bind_groups[slot.scene]
     }
+}
+
+/// Packs `scene` seen from `camera` into the submission: its camera uniform and the
+/// instances of the boxes in view.
+pub(super) fn pack_scene(
+    intrinsics: &Intrinsics,
+    scene: &[SceneBox],
+    camera: &Pose,
+    packed: &mut Packed,
+) -> Result<Slot, RenderError> {
+    if scene.len() > MAX_BOXES {
+        return Err(RenderError::TooManyBoxes(scene.len()));
+    }
+    let view = view_matrix(camera);
+    let view_proj = intrinsics.projection() * view;
+    let light = Vec3::new(0.3, 0.5, 0.8).normalize();
+    let uniform = CameraUniform {
+        view_proj: view_proj.to_cols_array_2d(),
+        view: view.to_cols_array_2d(),
+        light: [light.x, light.y, light.z, 0.0],
+    };
+    // A box wholly outside the view draws no pixel, so leaving it out keeps the
+    // frame's bits and spares llvmpipe its vertices.
+    let in_view = scene.iter().filter_map(|b| {
+        let m = b.pose.to_mat4() * Mat4::from_scale(b.half_extents);
+        (!outside_frustum(&(view_proj * m))).then(|| Instance {
+            model: m.to_cols_array_2d(),
+            color: [b.color[0], b.color[1], b.color[2], 1.0],
+            id: u32::from(b.id),
+            _pad: [0; 3],
+        })
+    });
+    Ok(packed.push(&uniform, in_view))
 }
 
 #[cfg(test)]
