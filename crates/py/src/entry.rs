@@ -4,7 +4,10 @@
 use marta_experiments::hosting::agent::Transport;
 use marta_experiments::running::train::TrainRequest;
 use marta_experiments::store::config::Override;
-use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use marta_experiments::store::profile::Profile;
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -23,7 +26,7 @@ pub fn exception(e: &marta_experiments::store::AppError) -> PyErr {
 /// Trains one stage into `out`, as `marta train` does (the transport `inproc` by
 /// default); Ctrl-C stops it on a whole episode, resumable with `resume=True`.
 #[pyfunction]
-#[pyo3(signature = (config, out, *, episodes = None, seed = None, transport = "inproc", set = None, start_from = None, resume = false, force = false))]
+#[pyo3(signature = (config, out, *, episodes = None, seed = None, transport = "inproc", set = None, profile = None, learner = None, start_from = None, resume = false, force = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn train(
     py: Python<'_>,
@@ -32,7 +35,9 @@ pub fn train(
     episodes: Option<u32>,
     seed: Option<u64>,
     transport: &str,
-    set: Option<Vec<String>>,
+    set: Option<SetArg<'_>>,
+    profile: Option<&str>,
+    learner: Option<&str>,
     start_from: Option<PathBuf>,
     resume: bool,
     force: bool,
@@ -50,7 +55,7 @@ pub fn train(
         .map_err(|e: marta_experiments::store::InputError| PyValueError::new_err(e.0))?;
     let request = TrainRequest {
         config,
-        set: overrides(set)?,
+        set: settings(set, profile, learner)?,
         profile: None,
         seed,
         episodes,
@@ -78,13 +83,73 @@ fn detached<T: Send>(
     Ok(value)
 }
 
-/// `key=value` overrides, each checked.
-pub fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
-    set.unwrap_or_default()
-        .iter()
-        .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| PyValueError::new_err(e.to_string()))
+/// Overrides as Python gives them, as `--set` takes them: `"key=value"` strings, or a
+/// dict of dotted keys and values.
+#[derive(FromPyObject)]
+pub enum SetArg<'py> {
+    /// `{"cognition.learner": "network", "stage1.camera.fov_deg": 60}`.
+    Map(Bound<'py, PyDict>),
+    /// `["cognition.learner=network"]`.
+    List(Vec<String>),
+}
+
+/// A profile's overrides (a built-in name or a profile file), then `set`'s and, with
+/// `learner`, `cognition.learner`; each checked, a bad one a `ValueError` naming it.
+pub fn settings(
+    set: Option<SetArg<'_>>,
+    profile: Option<&str>,
+    learner: Option<&str>,
+) -> PyResult<Vec<Override>> {
+    let bad = |e: &dyn std::fmt::Display| PyValueError::new_err(e.to_string());
+    let mut all = match profile {
+        Some(p) => Profile::parse(p).map_err(|e| bad(&e))?.overrides,
+        None => Vec::new(),
+    };
+    match set {
+        None => {}
+        Some(SetArg::List(texts)) => {
+            for t in texts {
+                all.push(Override::parse(&t).map_err(|e| bad(&e))?);
+            }
+        }
+        Some(SetArg::Map(map)) => {
+            for (k, v) in map.iter() {
+                let key: String = k
+                    .extract()
+                    .map_err(|_| PyTypeError::new_err("a setting's key must be a string"))?;
+                let value = toml_value(&key, &v)?;
+                all.push(Override::new(&key, value).map_err(|e| bad(&e))?);
+            }
+        }
+    }
+    if let Some(l) = learner {
+        let value = toml::Value::String(l.into());
+        all.push(Override::new("cognition.learner", value).map_err(|e| bad(&e))?);
+    }
+    Ok(all)
+}
+
+/// A Python value as TOML: a bool, int, float, str, or a list of them.
+fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(items) = v.extract::<Vec<Bound<'_, PyAny>>>() {
+        let values = items.iter().map(|x| toml_value(key, x));
+        return Ok(toml::Value::Array(values.collect::<PyResult<_>>()?));
+    }
+    Err(PyTypeError::new_err(format!(
+        "`{key}`: a setting's value must be a bool, int, float, str or a list of them"
+    )))
 }
 
 fn existing(p: &std::path::Path) -> PyResult<()> {
@@ -122,7 +187,7 @@ pub fn set_marta_command(program: PathBuf, args: Vec<String>) {
 
 /// Runs a curriculum as `marta curriculum` does; returns the run folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, episodes = None, seed = None, seeds = 1, transport = None, set = None, part = "all", resume = false, force = false, batch = 1))]
+#[pyo3(signature = (config, out = None, *, episodes = None, seed = None, seeds = 1, transport = None, set = None, profile = None, learner = None, part = "all", resume = false, force = false, batch = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn curriculum(
     py: Python<'_>,
@@ -132,7 +197,9 @@ pub fn curriculum(
     seed: Option<u64>,
     seeds: u32,
     transport: Option<&str>,
-    set: Option<Vec<String>>,
+    set: Option<SetArg<'_>>,
+    profile: Option<&str>,
+    learner: Option<&str>,
     part: &str,
     resume: bool,
     force: bool,
@@ -141,7 +208,7 @@ pub fn curriculum(
     existing(&config)?;
     let request = marta_experiments::commands::curriculum::CurriculumRequest {
         config,
-        set: overrides(set)?,
+        set: settings(set, profile, learner)?,
         profile: None,
         episodes,
         seed,
@@ -159,7 +226,7 @@ pub fn curriculum(
 
 /// Runs a study locally as `marta study` does; returns the study folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), resume = false, force = false, batch = 1))]
+#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), resume = false, force = false, batch = 1, profile = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn study(
     py: Python<'_>,
@@ -171,7 +238,12 @@ pub fn study(
     resume: bool,
     force: bool,
     batch: u32,
+    profile: Option<&str>,
 ) -> PyResult<PathBuf> {
+    let profile = profile
+        .map(Profile::parse)
+        .transpose()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     existing(&config)?;
     existing(&scenarios)?;
     let request = marta_experiments::commands::study::StudyRequest {
@@ -183,7 +255,7 @@ pub fn study(
         resume,
         force,
         batch,
-        profile: None,
+        profile,
     };
     Ok(detached(py, || request.run())?.out)
 }

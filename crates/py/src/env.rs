@@ -3,7 +3,7 @@
 //! `marta._core.Learner` is the paper's learner. `marta.Env` (a Gymnasium environment)
 //! and `marta.Agent` wrap them.
 
-use crate::entry::exception;
+use crate::entry::{SetArg, exception, settings};
 use marta_cognition::Memory;
 use marta_cognition::episode_seed;
 use marta_cognition::{Act, ActionId, Agent as CognitionAgent, EpisodeEnd, Mode, RewardTerms};
@@ -18,9 +18,11 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 /// A stage configuration from a stage number (the built-in file) or a path, with
-/// `key=value` overrides.
-pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyResult<StageConfig> {
-    let set = crate::entry::overrides(set)?;
+/// overrides.
+pub fn stage_config(
+    source: &Bound<'_, PyAny>,
+    set: &[marta_experiments::store::config::Override],
+) -> PyResult<StageConfig> {
     if source.is_instance_of::<pyo3::types::PyBool>() {
         return Err(PyTypeError::new_err(
             "the stage must be 1, 2 or 3, or a path to a stage file",
@@ -31,7 +33,7 @@ pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyRe
             .ok()
             .and_then(|n| Stage::try_from(n).ok())
             .ok_or_else(|| PyValueError::new_err(format!("stage {n}: use 1, 2 or 3")))?;
-        return StageConfig::builtin(stage, &set).map_err(|e| PyValueError::new_err(e.to_string()));
+        return StageConfig::builtin(stage, set).map_err(|e| PyValueError::new_err(e.to_string()));
     }
     let path: PathBuf = source.extract().map_err(|_| {
         PyTypeError::new_err("the stage must be 1, 2 or 3, or a path to a stage file")
@@ -42,7 +44,7 @@ pub fn stage_config(source: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyRe
             path.display()
         )));
     }
-    StageConfig::load_with(&path, &set).map_err(|e| PyValueError::new_err(e.to_string()))
+    StageConfig::load_with(&path, set).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// An action of `stage` from a Python integer (0-based).
@@ -86,15 +88,16 @@ impl StageWorld {
     /// `far`: the depth that stands for "nothing hit"; `images`: whether observations
     /// carry `rgb` and `depth`.
     #[new]
-    #[pyo3(signature = (stage, *, seed = None, set = None, far = None, images = true))]
+    #[pyo3(signature = (stage, *, seed = None, set = None, far = None, images = true, profile = None))]
     fn new(
         stage: &Bound<'_, PyAny>,
         seed: Option<u64>,
-        set: Option<Vec<String>>,
+        set: Option<SetArg<'_>>,
         far: Option<f32>,
         images: bool,
+        profile: Option<&str>,
     ) -> PyResult<Self> {
-        let mut cfg = stage_config(stage, set)?;
+        let mut cfg = stage_config(stage, &settings(set, profile, None)?)?;
         if let Some(s) = seed {
             cfg.training.seed = s;
         }
@@ -303,19 +306,19 @@ impl Learner {
     /// `memory`: a memory file to start from (a table or a network); `mode`: train,
     /// test or random; `learner`: `table` or `network` (`cognition.learner`).
     #[new]
-    #[pyo3(signature = (stage, *, memory = None, seed = None, episodes = None, mode = "train", set = None, learner = None))]
+    #[pyo3(signature = (stage, *, memory = None, seed = None, episodes = None, mode = "train", set = None, learner = None, profile = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         stage: &Bound<'_, PyAny>,
         memory: Option<PathBuf>,
         seed: Option<u64>,
         episodes: Option<u32>,
         mode: &str,
-        set: Option<Vec<String>>,
+        set: Option<SetArg<'_>>,
         learner: Option<&str>,
+        profile: Option<&str>,
     ) -> PyResult<Self> {
-        let mut set = set.unwrap_or_default();
-        set.extend(learner.map(|l| format!("cognition.learner={l}")));
-        let mut cfg = stage_config(stage, Some(set))?;
+        let mut cfg = stage_config(stage, &settings(set, profile, learner)?)?;
         // The run's seed, as `marta train --seed` sets it: a network's weights come from it.
         cfg.training.seed = seed.unwrap_or(cfg.training.seed);
         let mode = match mode {

@@ -38,20 +38,21 @@ pub struct StageWorlds {
 impl StageWorlds {
     /// `num_envs` worlds of `stage` (1–3 or a stage file), with `set` overrides.
     #[new]
-    #[pyo3(signature = (stage, num_envs, *, set = None, far = None, images = true))]
+    #[pyo3(signature = (stage, num_envs, *, set = None, far = None, images = true, profile = None))]
     fn new(
         stage: &Bound<'_, PyAny>,
         num_envs: usize,
-        set: Option<Vec<String>>,
+        set: Option<crate::entry::SetArg<'_>>,
         far: Option<f32>,
         images: bool,
+        profile: Option<&str>,
     ) -> PyResult<Self> {
         if !(1..=MAX_ENVS).contains(&num_envs) {
             return Err(PyValueError::new_err(format!(
                 "num_envs = {num_envs}: use 1 to {MAX_ENVS}"
             )));
         }
-        let cfg = stage_config(stage, set)?;
+        let cfg = stage_config(stage, &crate::entry::settings(set, profile, None)?)?;
         let far = far.unwrap_or(cfg.camera.far);
         if !(far.is_finite() && far > 0.0) {
             return Err(PyValueError::new_err(format!(

@@ -14,6 +14,8 @@ from .env import Agent, Env, VectorEnv, register as _register
 from .entry import Study, claims, curriculum, study, train, validate
 from .run import Run, load_run, load_study
 
+__version__: str = version()
+
 _register()
 # Child runs and actors started from Python run `python -m marta`, the same program.
 _core.set_marta_command(sys.executable, ["-m", "marta"])
@@ -45,4 +47,5 @@ __all__ = [
     "train",
     "validate",
     "version",
+    "__version__",
 ]

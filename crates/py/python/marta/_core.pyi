@@ -1,7 +1,7 @@
 """Type stubs of the native module ``marta._core`` (Rust, built with maturin)."""
 
 import os
-from typing import Any, Optional, Sequence, Tuple, TypedDict
+from typing import Any, Mapping, Optional, Sequence, Tuple, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -107,7 +107,9 @@ def train(
     episodes: Optional[int] = None,
     seed: Optional[int] = None,
     transport: str = "inproc",
-    set: Optional[Sequence[str]] = None,
+    set: Optional[Sequence[str] | Mapping[str, Any]] = None,
+    profile: Optional[str] = None,
+    learner: Optional[str] = None,
     start_from: Optional[str | os.PathLike[str]] = None,
     resume: bool = False,
     force: bool = False,
@@ -144,12 +146,15 @@ class StageWorld:
         stage: int | str | os.PathLike[str],
         *,
         seed: Optional[int] = None,
-        set: Optional[Sequence[str]] = None,
+        set: Optional[Sequence[str] | Mapping[str, Any]] = None,
         far: Optional[float] = None,
         images: bool = True,
+        profile: Optional[str] = None,
     ) -> None:
-        """A stage number (the built-in configuration) or a stage file, with
-        ``key=value`` overrides. Raises ValueError, TypeError or FileNotFoundError."""
+        """A stage number (the built-in configuration) or a stage file, with a
+        profile's overrides, then ``set``'s (a dict of dotted keys and values, or
+        ``key=value`` strings). Raises ValueError (naming a bad key), TypeError or
+        FileNotFoundError."""
     def config_toml(self) -> str:
         """The resolved configuration, as TOML."""
     def reset(
@@ -177,11 +182,12 @@ class StageWorlds:
         stage: int | str | os.PathLike[str],
         num_envs: int,
         *,
-        set: Optional[Sequence[str]] = None,
+        set: Optional[Sequence[str] | Mapping[str, Any]] = None,
         far: Optional[float] = None,
         images: bool = True,
+        profile: Optional[str] = None,
     ) -> None:
-        """A stage number or a stage file, with ``key=value`` overrides."""
+        """A stage number or a stage file, with a profile's and ``set``'s overrides."""
     def reset(
         self, *, seed: Optional[int] = None
     ) -> Tuple[dict[str, Any], dict[str, Any]]:
@@ -213,8 +219,9 @@ class Learner:
         seed: Optional[int] = None,
         episodes: Optional[int] = None,
         mode: str = "train",
-        set: Optional[Sequence[str]] = None,
+        set: Optional[Sequence[str] | Mapping[str, Any]] = None,
         learner: Optional[str] = None,
+        profile: Optional[str] = None,
     ) -> None:
         """A learner on a stage's cognition settings, from scratch or a memory file;
         ``learner`` is ``"table"`` or ``"network"``."""
@@ -247,7 +254,9 @@ def curriculum(
     seed: Optional[int] = None,
     seeds: int = 1,
     transport: Optional[str] = None,
-    set: Optional[Sequence[str]] = None,
+    set: Optional[Sequence[str] | Mapping[str, Any]] = None,
+    profile: Optional[str] = None,
+    learner: Optional[str] = None,
     part: str = "all",
     resume: bool = False,
     force: bool = False,
@@ -267,9 +276,11 @@ def study(
     resume: bool = False,
     force: bool = False,
     batch: int = 1,
+    profile: Optional[str] = None,
 ) -> str:
     """Runs a study locally as ``marta study`` does (``batch``: train the curricula
-    here, that many worlds together); returns the study folder."""
+    here, that many worlds together; ``profile``: overrides every variant takes
+    first); returns the study folder."""
 
 def validate(
     source: str,

@@ -25,8 +25,11 @@ def _path(p, what: str) -> str:
 def train(config: Pathish, out: Pathish, **options) -> Run:
     """Trains one stage into folder ``out``, as ``marta train`` does, and returns the
     run. Options: ``episodes``, ``seed``, ``transport`` (``"inproc"``, the default,
-    ``"threads"`` or ``"processes"``), ``set`` (a list of ``"key=value"`` overrides),
-    ``start_from`` (a memory file), ``resume`` and ``force``."""
+    ``"threads"`` or ``"processes"``), ``set`` (the overrides of ``--set``: a dict of
+    dotted keys and values, or a list of ``"key=value"``), ``profile`` (a built-in name
+    such as ``"authors-mechanics"`` or a profile file), ``learner`` (``"table"`` or
+    ``"network"``), ``start_from`` (a memory file), ``resume`` and ``force``. A bad key
+    raises ValueError naming it."""
     _core.train(_path(config, "config"), _path(out, "out"), **options)
     return load_run(out)
 
@@ -37,7 +40,8 @@ def curriculum(config: Pathish = "configs/curriculum.toml", out: Pathish | None 
     as ``marta curriculum`` does, and returns the run. Options: ``episodes``, ``seed``,
     ``seeds`` (several in parallel, into ``seed-<k>/``), ``batch`` (train the seeds'
     runs in this process, that many worlds stepped together), ``transport``, ``set``,
-    ``resume`` and ``force``. The folder gets the figures and ``claims.md``."""
+    ``profile`` and ``learner`` (as for ``train``), ``resume`` and ``force``. The folder
+    gets the figures and ``claims.md``."""
     out = _core.curriculum(_path(config, "config"), None if out is None else _path(out, "out"),
                            **options)
     return load_run(out) if (Path(out) / "stage1").is_dir() else Run(Path(out), {})

@@ -77,14 +77,16 @@ class Env(_Base):
         render_mode: str | None = None,
         images: bool = True,
         far: float | None = None,
-        set: list[str] | None = None,
+        set: list[str] | dict | None = None,
+        profile: str | None = None,
     ):
         _need_gym()
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r}: use 'rgb_array' or None")
         if not isinstance(images, bool):
             raise TypeError("images must be True or False")
-        self.core = _core.StageWorld(config_or_stage, seed=seed, set=set, far=far, images=images)
+        self.core = _core.StageWorld(config_or_stage, seed=seed, set=set, far=far, images=images,
+                                     profile=profile)
         self.render_mode = render_mode
         self.images = images
         self.observation_space = _observation_space(self.core, images)
@@ -158,7 +160,8 @@ class VectorEnv(_VectorBase):
         render_mode: str | None = None,
         images: bool = True,
         far: float | None = None,
-        set: list[str] | None = None,
+        set: list[str] | dict | None = None,
+        profile: str | None = None,
     ):
         _need_gym()
         from gymnasium.vector import AutoresetMode
@@ -169,7 +172,8 @@ class VectorEnv(_VectorBase):
         if not isinstance(num_envs, int) or isinstance(num_envs, bool):
             raise TypeError("num_envs must be an integer")
         self.metadata = {**self.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
-        self.core = _core.StageWorlds(config_or_stage, num_envs, set=set, far=far, images=images)
+        self.core = _core.StageWorlds(config_or_stage, num_envs, set=set, far=far, images=images,
+                                      profile=profile)
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_observation_space = _observation_space(self.core, images)
@@ -230,8 +234,9 @@ class Agent:
         seed: int | None = None,
         episodes: int | None = None,
         mode: str = "train",
-        set: list[str] | None = None,
+        set: list[str] | dict | None = None,
         learner: str | None = None,
+        profile: str | None = None,
     ):
         self.core = _core.Learner(
             config_or_stage,
@@ -241,6 +246,7 @@ class Agent:
             mode=mode,
             set=set,
             learner=learner,
+            profile=profile,
         )
         self.last: dict | None = None
 
