@@ -27,7 +27,17 @@ pub fn run(
     if batch != 1 {
         train_batched(cfg, &mut pending, batch)?;
     }
-    schedule::run(cfg, variants, scenarios, pending)?;
+    if let Err(e) = schedule::run(cfg, variants, scenarios, pending) {
+        // A stopped study still tabulates the variants it finished.
+        if e.exit_code() == 130
+            && !crate::presenting::study::finished(cfg, variants)
+                .0
+                .is_empty()
+        {
+            write(cfg, variants, started.elapsed().as_secs_f64())?;
+        }
+        return Err(e);
+    }
     let seconds = started.elapsed().as_secs_f64();
     let page = write(cfg, variants, seconds)?;
     Ok((page, seconds))

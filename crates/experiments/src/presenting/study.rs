@@ -56,9 +56,43 @@ pub fn table(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<TableRow>> {
         .collect()
 }
 
-/// Writes `study.md` and `study.png`; returns the page.
-pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<String> {
+/// The variants whose every curriculum and validation is done, and the names of the
+/// others (a study stopped before its end).
+pub fn finished(cfg: &StudyConfig, variants: &[Checked]) -> (Vec<Checked>, Vec<String>) {
+    let done = |v: &Checked| {
+        let dirs = cfg.seed_dirs(&v.variant);
+        dirs.iter().all(|d| d.join("claims.md").exists())
+            && dirs
+                .iter()
+                .take(cfg.validation_seeds as usize)
+                .all(|d| d.join("validation.csv").exists())
+    };
+    let (yes, no): (Vec<&Checked>, Vec<&Checked>) = variants.iter().partition(|v| done(v));
+    (
+        yes.into_iter().cloned().collect(),
+        no.into_iter().map(|v| v.variant.name.clone()).collect(),
+    )
+}
+
+/// The line that names the variants a stopped study has not finished (none: empty).
+fn not_run_line(not_run: &[String]) -> String {
+    if not_run.is_empty() {
+        return String::new();
+    }
+    let names: Vec<String> = not_run.iter().map(|n| format!("`{n}`")).collect();
+    format!(
+        "The study was stopped before these variants were finished, so they are not in the tables: {} (`marta study --resume` continues it).\n\n",
+        names.join(", ")
+    )
+}
+
+/// Writes `study.md` and `study.png` for the variants finished so far; returns the
+/// page.
+pub fn write(cfg: &StudyConfig, all: &[Checked], seconds: f64) -> Result<String> {
+    let (done, not_run) = finished(cfg, all);
+    let variants = &done[..];
     let mut s = format!("# Study: {}\n\n", seeds_line(cfg, variants));
+    s += &not_run_line(&not_run);
     let more: Vec<String> = variants
         .iter()
         .map(|v| &v.variant)
@@ -131,18 +165,25 @@ pub fn write(cfg: &StudyConfig, variants: &[Checked], seconds: f64) -> Result<St
         for (k, rows) in verdicts.iter().enumerate() {
             let _ = writeln!(
                 details,
-                "\nValidation, seed {}:\n\n| exp | judged on | learned | random | still (reference) | unseen | difference [95%] | verdict |\n|---|---|---|---|---|---|---|---|",
+                "\nValidation, seed {}:\n\n| exp | judged on | learned | random | still (reference) | tracker (control) | averter (control) | controls | unseen | difference [95%] | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|",
                 cfg.first_seed + k as u64
             );
             for r in rows {
                 let _ = writeln!(
                     details,
-                    "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |",
+                    "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {:.3} | {} | {} |",
                     r.experiment,
                     r.judged,
                     r.learned,
                     r.random,
                     r.still,
+                    r.tracker,
+                    r.averter,
+                    if r.controls.is_empty() {
+                        "—"
+                    } else {
+                        &r.controls
+                    },
                     r.unseen,
                     if r.difference.is_empty() {
                         "—"
@@ -219,7 +260,8 @@ pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
 /// The study's part of the results page: its table, its figure (copied into `img`)
 /// and the rule for defaults applied to it.
 pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
-    let (cfg, variants) = open(dir)?;
+    let (cfg, all) = open(dir)?;
+    let (variants, not_run) = finished(&cfg, &all);
     let md = dir.join("study.md");
     let page = std::fs::read_to_string(&md).about(&md, || {
         format!("{}: the study has not finished", dir.display())
@@ -238,6 +280,9 @@ pub fn results_section(dir: &Path, img: &Path) -> Result<String> {
         "Made by `marta study` (`configs/study.toml`) into {}.\n",
         dir.display()
     );
+    if !body.contains("The study was stopped before") {
+        s += &not_run_line(&not_run);
+    }
     s += body;
     s += "\n\n![steps per episode of every variant](img/study.png)\n\n";
     s += RULE_FOR_DEFAULTS;
