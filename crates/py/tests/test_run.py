@@ -92,8 +92,11 @@ def test_a_curriculum_is_read_part_by_part(curriculum):
     assert q3.shape[1] == 17
     scratch, _ = r.memory(2, arm="scratch")
     reuse, _ = r.memory(2)
-    # Reuse carries stage 1's rows forward; scratch starts empty.
-    assert len(reuse) > len(scratch)
+    stage1, _ = r.memory(1)
+    # Reuse carries every row of stage 1 forward; scratch starts empty, so its rows
+    # are only those its own episodes met (their count may equal reuse's by chance).
+    assert set(stage1.tolist()) <= set(reuse.tolist())
+    assert len(reuse) >= len(stage1) and len(scratch) > 0
 
 
 def test_the_plot_is_written(run, tmp_path):
