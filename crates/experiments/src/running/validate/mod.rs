@@ -152,9 +152,9 @@ mod tests {
         assert!(!Check::judge(&c, &learned, &[]).holds);
     }
 
-    #[test]
-    fn an_experiment_is_as_expected_only_when_every_criterion_holds() {
-        let mut scenario = Scenario {
+    /// Experiment `X`, 40 episodes of a fixed Pioneer, judged on `c` alone.
+    fn scenario_judging(c: Criterion) -> Scenario {
+        Scenario {
             experiment: "X".into(),
             stage: "s.toml".into(),
             episodes: 40,
@@ -164,9 +164,14 @@ mod tests {
                 speed: 0.0,
                 jitter: None,
             },
-            judge: vec![criterion(Some(0.3), None, vec![Baseline::Random])],
-            controls: vec![],
-        };
+            judge: vec![c],
+            controls: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn an_experiment_is_as_expected_only_when_every_criterion_holds() {
+        let mut scenario = scenario_judging(criterion(Some(0.3), None, vec![Baseline::Random]));
         let others = || vec![sample(Policy::Random, 0.2), sample(Policy::Still, 0.0)];
         let v = Verdict::judge(scenario.clone(), sample(Policy::Learned, 0.5), others());
         assert!(v.pass);
@@ -195,19 +200,7 @@ mod tests {
 
     #[test]
     fn a_failing_experiment_says_how_the_learned_memorys_episodes_ended_and_what_it_did() {
-        let scenario = Scenario {
-            experiment: "X".into(),
-            stage: "s.toml".into(),
-            episodes: 40,
-            max_steps: 10,
-            pioneer: ScenarioPioneer {
-                start: [0.0; 3],
-                speed: 0.0,
-                jitter: None,
-            },
-            judge: vec![criterion(Some(0.9), None, vec![])],
-            controls: Vec::new(),
-        };
+        let scenario = scenario_judging(criterion(Some(0.9), None, vec![]));
         let mut learned = sample(Policy::Learned, 0.5);
         for (i, e) in learned.episodes.iter_mut().enumerate() {
             let limit = i % 4 != 0;
