@@ -303,6 +303,15 @@ fn range(key: &str, v: f32, lo: f32, hi: f32) -> Result<(), CognitionConfigError
 }
 
 impl CognitionConfig {
+    /// The tolerances of the `feature` top-down rule.
+    pub fn feature_tolerance(&self) -> crate::reward::FeatureTolerance {
+        crate::reward::FeatureTolerance {
+            color: self.goal_color_tolerance,
+            distance: self.goal_distance_tolerance,
+            saturation: self.object_saturation,
+        }
+    }
+
     /// Range-checks every parameter.
     pub fn validate(&self) -> Result<(), CognitionConfigError> {
         range("alpha", self.alpha, 0.0, 1.0)?;

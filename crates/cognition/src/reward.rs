@@ -15,37 +15,25 @@ pub fn motor_on_winner(
     pitch: f32,
 ) -> bool {
     match rule {
-        MotorReward::Edge => at_edge(after, yaw, pitch),
-        MotorReward::Emerge => emerged(after, yaw, pitch),
+        // The 4×4 grid's outermost column or row is 4 cells of the 16×16 grid.
+        MotorReward::Edge => emerged_within(4, after, yaw, pitch),
+        MotorReward::Emerge => emerged_within(8, after, yaw, pitch),
         MotorReward::Toward => toward(before, after, yaw, pitch),
     }
 }
 
-/// `edge`: after a move, the winner lies in the outermost column or row of the 4×4
-/// state grid on the side the head moved toward (a step left: the left column; up:
-/// the top row); after no move, it lies in the centre.
-fn at_edge(after: Option<usize>, yaw: f32, pitch: f32) -> bool {
-    let Some(w) = after else { return false };
-    if yaw == 0.0 && pitch == 0.0 {
-        return Region::Centre.contains_cell(w);
-    }
-    // The 4×4 grid's outermost column or row is 4 cells of the 16×16 grid.
-    let (row, col) = (w / 16, w % 16);
-    let yaw_ok = yaw == 0.0 || if yaw > 0.0 { col < 4 } else { col >= 12 };
-    let pitch_ok = pitch == 0.0 || if pitch > 0.0 { row >= 12 } else { row < 4 };
-    yaw_ok && pitch_ok
-}
-
-/// `emerge`: after a move, the winner lies in the half of the image the head moved
-/// toward; after no move, it lies in the centre.
-fn emerged(after: Option<usize>, yaw: f32, pitch: f32) -> bool {
+/// `edge` (`band` 4) and `emerge` (`band` 8): after a move, the winner lies within
+/// `band` cells of the image's side the head moved toward (a step left: the left
+/// columns; up: the top rows); after no move, it lies in the centre.
+fn emerged_within(band: usize, after: Option<usize>, yaw: f32, pitch: f32) -> bool {
     let Some(w) = after else { return false };
     if yaw == 0.0 && pitch == 0.0 {
         return Region::Centre.contains_cell(w);
     }
     let (row, col) = (w / 16, w % 16);
-    let yaw_ok = yaw == 0.0 || (yaw > 0.0) == (col < 8);
-    let pitch_ok = pitch == 0.0 || (pitch > 0.0) == (row >= 8);
+    let far = 16 - band;
+    let yaw_ok = yaw == 0.0 || if yaw > 0.0 { col < band } else { col >= far };
+    let pitch_ok = pitch == 0.0 || if pitch > 0.0 { row >= far } else { row < band };
     yaw_ok && pitch_ok
 }
 

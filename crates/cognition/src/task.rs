@@ -6,7 +6,7 @@
 use crate::config::{
     AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit, TopDownReward,
 };
-use crate::reward::{self, FeatureTolerance, RewardTerms};
+use crate::reward::{self, RewardTerms};
 use crate::{Decision, Goals, Observation, WinnerInfo};
 use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region};
 
@@ -188,18 +188,9 @@ impl Task {
             TopDownReward::Band => obs
                 .top_down_at_winner
                 .is_some_and(|v| v >= self.cfg.top_down_threshold),
-            TopDownReward::Feature => obs
-                .winner
-                .is_some_and(|w| reward::holds_goal(emphasis, &w, &self.goals, &self.tolerance())),
-        }
-    }
-
-    /// The `feature` rule's tolerances.
-    fn tolerance(&self) -> FeatureTolerance {
-        FeatureTolerance {
-            color: self.cfg.goal_color_tolerance,
-            distance: self.cfg.goal_distance_tolerance,
-            saturation: self.cfg.object_saturation,
+            TopDownReward::Feature => obs.winner.is_some_and(|w| {
+                reward::holds_goal(emphasis, &w, &self.goals, &self.cfg.feature_tolerance())
+            }),
         }
     }
 
@@ -211,11 +202,7 @@ impl Task {
             && self.cfg.goals == GoalSource::Winner
             && let Some(w) = winner
         {
-            self.goals.region = if Region::Centre.contains_cell(w.cell) {
-                Region::Centre
-            } else {
-                Region::quadrant_of_cell(w.cell)
-            };
+            self.goals.region = Region::of(w.cell / 16, w.cell % 16);
             if w.depth.is_finite() && w.depth > 0.0 {
                 self.goals.distance = w.depth;
             }

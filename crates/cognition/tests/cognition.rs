@@ -1126,12 +1126,7 @@ fn clamp_judges_the_move_made_not_the_one_asked_for() {
 }
 
 fn tolerance() -> FeatureTolerance {
-    let c = CognitionConfig::default();
-    FeatureTolerance {
-        color: c.goal_color_tolerance,
-        distance: c.goal_distance_tolerance,
-        saturation: c.object_saturation,
-    }
+    CognitionConfig::default().feature_tolerance()
 }
 
 fn seen(cell: usize, color: [f32; 3], depth: f32) -> WinnerInfo {

@@ -94,15 +94,7 @@ impl Rig {
         let c = info.camera;
         frame.yaw = info.yaw;
         frame.pitch = info.pitch;
-        frame.camera = [
-            c.translation.x,
-            c.translation.y,
-            c.translation.z,
-            c.rotation.x,
-            c.rotation.y,
-            c.rotation.z,
-            c.rotation.w,
-        ];
+        frame.camera = info.camera_array();
         frame.pioneer = [info.pioneer.x, info.pioneer.y, info.pioneer.heading];
         self.world.scene(&mut self.scene);
         c

@@ -95,6 +95,16 @@ impl Region {
         Self::quadrant_of(cell / SIDE, cell % SIDE)
     }
 
+    /// The region a cell at (row, col) is said to lie in: the centre where the centre
+    /// holds it, else its quadrant.
+    pub fn of(row: usize, col: usize) -> Self {
+        if Region::Centre.contains(row, col) {
+            Region::Centre
+        } else {
+            Self::quadrant_of(row, col)
+        }
+    }
+
     /// The cells of the 4×4 state grid (4×4 blocks of the 16×16 grid) it covers.
     pub fn state_cells(self) -> [usize; 4] {
         match self {

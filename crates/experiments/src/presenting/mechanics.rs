@@ -2,17 +2,13 @@
 //! (a study variant that takes a profile): claims, validation and how the episodes of
 //! each stage ended, side by side, and what the profile does not reproduce.
 
+use crate::presenting::results::{last_rows, tally};
 use crate::running::claims;
 use crate::running::curriculum::STAGE_DIRS;
 use crate::running::study::{Checked, StudyConfig, seed_dir};
 use crate::running::validate::read_rows;
 use crate::store::Result;
-use crate::store::metrics::{self, MetricsRow};
-use marta_vocab::EpisodeEnd;
 use std::fmt::Write as _;
-
-/// Episodes at the end of each stage that are compared.
-const LAST: usize = 20;
 
 /// The section, or nothing when the study has no default or no profile variant.
 pub fn section(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
@@ -87,22 +83,8 @@ fn row(cfg: &StudyConfig, v: &Checked) -> Result<String> {
     ))
 }
 
-/// "312 max-steps, 88 joint-limit": how the last episodes of `dir` ended.
+/// "312 max-steps, 88 joint-limit": how the last episodes of `dir` ended, most first.
 fn endings(cfg: &StudyConfig, v: &Checked, dir: &str) -> Result<String> {
-    let mut last: Vec<MetricsRow> = Vec::new();
-    for d in cfg.seed_dirs(&v.variant) {
-        let rows = metrics::read(&d.join(dir).join("metrics.csv"))?;
-        last.extend(rows.into_iter().rev().take(LAST));
-    }
-    let mut counts: Vec<(usize, &str)> = EpisodeEnd::ALL
-        .iter()
-        .map(|e| (last.iter().filter(|r| r.end == *e).count(), e.name()))
-        .filter(|(n, _)| *n > 0)
-        .collect();
-    counts.sort_by_key(|c| std::cmp::Reverse(c.0));
-    Ok(counts
-        .iter()
-        .map(|(n, e)| format!("{n} {e}"))
-        .collect::<Vec<_>>()
-        .join(", "))
+    let last = last_rows(&cfg.seed_dirs(&v.variant), dir)?;
+    Ok(tally(&last, &|r| Some(r.end.name().to_string())))
 }

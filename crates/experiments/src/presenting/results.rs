@@ -53,7 +53,7 @@ fn table(runs: &[std::path::PathBuf]) -> Result<String> {
 }
 
 /// The last episodes of a stage folder over every seed.
-fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
+pub(crate) fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
     let mut all = Vec::new();
     for r in runs {
         let rows = metrics::read(&r.join(dir).join("metrics.csv"))?;
@@ -63,7 +63,7 @@ fn last_rows(runs: &[PathBuf], dir: &str) -> Result<Vec<MetricsRow>> {
 }
 
 /// "62 pitch-high, 10 pitch-low": how often each key occurs in `rows`, most first.
-fn tally(rows: &[MetricsRow], key: &dyn Fn(&MetricsRow) -> Option<String>) -> String {
+pub(crate) fn tally(rows: &[MetricsRow], key: &dyn Fn(&MetricsRow) -> Option<String>) -> String {
     let mut c = std::collections::BTreeMap::<String, usize>::new();
     for k in rows.iter().filter_map(key) {
         *c.entry(k).or_default() += 1;

@@ -51,6 +51,14 @@ pub struct StepInfo {
     pub limit: Option<JointLimit>,
 }
 
+impl StepInfo {
+    /// The camera pose as a Frame carries it: `[x, y, z, qx, qy, qz, qw]`.
+    pub fn camera_array(&self) -> [f32; 7] {
+        let (t, r) = (self.camera.translation, self.camera.rotation);
+        [t.x, t.y, t.z, r.x, r.y, r.z, r.w]
+    }
+}
+
 /// The limit a target lies beyond, if any.
 fn exceeded(
     target: f32,

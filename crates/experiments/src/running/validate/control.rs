@@ -140,23 +140,13 @@ impl Control {
         let centre = pioneer_centre(&view.pioneer);
         let (row, col) = image_cell(&view.camera, centre, self.fov_y, self.aspect)?;
         let wanted = match self.aim {
-            Aim::Toward => Some(pioneer_region(row, col)).filter(|&r| r != fovea),
+            Aim::Toward => Some(Region::of(row, col)).filter(|&r| r != fovea),
             Aim::Away => fovea
                 .contains(row, col)
                 .then(|| opposite(Region::quadrant_of(row, col))),
         }?;
         let id = u8::try_from(6 + wanted.index()).ok()?;
         ActionId::new(id)
-    }
-}
-
-/// The region the tracker puts the fovea on for a Pioneer at cell `(row, col)`: the
-/// centre where it holds the cell, else the cell's quadrant.
-pub fn pioneer_region(row: usize, col: usize) -> Region {
-    if Region::Centre.contains(row, col) {
-        Region::Centre
-    } else {
-        Region::quadrant_of(row, col)
     }
 }
 

@@ -42,17 +42,8 @@ fn stage(name: &str) -> StageConfig {
 
 /// A frame-free view of a world's state.
 fn view_of(info: &marta_sim::StepInfo) -> View {
-    let c = info.camera;
     View {
-        camera: [
-            c.translation.x,
-            c.translation.y,
-            c.translation.z,
-            c.rotation.x,
-            c.rotation.y,
-            c.rotation.z,
-            c.rotation.w,
-        ],
+        camera: info.camera_array(),
         pioneer: [info.pioneer.x, info.pioneer.y, info.pioneer.heading],
         yaw: info.yaw,
         pitch: info.pitch,
@@ -186,7 +177,7 @@ fn the_fovea_goes_onto_the_pioneer_for_the_tracker_and_off_it_for_the_averter() 
     let mut tracker = Control::new(Aim::Toward, &cfg);
     assert_eq!(tracker.decide(&ahead, Region::TopLeft).get(), 10);
     assert_eq!(tracker.decide(&ahead, Region::Centre), ActionId::STAY);
-    assert_eq!(pioneer_region(2, 13), Region::TopRight);
+    assert_eq!(Region::of(2, 13), Region::TopRight);
     // The averter turns away first; the fovea moves off only once no step helps.
     let mut averter = Control::new(Aim::Away, &cfg);
     assert!(matches!(

@@ -87,7 +87,9 @@ pub fn run_policy(
             if let Some(a) = u8::try_from(log.action).ok().and_then(ActionId::new) {
                 t.took(a);
             }
-            t.ended(log.end().ok().flatten());
+            if log.end != 0 {
+                t.ended(log.end().ok().flatten());
+            }
             if log.end == 0
                 && let Err(e) = t.act(frame, sal, Some(log.new_row != 0))
             {
