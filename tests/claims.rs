@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use marta_e2e::{marta, temp};
+use marta_e2e::{marta, repo, temp};
 use marta_experiments::store::metrics::{MetricsRow, MetricsWriter};
 use marta_runtime::EpisodeSummary;
 use marta_vocab::{EpisodeEnd, Stage};
@@ -38,6 +38,8 @@ fn seed(dir: &Path, figures: [(f32, u32); 5]) {
     for ((folder, st), (reward, steps)) in folders.into_iter().zip(figures) {
         stage(dir, folder, st, reward, steps);
     }
+    // The run's curriculum declares its stages and claims, as a run writes it.
+    std::fs::copy(repo("configs/curriculum.toml"), dir.join("curriculum.toml")).unwrap();
 }
 
 fn claims(args: &[&Path]) -> (Option<i32>, String) {

@@ -269,9 +269,10 @@ fn soak() {
                         "curriculum twin",
                     );
                 }
-                marta_experiments::running::curriculum::STAGE_DIRS
+                marta_experiments::running::curriculum::CurriculumConfig::default()
+                    .folders()
                     .iter()
-                    .all(|(d, _, _)| files(&dir.join(d)) == files(&twin_dir.join(d)))
+                    .all(|f| files(&dir.join(&f.dir)) == files(&twin_dir.join(&f.dir)))
             }
             "validation" => {
                 let run = root.join(format!("twin-{episodes}-{seed}"));

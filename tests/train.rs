@@ -690,3 +690,108 @@ fn resume_renders_on_the_stored_backend_and_refuses_another() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A curriculum file declaring a fourth stage, a copy of stage 3 under another name
+/// that reuses it, and a claim about it: nothing but data.
+fn four_stage_curriculum(dir: &Path) -> std::path::PathBuf {
+    let stage = |k: u8| {
+        repo(&format!("configs/stage{k}.toml"))
+            .display()
+            .to_string()
+    };
+    let text = format!(
+        r#"transport = "inproc"
+claims = [
+  "reuse-stage2 > stage1: reward, steps",
+  "reuse-stage3 > reuse-stage2: reward, steps",
+  "reuse-stage2 > scratch-stage2: reward, steps",
+  "reuse-stage3 > scratch-stage3: reward, steps",
+  "reuse-again > scratch-again: reward",
+]
+
+[[stages]]
+name = "stage1"
+file = {s1:?}
+
+[[stages]]
+name = "stage2"
+file = {s2:?}
+reuses = "stage1"
+arms = ["reuse", "scratch"]
+
+[[stages]]
+name = "stage3"
+file = {s3:?}
+reuses = "stage2"
+arms = ["reuse", "scratch"]
+
+[[stages]]
+name = "again"
+file = {s3:?}
+reuses = "stage3"
+arms = ["reuse", "scratch"]
+"#,
+        s1 = stage(1),
+        s2 = stage(2),
+        s3 = stage(3),
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let file = dir.join("curriculum-4.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn a_fourth_stage_declared_in_the_curriculum_file_trains_in_both_arms_with_its_claim() {
+    let dir = temp("cur-four");
+    let file = four_stage_curriculum(&dir);
+    let out = dir.join("run");
+    let o = Process::new(marta_e2e::marta())
+        .arg("curriculum")
+        .arg(&file)
+        .args(["--episodes", "2", "--out"])
+        .arg(&out)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for arm in ["reuse", "scratch"] {
+        // Its folder, and its metrics: a header and two episodes.
+        assert_eq!(metrics(&out.join(format!("{arm}-again"))).len(), 3, "{arm}");
+    }
+    // The reuse arm's fourth stage started from the third stage's memory, which it grew.
+    let cfg = std::fs::read_to_string(out.join("reuse-again/config.toml")).unwrap();
+    assert!(cfg.contains("stage = 3"), "{cfg}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("| reuse | again | 2 |"), "{summary}");
+    assert!(summary.contains("| scratch | again | 2 |"), "{summary}");
+    let claims = std::fs::read_to_string(out.join("claims.md")).unwrap();
+    assert!(
+        claims.contains("| 9 | reuse-again > scratch-again | Reward |"),
+        "{claims}"
+    );
+    assert!(!claims.contains("| 10 |"), "{claims}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_curriculum_whose_claim_names_no_stage_folder_is_refused_naming_it() {
+    let dir = temp("cur-bad-claim");
+    let file = four_stage_curriculum(&dir);
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("reuse-again > scratch-again", "reuse-agian > scratch-again");
+    std::fs::write(&file, text).unwrap();
+    let o = Process::new(marta_e2e::marta())
+        .args(["config", "check"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("claims[4]") && err.contains("reuse-agian"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

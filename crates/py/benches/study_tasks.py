@@ -17,11 +17,11 @@ ROOT = Path(__file__).resolve().parents[3]
 
 def main() -> None:
     out = sys.argv[1] if len(sys.argv) > 1 else f"{tempfile.mkdtemp()}/run"
-    for part in ["stage1", "reuse", "scratch"]:
+    for part in ["first", "reuse", "scratch"]:
         t = time.perf_counter()
         _core.curriculum(str(ROOT / "configs" / "curriculum.toml"), out, seed=1,
                          transport="inproc", set=['record.episodes="none"'], part=part,
-                         resume=part != "stage1")
+                         resume=part != "first")
         print(f"{part:<9} {time.perf_counter() - t:6.1f} s", flush=True)
     t = time.perf_counter()
     _core.validate(out, scenarios=str(ROOT / "configs" / "validate"), episodes=20, force=True)

@@ -299,8 +299,8 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
             let d = PyDict::new(py);
             let (greater, smaller) = o.means();
             d.set_item("claim", o.claim.number)?;
-            d.set_item("greater", o.claim.greater)?;
-            d.set_item("smaller", o.claim.smaller)?;
+            d.set_item("greater", o.claim.greater.clone())?;
+            d.set_item("smaller", o.claim.smaller.clone())?;
             let measure = match o.claim.measure {
                 claims::Measure::Reward => "reward",
                 claims::Measure::Steps => "steps",

@@ -23,7 +23,9 @@ struct Figures {
     held: Vec<u8>,
     validation: String,
     unseen: f64,
-    new_states: [f64; 3],
+    new_states: Vec<(String, f64)>,
+    /// How many claims the curriculum declares.
+    claims: usize,
     wall: f64,
 }
 
@@ -70,7 +72,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// One variant's figures.
 fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
     let dirs = cfg.seed_dirs(&v.variant);
-    let held = claims::measure(&dirs)?
+    let outcomes = claims::measure(&dirs)?;
+    let held = outcomes
         .iter()
         .filter(|o| o.holds())
         .map(|o| o.claim.number)
@@ -83,12 +86,10 @@ fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
         .map(|r| r.experiment.as_str())
         .collect();
     let unseen = rows.iter().map(|r| r.unseen).sum::<f64>() / rows.len().max(1) as f64;
-    let mut new_states = [0.0; 3];
-    for (k, stage) in ["stage1", "reuse-stage2", "reuse-stage3"]
-        .iter()
-        .enumerate()
-    {
-        new_states[k] = new_state_share(&dirs, stage)?;
+    let mut new_states = Vec::new();
+    for dir in crate::running::curriculum::CurriculumConfig::of_run(&first)?.reuse_chain() {
+        let share = new_state_share(&dirs, &dir)?;
+        new_states.push((dir, share));
     }
     let walls = dirs
         .iter()
@@ -99,6 +100,7 @@ fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
         validation: format!("{}/{} ({})", ok.len(), rows.len(), ok.join(" ")),
         unseen,
         new_states,
+        claims: outcomes.len(),
         wall: median(walls),
     })
 }
@@ -129,20 +131,35 @@ pub fn section(dir: &Path) -> Result<String> {
         cfg.validation_episodes,
         cfg.first_seed,
     );
-    s += "| learner | claims that hold | validation as expected | unseen in validation | new states, stage 1 / 2 / 3 | wall time per curriculum (median) |\n|---|---|---|---|---|---|\n";
-    for v in &variants {
-        let f = figures(&cfg, v)?;
+    let all: Vec<Figures> = variants
+        .iter()
+        .map(|v| figures(&cfg, v))
+        .collect::<Result<_>>()?;
+    let stages: Vec<&str> = all
+        .first()
+        .map(|f| f.new_states.iter().map(|(d, _)| d.as_str()).collect())
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "| learner | claims that hold | validation as expected | unseen in validation | new states, {} | wall time per curriculum (median) |\n|---|---|---|---|---|---|",
+        stages.join(" / ")
+    );
+    for (v, f) in variants.iter().zip(&all) {
+        let shares: Vec<String> = f
+            .new_states
+            .iter()
+            .map(|(_, x)| format!("{x:.4}"))
+            .collect();
         let _ = writeln!(
             s,
-            "| {} | {} of 8 ({}) | {} | {:.3} | {:.4} / {:.4} / {:.4} | {:.0} s |",
+            "| {} | {} of {} ({}) | {} | {:.3} | {} | {:.0} s |",
             v.variant.name,
             f.held.len(),
+            f.claims,
             numbered(&f.held),
             f.validation,
             f.unseen,
-            f.new_states[0],
-            f.new_states[1],
-            f.new_states[2],
+            shares.join(" / "),
             f.wall
         );
     }

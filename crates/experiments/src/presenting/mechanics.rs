@@ -4,7 +4,7 @@
 
 use crate::presenting::results::{last_rows, tally};
 use crate::running::claims;
-use crate::running::curriculum::STAGE_DIRS;
+use crate::running::curriculum::CurriculumConfig;
 use crate::running::study::{Checked, StudyConfig, seed_dir};
 use crate::running::validate::read_rows;
 use crate::store::Result;
@@ -28,7 +28,12 @@ pub fn section(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
             s += &row(cfg, v)?;
         }
         s += "\nHow the last 20 episodes of each stage ended, over every seed:\n\n| stage folder | defaults | authors' mechanics |\n|---|---|---|\n";
-        for (dir, _, _) in STAGE_DIRS {
+        let first = cfg.seed_dirs(&default.variant).into_iter().next();
+        let folders = match first {
+            Some(d) => CurriculumConfig::of_run(&d)?.folders(),
+            None => Vec::new(),
+        };
+        for dir in folders.iter().map(|f| f.dir.as_str()) {
             let _ = writeln!(
                 s,
                 "| {dir} | {} | {} |",
@@ -47,7 +52,8 @@ const NOT_REPRODUCED: &str = "\nThe profile does not reproduce one of the code's
 /// One variant's line: its claims over its seeds, its first seed's validation.
 fn row(cfg: &StudyConfig, v: &Checked) -> Result<String> {
     let dirs = cfg.seed_dirs(&v.variant);
-    let held: Vec<String> = claims::measure(&dirs)?
+    let outcomes = claims::measure(&dirs)?;
+    let held: Vec<String> = outcomes
         .iter()
         .filter(|o| o.holds())
         .map(|o| o.claim.number.to_string())
@@ -65,7 +71,7 @@ fn row(cfg: &StudyConfig, v: &Checked) -> Result<String> {
         v.variant.name,
         dirs.len(),
         held.len(),
-        claims::CLAIMS.len(),
+        outcomes.len(),
         if held.is_empty() {
             "none".into()
         } else {

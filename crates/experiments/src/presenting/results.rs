@@ -2,7 +2,7 @@
 //! curriculum run's files, never typed by hand. Every number on it comes from the
 //! run's `metrics.csv`, `validation.md` and plots.
 
-use crate::running::curriculum::STAGE_DIRS;
+use crate::running::curriculum::{CurriculumConfig, StageFolder};
 use crate::store::metrics::{self, MetricsRow, mean_sd};
 use crate::store::run::seed_runs;
 use crate::store::write_atomic;
@@ -31,7 +31,8 @@ fn table(runs: &[std::path::PathBuf]) -> Result<String> {
     let mut t = format!(
         "| arm | stage | mean reward, last {LAST} | mean steps, last {LAST} | how the last {LAST} ended (all seeds) |\n|---|---|---|---|---|\n"
     );
-    for (dir, arm, stage) in STAGE_DIRS {
+    for StageFolder { dir, arm, stage } in folders_of(runs)? {
+        let dir = dir.as_str();
         let (mut reward, mut steps, mut all) = (Vec::new(), Vec::new(), Vec::new());
         for r in runs {
             let rows = metrics::read(&r.join(dir).join("metrics.csv"))?;
@@ -50,6 +51,14 @@ fn table(runs: &[std::path::PathBuf]) -> Result<String> {
         )?;
     }
     Ok(t)
+}
+
+/// The stage folders of the first of `runs`, as its curriculum declares them.
+fn folders_of(runs: &[PathBuf]) -> Result<Vec<StageFolder>> {
+    Ok(match runs.first() {
+        Some(r) => CurriculumConfig::of_run(r)?.folders(),
+        None => Vec::new(),
+    })
 }
 
 /// The last episodes of a stage folder over every seed.
@@ -102,8 +111,8 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     let mut t = String::from(
         "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | top-down share | curiosity | penalty | bonus | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for (dir, arm, stage) in STAGE_DIRS {
-        let rows = last_rows(runs, dir)?;
+    for StageFolder { dir, arm, stage } in folders_of(runs)? {
+        let rows = last_rows(runs, &dir)?;
         let n = rows.len().max(1) as f64;
         let mean =
             |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
@@ -197,9 +206,9 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> R
     };
     for o in outcomes.iter().filter(explained) {
         let (a, b) = o.means();
-        let c = o.claim;
-        let greater = last_rows(runs, c.greater)?;
-        let smaller = last_rows(runs, c.smaller)?;
+        let c = &o.claim;
+        let greater = last_rows(runs, &c.greater)?;
+        let smaller = last_rows(runs, &c.smaller)?;
         let found = o.verdict.in_words();
         writeln!(
             t,
@@ -220,10 +229,13 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> R
     Ok(t)
 }
 
-/// The backend and adapter that made the run's stage 1 (its `backend.toml`); for a
-/// run made before it was stored, what its config resolves to on this machine.
+/// The backend and adapter that made the run's first stage (its `backend.toml`); for
+/// a run made before it was stored, what its config resolves to on this machine.
 fn backend(run: &Path) -> Result<String> {
-    let stage1 = run.join("stage1");
+    let first = CurriculumConfig::of_run(run)?
+        .first_dir()
+        .unwrap_or_default();
+    let stage1 = run.join(first);
     if let Some(id) = crate::store::run::stored_identity(&stage1)? {
         return Ok(id.to_string());
     }
@@ -323,23 +335,19 @@ pub fn write_page(
 #[cfg(test)]
 mod tests {
     use super::summary_line;
-    use crate::running::claims::{CLAIMS, Outcome};
+    use crate::running::claims::Outcome;
+    use crate::running::curriculum::CurriculumConfig;
 
     #[test]
     fn the_summary_names_the_failing_claims_by_number_not_their_count() {
         let holds = vec![(2.0, 1.0); 5];
         let fails = vec![(1.0, 2.0); 5];
-        let outcomes: Vec<Outcome> = CLAIMS
-            .iter()
+        let outcomes: Vec<Outcome> = CurriculumConfig::default()
+            .claims()
+            .into_iter()
             .map(|c| {
-                Outcome::new(
-                    *c,
-                    if c.number <= 3 {
-                        holds.clone()
-                    } else {
-                        fails.clone()
-                    },
-                )
+                let n = c.number;
+                Outcome::new(c, if n <= 3 { holds.clone() } else { fails.clone() })
             })
             .collect();
         assert_eq!(

@@ -5,6 +5,7 @@ use crate::presenting::report::{COLORS, Series, chart};
 use crate::presenting::viz::register_font;
 use crate::presenting::viz::write_png;
 use crate::running::claims;
+use crate::running::curriculum::{Arm, CurriculumConfig, StageFolder};
 use crate::running::study::{Checked, StudyConfig, Variant, open, seed_dir};
 use crate::running::validate::{VerdictRow, read_rows};
 use crate::store::config::Override;
@@ -111,9 +112,24 @@ pub fn write(cfg: &StudyConfig, all: &[Checked], seconds: f64) -> Result<String>
         cfg.validation_episodes,
         cfg.validation_seeds
     );
-    s += "| variant | settings | claims held | 1 | 2 | 3 | 4 | 5 | 6 | 7 | 8 | validation as expected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let rows = table(cfg, variants)?;
+    let numbers: Vec<String> = rows
+        .first()
+        .map(|r| {
+            r.claims
+                .iter()
+                .map(|o| o.claim.number.to_string())
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "| variant | settings | claims held | {} | validation as expected |\n|---|---|---|{}---|",
+        numbers.join(" | "),
+        "---|".repeat(numbers.len())
+    );
     let mut details = String::new();
-    for (v, row) in variants.iter().zip(table(cfg, variants)?) {
+    for (v, row) in variants.iter().zip(rows) {
         let TableRow {
             variant: name,
             settings,
@@ -211,6 +227,31 @@ pub fn write(cfg: &StudyConfig, all: &[Checked], seconds: f64) -> Result<String>
     Ok(s)
 }
 
+/// The charts of `study.png`: each stage folder of the first variant's curriculum
+/// with its pane, the shared stages and the reuse arm in the top row, each scratch
+/// stage under its reuse twin.
+fn panes(cfg: &StudyConfig, variants: &[Checked]) -> Result<Vec<(usize, StageFolder)>> {
+    let Some(first) = variants
+        .first()
+        .and_then(|v| cfg.seed_dirs(&v.variant).into_iter().next())
+    else {
+        return Ok(Vec::new());
+    };
+    let folders = CurriculumConfig::of_run(&first)?.folders();
+    let top: Vec<&StageFolder> = folders.iter().filter(|f| f.arm != Arm::Scratch).collect();
+    let mut out: Vec<(usize, StageFolder)> = top
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (i, (*f).clone()))
+        .collect();
+    for f in folders.iter().filter(|f| f.arm == Arm::Scratch) {
+        if let Some(i) = top.iter().position(|t| t.stage == f.stage) {
+            out.push((top.len() + i, f.clone()));
+        }
+    }
+    Ok(out)
+}
+
 /// Writes `study.png`: steps per episode of every variant (mean over seeds of the
 /// moving average), one chart per stage folder.
 pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
@@ -220,15 +261,11 @@ pub fn figure(cfg: &StudyConfig, variants: &[Checked]) -> Result<PathBuf> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
-        let panes = root.split_evenly((2, 3));
-        let layout = [
-            (0, "stage1"),
-            (1, "reuse-stage2"),
-            (2, "reuse-stage3"),
-            (4, "scratch-stage2"),
-            (5, "scratch-stage3"),
-        ];
-        for (pane, dir) in layout {
+        let layout = panes(cfg, variants)?;
+        let cols = layout.iter().filter(|(_, f)| f.arm != Arm::Scratch).count();
+        let panes = root.split_evenly((2, cols.max(1)));
+        for (pane, f) in &layout {
+            let (pane, dir) = (*pane, f.dir.as_str());
             let mut series = Vec::new();
             for (i, v) in variants.iter().enumerate() {
                 let seeds = cfg
@@ -309,9 +346,12 @@ fn defaults_in_use(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
     let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
         return Ok(String::new());
     };
-    let file = seed_dir(&cfg.out, &default.variant.name, cfg.first_seed)
-        .join("reuse-stage3")
-        .join("config.toml");
+    let run = seed_dir(&cfg.out, &default.variant.name, cfg.first_seed);
+    let last = CurriculumConfig::of_run(&run)?
+        .reuse_chain()
+        .pop()
+        .unwrap_or_default();
+    let file = run.join(last).join("config.toml");
     let stage = crate::store::config::StageConfig::load(&file)?;
     let c = &stage.cognition;
     let readings = [
@@ -378,8 +418,8 @@ fn against_the_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<Strin
     let Some(default) = variants.iter().find(|v| v.overrides.is_empty()) else {
         return Ok(String::new());
     };
-    let n = claims::CLAIMS.len();
     let dirs = cfg.seed_dirs(&default.variant);
+    let n = claims::measure(&dirs)?.len();
     let ours = holding(&dirs)?;
     let mut t = format!(
         "\nThe defaults make {} of {n} claims hold ({}), over {} seeds.",
@@ -430,17 +470,19 @@ fn against_the_defaults(cfg: &StudyConfig, variants: &[Checked]) -> Result<Strin
 
 /// The claims that no variant makes hold.
 fn unreproduced(cfg: &StudyConfig, variants: &[Checked]) -> Result<String> {
-    let mut held = [false; claims::CLAIMS.len()];
+    let mut held: Vec<(u8, bool)> = Vec::new();
     for v in variants {
         for (i, o) in variant_claims(cfg, &v.variant)?.iter().enumerate() {
-            held[i] |= o.holds();
+            if held.len() <= i {
+                held.push((o.claim.number, false));
+            }
+            held[i].1 |= o.holds();
         }
     }
-    let none: Vec<String> = claims::CLAIMS
+    let none: Vec<String> = held
         .iter()
-        .zip(held)
         .filter(|(_, h)| !h)
-        .map(|(c, _)| c.number.to_string())
+        .map(|(n, _)| n.to_string())
         .collect();
     Ok(if none.is_empty() {
         "\nEvery claim holds under at least one reading.\n".into()

@@ -1,11 +1,13 @@
-//! The paper's claims, measured over seeds (`marta claims <run>…`): on the mean of the
-//! last 20 episodes of each stage, with reuse each stage beats the one before, and
-//! reuse beats training from scratch, in reward and in steps per episode. A claim
+//! A curriculum's claims, measured over seeds (`marta claims <run>…`): each compares
+//! the mean of the last 20 episodes of two stage folders, in reward or in steps per
+//! episode, as the curriculum file declares (the paper's: with reuse each stage beats
+//! the one before, and reuse beats training from scratch). A claim
 //! holds when the mean over seeds is ordered as claimed, the ordering holds in at
 //! least 4 of every 5 seeds, and, with 10 seeds or more, the 95% bootstrap interval of
 //! the mean paired (per-seed) difference lies above zero. Fewer than 5 seeds give no
 //! verdict, only whether the direction agrees.
 
+use crate::running::curriculum::CurriculumConfig;
 use crate::store::InputError;
 use crate::store::Result;
 use crate::store::bootstrap::{self, Interval};
@@ -32,45 +34,92 @@ pub enum Measure {
     Steps,
 }
 
+impl Measure {
+    /// Its name in a curriculum file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Measure::Reward => "reward",
+            Measure::Steps => "steps",
+        }
+    }
+}
+
+/// A declared comparison, `greater > smaller: reward, steps`: one claim per measure.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Comparison {
+    /// The stage folder claimed greater.
+    pub greater: String,
+    /// The stage folder claimed smaller.
+    pub smaller: String,
+    /// What it compares, a claim each.
+    pub measures: Vec<Measure>,
+}
+
+impl TryFrom<String> for Comparison {
+    type Error = String;
+    fn try_from(text: String) -> std::result::Result<Self, String> {
+        let bad = || format!("`{text}`: write `greater > smaller: reward, steps`");
+        let (pair, measures) = text.split_once(':').ok_or_else(bad)?;
+        let (greater, smaller) = pair.split_once('>').ok_or_else(bad)?;
+        let measures = measures
+            .split(',')
+            .map(|m| match m.trim() {
+                "reward" => Ok(Measure::Reward),
+                "steps" => Ok(Measure::Steps),
+                other => Err(format!("`{text}`: measure `{other}`: use reward or steps")),
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        let (greater, smaller) = (greater.trim().to_string(), smaller.trim().to_string());
+        if greater.is_empty() || smaller.is_empty() {
+            return Err(bad());
+        }
+        Ok(Self {
+            greater,
+            smaller,
+            measures,
+        })
+    }
+}
+
+impl From<Comparison> for String {
+    fn from(c: Comparison) -> String {
+        let m: Vec<&str> = c.measures.iter().map(|m| m.name()).collect();
+        format!("{} > {}: {}", c.greater, c.smaller, m.join(", "))
+    }
+}
+
 /// One claim: the run folder expected to be greater, and the one it beats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Claim {
-    /// Its number, 1–8.
+    /// Its number, from 1 in the order declared.
     pub number: u8,
     /// The stage folder claimed greater.
-    pub greater: &'static str,
+    pub greater: String,
     /// The stage folder claimed smaller.
-    pub smaller: &'static str,
+    pub smaller: String,
     /// Reward or steps.
     pub measure: Measure,
 }
 
-/// The eight claims, in the paper's order.
-pub const CLAIMS: [Claim; 8] = {
-    const fn c(
-        number: u8,
-        greater: &'static str,
-        smaller: &'static str,
-        measure: Measure,
-    ) -> Claim {
-        Claim {
+/// The claims of `comparisons`, one per measure, numbered from 1 in order.
+pub fn number(comparisons: &[Comparison]) -> Vec<Claim> {
+    comparisons
+        .iter()
+        .flat_map(|c| {
+            c.measures
+                .iter()
+                .map(|&measure| (c.greater.clone(), c.smaller.clone(), measure))
+        })
+        .zip(1u8..)
+        .map(|((greater, smaller, measure), number)| Claim {
             number,
             greater,
             smaller,
             measure,
-        }
-    }
-    [
-        c(1, "reuse-stage2", "stage1", Measure::Reward),
-        c(2, "reuse-stage2", "stage1", Measure::Steps),
-        c(3, "reuse-stage3", "reuse-stage2", Measure::Reward),
-        c(4, "reuse-stage3", "reuse-stage2", Measure::Steps),
-        c(5, "reuse-stage2", "scratch-stage2", Measure::Reward),
-        c(6, "reuse-stage2", "scratch-stage2", Measure::Steps),
-        c(7, "reuse-stage3", "scratch-stage3", Measure::Reward),
-        c(8, "reuse-stage3", "scratch-stage3", Measure::Steps),
-    ]
-};
+        })
+        .collect()
+}
 
 /// Why a claim measured over enough seeds does not hold.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -265,22 +314,27 @@ fn last_means(stage_dir: &Path) -> Result<(f64, f64)> {
 pub fn seed_folders(runs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut all = Vec::new();
     for r in runs {
-        if !r.join("stage1").is_dir() && seed_runs(r) == [r.clone()] {
+        let seeds = seed_runs(r);
+        if !seeds[0].join("curriculum.toml").is_file() {
             return Err(InputError(format!(
-                "{}: not a curriculum run (no stage1/)",
+                "{}: not a curriculum run (no curriculum.toml)",
                 r.display()
             ))
             .into());
         }
-        all.extend(seed_runs(r));
+        all.extend(seeds);
     }
     Ok(all)
 }
 
-/// Measures every claim over `seeds` (curriculum folders, one per seed).
+/// Measures every claim the first seed's curriculum declares over `seeds`
+/// (curriculum folders, one per seed).
 pub fn measure(seeds: &[PathBuf]) -> Result<Vec<Outcome>> {
+    let Some(first) = seeds.first() else {
+        return Ok(Vec::new());
+    };
     let mut outcomes = Vec::new();
-    for claim in CLAIMS {
+    for claim in CurriculumConfig::of_run(first)?.claims() {
         let mut per_seed = Vec::new();
         for s in seeds {
             let pick = |(reward, steps): (f64, f64)| match claim.measure {
@@ -288,8 +342,8 @@ pub fn measure(seeds: &[PathBuf]) -> Result<Vec<Outcome>> {
                 Measure::Steps => steps,
             };
             per_seed.push((
-                pick(last_means(&s.join(claim.greater))?),
-                pick(last_means(&s.join(claim.smaller))?),
+                pick(last_means(&s.join(&claim.greater))?),
+                pick(last_means(&s.join(&claim.smaller))?),
             ));
         }
         outcomes.push(Outcome::new(claim, per_seed));
@@ -307,7 +361,7 @@ pub fn table(outcomes: &[Outcome]) -> String {
     );
     for o in outcomes {
         let (a, b) = o.means();
-        let c = o.claim;
+        let c = &o.claim;
         let per: Vec<String> = o
             .per_seed
             .iter()
@@ -341,13 +395,18 @@ pub fn write(run: &Path) -> Result<(PathBuf, String, bool)> {
     let outcomes = measure(&seed_folders(&[run.to_path_buf()])?)?;
     let text = page(&outcomes);
     let path = run.join("claims.md");
-    crate::store::write_atomic(&path, format!("# The paper's claims\n\n{text}").as_bytes())?;
+    crate::store::write_atomic(&path, format!("# Claims\n\n{text}").as_bytes())?;
     Ok((path, text, outcomes.iter().all(Outcome::holds)))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paper's claims, as the default curriculum declares them.
+    fn paper(k: usize) -> Claim {
+        CurriculumConfig::default().claims().swap_remove(k)
+    }
 
     #[test]
     fn four_of_five_seeds_is_the_share_of_any_seed_count() {
@@ -368,7 +427,7 @@ mod tests {
                 }
             })
             .collect();
-        Outcome::new(CLAIMS[0], per_seed)
+        Outcome::new(paper(0), per_seed)
     }
 
     #[test]
@@ -386,14 +445,14 @@ mod tests {
         assert!(narrow.difference.unwrap().above_zero(), "{narrow:?}");
         assert_eq!(narrow.verdict, Verdict::Holds, "{narrow:?}");
         // The same figures over 5 seeds need no interval.
-        let five = Outcome::new(CLAIMS[0], wide.per_seed[4..9].to_vec());
+        let five = Outcome::new(paper(0), wide.per_seed[4..9].to_vec());
         assert_eq!(five.agreeing(), 4);
         assert_eq!(five.verdict, Verdict::Holds, "{five:?}");
     }
 
     #[test]
     fn under_five_seeds_there_is_a_direction_and_no_verdict() {
-        let one = Outcome::new(CLAIMS[1], vec![(3.0, 1.0)]);
+        let one = Outcome::new(paper(1), vec![(3.0, 1.0)]);
         assert_eq!(one.verdict, Verdict::NoVerdict { agrees: true });
         assert!(!one.holds());
         let text = one.verdict.show();
@@ -401,17 +460,34 @@ mod tests {
             !text.contains("fail") && text.contains("needs 5 seeds"),
             "{text}"
         );
-        let against = Outcome::new(CLAIMS[1], vec![(1.0, 3.0); 4]);
+        let against = Outcome::new(paper(1), vec![(1.0, 3.0); 4]);
         assert_eq!(against.verdict, Verdict::NoVerdict { agrees: false });
         assert!(one.show_difference().starts_with("+2.0"));
         assert!(rule(1).contains("no verdict") && !rule(1).contains("fail"));
     }
 
     #[test]
+    fn a_declared_comparison_is_one_claim_per_measure_numbered_in_order() {
+        let claims = CurriculumConfig::default().claims();
+        assert_eq!(claims.len(), 8);
+        let c = &claims[4];
+        assert_eq!(
+            (c.number, c.greater.as_str(), c.smaller.as_str(), c.measure),
+            (5, "reuse-stage2", "scratch-stage2", Measure::Reward)
+        );
+        assert_eq!(claims[7].measure, Measure::Steps);
+        let back = Comparison::try_from("a > b: steps".to_string()).unwrap();
+        assert_eq!(String::from(back), "a > b: steps");
+        let bad = Comparison::try_from("a > b: speed".to_string()).unwrap_err();
+        assert!(bad.contains("speed"), "{bad}");
+        assert!(Comparison::try_from("a, b".to_string()).is_err());
+    }
+
+    #[test]
     fn the_interval_is_seeded_by_the_claim() {
         let per_seed: Vec<(f64, f64)> = (0..7).map(|k| (k as f64 * 3.0, 5.0)).collect();
-        let a = Outcome::new(CLAIMS[2], per_seed.clone());
-        assert_eq!(a, Outcome::new(CLAIMS[2], per_seed));
+        let a = Outcome::new(paper(2), per_seed.clone());
+        assert_eq!(a, Outcome::new(paper(2), per_seed));
         assert!(a.show_difference().contains('['), "{}", a.show_difference());
     }
 }

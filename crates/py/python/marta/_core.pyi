@@ -263,7 +263,7 @@ def curriculum(
     batch: int = 1,
 ) -> str:
     """Runs a curriculum as ``marta curriculum`` does (``part``: ``"all"``, or one
-    task of it: ``"stage1"``, ``"reuse"``, ``"scratch"``; ``batch``: train several
+    task of it: ``"first"`` (the shared stages), ``"reuse"``, ``"scratch"``; ``batch``: train several
     seeds' runs here, that many worlds together); returns the run folder."""
 
 def study(

@@ -23,12 +23,9 @@ from pathlib import Path
 
 from . import _core
 
-#: Stage folders each part of a curriculum writes.
-PARTS = {
-    "stage1": ["stage1"],
-    "reuse": ["reuse-stage2", "reuse-stage3"],
-    "scratch": ["scratch-stage2", "scratch-stage3"],
-}
+#: The parts of a curriculum, in the order they are submitted: the shared stages
+#: first, then each arm.
+PART_NAMES = ("first", "reuse", "scratch")
 _LOCK = ".lock"
 
 
@@ -62,15 +59,34 @@ def unpack(root: Path, files: dict[str, bytes]) -> None:
         tmp.replace(target)
 
 
+def _stages(text: str) -> list[dict]:
+    """The curriculum's stage entries as its file declares them (a bare list of files
+    is the paper's shape: the first shared, each later one in both arms)."""
+    # Without the key, the paper's shape (as the Rust side reads it).
+    stages = tomllib.loads(text).get("stages", ["stage1.toml", "stage2.toml", "stage3.toml"])
+    out = []
+    for k, s in enumerate(stages):
+        if isinstance(s, str):
+            s = {"name": Path(s).stem, "file": s, "arms": [] if k == 0 else ["reuse", "scratch"]}
+        out.append(s)
+    return out
+
+
+def _parts(text: str) -> dict[str, list[str]]:
+    """The stage folders each part of the curriculum in ``text`` writes."""
+    stages = _stages(text)
+    parts = {"first": [s["name"] for s in stages if not s.get("arms")]}
+    for arm in PART_NAMES[1:]:
+        parts[arm] = [f"{arm}-{s['name']}" for s in stages if arm in s.get("arms", [])]
+    return parts
+
+
 def _configs(curriculum: Path) -> dict[str, bytes]:
-    """The curriculum file and its three stage files, by name relative to it."""
+    """The curriculum file and its stage files, by name relative to it."""
     text = curriculum.read_bytes()
-    stages = tomllib.loads(text.decode()).get(
-        "stages", ["stage1.toml", "stage2.toml", "stage3.toml"]
-    )
     files = {curriculum.name: text}
-    for s in stages:
-        files[s] = (curriculum.parent / s).read_bytes()
+    for s in _stages(text.decode()):
+        files[s["file"]] = (curriculum.parent / s["file"]).read_bytes()
     return files
 
 
@@ -105,12 +121,13 @@ def part_task(key, configs, curriculum, run, part, episodes, transport, *inputs)
     out = work / "run"
     for files in inputs:
         unpack(out, files)
-    started = all((out / d / "config.toml").exists() for d in PARTS[part][:1])
-    resume = part != "stage1" or started
+    folders = _parts(configs[curriculum].decode())[part]
+    started = all((out / d / "config.toml").exists() for d in folders[:1])
+    resume = part != "first" or started
     _core.curriculum(str(work / "config" / curriculum), str(out), seed=run["seed"],
                      episodes=episodes, transport=transport, set=run["set"], part=part,
                      resume=resume)
-    files = pack(out, PARTS[part])
+    files = pack(out, folders)
     # Done: the files travel back; a retry after this point starts afresh.
     shutil.rmtree(work, ignore_errors=True)
     return files
@@ -178,7 +195,8 @@ def run_study(config, out=None, *, address=None, seeds=None, episodes=None,
         folder = Path(run["out"])
         if (folder / "claims.md").exists():
             if run["validate"] and not (folder / "validation.csv").exists():
-                parts = pack(folder, [d for ds in PARTS.values() for d in ds])
+                every = _parts(configs[curriculum.name].decode()).values()
+                parts = pack(folder, [d for ds in every for d in ds])
                 ref = check.remote(_key(folder, "validate", time.time()), scenario_files,
                                    plan.validation_episodes, parts)
                 pending[ref] = (folder, f"validate {run['variant']}/seed-{run['seed']}")
@@ -191,10 +209,10 @@ def run_study(config, out=None, *, address=None, seeds=None, episodes=None,
             a[3] = name
             return part.remote(_key(key, name), *a, *inputs)
 
-        first = submit("stage1")
+        first = submit("first")
         reuse, scratch = submit("reuse", first), submit("scratch", first)
         label = f"{run['variant']}/seed-{run['seed']}"
-        for name, ref in (("stage1", first), ("reuse", reuse), ("scratch", scratch)):
+        for name, ref in (("first", first), ("reuse", reuse), ("scratch", scratch)):
             pending[ref] = (folder, f"{name} {label}")
         finishing.append(run)
         if run["validate"]:

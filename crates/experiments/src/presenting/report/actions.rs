@@ -2,7 +2,7 @@
 //! episode ending, in stacked bars over bins of episodes.
 
 use super::*;
-use crate::running::curriculum::Arm;
+use crate::running::curriculum::{Arm, CurriculumConfig};
 
 /// Bins of episodes the actions figure aims for per stage.
 pub const BINS: usize = 25;
@@ -148,12 +148,24 @@ pub(super) fn legend(
     Ok(())
 }
 
-/// The `attentional_actions` reading of the first seed's stage-3 runs (the default
-/// when none has a readable config), which names actions 11–14.
+/// The `attentional_actions` reading of the first seed's last stage that has the
+/// attentional actions (the default when none has a readable config), which names
+/// actions 11–14.
 fn attentional_reading(runs: &[PathBuf]) -> marta_cognition::AttentionalActions {
+    let folders = runs
+        .first()
+        .and_then(|r| CurriculumConfig::of_run(r).ok())
+        .map(|c| c.folders())
+        .unwrap_or_default();
     runs.iter()
-        .flat_map(|r| ["reuse-stage3", "scratch-stage3"].map(|d| r.join(d).join("config.toml")))
-        .find_map(|p| crate::store::config::StageConfig::load(&p).ok())
+        .flat_map(|r| {
+            folders
+                .iter()
+                .rev()
+                .map(|f| r.join(&f.dir).join("config.toml"))
+        })
+        .filter_map(|p| crate::store::config::StageConfig::load(&p).ok())
+        .find(|c| c.stage.actions() >= 14) // it has actions 11-14
         .map_or_else(Default::default, |c| c.cognition.attentional_actions)
 }
 
@@ -164,15 +176,18 @@ pub fn actions_figure(run: &Path) -> Result<PathBuf> {
     register_font();
     let runs = seed_runs(run);
     let mut stages = Vec::new();
-    for (dir, arm, _) in crate::running::curriculum::STAGE_DIRS {
+    let cur = CurriculumConfig::of_run(run)?;
+    for f in cur.folders() {
+        let (dir, arm) = (f.dir, f.arm);
         let rows: Result<Vec<_>, _> = runs
             .iter()
-            .map(|r| crate::store::metrics::read(&r.join(dir).join("metrics.csv")))
+            .map(|r| crate::store::metrics::read(&r.join(&dir).join("metrics.csv")))
             .collect();
         match rows {
             Ok(rows) => stages.push((dir, bin(&rows))),
             Err(e) if arm == Arm::Both => {
-                return Err(e).context("a curriculum run folder holds stage1/metrics.csv");
+                return Err(e)
+                    .context("a curriculum run folder holds its first stage's metrics.csv");
             }
             // A curriculum without a scratch arm.
             Err(_) if arm == Arm::Scratch => {}

@@ -2,6 +2,7 @@
 //! of series with their moving averages.
 
 use super::*;
+use crate::running::curriculum::Arm;
 
 /// Episodes of the moving average.
 pub const WINDOW: usize = 10;
@@ -137,12 +138,18 @@ pub fn results_figure(run: &Path) -> Result<PathBuf> {
             .map(|r| Curve::read(&r.join(d).join("metrics.csv")))
             .collect()
     };
-    let s1 = load("stage1").context("a curriculum run folder holds stage1/metrics.csv")?;
-    let reuse = [s1.clone(), load("reuse-stage2")?, load("reuse-stage3")?];
-    let mut scratch = vec![s1];
-    for d in ["scratch-stage2", "scratch-stage3"] {
-        if let Ok(c) = load(d) {
-            scratch.push(c);
+    let cur = crate::running::curriculum::CurriculumConfig::of_run(run)?;
+    let (mut reuse, mut scratch) = (Vec::new(), Vec::new());
+    for f in cur.folders() {
+        let c = load(&f.dir)
+            .with_context(|| format!("a curriculum run folder holds {}/metrics.csv", f.dir))?;
+        match f.arm {
+            Arm::Both => {
+                reuse.push(c.clone());
+                scratch.push(c);
+            }
+            Arm::Reuse => reuse.push(c),
+            Arm::Scratch => scratch.push(c),
         }
     }
     let (w, h) = (1400u32, 900u32);

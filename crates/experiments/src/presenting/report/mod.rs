@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// panel of `stage` at `step`.
 pub fn figures(run: &Path, stage: marta_vocab::Stage, step: u32) -> Result<Vec<PathBuf>> {
     let first = seed_runs(run).remove(0);
-    let cfg = StageConfig::load(&first.join(panel_dir(stage)).join("config.toml"))?;
+    let cfg = StageConfig::load(&panel_dir(&first, stage)?.join("config.toml"))?;
     Ok(vec![
         results_figure(run)?,
         actions_figure(run)?,
@@ -119,8 +119,15 @@ mod tests {
     #[test]
     fn the_actions_figure_is_drawn_with_and_without_action_counts() {
         let run = std::env::temp_dir().join(format!("marta-actions-{}", std::process::id()));
+        // A curriculum without its scratch arm.
+        let cur = crate::running::curriculum::CurriculumConfig {
+            scratch: false,
+            ..Default::default()
+        };
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(run.join("curriculum.toml"), toml::to_string(&cur).unwrap()).unwrap();
         let write = |old: bool| {
-            for dir in ["stage1", "reuse-stage2", "reuse-stage3"] {
+            for dir in cur.reuse_chain() {
                 let d = run.join(dir);
                 std::fs::create_dir_all(&d).unwrap();
                 let mut w = crate::store::metrics::MetricsWriter::new(

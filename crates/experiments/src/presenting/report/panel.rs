@@ -117,11 +117,10 @@ pub fn panel_image(
     viz::tile_titled(&[camera, overlay, map, overview], &PANEL_TITLES, side, 4)
 }
 
-/// The stage folder whose config and memory the panel of `stage` shows.
-pub(super) fn panel_dir(stage: marta_vocab::Stage) -> &'static str {
-    match stage {
-        marta_vocab::Stage::One => "stage1",
-        marta_vocab::Stage::Two => "reuse-stage2",
-        marta_vocab::Stage::Three => "reuse-stage3",
-    }
+/// The stage folder whose config and memory the panel of `stage` shows: the first of
+/// the reuse chain of `run` (one seed's curriculum) that trained a memory of `stage`.
+pub(super) fn panel_dir(run: &Path, stage: marta_vocab::Stage) -> Result<PathBuf> {
+    crate::running::validate::memory_for(run, stage)?
+        .and_then(|m| m.parent().map(Path::to_path_buf))
+        .ok_or_else(|| InputError(format!("{}: no stage-{stage} memory", run.display())).into())
 }

@@ -6,26 +6,37 @@
 
 use super::{BatchRun, Lane, batch_error};
 use crate::hosting::agent::TrainOutcome;
-use crate::running::curriculum::{Arm, StageJob, completed};
+use crate::running::curriculum::{Arm, CurriculumConfig, StageJob, completed};
 use crate::store::config::StageConfig;
 use crate::store::{AppError, Context, Result};
 use indicatif::ProgressBar;
 use marta_sim::{SimConfig, WorldBatch, WorldIo};
-use marta_vocab::Stage;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
+
+/// What a curriculum's stage job knows of its curriculum.
+#[derive(Clone)]
+struct StageOf {
+    /// Its arm.
+    arm: Arm,
+    /// The stage's name.
+    name: String,
+    /// The curriculum's first stage folder, whose renderer every later stage takes;
+    /// `None` for that stage itself.
+    first: Option<PathBuf>,
+}
 
 /// One run to train, and what it waits for.
 pub(super) struct Job {
     run: BatchRun,
     /// The job that must finish first, and whether this one starts from its memory.
     after: Option<(usize, bool)>,
-    /// A curriculum's stage: its arm and its curriculum folder. Once the job it waits
-    /// for is done, it renders on stage 1's renderer and, when its folder already
-    /// holds the whole stage, it is done without training.
-    stage: Option<(Arm, PathBuf)>,
+    /// A curriculum's stage. Once the job it waits for is done, it renders on the
+    /// first stage's renderer and, when its folder already holds the whole stage, it
+    /// is done without training.
+    stage: Option<StageOf>,
     /// How many jobs come before it in its chain: ready jobs start shallowest first,
     /// so the last jobs to end are many short ones side by side, not one long chain.
     depth: usize,
@@ -42,19 +53,31 @@ impl Job {
         }
     }
 
-    /// Stage job `job` of the curriculum in `out`, whose jobs begin at `base` on the
-    /// board.
-    pub(super) fn stage(cfg: StageConfig, out: &Path, job: StageJob, base: usize) -> Self {
+    /// Stage job `job` of the curriculum `cur`, whose jobs begin at `base` on the
+    /// board; `depth` is its place in its chain.
+    pub(super) fn stage(
+        cfg: StageConfig,
+        cur: &CurriculumConfig,
+        job: StageJob,
+        (base, depth): (usize, usize),
+    ) -> Self {
+        let entry = &cur.stages[job.stage];
+        let first = cur.first_dir().map(|d| cur.out.join(d));
+        let dir = cur.out.join(entry.dir(job.arm));
         Self {
             run: BatchRun {
                 cfg,
-                out: out.join(job.arm.dir(job.stage)),
+                out: dir.clone(),
                 from: None,
                 resume: false,
             },
             after: job.after.map(|a| (base + a, job.reuses)),
-            stage: Some((job.arm, out.to_path_buf())),
-            depth: usize::from(job.stage.number()) - 1,
+            stage: Some(StageOf {
+                arm: job.arm,
+                name: entry.name.clone(),
+                first: first.filter(|f| *f != dir),
+            }),
+            depth,
         }
     }
 }
@@ -76,7 +99,7 @@ enum State {
 struct Unblocked {
     job: usize,
     run: BatchRun,
-    stage: Option<(Arm, PathBuf)>,
+    stage: Option<StageOf>,
 }
 
 /// What preparing a job found: it is ready to train, or done already.
@@ -86,19 +109,17 @@ enum Prepared {
 }
 
 impl Unblocked {
-    /// Pins a stage to stage 1's renderer and finds it done when its folder already
-    /// holds the whole stage (a continued curriculum).
+    /// Pins a stage to the first stage's renderer and finds it done when its folder
+    /// already holds the whole stage (a continued curriculum).
     fn prepare(mut self, resume: bool) -> Result<(usize, Prepared)> {
-        if let Some((arm, out)) = &self.stage {
+        if let Some(of) = &self.stage {
             let run = &mut self.run;
-            if run.cfg.stage != Stage::One {
-                // Every stage renders on stage 1's backend.
-                crate::store::run::pin_to_stored(
-                    &mut run.cfg,
-                    &out.join(Arm::Both.dir(Stage::One)),
-                )?;
+            if let Some(first) = &of.first {
+                // Every stage renders on the first stage's backend.
+                crate::store::run::pin_to_stored(&mut run.cfg, first)?;
             }
-            if let Some(r) = completed(&run.cfg, &run.out, run.from.as_deref(), *arm, resume)? {
+            let from = run.from.as_deref();
+            if let Some(r) = completed(&run.cfg, &of.name, &run.out, from, of.arm, resume)? {
                 return Ok((self.job, Prepared::Done(r.outcome, r.seconds)));
             }
             run.resume = resume && run.out.join("config.toml").exists();

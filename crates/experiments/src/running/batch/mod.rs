@@ -23,7 +23,6 @@ use marta_cognition::codelet::CognitionCodelet;
 use marta_cognition::{Cognition, Mode};
 use marta_runtime::Mind;
 use marta_sim::WorldBatch;
-use marta_vocab::Stage;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -176,6 +175,8 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
     let done = board::run(jobs, width, resume)?;
     let mut results: Vec<Vec<StageResult>> = items.iter().map(|_| Vec::new()).collect();
     for ((i, arm, stage, dir), (outcome, seconds)) in owner.into_iter().zip(done) {
+        // The jobs are in plan order: the shared stages, then the reuse arm, then the
+        // scratch arm, as the summary lists them.
         results[i].push(StageResult {
             arm,
             stage,
@@ -187,11 +188,7 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
     let runs = items
         .into_iter()
         .zip(results)
-        .map(|((cfg, _), mut rs)| {
-            // The summary lists stage 1, then the reuse arm, then the scratch arm.
-            rs.sort_by_key(|r| (r.arm, r.stage));
-            (cfg, rs)
-        })
+        .map(|((cfg, _), rs)| (cfg, rs))
         .collect();
     Ok(Trained {
         runs,
@@ -200,20 +197,24 @@ pub fn train_curricula(runs: &[ChildRun], width: usize) -> Result<Trained> {
     })
 }
 
-/// Where a stage job's result goes: its curriculum, arm, stage and folder.
-type Owner = (usize, Arm, Stage, PathBuf);
+/// Where a stage job's result goes: its curriculum, arm, stage name and folder.
+type Owner = (usize, Arm, String, PathBuf);
 
 /// Every curriculum's stage jobs in plan order, the curricula one after another, and
 /// where each one's result goes.
-fn curriculum_jobs(items: &[(CurriculumConfig, [StageConfig; 3])]) -> (Vec<Job>, Vec<Owner>) {
+fn curriculum_jobs(items: &[(CurriculumConfig, Vec<StageConfig>)]) -> (Vec<Job>, Vec<Owner>) {
     let (mut jobs, mut owner) = (Vec::new(), Vec::new());
     for (i, (cfg, stages)) in items.iter().enumerate() {
-        let plan = Plan::new(cfg.scratch, Part::All);
+        let plan = Plan::new(&cfg.stages, cfg.scratch, Part::All);
         let base = jobs.len();
-        for job in &plan.jobs {
-            let stage = stages[usize::from(job.stage.number()) - 1].clone();
-            owner.push((i, job.arm, job.stage, cfg.out.join(job.arm.dir(job.stage))));
-            jobs.push(Job::stage(stage, &cfg.out, *job, base));
+        let mut depth = vec![0usize; plan.jobs.len()];
+        for (k, job) in plan.jobs.iter().enumerate() {
+            depth[k] = job.after.map_or(0, |a| depth[a] + 1);
+            let entry = &cfg.stages[job.stage];
+            let dir = cfg.out.join(entry.dir(job.arm));
+            owner.push((i, job.arm, entry.name.clone(), dir));
+            let stage = stages[job.stage].clone();
+            jobs.push(Job::stage(stage, cfg, *job, (base, depth[k])));
         }
     }
     (jobs, owner)
@@ -247,7 +248,7 @@ pub fn each_mut<T: Send, R: Send>(
 
 /// One curriculum of a batch: its config and stage files, as the child run it
 /// stands for loads them.
-fn load_curriculum(run: &ChildRun) -> Result<(CurriculumConfig, [StageConfig; 3])> {
+fn load_curriculum(run: &ChildRun) -> Result<(CurriculumConfig, Vec<StageConfig>)> {
     let (mut cfg, mut stages) = CurriculumConfig::load(&run.config, &run.overrides)?;
     for s in &mut stages {
         s.training.episodes = run.episodes.unwrap_or(s.training.episodes);

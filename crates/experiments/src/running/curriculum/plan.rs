@@ -1,18 +1,21 @@
-//! A curriculum as data: its stage jobs, each with the job it waits for and whether
-//! it starts from that job's memory. Stage 1 is shared; after it, the reuse arm
-//! carries each stage's memory into the next, and the scratch arm starts each stage
-//! with an empty memory. The per-run executor (`stages.rs`) and the batched one
+//! A curriculum as data: its declared stages, and the stage jobs they make, each with
+//! the job it waits for and whether it starts from that job's memory. The shared
+//! stages run once; after them, the reuse arm carries each stage's memory into the
+//! stage that declares it reuses it, and the scratch arm starts each stage with an
+//! empty memory. The per-run executor (`stages.rs`) and the batched one
 //! (`running::batch`) both run this plan.
 
 use crate::store::InputError;
-use marta_vocab::Stage;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Which arm of the curriculum a stage belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Arm {
-    /// Stage 1, which both arms share.
+    /// A stage both arms share, trained once.
     Both,
-    /// Each stage starts from the memory of the stage before.
+    /// Each stage starts from the memory of the stage it reuses.
     Reuse,
     /// Each stage starts with an empty memory (the ablation).
     Scratch,
@@ -27,14 +30,6 @@ impl Arm {
             Arm::Scratch => "scratch",
         }
     }
-
-    /// The folder of `stage` in this arm, inside the curriculum's folder.
-    pub fn dir(self, stage: Stage) -> String {
-        match self {
-            Arm::Both => format!("stage{stage}"),
-            arm => format!("{}-stage{stage}", arm.name()),
-        }
-    }
 }
 
 impl std::fmt::Display for Arm {
@@ -43,31 +38,86 @@ impl std::fmt::Display for Arm {
     }
 }
 
+/// One stage as the curriculum file declares it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageEntry {
+    /// Its name: its folder when the arms share it, else `<arm>-<name>`.
+    pub name: String,
+    /// Its stage file, relative to the curriculum file.
+    pub file: PathBuf,
+    /// The stage whose memory it starts from in the reuse arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reuses: Option<String>,
+    /// The arms it is trained in; none: the arms share it, and it is trained once.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub arms: Vec<Arm>,
+}
+
+impl StageEntry {
+    /// Whether the arms share it.
+    pub fn shared(&self) -> bool {
+        self.arms.is_empty()
+    }
+
+    /// Its folder in `arm`, inside the curriculum's folder.
+    pub fn dir(&self, arm: Arm) -> String {
+        match arm {
+            Arm::Both => self.name.clone(),
+            arm => format!("{}-{}", arm.name(), self.name),
+        }
+    }
+}
+
+/// One stage folder of a run: its name, arm and stage.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StageFolder {
+    /// The folder's name inside the run.
+    pub dir: String,
+    /// Its arm.
+    pub arm: Arm,
+    /// The stage's name.
+    pub stage: String,
+}
+
+/// The folders of `entries` in table order: the shared stages, then each arm's.
+pub fn folders(entries: &[StageEntry], scratch: bool) -> Vec<StageFolder> {
+    Plan::new(entries, scratch, Part::All)
+        .jobs
+        .iter()
+        .map(|j| StageFolder {
+            dir: entries[j.stage].dir(j.arm),
+            arm: j.arm,
+            stage: entries[j.stage].name.clone(),
+        })
+        .collect()
+}
+
 /// One stage of one arm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StageJob {
     /// Its arm.
     pub arm: Arm,
-    /// Its stage.
-    pub stage: Stage,
+    /// Its stage: the index of its entry in the curriculum.
+    pub stage: usize,
     /// The job that must finish first (its index in the plan).
     pub after: Option<usize>,
     /// Whether it starts from the memory of [`after`](Self::after) (else empty).
     pub reuses: bool,
 }
 
-/// Which part of a curriculum to run: all of it, or one task of it (stage 1, or one
-/// arm once stage 1 is in the folder), as a cluster runs it.
+/// Which part of a curriculum to run: all of it, or one task of it (the shared
+/// stages, or one arm once they are in the folder), as a cluster runs it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Part {
-    /// Stage 1, then both arms, then the summary.
+    /// The shared stages, then both arms, then the summary.
     #[default]
     All,
-    /// Stage 1 only.
+    /// The shared stages only.
     First,
-    /// Stages 2 and 3 from stage 1's memory.
+    /// The reuse arm, from the shared stages' memories.
     Reuse,
-    /// Stages 2 and 3 from scratch.
+    /// The scratch arm.
     Scratch,
 }
 
@@ -76,11 +126,11 @@ impl std::str::FromStr for Part {
     fn from_str(s: &str) -> Result<Self, InputError> {
         match s {
             "all" => Ok(Part::All),
-            "stage1" => Ok(Part::First),
+            "first" => Ok(Part::First),
             "reuse" => Ok(Part::Reuse),
             "scratch" => Ok(Part::Scratch),
             _ => Err(InputError(format!(
-                "part `{s}`: use all, stage1, reuse or scratch"
+                "part `{s}`: use all, first, reuse or scratch"
             ))),
         }
     }
@@ -89,41 +139,60 @@ impl std::str::FromStr for Part {
 /// The stage jobs of a curriculum, each after the jobs it waits for.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Plan {
-    /// The jobs; stage 1 is the first.
+    /// The jobs; the shared stages come first.
     pub jobs: Vec<StageJob>,
 }
 
 impl Plan {
-    /// The plan of `part`; `scratch` adds the ablation arm to the whole curriculum.
-    pub fn new(scratch: bool, part: Part) -> Self {
+    /// The plan of `part` of `entries`; `scratch` adds the ablation arm to the whole
+    /// curriculum. The entries are checked (`CurriculumConfig::check`) before.
+    pub fn new(entries: &[StageEntry], scratch: bool, part: Part) -> Self {
         let arms: &[Arm] = match part {
             Part::All if scratch => &[Arm::Reuse, Arm::Scratch],
             Part::All | Part::Reuse => &[Arm::Reuse],
             Part::Scratch => &[Arm::Scratch],
             Part::First => &[],
         };
-        let mut jobs = vec![StageJob {
-            arm: Arm::Both,
-            stage: Stage::One,
-            after: None,
-            reuses: false,
-        }];
+        let mut jobs: Vec<StageJob> = Vec::new();
+        let find = |jobs: &[StageJob], arm: Arm, name: &str| {
+            jobs.iter().rposition(|j| {
+                entries[j.stage].name == name && (j.arm == arm || j.arm == Arm::Both)
+            })
+        };
+        for (k, e) in entries.iter().enumerate().filter(|(_, e)| e.shared()) {
+            let after = e.reuses.as_deref().and_then(|n| find(&jobs, Arm::Both, n));
+            jobs.push(StageJob {
+                arm: Arm::Both,
+                stage: k,
+                after,
+                reuses: after.is_some(),
+            });
+        }
+        let shared = jobs.len();
         for &arm in arms {
-            let mut before = 0;
-            for stage in [Stage::Two, Stage::Three] {
+            let mut before = shared.checked_sub(1);
+            for (k, e) in entries
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.arms.contains(&arm))
+            {
+                let reused = match (arm, e.reuses.as_deref()) {
+                    (Arm::Reuse, Some(n)) => find(&jobs, arm, n),
+                    _ => None,
+                };
                 jobs.push(StageJob {
                     arm,
-                    stage,
-                    after: Some(before),
-                    reuses: arm == Arm::Reuse,
+                    stage: k,
+                    after: reused.or(before),
+                    reuses: reused.is_some(),
                 });
-                before = jobs.len() - 1;
+                before = Some(jobs.len() - 1);
             }
         }
         Self { jobs }
     }
 
-    /// The arms after stage 1, in order.
+    /// The arms after the shared stages, in order.
     pub fn arms(&self) -> Vec<Arm> {
         let mut arms: Vec<Arm> = self.jobs.iter().map(|j| j.arm).collect();
         arms.retain(|&a| a != Arm::Both);
@@ -153,23 +222,18 @@ impl Plan {
     }
 }
 
-/// The stage folders of a curriculum run, in table order, with their arm and stage.
-pub const STAGE_DIRS: [(&str, Arm, Stage); 5] = [
-    ("stage1", Arm::Both, Stage::One),
-    ("reuse-stage2", Arm::Reuse, Stage::Two),
-    ("reuse-stage3", Arm::Reuse, Stage::Three),
-    ("scratch-stage2", Arm::Scratch, Stage::Two),
-    ("scratch-stage3", Arm::Scratch, Stage::Three),
-];
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn paper() -> Vec<StageEntry> {
+        crate::running::curriculum::CurriculumConfig::default().stages
+    }
+
     #[test]
     fn the_whole_plan_is_stage_1_then_both_arms() {
-        let p = Plan::new(true, Part::All);
-        let got: Vec<(Arm, Stage, Option<usize>, bool)> = p
+        let p = Plan::new(&paper(), true, Part::All);
+        let got: Vec<(Arm, usize, Option<usize>, bool)> = p
             .jobs
             .iter()
             .map(|j| (j.arm, j.stage, j.after, j.reuses))
@@ -177,11 +241,11 @@ mod tests {
         assert_eq!(
             got,
             [
-                (Arm::Both, Stage::One, None, false),
-                (Arm::Reuse, Stage::Two, Some(0), true),
-                (Arm::Reuse, Stage::Three, Some(1), true),
-                (Arm::Scratch, Stage::Two, Some(0), false),
-                (Arm::Scratch, Stage::Three, Some(3), false),
+                (Arm::Both, 0, None, false),
+                (Arm::Reuse, 1, Some(0), true),
+                (Arm::Reuse, 2, Some(1), true),
+                (Arm::Scratch, 1, Some(0), false),
+                (Arm::Scratch, 2, Some(3), false),
             ]
         );
         assert_eq!(p.waves(), [vec![0], vec![1, 3], vec![2, 4]]);
@@ -191,19 +255,50 @@ mod tests {
 
     #[test]
     fn a_part_plans_only_its_arm() {
-        assert_eq!(Plan::new(true, Part::First).jobs.len(), 1);
-        assert_eq!(Plan::new(false, Part::All).arms(), [Arm::Reuse]);
-        let scratch = Plan::new(true, Part::Scratch);
+        let e = paper();
+        assert_eq!(Plan::new(&e, true, Part::First).jobs.len(), 1);
+        assert_eq!(Plan::new(&e, false, Part::All).arms(), [Arm::Reuse]);
+        let scratch = Plan::new(&e, true, Part::Scratch);
         assert_eq!(scratch.arms(), [Arm::Scratch]);
         assert!(scratch.jobs.iter().all(|j| !j.reuses));
     }
 
     #[test]
-    fn every_job_has_the_folder_the_table_names() {
-        let p = Plan::new(true, Part::All);
-        for (j, (dir, arm, stage)) in p.jobs.iter().zip(STAGE_DIRS) {
-            assert_eq!((j.arm, j.stage), (arm, stage));
-            assert_eq!(j.arm.dir(j.stage), dir);
-        }
+    fn the_paper_s_folders_are_its_stage_names_by_arm() {
+        let dirs: Vec<String> = folders(&paper(), true).into_iter().map(|f| f.dir).collect();
+        assert_eq!(
+            dirs,
+            [
+                "stage1",
+                "reuse-stage2",
+                "reuse-stage3",
+                "scratch-stage2",
+                "scratch-stage3"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_fourth_stage_reusing_the_third_follows_it_in_both_arms() {
+        let mut e = paper();
+        let mut four = e[2].clone();
+        four.name = "stage4".into();
+        four.reuses = Some("stage3".into());
+        e.push(four);
+        let p = Plan::new(&e, true, Part::All);
+        let reuse4 = p
+            .jobs
+            .iter()
+            .position(|j| j.arm == Arm::Reuse && j.stage == 3)
+            .unwrap();
+        assert_eq!(p.jobs[reuse4].after, Some(2));
+        assert!(p.jobs[reuse4].reuses);
+        let scratch4 = p
+            .jobs
+            .iter()
+            .position(|j| j.arm == Arm::Scratch && j.stage == 3)
+            .unwrap();
+        assert!(!p.jobs[scratch4].reuses);
+        assert_eq!(p.waves().len(), 4);
     }
 }

@@ -1,7 +1,7 @@
 //! Curricula over seeds: one child run of this executable per seed, in
 //! `<out>/seed-<k>/`, and their summary over seeds.
 
-use super::STAGE_DIRS;
+use super::CurriculumConfig;
 use crate::hosting::agent::Transport;
 use crate::store::InputError;
 use crate::store::config::Override;
@@ -56,9 +56,14 @@ impl ChildRun {
         })
     }
 
-    /// Whether its folder holds a started curriculum.
+    /// Whether its folder holds a started curriculum: its first stage's folder is
+    /// there (a curriculum file that cannot be read has started nothing).
     pub fn started(&self) -> bool {
-        self.out.join("stage1").join("config.toml").exists()
+        std::fs::read_to_string(&self.config)
+            .ok()
+            .and_then(|t| CurriculumConfig::parse(&t, &self.config).ok())
+            .and_then(|c| c.first_dir())
+            .is_some_and(|d| self.out.join(d).join("config.toml").exists())
     }
 
     /// Whether its folder holds a finished curriculum (its summary is written last).
@@ -95,7 +100,9 @@ pub fn seeds_summary(out: &Path, first: u64, seeds: u32, seconds: f64) -> Result
         "# Curriculum summary, {seeds} seeds ({first}..{})\n\n| arm | stage | mean reward, last 20 | mean steps, last 20 |\n|---|---|---|---|\n",
         first + u64::from(seeds) - 1
     );
-    for (dir, arm, stage) in STAGE_DIRS {
+    let folders = CurriculumConfig::of_run(out)?.folders();
+    for f in &folders {
+        let (dir, arm, stage) = (&f.dir, f.arm, &f.stage);
         let mut rewards = Vec::new();
         let mut steps = Vec::new();
         for k in 0..u64::from(seeds) {
@@ -117,9 +124,10 @@ pub fn seeds_summary(out: &Path, first: u64, seeds: u32, seconds: f64) -> Result
     let dirs: Vec<(String, PathBuf)> = (0..u64::from(seeds))
         .flat_map(|k| {
             let seed = out.join(format!("seed-{}", first + k));
-            STAGE_DIRS
-                .iter()
-                .map(move |(d, _, _)| (format!("seed-{}/{d}", first + k), seed.join(d)))
+            folders.iter().map(move |f| {
+                let d = &f.dir;
+                (format!("seed-{}/{d}", first + k), seed.join(d))
+            })
         })
         .collect();
     text += &crate::store::run::renderer_line(&dirs)?;

@@ -1,5 +1,5 @@
-//! The stages of a curriculum: stage 1, then both arms (reuse and from scratch), each
-//! stage trained on the curriculum's transport, and the run's summary.
+//! The stages of a curriculum: the shared stages, then both arms (reuse and from
+//! scratch), each stage trained on the curriculum's transport, and the run's summary.
 
 use super::CurriculumConfig;
 use super::plan::{Arm, Part, Plan};
@@ -7,17 +7,16 @@ use crate::hosting::agent::{TrainOutcome, Transport};
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
 use crate::store::{AppError, Result};
-use marta_vocab::Stage;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// One trained stage of one arm.
 #[derive(Debug)]
 pub struct StageResult {
-    /// Its arm (stage 1: both).
+    /// Its arm (a shared stage: both).
     pub arm: Arm,
-    /// The stage.
-    pub stage: Stage,
+    /// The stage's name.
+    pub stage: String,
     /// What training produced.
     pub outcome: TrainOutcome,
     /// Its folder.
@@ -51,6 +50,7 @@ impl StageResult {
 /// The result of a stage its folder already holds whole (with `resume`), if so.
 pub(crate) fn completed(
     cfg: &StageConfig,
+    name: &str,
     dir: &Path,
     from: Option<&Path>,
     arm: Arm,
@@ -64,11 +64,7 @@ pub(crate) fn completed(
     if done.len() != cfg.training.episodes as usize {
         return Ok(None);
     }
-    tracing::info!(
-        stage = cfg.stage.number(),
-        arm = arm.name(),
-        "already complete"
-    );
+    tracing::info!(stage = name, arm = arm.name(), "already complete");
     let outcome = TrainOutcome {
         episodes: done,
         memory,
@@ -77,7 +73,7 @@ pub(crate) fn completed(
     };
     Ok(Some(StageResult {
         arm,
-        stage: cfg.stage,
+        stage: name.to_string(),
         outcome,
         dir: dir.to_path_buf(),
         seconds: 0.0,
@@ -85,14 +81,14 @@ pub(crate) fn completed(
 }
 
 fn train_stage(
-    cfg: &StageConfig,
+    (cfg, name): (&StageConfig, &str),
     dir: &Path,
     from: Option<&Path>,
     transport: Transport,
     arm: Arm,
     resume: bool,
 ) -> Result<StageResult> {
-    if let Some(r) = completed(cfg, dir, from, arm, resume)? {
+    if let Some(r) = completed(cfg, name, dir, from, arm, resume)? {
         return Ok(r);
     }
     let t = Instant::now();
@@ -100,40 +96,43 @@ fn train_stage(
     let outcome = crate::running::train::run_on(cfg, dir, from, transport, resume)?;
     Ok(StageResult {
         arm,
-        stage: cfg.stage,
+        stage: name.to_string(),
         outcome,
         dir: dir.to_path_buf(),
         seconds: t.elapsed().as_secs_f64(),
     })
 }
 
-/// The jobs of `arm` in the plan, in `<out>/<arm>-stage<k>`, on the curriculum's
-/// transport: a job that reuses starts from the memory of the job before it.
+/// The jobs of `jobs` (indices in the plan), each in `<out>/<its folder>` on the
+/// curriculum's transport: a job that reuses starts from the memory of the job it
+/// waits for, which `done` or this chain holds.
 fn chain(
     cfg: &CurriculumConfig,
-    stages: &[StageConfig; 3],
+    stages: &[StageConfig],
     plan: &Plan,
-    arm: Arm,
-    first: &StageResult,
+    jobs: Vec<usize>,
+    done: &[(usize, &StageResult)],
     resume: bool,
 ) -> Result<Vec<StageResult>> {
-    let mut done: Vec<(usize, StageResult)> = Vec::new();
-    for k in plan.chain(arm) {
+    let mut mine: Vec<(usize, StageResult)> = Vec::new();
+    for k in jobs {
         let job = plan.jobs[k];
         let from = match job.after {
-            Some(a) if job.reuses && a == 0 => Some(first.outcome.memory.clone()),
             Some(a) if job.reuses => done
                 .iter()
+                .map(|(j, r)| (*j, *r))
+                .chain(mine.iter().map(|(j, r)| (*j, r)))
                 .find(|(j, _)| *j == a)
                 .map(|(_, r)| r.outcome.memory.clone()),
             _ => None,
         };
-        let stage = &stages[usize::from(job.stage.number()) - 1];
-        let dir = cfg.out.join(arm.dir(job.stage));
-        let r = train_stage(stage, &dir, from.as_deref(), cfg.transport, arm, resume)?;
-        done.push((k, r));
+        let entry = &cfg.stages[job.stage];
+        let dir = cfg.out.join(entry.dir(job.arm));
+        let stage = (&stages[job.stage], entry.name.as_str());
+        let r = train_stage(stage, &dir, from.as_deref(), cfg.transport, job.arm, resume)?;
+        mine.push((k, r));
     }
-    Ok(done.into_iter().map(|(_, r)| r).collect())
+    Ok(mine.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Runs the curriculum; returns every stage of both arms and the total wall time.
@@ -141,23 +140,24 @@ fn chain(
 /// checkpoint.
 pub fn run(
     cfg: &CurriculumConfig,
-    stages: &[StageConfig; 3],
+    stages: &[StageConfig],
     resume: bool,
 ) -> Result<(Vec<StageResult>, f64)> {
     run_part(cfg, stages, Part::All, resume)
 }
 
-/// Runs `part` of the curriculum (see [`run`]); an arm needs stage 1 in the folder,
-/// and only the whole curriculum writes the summary.
+/// Runs `part` of the curriculum (see [`run`]); an arm needs the shared stages in
+/// the folder, and only the whole curriculum writes the summary.
 pub fn run_part(
     cfg: &CurriculumConfig,
-    stages: &[StageConfig; 3],
+    stages: &[StageConfig],
     part: Part,
     resume: bool,
 ) -> Result<(Vec<StageResult>, f64)> {
     let started = Instant::now();
     let out = &cfg.out;
-    let has_first = out.join("stage1").join("config.toml").exists();
+    let first_dir = out.join(cfg.first_dir().unwrap_or_default());
+    let has_first = first_dir.join("config.toml").exists();
     if resume && !has_first {
         return Err(crate::store::InputError(format!(
             "{}: not a curriculum run to resume",
@@ -166,9 +166,10 @@ pub fn run_part(
         .into());
     }
     if matches!(part, Part::Reuse | Part::Scratch) && !resume {
-        return Err(
-            crate::store::InputError("an arm continues a run that holds stage 1".into()).into(),
-        );
+        return Err(crate::store::InputError(
+            "an arm continues a run that holds the shared stages".into(),
+        )
+        .into());
     }
     let _lock =
         crate::store::folder::claim(out, crate::store::folder::Reuse::from_flags(resume, false))?;
@@ -176,27 +177,25 @@ pub fn run_part(
         &out.join("curriculum.toml"),
         toml::to_string_pretty(cfg)?.as_bytes(),
     )?;
-    let plan = Plan::new(cfg.scratch, part);
-    let first = train_stage(
-        &stages[0],
-        &out.join(Arm::Both.dir(Stage::One)),
-        None,
-        cfg.transport,
-        Arm::Both,
-        resume,
-    )?;
-    // Every stage renders on stage 1's backend, even when another one appeared since.
-    let mut stages = stages.clone();
-    for s in &mut stages[1..] {
-        crate::store::run::pin_to_stored(s, &first.dir)?;
+    let plan = Plan::new(&cfg.stages, cfg.scratch, part);
+    let shared = plan.chain(Arm::Both);
+    let firsts = chain(cfg, stages, &plan, shared.clone(), &[], resume)?;
+    // Every stage renders on the first stage's backend, even when another one
+    // appeared since.
+    let mut stages = stages.to_vec();
+    for (k, s) in stages.iter_mut().enumerate() {
+        if k != plan.jobs[0].stage {
+            crate::store::run::pin_to_stored(s, &first_dir)?;
+        }
     }
     let stages = &stages;
-    let arm = |a: Arm| chain(cfg, stages, &plan, a, &first, resume);
+    let done: Vec<(usize, &StageResult)> = shared.iter().copied().zip(&firsts).collect();
+    let arm = |a: Arm| chain(cfg, stages, &plan, plan.chain(a), &done, resume);
     let arms = plan.arms();
     let mut rest = Vec::new();
     match arms[..] {
         [a, b] => {
-            // The arms are independent after stage 1; there are two cores.
+            // The arms are independent after the shared stages; there are two cores.
             let (ra, rb) = std::thread::scope(|s| {
                 let h = s.spawn(|| arm(b));
                 (arm(a), h.join())
@@ -210,7 +209,7 @@ pub fn run_part(
             }
         }
     }
-    let mut results = vec![first];
+    let mut results = firsts;
     results.extend(rest);
     let seconds = started.elapsed().as_secs_f64();
     if part == Part::All {
@@ -289,10 +288,10 @@ fn dir_name(dir: &Path) -> String {
 mod tests {
     use super::*;
 
-    fn result(arm: Arm, stage: Stage, seconds: f64, steps_per_second: f64) -> StageResult {
+    fn result(arm: Arm, stage: u8, seconds: f64, steps_per_second: f64) -> StageResult {
         StageResult {
             arm,
-            stage,
+            stage: format!("stage{stage}"),
             outcome: TrainOutcome {
                 episodes: Vec::new(),
                 memory: PathBuf::new(),
@@ -307,11 +306,11 @@ mod tests {
     #[test]
     fn a_curriculum_is_timed_along_its_slower_arm() {
         let rs = [
-            result(Arm::Both, Stage::One, 10.0, 1.0),
-            result(Arm::Reuse, Stage::Two, 20.0, 1.0),
-            result(Arm::Reuse, Stage::Three, 30.0, 1.0),
-            result(Arm::Scratch, Stage::Two, 25.0, 1.0),
-            result(Arm::Scratch, Stage::Three, 35.0, 1.0),
+            result(Arm::Both, 1, 10.0, 1.0),
+            result(Arm::Reuse, 2, 20.0, 1.0),
+            result(Arm::Reuse, 3, 30.0, 1.0),
+            result(Arm::Scratch, 2, 25.0, 1.0),
+            result(Arm::Scratch, 3, 35.0, 1.0),
         ];
         assert_eq!(chain_seconds(&rs), 10.0 + 60.0);
         assert_eq!(chain_seconds(&rs[..3]), 60.0);
@@ -320,14 +319,17 @@ mod tests {
     #[test]
     fn a_stage_done_before_a_resume_shows_dashes_not_nan() {
         let rs = [
-            result(Arm::Both, Stage::One, 0.0, f64::NAN),
-            result(Arm::Reuse, Stage::Two, 12.5, 2_000.4),
+            result(Arm::Both, 1, 0.0, f64::NAN),
+            result(Arm::Reuse, 2, 12.5, 2_000.4),
         ];
         let s = summary(&rs, 12.5).unwrap();
         assert!(!s.contains("NaN"), "{s}");
-        assert!(s.contains("| both | 1 | 0 | 0.0 | 0.0 | – | – |"), "{s}");
         assert!(
-            s.contains("| reuse | 2 | 0 | 0.0 | 0.0 | 2000 | 12.5 |"),
+            s.contains("| both | stage1 | 0 | 0.0 | 0.0 | – | – |"),
+            "{s}"
+        );
+        assert!(
+            s.contains("| reuse | stage2 | 0 | 0.0 | 0.0 | 2000 | 12.5 |"),
             "{s}"
         );
         assert!(s.contains("did not time it"), "{s}");

@@ -114,9 +114,12 @@ fn jobs(cfg: &StudyConfig, variants: &[Checked], curriculum: &Path) -> Vec<Job> 
 
 /// Episodes one curriculum folder holds so far.
 fn episodes_in(dir: &Path) -> u64 {
-    crate::running::curriculum::STAGE_DIRS
+    let Ok(cur) = crate::running::curriculum::CurriculumConfig::of_run(dir) else {
+        return 0;
+    };
+    cur.folders()
         .iter()
-        .filter_map(|(d, _, _)| std::fs::read_to_string(dir.join(d).join("metrics.csv")).ok())
+        .filter_map(|f| std::fs::read_to_string(dir.join(&f.dir).join("metrics.csv")).ok())
         .map(|t| t.lines().count().saturating_sub(1) as u64)
         .sum()
 }

@@ -16,18 +16,16 @@ pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
         ))
         .into());
     }
-    let name = format!("stage{stage}.qmem");
-    let candidates = [
-        source
-            .join(if stage == Stage::One {
-                "stage1".into()
-            } else {
-                format!("reuse-stage{stage}")
-            })
-            .join(&name),
-        source.join(&name),
-    ];
-    Ok(candidates.into_iter().find(|p| p.exists()))
+    // A curriculum's: the first stage of its reuse chain that trained one of `stage`.
+    let chain = crate::running::curriculum::CurriculumConfig::of_run(source)
+        .map(|c| c.reuse_chain())
+        .unwrap_or_default();
+    Ok(chain
+        .iter()
+        .map(|d| source.join(d))
+        .chain([source.to_path_buf()])
+        .map(|d| crate::store::run::memory_path(&d, stage))
+        .find(|p| p.exists()))
 }
 
 /// The stage's configuration as validation runs it: the seed of the run, mixed, so that
