@@ -62,7 +62,9 @@ pub fn world_seed(cfg: &StageConfig, episode: u32) -> u64 {
 /// the run's seed.
 pub fn start_memory(cfg: &StageConfig, from: Option<&Path>) -> Result<Memory> {
     Ok(match from {
-        Some(p) => Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
+        Some(p) => {
+            Memory::load_for_stage(p, cfg.stage).map_err(crate::store::AppError::bad_input)?
+        }
         None => empty_memory(cfg),
     })
 }

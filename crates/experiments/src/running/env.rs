@@ -184,8 +184,7 @@ pub struct Env {
 impl Env {
     /// The environment of `cfg` (validated here).
     pub fn new(cfg: &StageConfig) -> Result<Self> {
-        cfg.validate()
-            .map_err(|e| crate::store::InputError(e.to_string()))?;
+        cfg.validate().map_err(crate::store::AppError::bad_input)?;
         Ok(Self {
             sim: SimStep(SimCodelet::new(&cfg.sim())?),
             lane: EnvLane::new(cfg)?,
@@ -248,8 +247,7 @@ impl EnvBatch {
     /// One environment per config (validated here; one camera for all).
     pub fn new(cfgs: &[StageConfig]) -> Result<Self> {
         for c in cfgs {
-            c.validate()
-                .map_err(|e| crate::store::InputError(e.to_string()))?;
+            c.validate().map_err(crate::store::AppError::bad_input)?;
         }
         let worlds = crate::running::batch::world_batch(cfgs.iter())?;
         let lanes = cfgs.iter().map(EnvLane::new).collect::<Result<_>>()?;

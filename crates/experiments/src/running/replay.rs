@@ -15,12 +15,12 @@ use std::path::{Path, PathBuf};
 
 /// Opens a recording; a missing, empty, truncated or foreign file is bad input.
 pub fn open(path: &Path) -> Result<Recording> {
-    Recording::open(path).map_err(|e: ReadError| InputError(e.to_string()).into())
+    Recording::open(path).map_err(crate::store::AppError::bad_input)
 }
 
 /// A recording that cannot be read, as bad input.
 pub fn bad(e: ReadError) -> crate::store::AppError {
-    InputError(e.to_string()).into()
+    crate::store::AppError::bad_input(e)
 }
 
 /// The stage configuration stored in the recording.
@@ -156,11 +156,13 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
     let episode: u32 = rec.meta("episode").map_err(bad)?;
     let world_seed: u64 = rec.meta("world_seed").map_err(bad)?;
     let start = match memory {
-        Some(p) => Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
+        Some(p) => {
+            Memory::load_for_stage(p, cfg.stage).map_err(crate::store::AppError::bad_input)?
+        }
         None => {
             let bytes = rec.attachment("memory.qmem").map_err(bad)?;
             let label = PathBuf::from(format!("{}#memory.qmem", rec.path().display()));
-            Memory::from_bytes(&bytes, &label).map_err(|e| InputError(e.to_string()))?
+            Memory::from_bytes(&bytes, &label).map_err(crate::store::AppError::bad_input)?
         }
     };
     let mut agent = crate::hosting::agent::inproc_agent(&cfg, start, Mode::Train)?;

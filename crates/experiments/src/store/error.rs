@@ -23,6 +23,10 @@ pub enum AppError {
     /// A run stopped by Ctrl-C or SIGTERM, saying what it kept: exit code 130.
     #[error("{0}")]
     Interrupted(String),
+    /// An input the user named (a memory, a recording) that cannot be used: exit code
+    /// 2; the library's error is kept as the source.
+    #[error(transparent)]
+    BadInput(Box<dyn StdError + Send + Sync + 'static>),
     /// A failure told in words (a child process, a panicked thread): exit code 1.
     #[error("{0}")]
     Failed(String),
@@ -146,33 +150,38 @@ pub type PlotError = plotters::prelude::DrawingAreaErrorKind<
 >;
 
 impl AppError {
-    /// The process exit code: 2 for bad input, 130 for an interrupted run, 1 for
-    /// anything else.
+    /// The process exit code: 130 for an interrupted run anywhere among the causes,
+    /// else 2 for bad input anywhere among them ([`is_bad_input`]), else 1.
     pub fn exit_code(&self) -> u8 {
-        use marta_sim::RenderError::BadBackendEnv;
-        match self {
-            Self::Input(_)
-            | Self::Config(_)
-            | Self::Profile(_)
-            | Self::AttentionConfig(_)
-            | Self::CognitionConfig(_)
-            | Self::Identity(_)
-            | Self::Render(BadBackendEnv(_)) => 2,
-            Self::Interrupted(_) => 130,
-            Self::Context { source, .. } => source.exit_code(),
-            other => other.wrapped().map_or(1, cause_code),
+        let mut code = 1;
+        let mut next: Option<&(dyn StdError + 'static)> = Some(self);
+        while let Some(e) = next {
+            let app = e.downcast_ref::<AppError>();
+            if matches!(app, Some(Self::Interrupted(_))) {
+                return 130;
+            }
+            if is_bad_input(e) {
+                code = 2;
+            }
+            // A transparent variant's source() skips what it wraps.
+            next = match app {
+                Some(app) => app.wrapped(),
+                None => e.source(),
+            };
         }
+        code
     }
 
     /// The library error a transparent variant wraps: where its chain of causes starts
     /// (`source()` of a transparent variant skips it).
     pub fn wrapped(&self) -> Option<&(dyn StdError + 'static)> {
         Some(match self {
-            Self::Input(_)
-            | Self::Interrupted(_)
-            | Self::Failed(_)
-            | Self::Io { .. }
-            | Self::Context { .. } => return self.source(),
+            Self::Input(_) | Self::Interrupted(_) | Self::Failed(_) | Self::Io { .. } => {
+                return self.source();
+            }
+            // The boxed application error itself, which a downcast finds.
+            Self::Context { source, .. } => source.as_ref(),
+            Self::BadInput(e) => e.as_ref(),
             Self::Config(e) => e,
             Self::Override(e) => e,
             Self::Variant(e) => e,
@@ -207,6 +216,11 @@ impl AppError {
         })
     }
 
+    /// A bad input, its library error kept (exit code 2).
+    pub fn bad_input(e: impl StdError + Send + Sync + 'static) -> Self {
+        Self::BadInput(Box::new(e))
+    }
+
     /// A failure told in words.
     pub fn failed(what: impl Into<String>) -> Self {
         Self::Failed(what.into())
@@ -218,29 +232,12 @@ impl AppError {
     }
 }
 
-/// The exit code of a library error's causes: an application error boxed inside one
-/// (a sink's, a hook's) still decides it, the interrupt first.
-fn cause_code(first: &(dyn StdError + 'static)) -> u8 {
-    let mut code = 1;
-    let mut next = Some(first);
-    while let Some(e) = next {
-        let here = match e.downcast_ref::<AppError>() {
-            Some(app) => app.exit_code(),
-            None if is_bad_input(e) => 2,
-            None => 1,
-        };
-        if here == 130 {
-            return 130;
-        }
-        code = code.max(here);
-        next = e.source();
-    }
-    code
-}
-
-/// Whether `e` is an error that is always the user's (the same list as `exit_code`).
+/// Whether `e` is an error that is always the user's: the one list of exit code 2.
 fn is_bad_input(e: &(dyn StdError + 'static)) -> bool {
-    e.is::<InputError>()
+    matches!(
+        e.downcast_ref::<AppError>(),
+        Some(AppError::Input(_) | AppError::BadInput(_))
+    ) || e.is::<InputError>()
         || e.is::<super::config::ConfigError>()
         || e.is::<super::profile::ProfileError>()
         || e.is::<marta_attention::AttentionConfigError>()
@@ -373,5 +370,24 @@ mod tests {
         let inner = AppError::Interrupted("stopped".into());
         let step = marta_runtime::ring::StepError::Sink(Box::new(inner));
         assert_eq!(AppError::from(step).exit_code(), 130);
+    }
+
+    #[test]
+    fn a_bad_input_keeps_its_library_error_typed_and_exits_2() {
+        let missing = std::io::Error::new(std::io::ErrorKind::NotFound, "no file");
+        let bad = AppError::bad_input(missing);
+        assert_eq!(bad.exit_code(), 2);
+        let kept = bad
+            .wrapped()
+            .and_then(|e| e.downcast_ref::<std::io::Error>());
+        assert_eq!(
+            kept.map(std::io::Error::kind),
+            Some(std::io::ErrorKind::NotFound)
+        );
+        let outer: Result<()> = Err(bad);
+        assert_eq!(
+            outer.context("the memory").err().map(|e| e.exit_code()),
+            Some(2)
+        );
     }
 }

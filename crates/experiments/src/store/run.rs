@@ -119,7 +119,8 @@ impl RunDir {
     pub fn open(cfg: &StageConfig, out: &Path, from: Option<&Path>, resume: bool) -> Result<Self> {
         if let Some(p) = from {
             // Fail early, naming the file, before anything is written.
-            let m = Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?;
+            let m =
+                Memory::load_for_stage(p, cfg.stage).map_err(crate::store::AppError::bad_input)?;
             m.suits(&cfg.cognition)
                 .map_err(|e| InputError(format!("{}: {e}", p.display())))?;
         }
@@ -183,7 +184,7 @@ impl RunDir {
             from.map(Path::to_path_buf)
         } else {
             let last = checkpoint_path(out, done.len() as u32);
-            Memory::load_for_stage(&last, cfg.stage).map_err(|e| InputError(e.to_string()))?;
+            Memory::load_for_stage(&last, cfg.stage).map_err(crate::store::AppError::bad_input)?;
             Some(last)
         };
         let file = std::fs::OpenOptions::new()

@@ -43,7 +43,8 @@ pub fn panel(run: &Path, cfg: &StageConfig, step: u32) -> Result<PathBuf> {
     let first = seed_runs(run).remove(0);
     let memory = crate::running::validate::memory_for(&first, cfg.stage)?
         .ok_or_else(|| InputError(format!("{}: no stage-{} memory", run.display(), cfg.stage)))?;
-    let m = Memory::load_for_stage(&memory, cfg.stage).map_err(|e| InputError(e.to_string()))?;
+    let m =
+        Memory::load_for_stage(&memory, cfg.stage).map_err(crate::store::AppError::bad_input)?;
     let mut lockstep = crate::hosting::agent::inproc_agent(cfg, m, Mode::Test)?;
     let mut frame = Frame::boxed();
     let mut salience = Salience::boxed();

@@ -14,7 +14,6 @@ use crate::hosting::agent::{TrainOutcome, rate, start_memory, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::RunRecorder;
 use crate::running::curriculum::{Arm, ChildRun, CurriculumConfig, Part, Plan, StageResult};
-use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
 use crate::store::{AppError, Result};
@@ -134,7 +133,7 @@ pub(crate) fn world_batch<'a>(cfgs: impl Iterator<Item = &'a StageConfig>) -> Re
 fn batch_error(e: marta_sim::BatchError) -> AppError {
     match e {
         e @ (marta_sim::BatchError::MixedCameras { .. } | marta_sim::BatchError::Empty) => {
-            AppError::from(InputError(e.to_string()))
+            AppError::bad_input(e)
         }
         e => AppError::from(e),
     }

@@ -6,7 +6,7 @@ use super::*;
 /// a memory file.
 pub fn memory_for(source: &Path, stage: Stage) -> Result<Option<PathBuf>> {
     if source.is_file() {
-        let m = Memory::load(source).map_err(|e| InputError(e.to_string()))?;
+        let m = Memory::load(source).map_err(crate::store::AppError::bad_input)?;
         return Ok((m.stage() == stage).then(|| source.to_path_buf()));
     }
     if !source.is_dir() {
@@ -61,7 +61,7 @@ pub fn run_policy(
     let (m, mode) = match (policy, memory) {
         (Policy::Random, _) => (crate::hosting::agent::empty_memory(&cfg), Mode::Random),
         (_, Some(p)) => (
-            Memory::load_for_stage(p, cfg.stage).map_err(|e| InputError(e.to_string()))?,
+            Memory::load_for_stage(p, cfg.stage).map_err(crate::store::AppError::bad_input)?,
             Mode::Test,
         ),
         (_, None) => {
