@@ -6,12 +6,8 @@ use marta_cognition::{Cognition, CognitionConfig, LearnerKind, Mode, Observation
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let cases = [
-        (marta_cognition::Stage::One, LearnerKind::Table),
-        (marta_cognition::Stage::Three, LearnerKind::Table),
-        (marta_cognition::Stage::One, LearnerKind::Network),
-        (marta_cognition::Stage::Three, LearnerKind::Network),
-    ];
+    let stages = [marta_cognition::Stage::One, marta_cognition::Stage::Three];
+    let cases = LearnerKind::all().flat_map(|learner| stages.map(|stage| (stage, learner)));
     for (stage, learner) in cases {
         let cfg = CognitionConfig {
             learner,
@@ -32,10 +28,12 @@ fn bench(c: &mut Criterion) {
             })
             .collect();
         let mut k = 0usize;
-        // The table keeps its old names, so earlier results still compare.
-        let name = match learner {
-            LearnerKind::Table => format!("cognition decide+learn stage {stage}"),
-            LearnerKind::Network => format!("cognition decide+learn network stage {stage}"),
+        // The default learner (the table) keeps its old names, so earlier results
+        // still compare.
+        let name = if learner == LearnerKind::default() {
+            format!("cognition decide+learn stage {stage}")
+        } else {
+            format!("cognition decide+learn {} stage {stage}", learner.name())
         };
         c.bench_function(&name, |b| {
             b.iter(|| {

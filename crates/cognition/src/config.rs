@@ -1,5 +1,6 @@
 //! The cognition parameters (the `[cognition]` section), with the defaults of docs/cognition.md.
 
+use crate::learner::LearnerKind;
 use serde::{Deserialize, Serialize};
 
 /// A parameter that is out of range.
@@ -90,21 +91,11 @@ pub struct CognitionConfig {
     pub goals: GoalSource,
     /// What an action that would pass a joint limit does to the episode.
     pub limits: LimitRule,
-    /// Which procedural memory learns: the paper's Q-table or a DQN network.
+    /// Which learner of the registry holds procedural memory: the paper's Q-table
+    /// (the default) or a DQN network.
     pub learner: LearnerKind,
     /// The network learner's settings (`[cognition.network]`).
     pub network: NetworkConfig,
-}
-
-/// Which procedural memory the agent learns with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LearnerKind {
-    /// One Q-row per state seen, learnt by one-step Q-learning (the paper).
-    #[default]
-    Table,
-    /// A multilayer perceptron over the salience map, learnt by DQN.
-    Network,
 }
 
 /// The DQN network learner's settings.
@@ -286,7 +277,7 @@ impl Default for CognitionConfig {
             top_down_credit: TopDownCredit::EveryStep,
             goals: GoalSource::Config,
             limits: LimitRule::End,
-            learner: LearnerKind::Table,
+            learner: LearnerKind::default(),
             network: NetworkConfig::default(),
         }
     }

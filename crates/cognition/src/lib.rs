@@ -10,6 +10,7 @@ pub mod agent;
 pub mod codelet;
 pub mod config;
 pub mod decision;
+pub mod learner;
 pub mod learning;
 pub mod memory;
 pub mod network;
@@ -21,8 +22,9 @@ pub mod task;
 pub use agent::{Act, Agent};
 pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
-    GoalSource, LearnerKind, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
+    GoalSource, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
 };
+pub use learner::{LEARNERS, Learner, LearnerEntry, LearnerKind};
 pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use network::QNetwork;

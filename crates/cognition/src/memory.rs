@@ -16,7 +16,11 @@
 //! the order they were created, so a save → load round trip gives the same bits and
 //! the same iteration order.
 
-use marta_vocab::Stage;
+use crate::config::CognitionConfig;
+use crate::learner::{Learner, LearnerEntry};
+use crate::procedural::Transition;
+use crate::{CELLS, MAX_ACTIONS, learning};
+use marta_vocab::{Emphasis, Stage};
 use rand::RngExt;
 use rand::rngs::StdRng;
 use std::io::Write;
@@ -29,6 +33,14 @@ pub const FORMAT_VERSION: u32 = 2;
 /// The oldest format version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 const NO_ROW: u32 = u32::MAX;
+/// The table in the registry of learners.
+pub static TABLE: LearnerEntry = LearnerEntry {
+    name: "table",
+    doc: "one Q-row per state seen, learnt by one-step Q-learning (the paper)",
+    magic: MAGIC,
+    empty: |_, stage, _| Box::new(ProceduralMemory::new(stage, stage.actions())),
+    parse: |bytes, path| Ok(Box::new(ProceduralMemory::from_bytes(bytes, path)?)),
+};
 const HEADER: usize = 8 + 4 + 1 + 4 + 4;
 
 /// Why a memory file could not be saved or loaded. Every variant names the file.
@@ -333,6 +345,84 @@ impl ProceduralMemory {
         usable_in(path, m.stage, stage)?;
         m.grow(stage, stage.actions());
         Ok(m)
+    }
+}
+
+impl Learner for ProceduralMemory {
+    fn entry(&self) -> &'static LearnerEntry {
+        &TABLE
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Learner> {
+        Box::new(self.clone())
+    }
+
+    fn stage(&self) -> Stage {
+        self.stage
+    }
+
+    fn actions(&self) -> usize {
+        self.actions
+    }
+
+    fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    fn reads_input(&self) -> bool {
+        false
+    }
+
+    fn is_new(&self, state: u16) -> bool {
+        self.index[state as usize] == NO_ROW
+    }
+
+    fn create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
+        self.recall_or_create(state, init_max, rng)
+    }
+
+    fn recall(&self, state: u16, _input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
+        let mut row = [0.0f32; MAX_ACTIONS];
+        row[..self.actions].copy_from_slice(self.row(state)?);
+        Some(row)
+    }
+
+    fn q_values(&self, salience: &[f32; CELLS], _emphasis: Option<Emphasis>) -> Vec<f32> {
+        self.row(crate::state::encode(salience))
+            .map_or_else(|| vec![0.0; self.actions], <[f32]>::to_vec)
+    }
+
+    fn tried(&self, state: u16) -> Option<u32> {
+        ProceduralMemory::tried(self, state)
+    }
+
+    fn mark_tried(&mut self, state: u16, index: usize) {
+        ProceduralMemory::mark_tried(self, state, index);
+    }
+
+    /// The one-step Q update of the transition's row, with α and γ of `cfg`.
+    fn learn(&mut self, t: &Transition<'_>, cfg: &CognitionConfig, _rng: &mut StdRng) {
+        // The next row as it was before this update (it may be the same row).
+        let next = t.next.map(|(s, _)| {
+            let mut row = [0.0f32; MAX_ACTIONS];
+            if let Some(r) = self.row(s) {
+                row[..r.len()].copy_from_slice(r);
+            }
+            row
+        });
+        let n = self.actions;
+        if let Some(q) = self.row_mut(t.state) {
+            let next = next.as_ref().map(|r| &r[..n]);
+            learning::q_update(&mut q[t.action], t.reward, next, cfg.alpha, cfg.gamma);
+        }
+    }
+
+    fn grow(&mut self, stage: Stage, actions: usize) {
+        ProceduralMemory::grow(self, stage, actions);
+    }
+
+    fn to_bytes(&self) -> Vec<u8> {
+        ProceduralMemory::to_bytes(self)
     }
 }
 

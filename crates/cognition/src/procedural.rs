@@ -1,23 +1,19 @@
-//! The procedural memory the agent learns with: the paper's Q-table or the DQN
-//! network, behind the operations the agent needs.
+//! The procedural memory the agent learns with: whichever learner of the registry
+//! ([`crate::learner`]) holds it, behind the operations the agent needs.
 
-use crate::config::{CognitionConfig, CognitionConfigError, LearnerKind};
-use crate::learning;
+use crate::config::{CognitionConfig, CognitionConfigError};
+use crate::learner::{Learner, LearnerKind};
 use crate::memory::{self, MemoryError, ProceduralMemory};
-use crate::network::{self, QNetwork};
 use crate::{CELLS, MAX_ACTIONS};
 use marta_vocab::{Emphasis, Stage};
 use rand::rngs::StdRng;
+use std::any::Any;
 use std::path::Path;
 
-/// A procedural memory: Q-rows per state, or a Q-network over the salience map.
-#[derive(Debug, Clone)]
-pub enum Memory {
-    /// One Q-row per state seen (the paper).
-    Table(ProceduralMemory),
-    /// A multilayer perceptron learnt by DQN (boxed: it is the larger by far).
-    Network(Box<QNetwork>),
-}
+/// A procedural memory: Q-rows per state, a Q-network over the salience map, or any
+/// other learner of the registry.
+#[derive(Debug)]
+pub struct Memory(Box<dyn Learner>);
 
 /// The previous step, as learning needs it.
 #[derive(Debug, Clone, Copy)]
@@ -34,15 +30,21 @@ pub struct Transition<'a> {
     pub next: Option<(u16, &'a [f32])>,
 }
 
-impl From<ProceduralMemory> for Memory {
-    fn from(m: ProceduralMemory) -> Self {
-        Memory::Table(m)
+impl Clone for Memory {
+    fn clone(&self) -> Self {
+        Self(self.0.boxed_clone())
     }
 }
 
-impl From<QNetwork> for Memory {
-    fn from(n: QNetwork) -> Self {
-        Memory::Network(Box::new(n))
+impl<L: Learner> From<L> for Memory {
+    fn from(learner: L) -> Self {
+        Self(Box::new(learner))
+    }
+}
+
+impl From<Box<dyn Learner>> for Memory {
+    fn from(learner: Box<dyn Learner>) -> Self {
+        Self(learner)
     }
 }
 
@@ -53,33 +55,27 @@ impl PartialEq<ProceduralMemory> for Memory {
 }
 
 impl Memory {
-    /// An empty memory of the learner `cfg` selects for `stage`; a network's
-    /// weights are drawn from `seed`.
+    /// An empty memory of the learner `cfg` selects for `stage`; its random parts (a
+    /// network's weights) are drawn from `seed`.
     pub fn empty(cfg: &CognitionConfig, stage: Stage, seed: u64) -> Self {
-        match cfg.learner {
-            LearnerKind::Table => ProceduralMemory::new(stage, stage.actions()).into(),
-            LearnerKind::Network => {
-                QNetwork::new(stage, stage.actions(), &cfg.network, cfg.gamma, seed).into()
-            }
-        }
+        Self((cfg.learner.entry().empty)(cfg, stage, seed))
     }
 
-    /// Parses a table's or a network's file bytes, told apart by the magic; `path`
-    /// only labels the errors.
+    /// Parses the file bytes of any learner, told apart by their magic; `path` only
+    /// labels the errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, MemoryError> {
-        if bytes.starts_with(network::file::MAGIC) {
-            QNetwork::from_bytes(bytes, path).map(Memory::from)
-        } else {
-            ProceduralMemory::from_bytes(bytes, path).map(Memory::Table)
-        }
+        let kind = LearnerKind::of_file(bytes).ok_or_else(|| MemoryError::BadMagic {
+            path: path.to_path_buf(),
+        })?;
+        (kind.entry().parse)(bytes, path).map(Self)
     }
 
-    /// Reads a memory file of either kind as it is.
+    /// Reads a memory file of any learner as it is.
     pub fn load(path: &Path) -> Result<Self, MemoryError> {
         Self::from_bytes(&memory::read_file(path)?, path)
     }
 
-    /// Reads a memory file of either kind for use in `stage`: one from the same or an
+    /// Reads a memory file of any learner for use in `stage`: one from the same or an
     /// earlier stage, grown to stage 3's actions when it enters it.
     pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut m = Self::load(path)?;
@@ -88,44 +84,33 @@ impl Memory {
         Ok(m)
     }
 
-    /// An error unless this memory is of the kind `cognition.learner` asks for: a
+    /// An error unless this memory is of the learner `cognition.learner` asks for: a
     /// config for the network must not train a table unnoticed, nor the reverse.
     pub fn suits(&self, cfg: &CognitionConfig) -> Result<(), CognitionConfigError> {
         if self.kind() == cfg.learner {
             return Ok(());
         }
-        let (is, wants) = match self.kind() {
-            LearnerKind::Network => ("a network", "table"),
-            LearnerKind::Table => ("a table", "network"),
-        };
+        let (is, wants) = (self.kind().name(), cfg.learner.name());
         Err(CognitionConfigError {
             key: "cognition.learner".into(),
-            reason: format!("the memory given is {is}, but the config asks for the {wants}"),
+            reason: format!("the memory given is a {is}, but the config asks for the {wants}"),
         })
     }
 
     /// Which learner this memory is.
     pub fn kind(&self) -> LearnerKind {
-        match self {
-            Memory::Table(_) => LearnerKind::Table,
-            Memory::Network(_) => LearnerKind::Network,
-        }
+        self.0.entry().into()
+    }
+
+    /// The learner, if it is an `L`.
+    pub fn downcast_ref<L: Learner>(&self) -> Option<&L> {
+        let any: &dyn Any = &*self.0;
+        any.downcast_ref()
     }
 
     /// The table, if this is one.
     pub fn as_table(&self) -> Option<&ProceduralMemory> {
-        match self {
-            Memory::Table(m) => Some(m),
-            Memory::Network(_) => None,
-        }
-    }
-
-    /// The network, if this is one.
-    pub fn as_network(&self) -> Option<&QNetwork> {
-        match self {
-            Memory::Table(_) => None,
-            Memory::Network(n) => Some(n),
-        }
+        self.downcast_ref()
     }
 
     /// The table's row of `state`, if this is a table and the state was seen.
@@ -135,141 +120,82 @@ impl Memory {
 
     /// Whether recall needs the step's network input.
     pub fn reads_input(&self) -> bool {
-        matches!(self, Memory::Network(_))
+        self.0.reads_input()
     }
 
     /// The stage it was last trained in.
     pub fn stage(&self) -> Stage {
-        match self {
-            Memory::Table(m) => m.stage(),
-            Memory::Network(n) => n.stage(),
-        }
+        self.0.stage()
     }
 
     /// Q-values per state: the actions.
     pub fn actions(&self) -> usize {
-        match self {
-            Memory::Table(m) => m.actions(),
-            Memory::Network(n) => n.actions(),
-        }
+        self.0.actions()
     }
 
     /// States seen (the table's rows).
     pub fn len(&self) -> usize {
-        match self {
-            Memory::Table(m) => m.len(),
-            Memory::Network(n) => n.len(),
-        }
+        self.0.len()
     }
 
     /// No state seen yet.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.0.is_empty()
     }
 
     /// Whether `state` has never been seen.
     pub fn is_new(&self, state: u16) -> bool {
-        match self {
-            Memory::Table(m) => m.row(state).is_none(),
-            Memory::Network(n) => !n.seen().contains(state),
-        }
+        self.0.is_new(state)
     }
 
     /// Records `state` as seen, a new table row drawn as [`memory::fresh_values`]
     /// draws it; returns whether it was new.
     pub fn create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
-        match self {
-            Memory::Table(m) => m.recall_or_create(state, init_max, rng),
-            Memory::Network(n) => n.see(state),
-        }
+        self.0.create(state, init_max, rng)
     }
 
     /// The Q-values of `state` (its row, or the network's output for `input`),
     /// padded with zeros; `None` for a state the table has no row for.
     pub fn recall(&self, state: u16, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
-        let mut row = [0.0f32; MAX_ACTIONS];
-        match self {
-            Memory::Table(m) => row[..m.actions()].copy_from_slice(m.row(state)?),
-            Memory::Network(n) => row[..n.actions()].copy_from_slice(&n.recall(input)),
-        }
-        Some(row)
+        self.0.recall(state, input)
     }
 
     /// The Q-values for a salience map and emphasis: the network's output, or the
     /// row of the map's state (zeros when unseen).
     pub fn q_values(&self, salience: &[f32; CELLS], emphasis: Option<Emphasis>) -> Vec<f32> {
-        match self {
-            Memory::Table(m) => m
-                .row(crate::state::encode(salience))
-                .map_or_else(|| vec![0.0; m.actions()], <[f32]>::to_vec),
-            Memory::Network(n) => n.q_values(salience, emphasis),
-        }
+        self.0.q_values(salience, emphasis)
     }
 
     /// The bitmask of the actions tried in `state`, if seen.
     pub fn tried(&self, state: u16) -> Option<u32> {
-        match self {
-            Memory::Table(m) => m.tried(state),
-            Memory::Network(n) => n.seen().tried(state),
-        }
+        self.0.tried(state)
     }
 
     /// Records that action `index` was tried in `state`.
     pub fn mark_tried(&mut self, state: u16, index: usize) {
-        match self {
-            Memory::Table(m) => m.mark_tried(state, index),
-            Memory::Network(n) => n.mark_tried(state, index),
-        }
+        self.0.mark_tried(state, index);
     }
 
     /// Learns from `t`: the table's one-step Q update with α and γ of `cfg`, or the
     /// network's replay push and minibatch update (drawn from `rng`).
     pub fn learn(&mut self, t: &Transition<'_>, cfg: &CognitionConfig, rng: &mut StdRng) {
-        match self {
-            Memory::Table(m) => {
-                // The next row as it was before this update (it may be the same row).
-                let next = t.next.map(|(s, _)| {
-                    let mut row = [0.0f32; MAX_ACTIONS];
-                    if let Some(r) = m.row(s) {
-                        row[..r.len()].copy_from_slice(r);
-                    }
-                    row
-                });
-                let n = m.actions();
-                if let Some(q) = m.row_mut(t.state) {
-                    let next = next.as_ref().map(|r| &r[..n]);
-                    learning::q_update(&mut q[t.action], t.reward, next, cfg.alpha, cfg.gamma);
-                }
-            }
-            Memory::Network(net) => {
-                net.learn(t.input, t.action, t.reward, t.next.map(|(_, x)| x), rng);
-            }
-        }
+        self.0.learn(t, cfg, rng);
     }
 
     /// Moves the memory to a later stage with `actions` actions; the new actions
     /// start at 0 and everything learnt is kept.
     pub fn grow(&mut self, stage: Stage, actions: usize) {
-        match self {
-            Memory::Table(m) => m.grow(stage, actions),
-            Memory::Network(n) => n.grow(stage, actions),
-        }
+        self.0.grow(stage, actions);
     }
 
-    /// Writes the memory atomically (`.qmem` or `.qnet` bytes by its kind).
+    /// Writes the memory's file atomically.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        match self {
-            Memory::Table(m) => m.save(path),
-            Memory::Network(n) => n.save(path),
-        }
+        memory::write_atomic(path, &self.to_bytes())
     }
 
-    /// The file bytes, by its kind.
+    /// The file bytes, by its learner.
     pub fn to_bytes(&self) -> Vec<u8> {
-        match self {
-            Memory::Table(m) => m.to_bytes(),
-            Memory::Network(n) => n.to_bytes(),
-        }
+        self.0.to_bytes()
     }
 }
 

@@ -15,6 +15,11 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use std::path::PathBuf;
 
+/// The network learner of the registry.
+fn network_kind() -> LearnerKind {
+    LearnerKind::named("network").unwrap()
+}
+
 /// Small settings so the tests run quickly in a debug build.
 fn small() -> NetworkConfig {
     NetworkConfig {
@@ -155,7 +160,7 @@ fn a_stage_2_file_grows_into_stage_3_and_not_back() {
     assert!(err.to_string().contains("s3.qnet"));
     // The memory reads either kind of file by its magic.
     let m = Memory::load_for_stage(&p, Stage::Three).unwrap();
-    assert!(m.as_network().is_some() && m.actions() == 17);
+    assert!(m.downcast_ref::<QNetwork>().is_some() && m.actions() == 17);
 }
 
 #[test]
@@ -231,7 +236,7 @@ fn agent_run(cfg: &CognitionConfig, steps: u32) -> Agent {
 
 fn network_cfg() -> CognitionConfig {
     CognitionConfig {
-        learner: LearnerKind::Network,
+        learner: network_kind(),
         network: small(),
         curiosity: true,
         ..Default::default()
@@ -242,9 +247,10 @@ fn network_cfg() -> CognitionConfig {
 fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     let cfg = network_cfg();
     let agent = agent_run(&cfg, 60);
-    let Memory::Network(net) = agent.memory() else {
-        panic!("the config asks for a network");
-    };
+    let net: &QNetwork = agent
+        .memory()
+        .downcast_ref()
+        .expect("the config asks for a network");
     // 59 transitions credited, the first update once 16 were stored.
     assert_eq!(net.replay().len(), 59);
     assert_eq!(net.learning_steps(), 59 - 15);
@@ -259,7 +265,7 @@ fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     );
     // Test mode: acts on any state from the network's output, learns nothing.
     let before = net.to_bytes();
-    let mut test = Agent::new(&cfg, Stage::Three, (**net).clone(), Mode::Test).unwrap();
+    let mut test = Agent::new(&cfg, Stage::Three, net.clone(), Mode::Test).unwrap();
     test.begin_episode(1, 1, 5);
     let mut l = [0.0f32; 256];
     l[3] = 1.0;
@@ -273,9 +279,7 @@ fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     for k in 0..40 {
         test.step(&map(k * 5), RewardTerms::default(), None);
     }
-    let Memory::Network(after) = test.memory() else {
-        unreachable!()
-    };
+    let after: &QNetwork = test.memory().downcast_ref().unwrap();
     assert_eq!(after.to_bytes(), before);
 }
 
@@ -318,7 +322,7 @@ fn training_hash_for_the_thread_check() {
         return;
     }
     let cfg = CognitionConfig {
-        learner: LearnerKind::Network,
+        learner: network_kind(),
         network: NetworkConfig {
             target_period: 20,
             ..Default::default()
@@ -367,11 +371,14 @@ fn training_bits_do_not_depend_on_the_thread_count() {
 fn network_settings_parse_and_are_checked() {
     let cfg: CognitionConfig =
         toml::from_str("learner = \"network\"\n[network]\nbatch = 8\nhidden = [32, 16]\n").unwrap();
-    assert_eq!(cfg.learner, LearnerKind::Network);
+    assert_eq!(cfg.learner, network_kind());
     assert_eq!(cfg.network.batch, 8);
     assert_eq!(cfg.network.hidden, vec![32, 16]);
     assert_eq!(cfg.network.replay, 10_000);
-    assert_eq!(CognitionConfig::default().learner, LearnerKind::Table);
+    assert_eq!(
+        CognitionConfig::default().learner,
+        LearnerKind::named("table").unwrap()
+    );
     let net = QNetwork::new(Stage::One, 10, &cfg.network, cfg.gamma, 1);
     assert_eq!(net.sizes(), &[INPUTS, 32, 16, 10]);
     assert!(toml::from_str::<CognitionConfig>("[network]\nbatchsize = 3\n").is_err());

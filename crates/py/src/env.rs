@@ -292,8 +292,8 @@ impl StageWorld {
 }
 
 /// The paper's learner: state, recall, decision with curiosity, and Q-learning.
-#[pyclass(module = "marta._core")]
-pub struct Learner {
+#[pyclass(name = "Learner", module = "marta._core")]
+pub struct PyLearner {
     learner: CognitionAgent,
     stage: Stage,
     seed: u64,
@@ -301,7 +301,7 @@ pub struct Learner {
 }
 
 #[pymethods]
-impl Learner {
+impl PyLearner {
     /// `stage`: 1–3 or a stage file (its cognition settings, seed and episodes);
     /// `memory`: a memory file to start from (a table or a network); `mode`: train,
     /// test or random; `learner`: `table` or `network` (`cognition.learner`).
@@ -425,13 +425,10 @@ impl Learner {
         Ok(self.learner.memory().q_values(&map, emphasis))
     }
 
-    /// Which learner the memory is: `table` or `network`.
+    /// Which learner the memory is, by its registry name: `table` or `network`.
     #[getter]
     fn learner(&self) -> &'static str {
-        match self.learner.memory().kind() {
-            marta_cognition::LearnerKind::Table => "table",
-            marta_cognition::LearnerKind::Network => "network",
-        }
+        self.learner.memory().kind().name()
     }
 
     /// Saves the procedural memory to `path` (atomically).

@@ -130,7 +130,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(attention, m)?)?;
     m.add_class::<attend::PyAttention>()?;
     m.add_class::<env::StageWorld>()?;
-    m.add_class::<env::Learner>()?;
+    m.add_class::<env::PyLearner>()?;
     m.add_class::<vector::StageWorlds>()?;
     m.add_function(wrap_pyfunction!(entry::train, m)?)?;
     m.add_function(wrap_pyfunction!(entry::curriculum, m)?)?;

@@ -39,6 +39,91 @@ pub mod seen;
 pub use dqn::{Hyperparameters, QNetwork};
 pub use features::{INPUTS, features};
 
+use crate::config::CognitionConfig;
+use crate::learner::{Learner, LearnerEntry};
+use crate::procedural::Transition;
+use crate::{CELLS, MAX_ACTIONS};
+use marta_vocab::{Emphasis, Stage};
+use rand::rngs::StdRng;
+
+/// The network in the registry of learners.
+pub static NETWORK: LearnerEntry = LearnerEntry {
+    name: "network",
+    doc: "a multilayer perceptron over the salience map, learnt by DQN (ours)",
+    magic: file::MAGIC,
+    empty: |cfg, stage, seed| {
+        let net = QNetwork::new(stage, stage.actions(), &cfg.network, cfg.gamma, seed);
+        Box::new(net)
+    },
+    parse: |bytes, path| Ok(Box::new(QNetwork::from_bytes(bytes, path)?)),
+};
+
+impl Learner for QNetwork {
+    fn entry(&self) -> &'static LearnerEntry {
+        &NETWORK
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Learner> {
+        Box::new(self.clone())
+    }
+
+    fn stage(&self) -> Stage {
+        self.stage
+    }
+
+    fn actions(&self) -> usize {
+        QNetwork::actions(self)
+    }
+
+    fn len(&self) -> usize {
+        self.seen.len()
+    }
+
+    fn reads_input(&self) -> bool {
+        true
+    }
+
+    fn is_new(&self, state: u16) -> bool {
+        !self.seen.contains(state)
+    }
+
+    fn create(&mut self, state: u16, _init_max: f32, _rng: &mut StdRng) -> bool {
+        self.see(state)
+    }
+
+    fn recall(&self, _state: u16, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
+        let mut row = [0.0f32; MAX_ACTIONS];
+        row[..QNetwork::actions(self)].copy_from_slice(&QNetwork::recall(self, input));
+        Some(row)
+    }
+
+    fn q_values(&self, salience: &[f32; CELLS], emphasis: Option<Emphasis>) -> Vec<f32> {
+        QNetwork::q_values(self, salience, emphasis)
+    }
+
+    fn tried(&self, state: u16) -> Option<u32> {
+        self.seen.tried(state)
+    }
+
+    fn mark_tried(&mut self, state: u16, index: usize) {
+        QNetwork::mark_tried(self, state, index);
+    }
+
+    /// The replay push and minibatch update; the network keeps its own γ.
+    fn learn(&mut self, t: &Transition<'_>, _cfg: &CognitionConfig, rng: &mut StdRng) {
+        let next = t.next.map(|(_, x)| x);
+        QNetwork::learn(self, t.input, t.action, t.reward, next, rng);
+    }
+
+    fn grow(&mut self, stage: Stage, actions: usize) {
+        QNetwork::grow(self, stage, actions);
+    }
+
+    fn to_bytes(&self) -> Vec<u8> {
+        QNetwork::to_bytes(self)
+    }
+}
+
 /// The value of a tensor operation on shapes the network fixed itself.
 #[track_caller]
 fn checked<T>(r: candle_core::Result<T>) -> T {

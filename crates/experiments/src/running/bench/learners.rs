@@ -4,15 +4,18 @@ use super::{bench_dir, median, spread, spread_to, steps_of};
 use crate::store::Result;
 
 /// Wall time of the default curriculum (`configs/curriculum.toml`, both arms, in this
-/// process) with each learner, `episodes` per stage, the learners in turn within each
-/// of `rounds` rounds; prints the medians and their ratio.
+/// process) with each learner of the registry, `episodes` per stage, the learners in
+/// turn within each of `rounds` rounds; prints the medians and their ratio to the
+/// default's (the table's).
 pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
     let file = std::path::Path::new("configs/curriculum.toml");
     println!(
         "learners: the curriculum of {} with {episodes} episodes per stage, inproc, median of {rounds}",
         file.display()
     );
-    let names = ["table", "network"];
+    let names: Vec<&str> = marta_cognition::LearnerKind::all()
+        .map(marta_cognition::LearnerKind::name)
+        .collect();
     let mut walls: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut steps: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for round in 0..rounds {
@@ -43,9 +46,10 @@ pub fn learners(rounds: usize, episodes: u32) -> Result<()> {
             .map(|(w, n)| 1e6 * w / n.max(1.0))
             .collect();
         println!(
-            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the table)  runs {} s  steps {}  {:.0} µs of wall time a step (median)",
+            "learners  {learner:<8} {:>7.1} s per curriculum  ({:.2}× the {})  runs {} s  steps {}  {:.0} µs of wall time a step (median)",
             med[k],
             med[k] / med[0],
+            names[0],
             spread_to(&walls[k], 1),
             spread(&steps[k]),
             median(&mut per_step)
