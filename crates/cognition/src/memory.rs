@@ -20,10 +20,10 @@ use crate::config::CognitionConfig;
 use crate::learner::{Learner, LearnerEntry};
 use crate::procedural::Transition;
 use crate::{CELLS, MAX_ACTIONS, learning};
+use marta_runtime::file::write_atomic;
 use marta_vocab::{Emphasis, Stage};
 use rand::RngExt;
 use rand::rngs::StdRng;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The file's magic bytes.
@@ -46,7 +46,7 @@ const HEADER: usize = 8 + 4 + 1 + 4 + 4;
 /// Why a memory file could not be saved or loaded. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum MemoryError {
-    /// Reading or writing failed.
+    /// Reading failed.
     #[error("{}: {error}", path.display())]
     Io {
         /// The file.
@@ -54,6 +54,9 @@ pub enum MemoryError {
         /// What the OS said.
         error: std::io::Error,
     },
+    /// The file could not be written whole.
+    #[error(transparent)]
+    Write(#[from] marta_runtime::file::AtomicWriteError),
     /// Not a procedural-memory file.
     #[error("{}: not a marta procedural-memory file (bad magic bytes)", path.display())]
     BadMagic {
@@ -330,7 +333,7 @@ impl ProceduralMemory {
     /// Writes the memory atomically: a temporary file beside `path`, synced, then
     /// renamed over it. A failed save leaves any existing file untouched.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        write_atomic(path, &self.to_bytes())
+        Ok(write_atomic(path, &self.to_bytes())?)
     }
 
     /// Reads a memory file as it is.
@@ -426,25 +429,6 @@ impl Learner for ProceduralMemory {
     }
 }
 
-/// Writes a memory file atomically: a temporary file beside `path`, synced, then
-/// renamed over it. A failed save leaves any existing file untouched.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryError> {
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(|error| MemoryError::Io {
-        path: path.to_path_buf(),
-        error,
-    })
-}
-
 /// A memory file's bytes.
 pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, MemoryError> {
     std::fs::read(path).map_err(|error| MemoryError::Io {
@@ -482,13 +466,4 @@ pub fn fresh_values(
             0.0
         }
     })
-}
-
-/// The temporary file a save writes before renaming.
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
 }

@@ -190,7 +190,7 @@ impl Memory {
 
     /// Writes the memory's file atomically.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        memory::write_atomic(path, &self.to_bytes())
+        Ok(marta_runtime::file::write_atomic(path, &self.to_bytes())?)
     }
 
     /// The file bytes, by its learner.

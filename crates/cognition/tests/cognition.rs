@@ -7,7 +7,7 @@ use marta_cognition::Choice;
 use marta_cognition::Region;
 use marta_cognition::decision;
 use marta_cognition::learning::q_update;
-use marta_cognition::memory::{self, MemoryError, ProceduralMemory};
+use marta_cognition::memory::{MemoryError, ProceduralMemory};
 use marta_cognition::reward::{FeatureTolerance, actuator_on_winner, holds_goal, motor_on_winner};
 use marta_cognition::state::encode;
 use marta_cognition::*;
@@ -703,17 +703,33 @@ fn bad_files_get_clear_errors_naming_the_file() {
 }
 
 #[test]
-fn a_failed_save_never_overwrites_the_good_file() {
+fn a_save_replaces_the_file_whole_and_a_failed_one_leaves_what_was_there() {
     let d = temp("failsave");
     let p = d.join("good.qmem");
     let good = sample_memory();
     good.save(&p).unwrap();
-    // Make the temporary file impossible to create: a folder stands in its place.
-    std::fs::create_dir_all(memory::temp_path(&p)).unwrap();
     let mut newer = good.clone();
     newer.row_mut(0).unwrap()[0] = 99.0;
-    assert!(newer.save(&p).is_err());
-    assert_eq!(ProceduralMemory::load(&p).unwrap(), good);
+    newer.save(&p).unwrap();
+    assert_eq!(ProceduralMemory::load(&p).unwrap(), newer);
+    // Make a save fail: a folder with a file in it stands where the memory would go.
+    let q = d.join("folder.qmem");
+    std::fs::create_dir_all(&q).unwrap();
+    std::fs::write(q.join("inside"), b"kept").unwrap();
+    let err = good.save(&q).unwrap_err();
+    assert!(matches!(err, MemoryError::Write(_)), "{err:?}");
+    assert!(err.to_string().contains("folder.qmem"), "{err}");
+    assert_eq!(std::fs::read(q.join("inside")).unwrap(), b"kept");
+    let mut left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["folder.qmem", "good.qmem"],
+        "no temporary file is left"
+    );
 }
 
 #[test]

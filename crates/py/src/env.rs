@@ -433,10 +433,11 @@ impl PyLearner {
 
     /// Saves the procedural memory to `path` (atomically).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.learner
-            .memory()
-            .save(&path)
-            .map_err(|e| PyValueError::new_err(e.to_string()))
+        self.learner.memory().save(&path).map_err(|e| {
+            // The report, so that the OS's reason follows the file's name.
+            let e = marta_experiments::store::AppError::from(e);
+            PyValueError::new_err(e.report().to_string())
+        })
     }
 }
 

@@ -14,6 +14,7 @@ use foxglove::{
     Channel, ChannelBuilder, Context, McapAttachment, McapWriteOptions, McapWriter,
     McapWriterHandle, WebSocketServer, WebSocketServerHandle,
 };
+use marta_runtime::file::{AtomicWriteError, PartFile};
 use marta_runtime::messages::{Frame, MESSAGE_VERSION, Salience, StepLog};
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -28,14 +29,17 @@ const QUEUE: usize = 32;
 /// Why recording failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// A file could not be written.
+    /// A folder could not be made.
     #[error("{}: {reason}", path.display())]
     Io {
-        /// The file.
+        /// The folder.
         path: PathBuf,
         /// What went wrong.
         reason: String,
     },
+    /// A recording's file could not be written whole.
+    #[error(transparent)]
+    Write(#[from] AtomicWriteError),
     /// The MCAP writer failed.
     #[error("{}: {reason}", path.display())]
     Mcap {
@@ -333,8 +337,7 @@ impl Channels {
 /// A file being written: `<name>.part` until it is finished.
 struct OpenFile {
     handle: McapWriterHandle<File>,
-    part: PathBuf,
-    path: PathBuf,
+    part: PartFile,
     steps: u64,
 }
 
@@ -391,15 +394,13 @@ impl Writer {
 
     fn open(&mut self, meta: &EpisodeMeta) -> Result<(), RecordError> {
         let path = file_name(&self.spec.dir, self.spec.stage, meta.episode);
-        let part = path.with_extension("mcap.part");
-        let io = |e: std::io::Error| RecordError::Io {
-            path: part.clone(),
+        std::fs::create_dir_all(&self.spec.dir).map_err(|e| RecordError::Io {
+            path: self.spec.dir.clone(),
             reason: e.to_string(),
-        };
-        std::fs::create_dir_all(&self.spec.dir).map_err(io)?;
+        })?;
         // Unbuffered: every finished chunk reaches the file at once, so a killed
         // recorder loses at most the chunk it was filling.
-        let file = File::create(&part).map_err(io)?;
+        let (part, file) = PartFile::create(&path, path.with_extension("mcap.part"))?;
         let s = &self.spec.settings;
         let options = McapWriteOptions::new()
             .chunk_size(Some(s.chunk_size))
@@ -407,7 +408,7 @@ impl Writer {
             .profile("marta");
         let mcap_err = |e: foxglove::FoxgloveError| RecordError::Mcap {
             reason: e.to_string(),
-            path: part.clone(),
+            path: part.part().to_path_buf(),
         };
         let handle = McapWriter::with_options(options)
             .context(&self.ctx)
@@ -433,7 +434,6 @@ impl Writer {
         self.file = Some(OpenFile {
             handle,
             part,
-            path,
             steps: 0,
         });
         Ok(())
@@ -519,7 +519,7 @@ impl Writer {
         };
         let mcap_err = |e: foxglove::FoxgloveError| RecordError::Mcap {
             reason: e.to_string(),
-            path: f.part.clone(),
+            path: f.part.part().to_path_buf(),
         };
         let end: BTreeMap<String, String> = [
             ("complete", complete.to_string()),
@@ -533,13 +533,7 @@ impl Writer {
             .write_metadata("marta.end", end)
             .map_err(mcap_err)?;
         let file = f.handle.close().map_err(mcap_err)?;
-        let io = |e: std::io::Error| RecordError::Io {
-            path: f.path.clone(),
-            reason: e.to_string(),
-        };
-        file.sync_all().map_err(io)?;
-        std::fs::rename(&f.part, &f.path).map_err(io)?;
-        self.stats.files.push(f.path);
+        self.stats.files.push(f.part.finish(file)?);
         Ok(())
     }
 }

@@ -2,9 +2,10 @@
 //! [`Codelet`] interface every actor implements, the actor [`graph`] declared once,
 //! and the [`ring`]: the one place that composes the actors' steps, run by direct
 //! calls here and, with the `ipc` feature, by the iceoryx2 nodes ([`ipc`], [`node`],
-//! [`supervise`]).
+//! [`supervise`]). Beside them, [`file`]: how every crate above writes a file whole.
 
 pub mod codelet;
+pub mod file;
 pub mod graph;
 pub mod messages;
 pub mod ring;

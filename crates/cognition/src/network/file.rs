@@ -34,7 +34,8 @@ use super::features::INPUTS;
 use super::mlp::{Mlp, param_count};
 use super::replay::{Replay, Stored};
 use super::seen::SeenStates;
-use crate::memory::{MemoryError, read_file, usable_in, write_atomic};
+use crate::memory::{MemoryError, read_file, usable_in};
+use marta_runtime::file::write_atomic;
 use marta_vocab::Stage;
 use std::path::Path;
 
@@ -110,7 +111,7 @@ impl QNetwork {
     /// Writes the network atomically: a temporary file beside `path`, synced, then
     /// renamed over it. A failed save leaves any existing file untouched.
     pub fn save(&self, path: &Path) -> Result<(), MemoryError> {
-        write_atomic(path, &self.to_bytes())
+        Ok(write_atomic(path, &self.to_bytes())?)
     }
 
     /// Reads a network file as it is.

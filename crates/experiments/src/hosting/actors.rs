@@ -200,5 +200,5 @@ pub fn stats_file(dir: &Path, actor: Actor) -> PathBuf {
 
 /// Writes an actor's counts to `file`.
 pub fn write_stats(file: &Path, stats: &NodeStats) -> Result<()> {
-    write_atomic(file, stats.to_line().as_bytes())
+    Ok(write_atomic(file, stats.to_line().as_bytes())?)
 }

@@ -170,7 +170,7 @@ pub fn write_into(page: &Path, dir: &Path) -> Result<()> {
 /// Writes `section` (markers included) into `page`, in place of the one there.
 pub fn put(page: &Path, section: &str) -> Result<()> {
     let old = std::fs::read_to_string(page).at("cannot read", page)?;
-    write_atomic(page, splice(&old, section).as_bytes())
+    Ok(write_atomic(page, splice(&old, section).as_bytes())?)
 }
 
 /// The marked section of a page's text, markers included, when it has one; a page

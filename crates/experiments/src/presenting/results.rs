@@ -317,7 +317,7 @@ pub fn write_page(
     if let Some(section) = learners {
         p = crate::presenting::learners::splice(&p, section);
     }
-    write_atomic(page, p.as_bytes())
+    Ok(write_atomic(page, p.as_bytes())?)
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8], scale: u32) -
         let mut w = enc.write_header()?;
         w.write_image_data(&big)?;
     }
-    write_atomic(path, &out)
+    Ok(write_atomic(path, &out)?)
 }
 
 /// A scale that makes small camera images at least 256 pixels wide.

@@ -65,6 +65,9 @@ pub enum AppError {
     /// A cognition config that cannot be used: exit code 2.
     #[error(transparent)]
     CognitionConfig(#[from] marta_cognition::CognitionConfigError),
+    /// A file that cannot be written whole: exit code 1.
+    #[error(transparent)]
+    Write(#[from] marta_runtime::file::AtomicWriteError),
     /// A procedural memory that cannot be saved or loaded: exit code 1.
     #[error(transparent)]
     Memory(#[from] marta_cognition::memory::MemoryError),
@@ -180,6 +183,7 @@ impl AppError {
             Self::Checkpoint(e) => e,
             Self::AttentionConfig(e) => e,
             Self::CognitionConfig(e) => e,
+            Self::Write(e) => e,
             Self::Memory(e) => e,
             Self::Identity(e) => e,
             Self::Render(e) => e,

@@ -6,7 +6,6 @@
 pub mod bootstrap;
 pub mod config;
 mod error;
-mod file;
 pub mod folder;
 pub mod interrupt;
 pub mod metrics;
@@ -15,4 +14,5 @@ pub mod progress;
 pub mod run;
 
 pub use error::{AppError, Context, InputError, IoContext, Report, Result};
-pub use file::write_atomic;
+/// Files written whole, as every crate writes them.
+pub use marta_runtime::file::write_atomic;

@@ -48,7 +48,10 @@ pub fn stored_identity(run: &Path) -> Result<Option<RenderIdentity>> {
 
 /// Writes `backend.toml` into `run`, atomically.
 pub fn store_identity(run: &Path, id: &RenderIdentity) -> Result<()> {
-    write_atomic(&run.join(BACKEND_FILE), id.to_toml().as_bytes())
+    Ok(write_atomic(
+        &run.join(BACKEND_FILE),
+        id.to_toml().as_bytes(),
+    )?)
 }
 
 /// Pins `cfg` to the renderer stored in the run folder `run`, after checking that the

@@ -25,7 +25,7 @@ pub(super) fn free<S: Step>(
     let mut sim = (actor == Actor::Sim).then(|| {
         *s.command = Command::begin(1, world_seed(1));
         n.stats.episodes = 1;
-        SimClock { episode: 1, at: 0 }
+        StepCounter { episode: 1, at: 0 }
     });
     let mut ended = 0u32;
     let mut first = sim.is_some();
@@ -37,7 +37,7 @@ pub(super) fn free<S: Step>(
             }
             let fresh = ports.latest(spec.trigger, n, actor, s)?;
             match sim.as_mut() {
-                Some(clock) => clock.take(fresh, s, &mut n.stats)?,
+                Some(count) => count.take(fresh, s, &mut n.stats)?,
                 None if fresh && s.header(spec.trigger).episode != ended => {}
                 None => {
                     n.stats.stale += 1;
@@ -63,13 +63,14 @@ pub(super) fn free<S: Step>(
     }
 }
 
-/// Free-running, the sim's own count of the episode and step it is in.
-struct SimClock {
+/// Free-running, the sim's own count of the episode and step it is in: it stamps
+/// the commands, and tells no time (the recording's clock is `marta_record::SimClock`).
+struct StepCounter {
     episode: u32,
     at: u32,
 }
 
-impl SimClock {
+impl StepCounter {
     /// The command of this tick: a new one as it came (a begin restarts the count),
     /// or none, which holds the head while the world moves on.
     fn take(

@@ -151,17 +151,15 @@ pub fn claim_folder(cfg: &StudyConfig, resume: bool) -> Result<crate::store::fol
     let record = cfg.out.join("study.toml");
     let mine = toml::to_string_pretty(cfg)?;
     match std::fs::read_to_string(&record) {
-        Ok(old) if old != mine => Err(InputError(format!(
+        Ok(old) if old != mine => Err(AppError::from(InputError(format!(
             "{}: holds a different study; choose another `out`",
             cfg.out.display()
-        ))
-        .into()),
-        Ok(_) if !resume => Err(InputError(format!(
+        )))),
+        Ok(_) if !resume => Err(AppError::from(InputError(format!(
             "{}: holds this study already; use --resume to continue it",
             cfg.out.display()
-        ))
-        .into()),
-        _ => write_atomic(&record, mine.as_bytes()),
+        )))),
+        _ => Ok(write_atomic(&record, mine.as_bytes())?),
     }?;
     Ok(lock)
 }

@@ -387,7 +387,7 @@ pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
         w.serialize(VerdictRow::from(v))?;
     }
     let bytes = w.into_inner().map_err(csv::IntoInnerError::into_error)?;
-    write_atomic(&path.with_extension("csv"), &bytes)
+    Ok(write_atomic(&path.with_extension("csv"), &bytes)?)
 }
 
 /// Reads a `validation.csv`.
