@@ -292,8 +292,8 @@ impl StageWorld {
 }
 
 /// The paper's learner: state, recall, decision with curiosity, and Q-learning.
-#[pyclass(module = "marta._core")]
-pub struct Learner {
+#[pyclass(name = "Learner", module = "marta._core")]
+pub struct PyLearner {
     learner: CognitionAgent,
     stage: Stage,
     seed: u64,
@@ -301,7 +301,7 @@ pub struct Learner {
 }
 
 #[pymethods]
-impl Learner {
+impl PyLearner {
     /// `stage`: 1–3 or a stage file (its cognition settings, seed and episodes);
     /// `memory`: a memory file to start from (a table or a network); `mode`: train,
     /// test or random; `learner`: `table` or `network` (`cognition.learner`).
@@ -425,21 +425,19 @@ impl Learner {
         Ok(self.learner.memory().q_values(&map, emphasis))
     }
 
-    /// Which learner the memory is: `table` or `network`.
+    /// Which learner the memory is, by its registry name: `table` or `network`.
     #[getter]
     fn learner(&self) -> &'static str {
-        match self.learner.memory().kind() {
-            marta_cognition::LearnerKind::Table => "table",
-            marta_cognition::LearnerKind::Network => "network",
-        }
+        self.learner.memory().kind().name()
     }
 
     /// Saves the procedural memory to `path` (atomically).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.learner
-            .memory()
-            .save(&path)
-            .map_err(|e| PyValueError::new_err(e.to_string()))
+        self.learner.memory().save(&path).map_err(|e| {
+            // The report, so that the OS's reason follows the file's name.
+            let e = marta_experiments::store::AppError::from(e);
+            PyValueError::new_err(e.report().to_string())
+        })
     }
 }
 
