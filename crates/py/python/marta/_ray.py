@@ -188,6 +188,8 @@ def run_study(config, out=None, *, address=None, seeds=None, episodes=None,
     check = ray.remote(num_cpus=1, max_retries=3)(validate_task)
     curriculum = Path(plan.curriculum)
     configs = _configs(curriculum)
+    # Validation finds a run's stage folders in its curriculum file.
+    declared = {"curriculum.toml": configs[curriculum.name]}
     scenario_files = _scenarios(scenarios)
     pending = {}  # ObjectRef -> (folder, label, finish-after)
     finishing = []
@@ -198,7 +200,7 @@ def run_study(config, out=None, *, address=None, seeds=None, episodes=None,
                 every = _parts(configs[curriculum.name].decode()).values()
                 parts = pack(folder, [d for ds in every for d in ds])
                 ref = check.remote(_key(folder, "validate", time.time()), scenario_files,
-                                   plan.validation_episodes, parts)
+                                   plan.validation_episodes, parts, declared)
                 pending[ref] = (folder, f"validate {run['variant']}/seed-{run['seed']}")
             continue
         key = _key(configs, run, plan.episodes, plan.transport)
@@ -217,7 +219,7 @@ def run_study(config, out=None, *, address=None, seeds=None, episodes=None,
         finishing.append(run)
         if run["validate"]:
             ref = check.remote(_key(key, "validate"), scenario_files,
-                               plan.validation_episodes, first, reuse, scratch)
+                               plan.validation_episodes, first, reuse, scratch, declared)
             pending[ref] = (folder, f"validate {label}")
     bar = _Bar(len(pending))
     waiting = list(pending)
