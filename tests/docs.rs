@@ -1,5 +1,5 @@
 //! The architecture and performance pages stay maps, and the architecture page stays
-//! true to the code. The rules, kept simple:
+//! true to the code; the Python page and stubs name the reward's terms. The rules, kept simple:
 //!
 //! - **Size**: `docs/architecture.md` is at most 12,000 bytes and
 //!   `docs/performance.md` at most 15,000 bytes.
@@ -14,6 +14,9 @@
 //!   (so `GRAPH` is not one), is declared somewhere in a `.rs` file under
 //!   `crates/*/src` as `struct Name`, `enum Name`, `trait Name` or `type Name`.
 //!   Other spans (`node::run`, `Actor::codelets`, `metrics.csv`) are not checked.
+//! - **Reward terms**: the Python stubs' `WorldTerms` and `RewardTerms` list the
+//!   world's and the learner's terms of `marta_vocab::Term`, and `docs/python.md`
+//!   names each.
 
 use marta_e2e::repo;
 use std::collections::BTreeSet;
@@ -225,4 +228,29 @@ fn the_rules_read_spans_as_documented() {
         &mut names,
     );
     assert_eq!(names, ["A", "B", "C", "D"].map(String::from).into());
+}
+
+/// The names in a stub's `class NAME(...):` block: its `key: type` lines.
+fn stub_keys(stub: &str, class: &str) -> Vec<String> {
+    let head = format!("class {class}(");
+    stub.lines()
+        .skip_while(|l| !l.starts_with(&head))
+        .skip(1)
+        .take_while(|l| l.is_empty() || l.starts_with(' '))
+        .filter_map(|l| l.trim().split_once(": ").map(|(k, _)| k.to_string()))
+        .filter(|k| k.chars().all(|c| c.is_ascii_lowercase() || c == '_'))
+        .collect()
+}
+
+#[test]
+fn the_python_stubs_and_page_name_the_reward_terms_as_they_are() {
+    use marta_vocab::{Judge, Term};
+    let stub = read("crates/py/python/marta/_core.pyi");
+    let names = |j: Judge| j.terms().map(|t| t.name().to_string()).collect::<Vec<_>>();
+    assert_eq!(stub_keys(&stub, "WorldTerms"), names(Judge::World));
+    assert_eq!(stub_keys(&stub, "RewardTerms"), names(Judge::Learner));
+    let page = read("docs/python.md");
+    for t in Term::ALL {
+        assert!(page.contains(&format!("`{}`", t.name())), "{}", t.name());
+    }
 }

@@ -580,8 +580,7 @@ fn the_metrics_explain_each_episode_choices_reward_terms_and_limits() {
             r.episode
         );
         assert_eq!(r.curious, 0.0, "stage 1 has no curiosity");
-        let terms =
-            r.r_new_row + r.r_motor + r.r_virtual + r.r_top_down + r.r_curiosity + r.r_penalty;
+        let terms: f32 = marta_vocab::Part::ALL.iter().map(|p| r.terms[*p]).sum();
         assert!((terms - r.reward).abs() < 1e-3, "episode {}", r.episode);
         if r.end == marta_vocab::EpisodeEnd::JointLimit {
             limits += 1;

@@ -11,7 +11,7 @@ use crate::procedural::{self, Memory, Transition};
 use crate::reward::RewardTerms;
 use crate::state;
 use crate::{CELLS, CognitionConfigError, MAX_ACTIONS, Mode};
-use marta_vocab::{ActionId, Choice, Emphasis, EpisodeEnd, Stage};
+use marta_vocab::{ActionId, Choice, Emphasis, EpisodeEnd, Stage, Term};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -219,11 +219,9 @@ impl Agent {
         let Some(p) = self.previous else {
             return RewardTerms::default();
         };
-        let terms = RewardTerms {
-            new_row: if new_row { 1.0 } else { 0.0 },
-            curiosity: p.bonus,
-            ..world
-        };
+        let mut terms = world;
+        terms[Term::NewRow] = if new_row { 1.0 } else { 0.0 };
+        terms[Term::Curiosity] = p.bonus;
         if self.mode.learns() {
             let failure = end.is_some_and(EpisodeEnd::is_failure);
             let t = Transition {

@@ -23,7 +23,9 @@ pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
     GoalSource, LearnerKind, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
 };
-pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
+pub use marta_vocab::{
+    ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Judge, Region, Stage, Term,
+};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use network::QNetwork;
 pub use procedural::Memory;

@@ -1,14 +1,15 @@
 //! The task the world sets, seen from outside the learner: what an action does to the
-//! head, the fovea and volition's goals; the reward terms that the world can judge
-//! (the actuator rule, top-down, the penalty); and when the episode ends. The terms
-//! that only the learner can judge (a new row, curiosity) are [`Agent`](crate::Agent)'s.
+//! head, the fovea and volition's goals; the reward terms that the world judges
+//! (`Judge::World`: the actuator rule, top-down, the penalty, the fixed bonus); and
+//! when the episode ends. The terms that only the learner can judge (a new row,
+//! curiosity) are [`Agent`](crate::Agent)'s.
 
 use crate::config::{
     AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit, TopDownReward,
 };
 use crate::reward::{self, RewardTerms};
 use crate::{Decision, Goals, Observation, WinnerInfo};
-use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region};
+use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region, Term};
 
 /// What the last action was, for judging its outcome.
 #[derive(Debug, Clone, Copy)]
@@ -24,17 +25,16 @@ struct LastAction {
 pub struct Judgement {
     /// Step index within the episode (0 first).
     pub step: u32,
-    /// The actuator, top-down and penalty terms of the last action (zeros at step 0).
+    /// The world's terms of the last action (zeros at step 0).
     pub terms: RewardTerms,
     /// Why the episode ends at this step.
     pub end: Option<EpisodeEnd>,
 }
 
 impl Judgement {
-    /// The world's reward for the last action: the actuator, top-down and penalty
-    /// terms (the new-row and curiosity terms are the learner's own).
+    /// The world's reward for the last action (the learner's terms are its own).
     pub fn reward(&self) -> f32 {
-        self.terms.actuator + self.terms.top_down + self.terms.penalty + self.terms.bonus
+        self.terms.world()
     }
 
     /// Whether the episode ran out of steps (a Gym truncation).
@@ -157,16 +157,16 @@ impl Task {
             made(last.yaw, last.pitch, obs.limit),
             self.fovea,
         ) {
-            terms.actuator = 1.0;
+            terms[Term::Actuator] = 1.0;
         }
         if self.top_down_paid(obs, last.action) {
-            terms.top_down = 1.0;
+            terms[Term::TopDown] = 1.0;
         }
-        terms.bonus = self.cfg.step_reward;
+        terms[Term::Bonus] = self.cfg.step_reward;
         if last.action.group() == ActionGroup::Attentional {
-            terms.bonus += self.cfg.attentional_reward;
+            terms[Term::Bonus] += self.cfg.attentional_reward;
         }
-        terms.penalty = match end {
+        terms[Term::Penalty] = match end {
             Some(EpisodeEnd::MaxSteps) => self.cfg.max_steps_penalty,
             Some(_) => self.cfg.penalty,
             None => 0.0,

@@ -329,10 +329,10 @@ fn new_row_reward_triggers_on_a_new_state_only() {
     assert!(c.step(&obs(&a, Some(LEFT_TOP))).new_row);
     let r = c.step(&obs(&b, Some(RIGHT_BOTTOM))).clone();
     assert!(r.new_row);
-    assert_eq!(r.reward.new_row, 1.0);
+    assert_eq!(r.reward[Term::NewRow], 1.0);
     let r = c.step(&obs(&a, Some(LEFT_TOP))).clone();
     assert!(!r.new_row);
-    assert_eq!(r.reward.new_row, 0.0);
+    assert_eq!(r.reward[Term::NewRow], 0.0);
     assert_eq!(c.memory().len(), 2);
 }
 
@@ -346,11 +346,11 @@ fn actuator_reward_is_credited_to_the_previous_action() {
     assert_eq!(first.command.unwrap().action, id(3));
     assert_eq!(first.command.unwrap().yaw_delta, 0.1);
     let second = c.step(&obs(&l, Some(LEFT_TOP))).clone();
-    assert_eq!(second.reward.actuator, 1.0);
+    assert_eq!(second.reward[Term::Actuator], 1.0);
     // Action 2 (yaw −step, away) earns nothing.
     let mut c = forced(1, s, 2, CognitionConfig::default());
     c.step(&obs(&l, Some(LEFT_TOP)));
-    assert_eq!(c.step(&obs(&l, Some(LEFT_TOP))).reward.actuator, 0.0);
+    assert_eq!(c.step(&obs(&l, Some(LEFT_TOP))).reward[Term::Actuator], 0.0);
 }
 
 #[test]
@@ -369,16 +369,16 @@ fn top_down_reward_band_needs_an_emphasis_and_a_map_value_of_0_5() {
         top_down_at_winner: Some(0.5),
         ..obs(&l, Some(CENTRE))
     };
-    assert_eq!(c.step(&hit).reward.top_down, 1.0);
+    assert_eq!(c.step(&hit).reward[Term::TopDown], 1.0);
     let miss = Observation {
         top_down_at_winner: Some(0.25),
         ..obs(&l, Some(CENTRE))
     };
-    assert_eq!(c.step(&miss).reward.top_down, 0.0);
+    assert_eq!(c.step(&miss).reward[Term::TopDown], 0.0);
     // Without an emphasis there is no top-down reward.
     let mut c = forced(3, s, 1, cfg);
     c.step(&obs(&l, Some(CENTRE)));
-    assert_eq!(c.step(&hit).reward.top_down, 0.0);
+    assert_eq!(c.step(&hit).reward[Term::TopDown], 0.0);
 }
 
 #[test]
@@ -419,12 +419,13 @@ fn top_down_credit_on_action_pays_only_after_a_top_down_action() {
             })
             .clone();
         assert_eq!(
-            r.reward.top_down, 1.0,
+            r.reward[Term::TopDown],
+            1.0,
             "{credit:?}: after the top-down action"
         );
         assert_eq!(r.command.unwrap().action, id(1));
         assert_eq!(
-            c.step(&hit(&l)).reward.top_down,
+            c.step(&hit(&l)).reward[Term::TopDown],
             after_stay,
             "{credit:?}: after a stay"
         );
@@ -453,7 +454,7 @@ fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
         let mut c = cognition(1, CognitionConfig::default());
         c.step(&obs(l, Some(CENTRE)));
         let r = c.step(&make(obs(l, Some(CENTRE)))).clone();
-        assert_eq!(r.reward.penalty, -10.0, "{name}");
+        assert_eq!(r.reward[Term::Penalty], -10.0, "{name}");
         assert!(r.end.is_some_and(EpisodeEnd::is_failure), "{name}");
         assert!(r.command.is_none() && c.ended());
     }
@@ -462,11 +463,11 @@ fn episode_ends_with_penalty_on_fall_limit_and_no_salience() {
     c.step(&obs(&l, Some(CENTRE)));
     for _ in 0..5 {
         let r = c.step(&obs(&none, None)).clone();
-        assert!(r.end.is_none() && r.reward.penalty == 0.0);
+        assert!(r.end.is_none() && r.reward[Term::Penalty] == 0.0);
     }
     let r = c.step(&obs(&none, None)).clone();
     assert_eq!(r.end, Some(EpisodeEnd::NoSalience));
-    assert_eq!(r.reward.penalty, -10.0);
+    assert_eq!(r.reward[Term::Penalty], -10.0);
     // Salience in between resets the count.
     let mut c = cognition(1, CognitionConfig::default());
     for k in 0..20 {
@@ -494,7 +495,7 @@ fn episode_ends_after_max_steps_without_penalty() {
     }
     let r = c.step(&obs(&l, Some(CENTRE))).clone();
     assert_eq!(r.end, Some(EpisodeEnd::MaxSteps));
-    assert_eq!(r.reward.penalty, 0.0);
+    assert_eq!(r.reward[Term::Penalty], 0.0);
 }
 
 #[test]
@@ -860,7 +861,7 @@ fn limits_clamp_lets_the_episode_go_on_without_penalty() {
             })
             .clone();
         assert_eq!(r.end, None);
-        assert_eq!(r.reward.penalty, 0.0);
+        assert_eq!(r.reward[Term::Penalty], 0.0);
         assert!(r.command.is_some());
     }
 }
@@ -892,7 +893,7 @@ fn curiosity_mode_off_never_makes_a_curious_choice_or_reward() {
     assert!(off.iter().all(|r| r.choice == Some(Choice::Exploit)));
     assert!(
         off.iter()
-            .all(|r| r.curiosity == 0.0 && r.reward.curiosity == 0.0)
+            .all(|r| r.curiosity == 0.0 && r.reward[Term::Curiosity] == 0.0)
     );
     // On the choice, curiosity makes curious choices in the same setting.
     let on = choices(
@@ -903,7 +904,7 @@ fn curiosity_mode_off_never_makes_a_curious_choice_or_reward() {
         200,
     );
     assert!(on.iter().any(|r| r.choice == Some(Choice::Curious)));
-    assert!(on.iter().all(|r| r.reward.curiosity == 0.0));
+    assert!(on.iter().all(|r| r.reward[Term::Curiosity] == 0.0));
 }
 
 #[test]
@@ -918,15 +919,18 @@ fn curiosity_mode_reward_pays_c_for_an_untried_action_and_never_picks() {
     assert!(r.iter().all(|s| s.choice == Some(Choice::Exploit)));
     // The first action is untried with every action untried: c = 1, credited next step.
     assert_eq!(r[0].curiosity, 1.0);
-    assert_eq!(r[1].reward.curiosity, 1.0);
+    assert_eq!(r[1].reward[Term::Curiosity], 1.0);
     // Each greedy action earns its bonus once: after that it has been tried.
-    let paid = r.iter().filter(|s| s.reward.curiosity > 0.0).count();
+    let paid = r.iter().filter(|s| s.reward[Term::Curiosity] > 0.0).count();
     let distinct: std::collections::BTreeSet<u8> = r
         .iter()
         .filter_map(|s| s.command.map(|c| c.action.get()))
         .collect();
     assert!(paid <= distinct.len(), "{paid} bonuses for {distinct:?}");
-    assert!(r.iter().all(|s| s.reward.total() >= s.reward.curiosity));
+    assert!(
+        r.iter()
+            .all(|s| s.reward.total() >= s.reward[Term::Curiosity])
+    );
 }
 
 #[test]
@@ -1111,7 +1115,10 @@ fn clamp_judges_the_move_made_not_the_one_asked_for() {
     // Action 3 (yaw left): paid for a winner in the left column after a real move...
     let mut c = forced(1, s, 3, cfg.clone());
     c.step(&obs(&l, Some(left_column)));
-    assert_eq!(c.step(&obs(&l, Some(left_column))).reward.actuator, 1.0);
+    assert_eq!(
+        c.step(&obs(&l, Some(left_column))).reward[Term::Actuator],
+        1.0
+    );
     // ...not when the yaw joint was held at its upper limit: no move, and a still
     // head is paid only for a centred winner.
     let mut c = forced(1, s, 3, cfg);
@@ -1121,7 +1128,7 @@ fn clamp_judges_the_move_made_not_the_one_asked_for() {
         ..obs(&l, Some(left_column))
     };
     let r = c.step(&held).clone();
-    assert_eq!(r.reward.actuator, 0.0);
+    assert_eq!(r.reward[Term::Actuator], 0.0);
     assert_eq!(r.end, None);
 }
 
@@ -1254,18 +1261,18 @@ fn top_down_reward_feature_is_the_default_and_off_pays_nothing() {
     let mut c = forced(3, s, 15, cfg.clone());
     c.step(&on(CENTRE, FLOOR));
     assert_eq!(
-        c.step(&on(CENTRE, FLOOR)).reward.top_down,
+        c.step(&on(CENTRE, FLOOR)).reward[Term::TopDown],
         0.0,
         "the map alone"
     );
-    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward.top_down, 1.0);
+    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward[Term::TopDown], 1.0);
     let off = CognitionConfig {
         top_down_reward: TopDownReward::Off,
         ..cfg
     };
     let mut c = forced(3, s, 15, off);
     c.step(&on(CENTRE, PIONEER));
-    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward.top_down, 0.0);
+    assert_eq!(c.step(&on(CENTRE, PIONEER)).reward[Term::TopDown], 0.0);
 }
 
 #[test]
@@ -1284,19 +1291,19 @@ fn the_authors_fixed_rewards_pay_every_step_each_attentional_action_and_the_step
     let mut c = forced(3, s, 11, cfg.clone());
     c.step(&obs(&l, Some(CENTRE)));
     let r = c.step(&obs(&l, Some(CENTRE))).clone();
-    assert_eq!(r.reward.bonus, 2.0);
+    assert_eq!(r.reward[Term::Bonus], 2.0);
     c.step(&obs(&l, Some(CENTRE)));
     let r = c.step(&obs(&l, Some(CENTRE))).clone();
     assert_eq!(r.end, Some(EpisodeEnd::MaxSteps));
-    assert_eq!(r.reward.penalty, -100.0);
+    assert_eq!(r.reward[Term::Penalty], -100.0);
     // Another action earns the step reward only.
     let mut c = forced(3, s, 1, cfg);
     c.step(&obs(&l, Some(CENTRE)));
-    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward.bonus, 1.0);
+    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward[Term::Bonus], 1.0);
     // By default there is none.
     let mut c = forced(3, s, 11, CognitionConfig::default());
     c.step(&obs(&l, Some(CENTRE)));
-    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward.bonus, 0.0);
+    assert_eq!(c.step(&obs(&l, Some(CENTRE))).reward[Term::Bonus], 0.0);
 }
 
 /// The bug: figures named ids 11–14 "yaw-to-winner, pitch-to-winner, yaw-to-fovea,

@@ -9,7 +9,7 @@ use marta_cognition::network::{INPUTS, QNetwork, features};
 use marta_cognition::procedural::Memory;
 use marta_cognition::{
     Agent, CognitionConfig, Emphasis, LearnerKind, MemoryError, Mode, NetworkConfig, RewardTerms,
-    Stage,
+    Stage, Term,
 };
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -220,10 +220,8 @@ fn agent_run(cfg: &CognitionConfig, steps: u32) -> Agent {
     let emphases = [None, Some(Emphasis::Color), Some(Emphasis::Region)];
     for k in 0..steps as usize {
         let l = map((k * 37) % 256);
-        let terms = RewardTerms {
-            actuator: (k % 3) as f32,
-            ..Default::default()
-        };
+        let mut terms = RewardTerms::default();
+        terms[Term::Actuator] = (k % 3) as f32;
         agent.step_with_emphasis(&l, emphases[k % 3], terms, None);
     }
     agent

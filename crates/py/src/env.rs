@@ -10,7 +10,7 @@ use marta_cognition::{Act, ActionId, Agent as CognitionAgent, EpisodeEnd, Mode, 
 use marta_experiments::running::env::Env as World;
 use marta_experiments::store::config::StageConfig;
 use marta_runtime::messages::salience_flags;
-use marta_vocab::{Emphasis, JointLimit, Stage};
+use marta_vocab::{Emphasis, JointLimit, Judge, Stage, Term};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -250,12 +250,10 @@ impl StageWorld {
         let d = PyDict::new(py);
         d.set_item("episode", self.world.episode())?;
         d.set_item("step", j.step)?;
-        let terms = PyDict::new(py);
-        terms.set_item("actuator", j.terms.actuator)?;
-        terms.set_item("top_down", j.terms.top_down)?;
-        terms.set_item("penalty", j.terms.penalty)?;
-        terms.set_item("bonus", j.terms.bonus)?;
-        d.set_item("reward_terms", terms)?;
+        d.set_item(
+            "reward_terms",
+            terms_dict(py, &j.terms, Judge::World.terms())?,
+        )?;
         let winner = s.flags & salience_flags::WINNER != 0;
         // -1 for no salience, as StageWorlds: an int that is sometimes None cannot be
         // batched by Gymnasium's vector wrappers.
@@ -468,14 +466,13 @@ fn world_terms(d: &Bound<'_, PyDict>) -> PyResult<RewardTerms> {
         let value: f32 = v
             .extract()
             .map_err(|_| PyTypeError::new_err(format!("reward term `{key}` must be a number")))?;
-        match key.as_str() {
-            "actuator" => t.actuator = value,
-            "top_down" => t.top_down = value,
-            "penalty" => t.penalty = value,
-            "bonus" => t.bonus = value,
-            _ => {
+        match Term::from_name(&key).filter(|t| t.judge() == Judge::World) {
+            Some(term) => t[term] = value,
+            None => {
+                let names: Vec<&str> = Judge::World.terms().map(Term::name).collect();
                 return Err(PyValueError::new_err(format!(
-                    "reward term `{key}`: the world's terms are actuator, top_down, penalty and bonus"
+                    "reward term `{key}`: the world's terms are {}",
+                    names.join(", ")
                 )));
             }
         }
@@ -483,19 +480,28 @@ fn world_terms(d: &Bound<'_, PyDict>) -> PyResult<RewardTerms> {
     Ok(t)
 }
 
+/// `terms`, each under its name.
+fn terms_dict<'py>(
+    py: Python<'py>,
+    r: &RewardTerms,
+    terms: impl Iterator<Item = Term>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for t in terms {
+        d.set_item(t.name(), r[t])?;
+    }
+    Ok(d)
+}
+
 /// What the learner did, as a dict.
 fn act_dict<'py>(py: Python<'py>, a: &Act) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("state", a.state)?;
     d.set_item("new_row", a.new_row)?;
-    let r = PyDict::new(py);
-    r.set_item("new_row", a.reward.new_row)?;
-    r.set_item("actuator", a.reward.actuator)?;
-    r.set_item("top_down", a.reward.top_down)?;
-    r.set_item("curiosity", a.reward.curiosity)?;
-    r.set_item("penalty", a.reward.penalty)?;
-    r.set_item("bonus", a.reward.bonus)?;
-    d.set_item("reward_terms", r)?;
+    d.set_item(
+        "reward_terms",
+        terms_dict(py, &a.reward, Term::ALL.into_iter())?,
+    )?;
     d.set_item("reward", a.reward.total())?;
     d.set_item("epsilon", a.epsilon)?;
     d.set_item("curiosity", a.curiosity)?;

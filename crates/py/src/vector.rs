@@ -9,6 +9,7 @@ use crate::env::{action_id, stage_config};
 use marta_cognition::EpisodeEnd;
 use marta_experiments::running::env::{EnvBatch, EnvLane as World, Move};
 use marta_runtime::messages::salience_flags;
+use marta_vocab::Judge;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -268,22 +269,12 @@ impl StageWorlds {
                     .collect(),
             ),
         )?;
-        d.set_item(
-            "actuator",
-            PyArray1::from_vec(py, col(&|w| w.judgement().terms.actuator)),
-        )?;
-        d.set_item(
-            "top_down",
-            PyArray1::from_vec(py, col(&|w| w.judgement().terms.top_down)),
-        )?;
-        d.set_item(
-            "penalty",
-            PyArray1::from_vec(py, col(&|w| w.judgement().terms.penalty)),
-        )?;
-        d.set_item(
-            "bonus",
-            PyArray1::from_vec(py, col(&|w| w.judgement().terms.bonus)),
-        )?;
+        for t in Judge::World.terms() {
+            d.set_item(
+                t.name(),
+                PyArray1::from_vec(py, col(&|w| w.judgement().terms[t])),
+            )?;
+        }
         let winners: Vec<i32> = self
             .batch
             .lanes()

@@ -98,23 +98,23 @@ def python_run(stage, episodes, seed):
             obs, info = env.reset()
         steps, new_rows, reward = 0, 0, f32(0)
         choices = {"explore": 0, "exploit": 0, "curious": 0}
-        terms = {k: f32(0) for k in ("new_row", "motor", "virtual", "top_down", "curiosity",
-                                     "penalty", "bonus")}
+        # metrics.csv's reward columns: r_<term>, the actuator's split into motor and
+        # virtual by the action it credits.
+        terms = {"motor": f32(0), "virtual": f32(0)}
         last = None
         actions = [0] * 17
         while True:
             action = agent.act(obs, info)
             r = agent.last["reward_terms"]
             step_sum = f32(0)
-            for k in ("new_row", "actuator", "top_down", "curiosity", "penalty", "bonus"):
-                step_sum = f32(step_sum + f32(r[k]))
+            for v in r.values():  # every term, in its order
+                step_sum = f32(step_sum + f32(v))
             reward = f32(reward + step_sum)
             new_rows += agent.last["new_row"]
-            actuator = "virtual" if last is not None and 6 <= last + 1 <= 10 else "motor"
-            for k, v in (("new_row", "new_row"), (actuator, "actuator"),
-                         ("top_down", "top_down"), ("curiosity", "curiosity"),
-                         ("penalty", "penalty"), ("bonus", "bonus")):
-                terms[k] = f32(terms[k] + f32(r[v]))
+            for k, v in r.items():
+                if k == "actuator":
+                    k = "virtual" if last is not None and 6 <= last + 1 <= 10 else "motor"
+                terms[k] = f32(terms.get(k, f32(0)) + f32(v))
             if action is None:
                 break
             choices[agent.last["choice"]] += 1

@@ -12,7 +12,7 @@ use foxglove::schemas::{
 use marta_runtime::messages::{CELLS, Frame, Header, Salience, StepLog, salience_flags};
 use marta_sim::math::{Pose, Rot3, Vec3};
 use marta_sim::{SceneBox, object_id};
-use marta_vocab::{Choice, Emphasis, EpisodeEnd, JointLimit, OptionalCode, Region};
+use marta_vocab::{Choice, Emphasis, EpisodeEnd, JointLimit, OptionalCode, Region, Term};
 
 /// Colour image, `rgb8`.
 pub const CAMERA_RGB: &str = "/camera/rgb";
@@ -474,10 +474,21 @@ fn code_name<T: OptionalCode>(value: u32, name: fn(T) -> &'static str) -> String
         .map_or(String::new(), |v| name(v).to_string())
 }
 
+/// The step message's terms: each in its field of the term's name (a test checks that
+/// the schema has one for every term).
+fn reward_terms(terms: &marta_vocab::RewardTerms) -> RewardTerms {
+    let mut m = RewardTerms::default();
+    for t in Term::ALL {
+        if let Some(f) = m.float_mut(t.name()) {
+            *f = terms[t];
+        }
+    }
+    m
+}
+
 /// `/agent/step` from cognition's log of stage `stage`.
 pub fn agent_step(stage: u32, log: &StepLog) -> AgentStep {
     let actions = (log.actions as usize).min(log.q_values.len());
-    let t = log.terms();
     let choice = code_name::<Choice>(log.choice, Choice::name);
     AgentStep {
         stage,
@@ -489,13 +500,7 @@ pub fn agent_step(stage: u32, log: &StepLog) -> AgentStep {
         } else {
             choice
         },
-        reward: Some(RewardTerms {
-            new_row: t.new_row,
-            actuator: t.actuator,
-            top_down: t.top_down,
-            curiosity: t.curiosity,
-            penalty: t.penalty,
-        }),
+        reward: Some(reward_terms(&log.terms())),
         reward_total: log.reward_total(),
         epsilon: log.epsilon,
         curiosity: log.curiosity,

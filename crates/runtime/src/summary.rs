@@ -2,26 +2,35 @@
 //! launcher, the trainers and the metrics file read.
 
 use crate::messages::*;
-use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, JointLimit, Region};
+use marta_vocab::{
+    ActionId, Choice, Emphasis, EpisodeEnd, Goals, JointLimit, Part, Region, RewardTerms, Term,
+};
 
-/// An episode's reward by term, the actuator term split by the kind of action it
-/// credited.
+/// An episode's reward by [`Part`]: each term summed on its own, a split term (the
+/// actuator's) by the kind of action it credited.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct EpisodeTerms {
-    /// New procedural-memory rows.
-    pub new_row: f32,
-    /// The actuator term after a motor action (1–10).
-    pub motor: f32,
-    /// The actuator term after a virtual action (11–17).
-    pub virtual_actions: f32,
-    /// The top-down term.
-    pub top_down: f32,
-    /// The curiosity term.
-    pub curiosity: f32,
-    /// The penalty.
-    pub penalty: f32,
-    /// The fixed rewards (every step, each attentional action), 0 by default.
-    pub bonus: f32,
+pub struct EpisodeTerms([f32; Part::COUNT]);
+
+impl std::ops::Index<Part> for EpisodeTerms {
+    type Output = f32;
+    fn index(&self, p: Part) -> &f32 {
+        &self.0[p.index()]
+    }
+}
+
+impl std::ops::IndexMut<Part> for EpisodeTerms {
+    fn index_mut(&mut self, p: Part) -> &mut f32 {
+        &mut self.0[p.index()]
+    }
+}
+
+impl EpisodeTerms {
+    /// Adds one step's `terms`, which credit `last`, the action before the step's.
+    pub fn add(&mut self, terms: &RewardTerms, last: Option<ActionId>) {
+        for t in Term::ALL {
+            self[Part::of(t, last)] += terms[t];
+        }
+    }
 }
 
 /// How an episode went.
@@ -85,22 +94,7 @@ impl EpisodeSummary {
         self.reward += log.reward_total();
         self.new_rows += log.new_row;
         self.epsilon = log.epsilon;
-        // The actuator term credits the action before this step's.
-        let virtual_action = self
-            .last_action
-            .is_some_and(|a| a.group() == ActionGroup::Virtual);
-        let t = log.terms();
-        let terms = &mut self.terms;
-        terms.new_row += t.new_row;
-        if virtual_action {
-            terms.virtual_actions += t.actuator;
-        } else {
-            terms.motor += t.actuator;
-        }
-        terms.top_down += t.top_down;
-        terms.curiosity += t.curiosity;
-        terms.penalty += t.penalty;
-        terms.bonus += t.bonus;
+        self.terms.add(&log.terms(), self.last_action);
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;
         self.emphasis = optional::<Emphasis>(NAME, "emphasis", log.emphasis)?;
         self.goals = log.goals()?;
@@ -138,5 +132,24 @@ mod tests {
         let mut expected = [0; ActionId::MAX as usize];
         (expected[0], expected[2], expected[11]) = (1, 2, 1);
         assert_eq!(s.actions, expected);
+    }
+
+    #[test]
+    fn the_actuator_term_is_summed_by_the_kind_of_action_it_credits() {
+        let mut log = StepLog::boxed();
+        let mut s = EpisodeSummary::new(1);
+        let mut terms = RewardTerms::default();
+        (terms[Term::Actuator], terms[Term::Bonus]) = (1.0, 0.5);
+        log.reward = terms.to_array();
+        // Each step's terms credit the action before: none, the fovea's 7, the head's 2.
+        for a in [7, 2, 2] {
+            log.action = a;
+            assert!(!s.add(&log).unwrap());
+        }
+        let part = |c: &str| Part::ALL.into_iter().find(|p| p.column() == c).unwrap();
+        assert_eq!(s.terms[part("r_motor")], 2.0);
+        assert_eq!(s.terms[part("r_virtual")], 1.0);
+        assert_eq!(s.terms[part("r_bonus")], 1.5);
+        assert_eq!(s.reward, 4.5);
     }
 }

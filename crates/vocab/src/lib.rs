@@ -6,10 +6,12 @@
 mod action;
 mod goals;
 mod region;
+mod term;
 
 pub use action::{ActionGroup, ActionId};
 pub use goals::Goals;
 pub use region::Region;
+pub use term::{Judge, Part, RewardTerms, Term};
 
 /// The grid every attention map and the salience state live on: 16 × 16 cells,
 /// row-major, row 0 at the top of the image.
@@ -18,57 +20,6 @@ pub mod grid {
     pub const SIDE: usize = 16;
     /// Cells per map.
     pub const CELLS: usize = SIDE * SIDE;
-}
-
-/// The reward of one step, term by term (the step log carries them in this order).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RewardTerms {
-    /// +1: this step created a new procedural-memory row.
-    pub new_row: f32,
-    /// +1: the actuator was held on or directed to the attention winner.
-    pub actuator: f32,
-    /// +1 (stage 3): the winner's cell holds the emphasised goal (by the reading).
-    pub top_down: f32,
-    /// +c (`curiosity_mode = reward`): the action was untried when chosen.
-    pub curiosity: f32,
-    /// −10: a fall, a joint limit or too long without salience ended the episode
-    /// (and, where configured, the step limit).
-    pub penalty: f32,
-    /// Fixed rewards of the authors' code, 0 by default: every step, and each
-    /// attentional action whatever it does.
-    pub bonus: f32,
-}
-
-impl RewardTerms {
-    /// The sum of the terms.
-    pub fn total(&self) -> f32 {
-        self.new_row + self.actuator + self.top_down + self.curiosity + self.penalty + self.bonus
-    }
-
-    /// The terms in their fixed order: new row, actuator, top-down, curiosity,
-    /// penalty, bonus.
-    pub fn to_array(&self) -> [f32; 6] {
-        [
-            self.new_row,
-            self.actuator,
-            self.top_down,
-            self.curiosity,
-            self.penalty,
-            self.bonus,
-        ]
-    }
-
-    /// The terms from [`to_array`](Self::to_array)'s order.
-    pub fn from_array([new_row, actuator, top_down, curiosity, penalty, bonus]: [f32; 6]) -> Self {
-        Self {
-            new_row,
-            actuator,
-            top_down,
-            curiosity,
-            penalty,
-            bonus,
-        }
-    }
 }
 
 /// The most actions any stage has (stage 3's 17), the width of a memory row.

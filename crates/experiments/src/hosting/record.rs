@@ -14,6 +14,7 @@ use marta_runtime::StepSink;
 use marta_runtime::codelet::BoxError;
 use marta_runtime::{EpisodeSummary, Frame, Salience, StepLog};
 use marta_sim::object_id;
+use marta_vocab::Part;
 use std::path::{Path, PathBuf};
 
 /// The folder of a run's recordings.
@@ -198,9 +199,10 @@ pub fn statics(cfg: &StageConfig) -> SceneStatics {
     }
 }
 
-/// `/agent/episode`: an episode's metrics row.
+/// `/agent/episode`: an episode's metrics row (each reward part in the field of its
+/// column; a test of the record crate checks the schema has them all).
 pub fn episode_message(r: &MetricsRow) -> AgentEpisode {
-    AgentEpisode {
+    let mut m = AgentEpisode {
         stage: u32::from(r.stage.number()),
         episode: r.episode,
         steps: r.steps,
@@ -212,18 +214,18 @@ pub fn episode_message(r: &MetricsRow) -> AgentEpisode {
         explore: r.explore,
         exploit: r.exploit,
         curious: r.curious,
-        r_new_row: r.r_new_row,
-        r_motor: r.r_motor,
-        r_virtual: r.r_virtual,
-        r_top_down: r.r_top_down,
-        r_curiosity: r.r_curiosity,
-        r_penalty: r.r_penalty,
         limit: r.limit.map_or(String::new(), |l| l.name().into()),
         last_action: r.last_action.map_or(0, u32::from),
         emphasis: r.emphasis.clone(),
         goal: r.goal.clone(),
-        r_bonus: r.r_bonus,
+        ..AgentEpisode::default()
+    };
+    for p in Part::ALL {
+        if let Some(f) = m.float_mut(p.column()) {
+            *f = r.terms[p];
+        }
     }
+    m
 }
 
 /// What to record and serve live; each flag is a `record.` key of the stage files.

@@ -7,7 +7,7 @@ use crate::store::metrics::{self, MetricsRow, mean_sd};
 use crate::store::run::seed_runs;
 use crate::store::write_atomic;
 use crate::store::{IoContext, Result};
-use marta_vocab::EpisodeEnd;
+use marta_vocab::{EpisodeEnd, Part, Term};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -100,16 +100,37 @@ fn limit_causes(rows: &[MetricsRow]) -> String {
 /// The share of the steps of `rows` whose top-down term was paid (it pays +1).
 fn paid_share(rows: &[MetricsRow]) -> f64 {
     let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
-    let paid: f64 = rows.iter().map(|r| f64::from(r.r_top_down)).sum();
+    let top_down = Part::of(Term::TopDown, None);
+    let paid: f64 = rows.iter().map(|r| f64::from(r.terms[top_down])).sum();
     if steps == 0 { 0.0 } else { paid / steps as f64 }
+}
+
+/// The diagnostics' reward columns: each part's label, and after the top-down term's
+/// the share of steps that it paid.
+fn term_labels() -> Vec<&'static str> {
+    let mut labels = Vec::new();
+    for p in Part::ALL {
+        labels.push(p.label());
+        if p.term() == Term::TopDown {
+            labels.push("top-down share");
+        }
+    }
+    labels
 }
 
 /// Per stage folder, over the last episodes of every seed: how choices were made, the
 /// reward by term, and for the episodes that ended on a joint limit, which joint and
 /// which last action.
 fn diagnostics(runs: &[PathBuf]) -> Result<String> {
-    let mut t = String::from(
-        "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | top-down share | curiosity | penalty | bonus | limit endings: joint | limit endings: last action |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    let labels = ["arm", "stage", "explore", "exploit", "curious"]
+        .into_iter()
+        .chain(term_labels())
+        .chain(["limit endings: joint", "limit endings: last action"])
+        .collect::<Vec<_>>();
+    let mut t = format!(
+        "| {} |\n|{}\n",
+        labels.join(" | "),
+        "---|".repeat(labels.len())
     );
     for StageFolder { dir, arm, stage } in folders_of(runs)? {
         let rows = last_rows(runs, &dir)?;
@@ -117,20 +138,19 @@ fn diagnostics(runs: &[PathBuf]) -> Result<String> {
         let mean =
             |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
         let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| tally(&rows, key);
+        let mut terms = String::new();
+        for p in Part::ALL {
+            write!(terms, " {:.1} |", mean(&|r| r.terms[p]))?;
+            if p.term() == Term::TopDown {
+                write!(terms, " {:.3} |", paid_share(&rows))?;
+            }
+        }
         writeln!(
             t,
-            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} | {:.1} | {:.1} | {:.1} | {} | {} |",
+            "| {arm} | {stage} | {:.2} | {:.2} | {:.2} |{terms} {} | {} |",
             mean(&|r| r.explore),
             mean(&|r| r.exploit),
             mean(&|r| r.curious),
-            mean(&|r| r.r_new_row),
-            mean(&|r| r.r_motor),
-            mean(&|r| r.r_virtual),
-            mean(&|r| r.r_top_down),
-            paid_share(&rows),
-            mean(&|r| r.r_curiosity),
-            mean(&|r| r.r_penalty),
-            mean(&|r| r.r_bonus),
             count(&|r| r.limit.map(|l| l.name().to_string())),
             count(&|r| r.limit.and(r.last_action).map(|a| format!("a{a}"))),
         )?;
@@ -334,9 +354,44 @@ pub fn write_page(
 
 #[cfg(test)]
 mod tests {
-    use super::summary_line;
+    use super::{diagnostics, summary_line};
     use crate::running::claims::Outcome;
     use crate::running::curriculum::CurriculumConfig;
+    use crate::store::metrics::{MetricsRow, MetricsWriter};
+    use marta_runtime::EpisodeSummary;
+    use marta_vocab::{EpisodeEnd, Part, Stage};
+
+    #[test]
+    fn the_diagnostics_table_has_a_column_per_part_as_before() {
+        let run = std::env::temp_dir().join(format!("marta-results-{}", std::process::id()));
+        std::fs::create_dir_all(run.join("stage1")).unwrap();
+        let stage = "claims = []\n[[stages]]\nname = \"stage1\"\nfile = \"stage1.toml\"\n";
+        std::fs::write(run.join("curriculum.toml"), stage).unwrap();
+        let file = std::fs::File::create(run.join("stage1/metrics.csv")).unwrap();
+        let mut w = MetricsWriter::new(file);
+        w.write_header().unwrap();
+        for (episode, bonus) in [(1, 0.5), (2, 1.5)] {
+            let mut s = EpisodeSummary::new(episode);
+            (s.steps, s.end) = (10, Some(EpisodeEnd::MaxSteps));
+            for (p, v) in Part::ALL
+                .into_iter()
+                .zip([2.0, 3.0, 1.0, 5.0, 0.0, -10.0, bonus])
+            {
+                s.terms[p] = v;
+            }
+            w.write(&MetricsRow::new(Stage::One, &s, 4).unwrap())
+                .unwrap();
+        }
+        drop(w);
+        let table = diagnostics(std::slice::from_ref(&run)).unwrap();
+        let _ = std::fs::remove_dir_all(&run);
+        assert_eq!(
+            table,
+            "| arm | stage | explore | exploit | curious | new row | motor | virtual | top-down | top-down share | curiosity | penalty | bonus | limit endings: joint | limit endings: last action |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n\
+             | both | stage1 | 0.00 | 0.00 | 0.00 | 2.0 | 3.0 | 1.0 | 5.0 | 0.500 | 0.0 | -10.0 | 1.0 |  |  |\n"
+        );
+    }
 
     #[test]
     fn the_summary_names_the_failing_claims_by_number_not_their_count() {

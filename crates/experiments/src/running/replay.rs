@@ -10,6 +10,7 @@ use marta_cognition::Memory;
 use marta_cognition::Mode;
 use marta_record::channels::{self, FrameData};
 use marta_record::{ReadError, RecordedStep, Recording};
+use marta_vocab::Part;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -103,20 +104,23 @@ pub fn summary(rec: &Recording) -> Result<String> {
         )?;
         writeln!(
             out,
-            "choices: explore {:.4}, exploit {:.4}, curious {:.4}; reward terms: new row {}, motor {}, virtual {}, top-down {}, curiosity {}, penalty {}, bonus {}",
+            "choices: explore {:.4}, exploit {:.4}, curious {:.4}; reward terms: {}",
             e.explore,
             e.exploit,
             e.curious,
-            e.r_new_row,
-            e.r_motor,
-            e.r_virtual,
-            e.r_top_down,
-            e.r_curiosity,
-            e.r_penalty,
-            e.r_bonus
+            reward_terms(&e)
         )?;
     }
     Ok(out)
+}
+
+/// "new row 1, motor 2, …": the episode's reward by part, labelled.
+fn reward_terms(e: &marta_record::proto::AgentEpisode) -> String {
+    let terms: Vec<String> = Part::ALL
+        .iter()
+        .map(|p| format!("{} {}", p.label(), e.float(p.column()).unwrap_or_default()))
+        .collect();
+    terms.join(", ")
 }
 
 /// How a re-simulation compared with the recording.
@@ -246,4 +250,28 @@ fn describe_difference(
         .map_or("/agent/step bytes differ".into(), |(name, a, b)| {
             format!("/agent/step {name}: recorded {a}, re-simulated {b}")
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reward_terms;
+    use marta_record::proto::AgentEpisode;
+
+    #[test]
+    fn the_summary_labels_each_part_of_the_reward_as_before() {
+        let e = AgentEpisode {
+            r_new_row: 1.0,
+            r_motor: 2.0,
+            r_virtual: 3.0,
+            r_top_down: 4.0,
+            r_curiosity: 0.5,
+            r_penalty: -10.0,
+            r_bonus: 0.25,
+            ..AgentEpisode::default()
+        };
+        assert_eq!(
+            reward_terms(&e),
+            "new row 1, motor 2, virtual 3, top-down 4, curiosity 0.5, penalty -10, bonus 0.25"
+        );
+    }
 }

@@ -1,39 +1,79 @@
-//! `metrics.csv`: one typed row per episode, written and read with `csv` + serde, and
-//! the statistics the summaries use. Every transport writes its rows through
-//! [`MetricsWriter`], so the files compare byte for byte.
+//! `metrics.csv`: one typed row per episode, written with `csv` and read with it and
+//! serde, the reward's columns following `marta_vocab::Part`; and the statistics the
+//! summaries use. Every transport writes its rows through [`MetricsWriter`], so the
+//! files compare byte for byte.
 
 use crate::store::InputError;
-use marta_runtime::EpisodeSummary;
-use marta_vocab::{ActionId, Emphasis, EpisodeEnd, JointLimit, Stage};
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use marta_runtime::{EpisodeSummary, EpisodeTerms};
+use marta_vocab::{ActionId, Emphasis, EpisodeEnd, JointLimit, Part, Stage};
+use serde::{Deserialize, Deserializer};
 use std::io::Write;
 use std::path::Path;
 
-/// The columns before `actions`, which files written before it had alone.
-macro_rules! columns_before_actions {
-    () => {
-        "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
-explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,r_penalty,\
-limit,last_action,emphasis,goal"
-    };
+/// The columns before the reward's.
+const HEAD: [&str; 11] = [
+    "stage",
+    "episode",
+    "steps",
+    "reward",
+    "new_rows",
+    "epsilon",
+    "end",
+    "rows_total",
+    "explore",
+    "exploit",
+    "curious",
+];
+
+/// The columns after the first terms': the joint-limit endings, then `actions`.
+const MIDDLE: [&str; 5] = ["limit", "last_action", "emphasis", "goal", "actions"];
+
+/// The terms whose columns follow `curious`. The layout is historical: the terms
+/// added since (`bonus` on) have theirs at the end, after `actions`, so that a file
+/// written before a column still reads, its header a prefix of today's.
+const TERMS_IN_PLACE: usize = 5;
+
+/// Cells in the columns' order: `head`, the first terms' parts, `middle`, the later
+/// terms' parts (`part` gives a part's cell).
+fn in_order<T>(head: [T; 11], middle: [T; 5], part: impl Fn(Part) -> T) -> Vec<T> {
+    let (first, later): (Vec<Part>, Vec<Part>) = Part::ALL
+        .into_iter()
+        .partition(|p| p.term().index() < TERMS_IN_PLACE);
+    let first = first.into_iter().map(&part);
+    let later = later.into_iter().map(&part);
+    head.into_iter()
+        .chain(first)
+        .chain(middle)
+        .chain(later)
+        .collect()
+}
+
+/// The columns of `metrics.csv`.
+pub fn columns() -> Vec<&'static str> {
+    in_order(HEAD, MIDDLE, Part::column)
 }
 
 /// The header of `metrics.csv`.
-pub const METRICS_HEADER: &str = concat!(columns_before_actions!(), ",actions,r_bonus");
+pub fn header() -> String {
+    columns().join(",")
+}
 
-/// The header of a `metrics.csv` written before the `r_bonus` column: it still
-/// reads, with no bonus.
-pub const HEADER_WITHOUT_BONUS: &str = concat!(columns_before_actions!(), ",actions");
-
-/// The header of a `metrics.csv` written before the `actions` column: it still reads,
-/// with the actions unknown.
-pub const HEADER_WITHOUT_ACTIONS: &str = columns_before_actions!();
+/// Whether `header` is today's, or that of a file written before the columns after
+/// `goal` (`actions`, the later terms'): then it is a prefix of today's.
+fn known_header(header: &[&str]) -> bool {
+    let all = columns();
+    let oldest = all
+        .iter()
+        .position(|c| *c == "actions")
+        .unwrap_or(all.len());
+    (oldest..=all.len()).contains(&header.len()) && all[..header.len()] == *header
+}
 
 /// Actions counted per episode, by id − 1.
 pub const ACTIONS: usize = marta_vocab::ActionId::MAX as usize;
 
 /// One episode's row.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct MetricsRow {
     /// The stage.
     pub stage: Stage,
@@ -42,47 +82,24 @@ pub struct MetricsRow {
     /// Actions taken.
     pub steps: u32,
     /// Sum of the rewards (written in the shortest form that reads back exactly).
-    #[serde(serialize_with = "shortest")]
     pub reward: f32,
     /// New procedural-memory rows.
     pub new_rows: u32,
     /// ε of the episode (written with 4 decimals).
-    #[serde(serialize_with = "four_decimals")]
     pub epsilon: f32,
     /// How it ended.
-    #[serde(serialize_with = "end_name", deserialize_with = "end_from_name")]
+    #[serde(deserialize_with = "end_from_name")]
     pub end: EpisodeEnd,
     /// Rows in the procedural memory after the episode.
     pub rows_total: usize,
     /// Share of the choices that explored (4 decimals).
-    #[serde(serialize_with = "four_decimals")]
     pub explore: f32,
     /// Share that exploited.
-    #[serde(serialize_with = "four_decimals")]
     pub exploit: f32,
     /// Share that curiosity picked.
-    #[serde(serialize_with = "four_decimals")]
     pub curious: f32,
-    /// Reward from new rows.
-    #[serde(serialize_with = "shortest")]
-    pub r_new_row: f32,
-    /// Reward of the motor rule (actions 1–5, 11–14).
-    #[serde(serialize_with = "shortest")]
-    pub r_motor: f32,
-    /// Reward of the fovea rule (actions 6–10).
-    #[serde(serialize_with = "shortest")]
-    pub r_virtual: f32,
-    /// Top-down reward.
-    #[serde(serialize_with = "shortest")]
-    pub r_top_down: f32,
-    /// Curiosity reward (`curiosity_mode = reward`).
-    #[serde(serialize_with = "shortest")]
-    pub r_curiosity: f32,
-    /// Penalties.
-    #[serde(serialize_with = "shortest")]
-    pub r_penalty: f32,
     /// An episode that ended on a joint limit: the joint and side (`yaw-high`, …).
-    #[serde(serialize_with = "limit_name", deserialize_with = "limit_from_name")]
+    #[serde(deserialize_with = "limit_from_name")]
     pub limit: Option<JointLimit>,
     /// The same: the last action's id.
     pub last_action: Option<u8>,
@@ -92,23 +109,18 @@ pub struct MetricsRow {
     pub goal: String,
     /// Actions taken, by id − 1, as 17 counts joined by `/`; `None` in a file written
     /// before the column.
-    #[serde(
-        default,
-        serialize_with = "counts_text",
-        deserialize_with = "counts_from_text"
-    )]
+    #[serde(default, deserialize_with = "counts_from_text")]
     pub actions: Option<[u32; ACTIONS]>,
-    /// Fixed rewards (every step, each attentional action); 0 in a file written
-    /// before the column.
-    #[serde(default, serialize_with = "shortest")]
-    pub r_bonus: f32,
+    /// The reward by part, each in its column `r_…` (shortest form); 0 in a file
+    /// written before the column. Read by [`parse`], not by serde.
+    #[serde(skip)]
+    pub terms: EpisodeTerms,
 }
 
-fn counts_text<S: Serializer>(c: &Option<[u32; ACTIONS]>, s: S) -> Result<S::Ok, S::Error> {
-    let text = c.map_or(String::new(), |c| {
+fn counts_text(c: &Option<[u32; ACTIONS]>) -> String {
+    c.map_or(String::new(), |c| {
         c.iter().map(u32::to_string).collect::<Vec<_>>().join("/")
-    });
-    s.serialize_str(&text)
+    })
 }
 
 fn counts_from_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[u32; ACTIONS]>, D::Error> {
@@ -123,10 +135,6 @@ fn counts_from_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[u32; ACTI
         .collect::<Result<_, _>>()
         .map_err(|_| bad())?;
     counts.try_into().map(Some).map_err(|_| bad())
-}
-
-fn limit_name<S: Serializer>(l: &Option<JointLimit>, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(l.map_or("", JointLimit::name))
 }
 
 fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>, D::Error> {
@@ -152,18 +160,6 @@ fn goal_text(s: &EpisodeSummary) -> String {
         Some(Emphasis::Distance) => format!("distance={distance:.3}"),
         Some(Emphasis::Region) => format!("region={}", region.name()),
     }
-}
-
-fn shortest<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(v)
-}
-
-fn four_decimals<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(&format_args!("{v:.4}"))
-}
-
-fn end_name<S: Serializer>(e: &EpisodeEnd, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(e.name())
 }
 
 fn end_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<EpisodeEnd, D::Error> {
@@ -195,12 +191,6 @@ impl MetricsRow {
             explore: share(s.choices[0]),
             exploit: share(s.choices[1]),
             curious: share(s.choices[2]),
-            r_new_row: s.terms.new_row,
-            r_motor: s.terms.motor,
-            r_virtual: s.terms.virtual_actions,
-            r_top_down: s.terms.top_down,
-            r_curiosity: s.terms.curiosity,
-            r_penalty: s.terms.penalty,
             limit: if on_limit { s.limit } else { None },
             last_action: if on_limit {
                 s.last_action.map(ActionId::get)
@@ -218,8 +208,35 @@ impl MetricsRow {
                 String::new()
             },
             actions: Some(s.actions),
-            r_bonus: s.terms.bonus,
+            terms: s.terms,
         })
+    }
+
+    /// Its cells, in the columns' order: floats in the shortest form that reads back
+    /// exactly, ε and the shares with 4 decimals.
+    fn cells(&self) -> Vec<String> {
+        let four = |v: f32| format!("{v:.4}");
+        let head = [
+            self.stage.number().to_string(),
+            self.episode.to_string(),
+            self.steps.to_string(),
+            self.reward.to_string(),
+            self.new_rows.to_string(),
+            four(self.epsilon),
+            self.end.name().to_string(),
+            self.rows_total.to_string(),
+            four(self.explore),
+            four(self.exploit),
+            four(self.curious),
+        ];
+        let middle = [
+            self.limit.map_or("", JointLimit::name).to_string(),
+            self.last_action.map_or(String::new(), |a| a.to_string()),
+            self.emphasis.clone(),
+            self.goal.clone(),
+            counts_text(&self.actions),
+        ];
+        in_order(head, middle, |p| self.terms[p].to_string())
     }
 
     /// The episode summary it records (the end-of-episode goal is not in the row;
@@ -238,15 +255,7 @@ impl MetricsRow {
                 count(self.exploit),
                 count(self.curious),
             ],
-            terms: marta_runtime::EpisodeTerms {
-                new_row: self.r_new_row,
-                motor: self.r_motor,
-                virtual_actions: self.r_virtual,
-                top_down: self.r_top_down,
-                curiosity: self.r_curiosity,
-                penalty: self.r_penalty,
-                bonus: self.r_bonus,
-            },
+            terms: self.terms,
             actions: self.actions.unwrap_or_default(),
             last_action: self.last_action.and_then(ActionId::new),
             limit: self.limit,
@@ -274,13 +283,13 @@ impl<W: Write> MetricsWriter<W> {
 
     /// Writes the header line.
     pub fn write_header(&mut self) -> Result<(), csv::Error> {
-        self.csv.write_record(METRICS_HEADER.split(','))?;
+        self.csv.write_record(columns())?;
         Ok(self.csv.flush()?)
     }
 
     /// Appends one row and flushes it.
     pub fn write(&mut self, row: &MetricsRow) -> Result<(), csv::Error> {
-        self.csv.serialize(row)?;
+        self.csv.write_record(row.cells())?;
         self.csv.flush()?;
         tracing::info!(
             stage = row.stage.number(),
@@ -312,28 +321,54 @@ pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, 
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(input);
-    let header = r
+    let headers = r
         .headers()
-        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    let header = header.iter().collect::<Vec<_>>().join(",");
-    if ![METRICS_HEADER, HEADER_WITHOUT_BONUS, HEADER_WITHOUT_ACTIONS].contains(&header.as_str()) {
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?
+        .clone();
+    if !known_header(&headers.iter().collect::<Vec<_>>()) {
         return Err(InputError(format!(
-            "{}: not a marta metrics file (its header is not `{METRICS_HEADER}`)",
-            path.display()
+            "{}: not a marta metrics file (its header is not `{}`)",
+            path.display(),
+            header()
         )));
     }
-    r.deserialize()
+    let at: Vec<(Part, Option<usize>)> = Part::ALL
+        .into_iter()
+        .map(|p| (p, headers.iter().position(|h| h == p.column())))
+        .collect();
+    r.records()
         .enumerate()
-        .map(|(i, row)| {
-            row.map_err(|e| {
+        .map(|(i, record)| {
+            let malformed = |e: &dyn std::fmt::Display| {
                 InputError(format!(
                     "{}: line {} is malformed: {e}",
                     path.display(),
                     i + 2
                 ))
-            })
+            };
+            let record = record.map_err(|e| malformed(&e))?;
+            let mut row: MetricsRow = record
+                .deserialize(Some(&headers))
+                .map_err(|e| malformed(&e))?;
+            row.terms = terms(&record, &at).map_err(|e| malformed(&e))?;
+            Ok(row)
         })
         .collect()
+}
+
+/// The reward's parts of a record, each from its column (`None`: a file written
+/// before it, 0).
+fn terms(record: &csv::StringRecord, at: &[(Part, Option<usize>)]) -> Result<EpisodeTerms, String> {
+    let mut terms = EpisodeTerms::default();
+    for &(p, column) in at {
+        let Some(text) = column.and_then(|c| record.get(c)) else {
+            continue;
+        };
+        terms[p] = text
+            .parse()
+            .map_err(|e| format!("column {}: `{text}`: {e}", p.column()))?;
+    }
+    Ok(terms)
 }
 
 /// Mean and sample standard deviation (0 for fewer than two values).
@@ -375,21 +410,44 @@ impl Curve {
 mod tests {
     use super::*;
 
+    /// The headers as they have been written: today's, and before `r_bonus`, before
+    /// `actions`.
+    const HEADER: &str = "stage,episode,steps,reward,new_rows,epsilon,end,rows_total,\
+explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,r_penalty,\
+limit,last_action,emphasis,goal,actions,r_bonus";
+    const HEADER_WITHOUT_BONUS: &str = "stage,episode,steps,reward,new_rows,epsilon,end,\
+rows_total,explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,\
+r_penalty,limit,last_action,emphasis,goal,actions";
+    const HEADER_WITHOUT_ACTIONS: &str = "stage,episode,steps,reward,new_rows,epsilon,end,\
+rows_total,explore,exploit,curious,r_new_row,r_motor,r_virtual,r_top_down,r_curiosity,\
+r_penalty,limit,last_action,emphasis,goal";
+
+    #[test]
+    fn the_header_is_written_as_before_and_the_older_ones_still_read() {
+        assert_eq!(header(), HEADER);
+        for h in [HEADER, HEADER_WITHOUT_BONUS, HEADER_WITHOUT_ACTIONS] {
+            assert!(known_header(&h.split(',').collect::<Vec<_>>()), "{h}");
+        }
+        let short = HEADER_WITHOUT_ACTIONS.rsplit_once(',').unwrap().0;
+        let swapped = HEADER.replace("r_motor,r_virtual", "r_virtual,r_motor");
+        for h in [short, &swapped, &format!("{HEADER},r_more")] {
+            assert!(!known_header(&h.split(',').collect::<Vec<_>>()), "{h}");
+        }
+    }
+
     #[test]
     fn rows_are_written_as_before_and_read_back() {
+        let header = header();
         let mut s = EpisodeSummary::new(3);
         (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
         s.end = Some(EpisodeEnd::JointLimit);
         s.choices = [30, 60, 30];
-        s.terms = marta_runtime::EpisodeTerms {
-            new_row: 4.0,
-            motor: 10.0,
-            virtual_actions: 8.0,
-            top_down: 0.0,
-            curiosity: 0.0,
-            penalty: -10.0,
-            bonus: 0.0,
-        };
+        for (p, v) in Part::ALL
+            .into_iter()
+            .zip([4.0, 10.0, 8.0, 0.0, 0.0, -10.0, 0.5])
+        {
+            s.terms[p] = v;
+        }
         s.last_action = ActionId::new(12);
         s.limit = Some(JointLimit::PitchHigh);
         s.emphasis = Some(Emphasis::Distance);
@@ -408,7 +466,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "{METRICS_HEADER}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5,0\n"
+                "{header}\n2,3,120,12,4,0.1235,joint-limit,99,0.2500,0.5000,0.2500,4,10,8,0,0,-10,pitch-high,12,distance,distance=1.500,100/0/0/0/0/0/0/0/0/0/0/15/0/0/0/0/5,0.5\n"
             )
         );
         let dir = std::env::temp_dir().join(format!("marta-metrics-{}", std::process::id()));
@@ -429,14 +487,14 @@ mod tests {
         assert_eq!(back[0].reward, 12.0);
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,,\n"),
+            format!("{header}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,,\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2 is malformed"), "{e}");
         std::fs::write(
             &p,
-            format!("{METRICS_HEADER}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2,0\n"),
+            format!("{header}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2,0\n"),
         )
         .unwrap();
         let e = read(&p).unwrap_err().to_string();
@@ -452,6 +510,27 @@ mod tests {
                 .contains("not a marta metrics file")
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_written_before_the_bonus_column_reads_with_no_bonus() {
+        let text = format!(
+            "{HEADER_WITHOUT_BONUS}\n1,1,40,3.5,2,0.3000,max-steps,2,0.5000,0.5000,0.0000,1,2,0,0,0,0.5,,,,,{}\n",
+            ["1"; ACTIONS].join("/")
+        );
+        let rows = parse(text.as_bytes(), Path::new("old.csv")).unwrap();
+        assert_eq!(rows[0].actions, Some([1; ACTIONS]));
+        let column = |c: &str| Part::ALL.into_iter().find(|p| p.column() == c).unwrap();
+        let read = |c: &str| rows[0].terms[column(c)];
+        let got = ["r_new_row", "r_motor", "r_penalty", "r_bonus"].map(read);
+        assert_eq!(got, [1.0, 2.0, 0.5, 0.0]);
+        let bad = text.replace(",0.5,", ",half,");
+        let e = parse(bad.as_bytes(), Path::new("old.csv")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 2 is malformed: column r_penalty: `half`"),
+            "{e}"
+        );
     }
 
     #[test]

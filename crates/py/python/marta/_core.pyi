@@ -28,6 +28,21 @@ class Control(TypedDict, total=False):
     goal_distance: float  # metres
     goal_region: str  # "top-left", "top-right", "bottom-left", "bottom-right", "centre"
 
+class WorldTerms(TypedDict):
+    """The world's reward terms (``info["reward_terms"]``), named as in Rust's ``Term``."""
+
+    actuator: float  # +1: the actuator was held on or directed to the attention winner
+    top_down: float  # +1 (stage 3): the winner's cell holds the emphasised goal
+    penalty: float  # -10: a fall, a joint limit, too long without salience
+    bonus: float  # the authors' fixed rewards, 0 by default
+
+class RewardTerms(WorldTerms):
+    """Every term of the reward (``agent.last["reward_terms"]``): the world's and the
+    learner's own."""
+
+    new_row: float  # +1: this step created a new procedural-memory row
+    curiosity: float  # +c (curiosity_mode = reward): the action was untried
+
 class Attention:
     """The attentional system with its state: inhibition of return and motion
     detection carry over from step to step, as in the attention actor."""
@@ -231,12 +246,13 @@ class Learner:
     def step(
         self,
         salience: npt.NDArray[np.float32],
-        terms: dict[str, float],
+        terms: Mapping[str, float],
         end: Optional[str] = None,
         emphasis: Optional[str] = None,
     ) -> dict[str, Any]:
-        """Credits the last action with the world's terms, learns, and chooses
-        (``action`` None once ``end`` is set); ``emphasis`` is the one in force."""
+        """Credits the last action with the world's ``terms`` (keys of ``WorldTerms``),
+        learns, and chooses (``action`` None once ``end`` is set); ``emphasis`` is the
+        one in force. The dict's ``reward_terms`` is a ``RewardTerms``."""
     def q_values(
         self, salience: npt.NDArray[np.float32], emphasis: Optional[str] = None
     ) -> list[float]:

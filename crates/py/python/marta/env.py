@@ -1,9 +1,10 @@
 """Marta's world as a Gymnasium environment, and the paper's learner to run against it.
 
 ``marta.Env`` runs the same Rust simulator, attention and task as the actors, in
-process. Its reward is the world's part of the paper's reward: the actuator term, the
-top-down term and the penalty. The learner's own terms (+1 for a new procedural-memory
-row, the curiosity bonus) depend on its memory, so ``marta.Agent`` adds them itself.
+process. Its reward is the world's part of the paper's reward: the ``actuator``,
+``top_down``, ``penalty`` and ``bonus`` terms. The learner's own terms (``new_row``, +1
+for a new procedural-memory row, and ``curiosity``) depend on its memory, so
+``marta.Agent`` adds them itself.
 """
 
 from __future__ import annotations
@@ -144,9 +145,10 @@ class VectorEnv(_VectorBase):
     ``s + i`` in world i; each autoreset begins that world's next episode. World i is
     then exactly ``marta.Env`` with seed ``s + i``.
 
-    ``infos`` holds (N,) arrays of ``episode``, ``step``, ``actuator``, ``top_down``,
-    ``penalty``, ``winner`` (-1 for none), ``on_target`` and ``in_view``, and ``end``,
-    a list of each world's end (None while it runs).
+    ``infos`` holds (N,) arrays of ``episode``, ``step``, the world's terms
+    (``actuator``, ``top_down``, ``penalty``, ``bonus``), ``winner`` (-1 for none),
+    ``on_target`` and ``in_view``, and ``end``, a list of each world's end (None while
+    it runs).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}

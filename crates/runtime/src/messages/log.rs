@@ -21,8 +21,8 @@ pub struct StepLog {
     pub choice: u32,
     /// 1 when the state had no row yet.
     pub new_row: u32,
-    /// Reward terms: new row, actuator, top-down, curiosity, penalty, bonus.
-    pub reward: [f32; 6],
+    /// Reward terms, in [`Term::ALL`](marta_vocab::Term::ALL)'s order.
+    pub reward: [f32; marta_vocab::Term::COUNT],
     /// ε this episode.
     pub epsilon: f32,
     /// Curiosity activation.
@@ -61,6 +61,6 @@ impl StepLog {
 
     /// The step's reward: its terms summed in their order.
     pub fn reward_total(&self) -> f32 {
-        self.reward.iter().sum()
+        self.terms().total()
     }
 }

@@ -121,12 +121,12 @@ impl Tracker {
     }
 
     /// A judgement of the last action (every step; none before the first action at
-    /// step 0): the world's terms of its reward (the learner's own are zero here).
+    /// step 0): its reward counts the world's terms only.
     pub(super) fn judged(&mut self, step: u32, r: &marta_vocab::RewardTerms) {
-        self.reward += f64::from(r.actuator + r.top_down + r.penalty + r.bonus);
+        self.reward += f64::from(r.world());
         if step > 0 {
-            self.synchrony.add(r.actuator >= 1.0);
-            self.top_down.add(r.top_down >= 1.0);
+            self.synchrony.add(r[marta_vocab::Term::Actuator] >= 1.0);
+            self.top_down.add(r[marta_vocab::Term::TopDown] >= 1.0);
         }
     }
 
@@ -224,7 +224,7 @@ impl Tracker {
 pub struct Episode {
     /// Actions taken.
     pub steps: f64,
-    /// The world's reward (actuator, top-down, penalty, bonus).
+    /// The world's reward (its terms, `RewardTerms::world`).
     pub reward: f64,
     /// Share of judged steps whose actuator term is +1.
     pub synchrony: f64,
@@ -306,7 +306,7 @@ impl Episode {
 pub enum Measure {
     /// Actions taken.
     Steps,
-    /// The world's reward: the actuator, top-down and penalty terms.
+    /// The world's reward: the sum of its terms.
     Reward,
     /// Share of judged steps whose actuator term is +1.
     Synchrony,
