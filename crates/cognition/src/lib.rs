@@ -25,7 +25,9 @@ pub use config::{
     GoalSource, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
 };
 pub use learner::{LEARNERS, Learner, LearnerEntry, LearnerKind};
-pub use marta_vocab::{ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Region, Stage};
+pub use marta_vocab::{
+    ActionGroup, ActionId, Choice, Emphasis, EpisodeEnd, Goals, Judge, Region, Stage, Term,
+};
 pub use memory::{MemoryError, ProceduralMemory};
 pub use network::QNetwork;
 pub use procedural::Memory;
