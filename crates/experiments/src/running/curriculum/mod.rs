@@ -66,17 +66,21 @@ struct Paper {
     claims: Vec<Comparison>,
 }
 
-fn paper() -> Paper {
-    // The file is part of the build and a test parses it.
-    toml::from_str(PAPER).unwrap_or_else(|e| panic!("configs/curriculum.toml: {e}"))
+/// [`PAPER`], parsed once.
+fn paper() -> &'static Paper {
+    static P: std::sync::LazyLock<Paper> = std::sync::LazyLock::new(|| {
+        // The file is part of the build and a test parses it.
+        toml::from_str(PAPER).unwrap_or_else(|e| panic!("configs/curriculum.toml: {e}"))
+    });
+    &P
 }
 
 fn paper_stages() -> Vec<StageEntry> {
-    paper().stages
+    paper().stages.clone()
 }
 
 fn paper_claims() -> Vec<Comparison> {
-    paper().claims
+    paper().claims.clone()
 }
 
 fn yes() -> bool {
@@ -127,10 +131,9 @@ fn stages<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<StageEntry>, D::Error> 
 
 impl Default for CurriculumConfig {
     fn default() -> Self {
-        let paper = paper();
         Self {
-            stages: paper.stages,
-            claims: paper.claims,
+            stages: paper_stages(),
+            claims: paper_claims(),
             seed: None,
             episodes: None,
             scratch: true,
