@@ -16,7 +16,7 @@ fn stage(dir: &Path, folder: &str, st: Stage, reward: f32, steps: u32) {
     let d = dir.join(folder);
     std::fs::create_dir_all(&d).unwrap();
     let mut w = MetricsWriter::new(std::fs::File::create(d.join("metrics.csv")).unwrap());
-    w.write_header().unwrap();
+    w.write_header(st).unwrap();
     for episode in 1..=20 {
         let mut e = EpisodeSummary::new(episode);
         (e.steps, e.reward, e.end) = (steps, reward, Some(EpisodeEnd::MaxSteps));

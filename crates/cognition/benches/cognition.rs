@@ -52,6 +52,7 @@ fn bench(c: &mut Criterion) {
                     top_down_at_winner: Some(0.75),
                     fell: false,
                     limit: None,
+                    sighting: Default::default(),
                 };
                 let cmd = cog.step(black_box(&obs)).command;
                 if cog.ended() {

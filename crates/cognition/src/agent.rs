@@ -19,7 +19,7 @@ use rand::rngs::StdRng;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Act {
     /// The state read off the salience map.
-    pub state: u16,
+    pub state: u32,
     /// The state had no row yet (one was created in training).
     pub new_row: bool,
     /// The reward credited to the previous action: the world's terms and the learner's.
@@ -36,7 +36,7 @@ pub struct Act {
 
 #[derive(Debug, Clone, Copy)]
 struct Previous {
-    state: u16,
+    state: u32,
     action_index: usize,
     /// The curiosity reward the action earned (`curiosity_mode = reward`).
     bonus: f32,
@@ -82,6 +82,15 @@ impl Agent {
                 ),
             });
         }
+        if stage.has_trace() && memory.reads_input() {
+            return Err(CognitionConfigError {
+                key: "cognition.learner".into(),
+                reason: format!(
+                    "the {} learner reads the salience map, which has no trace bits; stage {stage} needs the table",
+                    memory.kind().name()
+                ),
+            });
+        }
         memory.grow(stage, actions);
         Ok(Self {
             cfg: cfg.clone(),
@@ -92,7 +101,7 @@ impl Agent {
             epsilon: cfg.epsilon_start,
             previous: None,
             previous_input: Vec::new(),
-            tried: vec![(0, 0); 1 << 16],
+            tried: vec![(0, 0); if stage.has_trace() { 1 << 18 } else { 1 << 16 }],
             tried_in_episode: 0,
             generation: 0,
         })
@@ -158,10 +167,24 @@ impl Agent {
         terms: RewardTerms,
         end: Option<EpisodeEnd>,
     ) -> Act {
-        let s = state::encode(salience);
+        self.step_in(salience, 0, emphasis, terms, end)
+    }
+
+    /// [`Agent::step_with_emphasis`] in a state that also has working memory's
+    /// `trace` bits (stage 4's; 0 before).
+    pub fn step_in(
+        &mut self,
+        salience: &[f32; CELLS],
+        trace: u32,
+        emphasis: Option<Emphasis>,
+        terms: RewardTerms,
+        end: Option<EpisodeEnd>,
+    ) -> Act {
+        let view = state::encode(salience);
+        let s = u32::from(view) | trace;
         // Only the network reads the map itself; the table's step stays allocation-free.
         let input = if self.memory.reads_input() {
-            network::features(salience, s, emphasis)
+            network::features(salience, view, emphasis)
         } else {
             Vec::new()
         };
@@ -196,7 +219,7 @@ impl Agent {
     /// count. A state the table has no row for reads zeros, except in test mode,
     /// which acts on it through a fresh row drawn as training draws one and never
     /// stores it; the network answers for every state (it generalises).
-    fn recall(&mut self, s: u16, input: &[f32]) -> [f32; MAX_ACTIONS] {
+    fn recall(&mut self, s: u32, input: &[f32]) -> [f32; MAX_ACTIONS] {
         match self.memory.recall(s, input) {
             Some(row) => row,
             None if self.mode == Mode::Test => {
@@ -213,7 +236,7 @@ impl Agent {
         world: RewardTerms,
         new_row: bool,
         end: Option<EpisodeEnd>,
-        s: u16,
+        s: u32,
         input: &[f32],
     ) -> RewardTerms {
         let Some(p) = self.previous else {
@@ -238,7 +261,7 @@ impl Agent {
 
     /// The actions already tried (anywhere this episode, in `s` this episode, or in
     /// `s` since its row was made, by the scope), and the curiosity drive's activation.
-    fn curiosity(&self, s: u16) -> (u32, f32) {
+    fn curiosity(&self, s: u32) -> (u32, f32) {
         let tried = match (self.cfg.curiosity_scope, self.tried[s as usize]) {
             (CuriosityScope::Episode, _) => self.tried_in_episode,
             (CuriosityScope::State, (g, mask)) if g == self.generation => mask,
@@ -257,7 +280,7 @@ impl Agent {
     /// Decides the next action and remembers it for the next step's credit.
     fn choose(
         &mut self,
-        s: u16,
+        s: u32,
         row: &[f32; MAX_ACTIONS],
         tried: u32,
         curiosity: f32,
@@ -292,7 +315,7 @@ impl Agent {
 
     /// Records that action `index` was tried in `s` (in this episode, and in the
     /// memory's row when the memory learns).
-    fn mark_tried(&mut self, s: u16, index: usize) {
+    fn mark_tried(&mut self, s: u32, index: usize) {
         let mask = match self.tried[s as usize] {
             (g, mask) if g == self.generation => mask,
             _ => 0,

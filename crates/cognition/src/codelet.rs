@@ -65,6 +65,10 @@ pub fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, 
             .then_some(s.top_down_at_winner),
         fell: body.flags & body_flags::FELL != 0,
         limit: optional::<JointLimit>(Body::NAME, "limit", body.limit)?,
+        sighting: crate::Sighting {
+            hidden: body.flags & body_flags::PIONEER_HIDDEN != 0,
+            in_gaze: body.flags & body_flags::PIONEER_IN_GAZE != 0,
+        },
     })
 }
 
@@ -112,8 +116,9 @@ impl Codelet for CognitionCodelet {
         let obs = observation(s, body)?;
         let actions = self.cognition.actions() as u32;
         let r = self.cognition.step(&obs);
-        log.state = u32::from(r.state);
+        log.state = r.state;
         log.new_row = u32::from(r.new_row);
+        log.reappeared = u32::from(r.reappeared);
         log.reward = r.reward.to_array();
         log.epsilon = r.epsilon;
         log.curiosity = r.curiosity;

@@ -96,6 +96,33 @@ pub struct CognitionConfig {
     pub learner: LearnerKind,
     /// The network learner's settings (`[cognition.network]`).
     pub network: NetworkConfig,
+    /// Stage 4's trace and reacquisition (`[cognition.trace]`, ours).
+    pub trace: TraceConfig,
+}
+
+/// Stage 4's trace of a lost Pioneer and its reacquisition (ours, not the paper's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TraceConfig {
+    /// Whether the trace's bits enter the state (false: the no-trace variant; actions
+    /// 18–19 still act on the trace).
+    pub state: bool,
+    /// Steps a trace lasts after the loss (ours: 40, 8 s, longer than stage 4's screen
+    /// hides the Pioneer at 0.3 m/s).
+    pub span: u32,
+    /// Steps after a reappearance in which the gaze cone must hold the Pioneer for
+    /// the reacquisition term (ours: 5, 1 s).
+    pub window: u32,
+}
+
+impl Default for TraceConfig {
+    fn default() -> Self {
+        Self {
+            state: true,
+            span: 40,
+            window: 5,
+        }
+    }
 }
 
 /// The DQN network learner's settings.
@@ -279,6 +306,7 @@ impl Default for CognitionConfig {
             limits: LimitRule::End,
             learner: LearnerKind::default(),
             network: NetworkConfig::default(),
+            trace: TraceConfig::default(),
         }
     }
 }
@@ -331,6 +359,8 @@ impl CognitionConfig {
         for (key, v) in [
             ("no_salience_limit", self.no_salience_limit),
             ("max_steps", self.max_steps),
+            ("trace.span", self.trace.span),
+            ("trace.window", self.trace.window),
         ] {
             if v == 0 || v > 1_000_000 {
                 return Err(CognitionConfigError {

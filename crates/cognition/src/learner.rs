@@ -60,20 +60,20 @@ pub trait Learner: Any + fmt::Debug + Send + Sync {
     /// Whether recall needs the step's network input ([`network::features`]).
     fn reads_input(&self) -> bool;
     /// Whether `state` has never been seen.
-    fn is_new(&self, state: u16) -> bool;
+    fn is_new(&self, state: u32) -> bool;
     /// Records `state` as seen (a table draws its new row uniform in `[0, init_max)`
     /// from `rng`); returns whether it was new.
-    fn create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool;
+    fn create(&mut self, state: u32, init_max: f32, rng: &mut StdRng) -> bool;
     /// The Q-values of `state`, whose network input is `input`, padded with zeros;
     /// `None` for a state it holds no values for.
-    fn recall(&self, state: u16, input: &[f32]) -> Option<[f32; MAX_ACTIONS]>;
+    fn recall(&self, state: u32, input: &[f32]) -> Option<[f32; MAX_ACTIONS]>;
     /// The Q-values for a salience map and emphasis (zeros for a state it holds no
     /// values for).
     fn q_values(&self, salience: &[f32; CELLS], emphasis: Option<Emphasis>) -> Vec<f32>;
     /// The bitmask of the actions tried in `state`, if seen.
-    fn tried(&self, state: u16) -> Option<u32>;
+    fn tried(&self, state: u32) -> Option<u32>;
     /// Records that action `index` was tried in `state` (an unseen state is left alone).
-    fn mark_tried(&mut self, state: u16, index: usize);
+    fn mark_tried(&mut self, state: u32, index: usize);
     /// Learns from the transition `t` with the settings of `cfg`, drawing from `rng`.
     fn learn(&mut self, t: &Transition<'_>, cfg: &CognitionConfig, rng: &mut StdRng);
     /// Moves it to a later stage with `actions` actions: the new ones start at 0 and

@@ -18,11 +18,12 @@ pub mod procedural;
 pub mod reward;
 pub mod state;
 pub mod task;
+pub mod trace;
 
 pub use agent::{Act, Agent};
 pub use config::{
     AttentionalActions, CognitionConfig, CognitionConfigError, CuriosityMode, CuriosityScope,
-    GoalSource, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward,
+    GoalSource, LimitRule, MotorReward, NetworkConfig, TopDownCredit, TopDownReward, TraceConfig,
 };
 pub use learner::{LEARNERS, Learner, LearnerEntry, LearnerKind};
 pub use marta_vocab::{
@@ -33,6 +34,7 @@ pub use network::QNetwork;
 pub use procedural::Memory;
 pub use reward::RewardTerms;
 pub use task::{Judgement, Task};
+pub use trace::{Sighting, Trace};
 
 pub use marta_vocab::MAX_ACTIONS;
 pub use marta_vocab::grid::CELLS;
@@ -66,12 +68,14 @@ pub struct Observation<'a> {
     /// The joint limit the last action would have driven a joint beyond (the joint
     /// was held at it), if any.
     pub limit: Option<marta_vocab::JointLimit>,
+    /// What the world saw of the Pioneer (screens, stage 4), for reacquisition.
+    pub sighting: Sighting,
 }
 
 /// The chosen action and its effect on the actuators and on attention.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// Action id, 1–17.
+    /// Action id, 1–19.
     pub action: ActionId,
     /// Change of the neck yaw target, radians.
     pub yaw_delta: f32,
@@ -109,10 +113,12 @@ impl Mode {
 pub struct StepReport {
     /// Step index within the episode (0 first).
     pub step: u32,
-    /// The state read off the salience map.
-    pub state: u16,
+    /// The state read off the salience map (and, in stage 4, the trace's bits).
+    pub state: u32,
     /// The state had no row yet (one was created in training).
     pub new_row: bool,
+    /// The Pioneer came out from behind a screen at this step (stage 4).
+    pub reappeared: bool,
     /// The reward credited to the previous action, term by term.
     pub reward: RewardTerms,
     /// ε this episode.
@@ -151,7 +157,7 @@ pub struct Cognition {
 }
 
 impl Cognition {
-    /// A cognitive system for `stage` (1–3) with `memory`, a table or a network
+    /// A cognitive system for `stage` (1–4) with `memory`, a table or a network
     /// (grown to the stage's actions if it comes from an earlier stage).
     pub fn new(
         cfg: &CognitionConfig,
@@ -162,13 +168,14 @@ impl Cognition {
         let agent = Agent::new(cfg, stage, memory, mode)?;
         Ok(Self {
             stage,
-            task: Task::new(cfg),
+            task: Task::new(cfg, stage),
             agent,
             ended: false,
             report: StepReport {
                 step: 0,
                 state: 0,
                 new_row: false,
+                reappeared: false,
                 reward: RewardTerms::default(),
                 epsilon: 0.0,
                 curiosity: 0.0,
@@ -228,15 +235,20 @@ impl Cognition {
     pub fn step(&mut self, obs: &Observation<'_>) -> &StepReport {
         let judged = self.task.judge(obs);
         let emphasis = self.task.emphasis();
-        let act = self
-            .agent
-            .step_with_emphasis(obs.salience, emphasis, judged.terms, judged.end);
+        let act = self.agent.step_in(
+            obs.salience,
+            self.task.trace_bits(),
+            emphasis,
+            judged.terms,
+            judged.end,
+        );
         let command = act.choice.map(|(a, _)| self.task.apply(a, obs.winner));
         self.ended = judged.end.is_some();
         self.report = StepReport {
             step: judged.step,
             state: act.state,
             new_row: act.new_row,
+            reappeared: judged.reappeared,
             reward: act.reward,
             epsilon: act.epsilon,
             curiosity: act.curiosity,

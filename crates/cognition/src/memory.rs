@@ -1,15 +1,16 @@
 //! Procedural memory M_P: one Q-row per state seen, saved in a versioned binary file.
 //!
-//! File format, version 2 (all integers little-endian):
+//! File format, version 3 (all integers little-endian); version 2, for the memories
+//! whose states are 16 bits (stages 1–3), has each state as a u16:
 //!
 //! | bytes | field |
 //! |---|---|
 //! | 8 | magic `MARTAPM\0` |
 //! | 4 | format version (u32) = 2 |
-//! | 1 | stage the memory was trained in (1–3) |
-//! | 4 | actions per row (u32): 10 or 17 |
+//! | 1 | stage the memory was trained in (1–4) |
+//! | 4 | actions per row (u32): 10, 17 or 19 |
 //! | 4 | number of rows (u32) |
-//! | rows × (6 + 4·actions) | state (u16), the Q-values (f32) in action order, then the bitmask (u32) of the actions tried in the state since its row was made |
+//! | rows × (8 + 4·actions) | state (u32; u16 in version 2), the Q-values (f32) in action order, then the bitmask (u32) of the actions tried in the state since its row was made |
 //! | 4 | CRC-32 of every byte before it |
 //!
 //! Version 1 files (no bitmask) still load, with nothing tried. Rows are stored in
@@ -28,11 +29,18 @@ use std::path::{Path, PathBuf};
 
 /// The file's magic bytes.
 pub const MAGIC: &[u8; 8] = b"MARTAPM\0";
-/// The format version this build writes.
-pub const FORMAT_VERSION: u32 = 2;
+/// The newest format version this build writes (for memories with trace states).
+pub const FORMAT_VERSION: u32 = 3;
+/// The version written for memories whose states all fit 16 bits (stages 1–3), so
+/// that their files keep their bytes.
+pub const SHORT_STATES_VERSION: u32 = 2;
 /// The oldest format version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 const NO_ROW: u32 = u32::MAX;
+/// The state's bits read off the salience map; the trace's sit above them.
+const VIEW_BITS: u32 = 0xFFFF;
+/// The largest state any stage makes (the view and two trace bits).
+const MAX_STATE: u32 = (1 << 18) - 1;
 /// The table in the registry of learners.
 pub static TABLE: LearnerEntry = LearnerEntry {
     name: "table",
@@ -117,7 +125,8 @@ pub enum MemoryError {
     },
 }
 
-/// Q-rows addressed by state. Lookup is a direct index over all 2^16 states.
+/// Q-rows addressed by state. Lookup is a direct index over the states, 2^16 of them
+/// until a state with trace bits (stage 4) widens it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProceduralMemory {
     stage: Stage,
@@ -125,7 +134,7 @@ pub struct ProceduralMemory {
     /// Row index of each state, or `NO_ROW`.
     index: Vec<u32>,
     /// States in creation order.
-    states: Vec<u16>,
+    states: Vec<u32>,
     /// Q-values, `actions` per row.
     values: Vec<f32>,
     /// Per row: the bitmask of the actions tried in its state since it was made.
@@ -166,49 +175,63 @@ impl ProceduralMemory {
     }
 
     /// The states, in creation order.
-    pub fn states(&self) -> &[u16] {
+    pub fn states(&self) -> &[u32] {
         &self.states
     }
 
     /// The row of a state, if seen.
-    pub fn row(&self, state: u16) -> Option<&[f32]> {
-        let i = self.index[state as usize];
+    pub fn row(&self, state: u32) -> Option<&[f32]> {
+        let i = self.position(state);
         (i != NO_ROW)
             .then(|| &self.values[i as usize * self.actions..(i as usize + 1) * self.actions])
     }
 
     /// The row of a state, mutable, if seen.
-    pub fn row_mut(&mut self, state: u16) -> Option<&mut [f32]> {
-        let i = self.index[state as usize];
+    pub fn row_mut(&mut self, state: u32) -> Option<&mut [f32]> {
+        let i = self.position(state);
         let n = self.actions;
         (i != NO_ROW).then(move || &mut self.values[i as usize * n..(i as usize + 1) * n])
     }
 
     /// The bitmask of the actions tried in `state` since its row was made, if seen.
-    pub fn tried(&self, state: u16) -> Option<u32> {
-        let i = self.index[state as usize];
+    pub fn tried(&self, state: u32) -> Option<u32> {
+        let i = self.position(state);
         (i != NO_ROW).then(|| self.tried[i as usize])
     }
 
     /// Records that action `index` was tried in `state` (a state without a row is
     /// left alone).
-    pub fn mark_tried(&mut self, state: u16, index: usize) {
-        let i = self.index[state as usize];
+    pub fn mark_tried(&mut self, state: u32, index: usize) {
+        let i = self.position(state);
         if i != NO_ROW {
             self.tried[i as usize] |= 1 << index;
         }
     }
 
-    /// Recall: the row of `state`, creating it with [`fresh_values`] if the state is
-    /// new. Returns whether a row was created.
-    pub fn recall_or_create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
-        if self.index[state as usize] != NO_ROW {
+    /// The row index of `state`, or `NO_ROW`.
+    fn position(&self, state: u32) -> u32 {
+        self.index.get(state as usize).copied().unwrap_or(NO_ROW)
+    }
+
+    /// Recall: the row of `state`, creating it if the state is new: a state with
+    /// trace bits starts as a copy of the row of the same view without them, if there
+    /// is one; any other as [`fresh_values`]. Returns whether a row was created.
+    pub fn recall_or_create(&mut self, state: u32, init_max: f32, rng: &mut StdRng) -> bool {
+        if self.position(state) != NO_ROW {
             return false;
+        }
+        let view = self.row(state & VIEW_BITS).map(<[f32]>::to_vec);
+        if self.index.len() <= state as usize {
+            self.index.resize(state as usize + 1, NO_ROW);
         }
         self.index[state as usize] = self.states.len() as u32;
         self.states.push(state);
-        self.values
-            .extend(fresh_values(self.actions, init_max, rng));
+        match view.filter(|_| state > VIEW_BITS) {
+            Some(row) => self.values.extend(row),
+            None => self
+                .values
+                .extend(fresh_values(self.actions, init_max, rng)),
+        }
         self.tried.push(0);
         true
     }
@@ -233,13 +256,19 @@ impl ProceduralMemory {
     /// The file bytes (see the module docs).
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(HEADER + self.states.len() * (6 + 4 * self.actions) + 4);
+        let short = self.states.iter().all(|&s| s <= VIEW_BITS) && !self.stage.has_trace();
+        let version = if short { SHORT_STATES_VERSION } else { FORMAT_VERSION };
         b.extend_from_slice(MAGIC);
-        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.extend_from_slice(&version.to_le_bytes());
         b.push(self.stage.number());
         b.extend_from_slice(&(self.actions as u32).to_le_bytes());
         b.extend_from_slice(&(self.states.len() as u32).to_le_bytes());
-        for (k, s) in self.states.iter().enumerate() {
-            b.extend_from_slice(&s.to_le_bytes());
+        for (k, &s) in self.states.iter().enumerate() {
+            if short {
+                b.extend_from_slice(&(s as u16).to_le_bytes());
+            } else {
+                b.extend_from_slice(&s.to_le_bytes());
+            }
             for v in &self.values[k * self.actions..(k + 1) * self.actions] {
                 b.extend_from_slice(&v.to_le_bytes());
             }
@@ -278,7 +307,7 @@ impl ProceduralMemory {
         let actions = u32_at(13) as usize;
         let rows = u32_at(17) as usize;
         let stage = match Stage::try_from(stage_byte) {
-            Ok(s) if actions == 10 || actions == 17 => s,
+            Ok(s) if [10, 17, 19].contains(&actions) => s,
             _ => {
                 return Err(MemoryError::WrongStage {
                     path: p(),
@@ -289,7 +318,8 @@ impl ProceduralMemory {
             }
         };
         let mask_bytes = if version >= 2 { 4 } else { 0 };
-        let expected = HEADER + rows * (2 + 4 * actions + mask_bytes) + 4;
+        let state_bytes = if version >= 3 { 4 } else { 2 };
+        let expected = HEADER + rows * (state_bytes + 4 * actions + mask_bytes) + 4;
         if bytes.len() != expected {
             return Err(MemoryError::Truncated {
                 path: p(),
@@ -304,10 +334,17 @@ impl ProceduralMemory {
         let mut m = Self::new(stage, actions);
         let mut i = HEADER;
         for k in 0..rows {
-            let s = u16::from_le_bytes([bytes[i], bytes[i + 1]]);
-            i += 2;
-            if m.index[s as usize] != NO_ROW {
+            let s = if state_bytes == 4 {
+                u32_at(i)
+            } else {
+                u32::from(u16::from_le_bytes([bytes[i], bytes[i + 1]]))
+            };
+            i += state_bytes;
+            if s > MAX_STATE || m.position(s) != NO_ROW {
                 return Err(MemoryError::Corrupt { path: p() });
+            }
+            if m.index.len() <= s as usize {
+                m.index.resize(s as usize + 1, NO_ROW);
             }
             m.index[s as usize] = k as u32;
             m.states.push(s);
@@ -342,7 +379,8 @@ impl ProceduralMemory {
     }
 
     /// Reads a memory file for use in `stage`: a file from the same or an earlier stage
-    /// is accepted, and grown from 10 to 17 actions when it enters stage 3.
+    /// is accepted, and grown to the stage's actions (10 to 17 entering stage 3, to 19
+    /// entering stage 4).
     pub fn load_for_stage(path: &Path, stage: Stage) -> Result<Self, MemoryError> {
         let mut m = Self::load(path)?;
         usable_in(path, m.stage, stage)?;
@@ -376,30 +414,30 @@ impl Learner for ProceduralMemory {
         false
     }
 
-    fn is_new(&self, state: u16) -> bool {
+    fn is_new(&self, state: u32) -> bool {
         self.index[state as usize] == NO_ROW
     }
 
-    fn create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
+    fn create(&mut self, state: u32, init_max: f32, rng: &mut StdRng) -> bool {
         self.recall_or_create(state, init_max, rng)
     }
 
-    fn recall(&self, state: u16, _input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
+    fn recall(&self, state: u32, _input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
         let mut row = [0.0f32; MAX_ACTIONS];
         row[..self.actions].copy_from_slice(self.row(state)?);
         Some(row)
     }
 
     fn q_values(&self, salience: &[f32; CELLS], _emphasis: Option<Emphasis>) -> Vec<f32> {
-        self.row(crate::state::encode(salience))
+        self.row(u32::from(crate::state::encode(salience)))
             .map_or_else(|| vec![0.0; self.actions], <[f32]>::to_vec)
     }
 
-    fn tried(&self, state: u16) -> Option<u32> {
+    fn tried(&self, state: u32) -> Option<u32> {
         ProceduralMemory::tried(self, state)
     }
 
-    fn mark_tried(&mut self, state: u16, index: usize) {
+    fn mark_tried(&mut self, state: u32, index: usize) {
         ProceduralMemory::mark_tried(self, state, index);
     }
 

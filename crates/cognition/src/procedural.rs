@@ -19,7 +19,7 @@ pub struct Memory(Box<dyn Learner>);
 #[derive(Debug, Clone, Copy)]
 pub struct Transition<'a> {
     /// The state the action was chosen in.
-    pub state: u16,
+    pub state: u32,
     /// The network input of that step (empty for the table).
     pub input: &'a [f32],
     /// The action index.
@@ -27,7 +27,7 @@ pub struct Transition<'a> {
     /// The whole reward it earned.
     pub reward: f32,
     /// What followed: the next state and its input, or `None` after a failure.
-    pub next: Option<(u16, &'a [f32])>,
+    pub next: Option<(u32, &'a [f32])>,
 }
 
 impl Clone for Memory {
@@ -114,7 +114,7 @@ impl Memory {
     }
 
     /// The table's row of `state`, if this is a table and the state was seen.
-    pub fn row(&self, state: u16) -> Option<&[f32]> {
+    pub fn row(&self, state: u32) -> Option<&[f32]> {
         self.as_table()?.row(state)
     }
 
@@ -144,19 +144,19 @@ impl Memory {
     }
 
     /// Whether `state` has never been seen.
-    pub fn is_new(&self, state: u16) -> bool {
+    pub fn is_new(&self, state: u32) -> bool {
         self.0.is_new(state)
     }
 
     /// Records `state` as seen, a new table row drawn as [`memory::fresh_values`]
     /// draws it; returns whether it was new.
-    pub fn create(&mut self, state: u16, init_max: f32, rng: &mut StdRng) -> bool {
+    pub fn create(&mut self, state: u32, init_max: f32, rng: &mut StdRng) -> bool {
         self.0.create(state, init_max, rng)
     }
 
     /// The Q-values of `state` (its row, or the network's output for `input`),
     /// padded with zeros; `None` for a state the table has no row for.
-    pub fn recall(&self, state: u16, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
+    pub fn recall(&self, state: u32, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
         self.0.recall(state, input)
     }
 
@@ -167,12 +167,12 @@ impl Memory {
     }
 
     /// The bitmask of the actions tried in `state`, if seen.
-    pub fn tried(&self, state: u16) -> Option<u32> {
+    pub fn tried(&self, state: u32) -> Option<u32> {
         self.0.tried(state)
     }
 
     /// Records that action `index` was tried in `state`.
-    pub fn mark_tried(&mut self, state: u16, index: usize) {
+    pub fn mark_tried(&mut self, state: u32, index: usize) {
         self.0.mark_tried(state, index);
     }
 

@@ -50,8 +50,9 @@ fn toward(before: Option<usize>, after: Option<usize>, yaw: f32, pitch: f32) -> 
     yaw_toward || pitch_toward
 }
 
-/// The actuator term for `action`: the motor rule for motor and attentional actions,
-/// the fovea rule (its region holds the winner after the action) for virtual ones.
+/// The actuator term for `action`: the motor rule for the actions that move the head
+/// (motor, attentional, 18), the fovea rule (its region holds the winner after the
+/// action) for those that move the fovea (virtual, 19).
 pub fn actuator_on_winner(
     rule: MotorReward,
     action: ActionId,
@@ -64,7 +65,8 @@ pub fn actuator_on_winner(
         ActionGroup::Motor | ActionGroup::Attentional => {
             motor_on_winner(rule, before, after, yaw, pitch)
         }
-        ActionGroup::Virtual => after.is_some_and(|w| fovea.contains_cell(w)),
+        ActionGroup::Trace if action.is_motor() => motor_on_winner(rule, before, after, yaw, pitch),
+        ActionGroup::Virtual | ActionGroup::Trace => after.is_some_and(|w| fovea.contains_cell(w)),
         ActionGroup::TopDown => false,
     }
 }

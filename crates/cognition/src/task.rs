@@ -8,8 +8,9 @@ use crate::config::{
     AttentionalActions, CognitionConfig, GoalSource, LimitRule, TopDownCredit, TopDownReward,
 };
 use crate::reward::{self, RewardTerms};
+use crate::trace::{Reacquisition, TraceMemory};
 use crate::{Decision, Goals, Observation, WinnerInfo};
-use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region, Term};
+use marta_vocab::{ActionGroup, ActionId, Emphasis, EpisodeEnd, JointLimit, Region, Stage, Term};
 
 /// What the last action was, for judging its outcome.
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +30,8 @@ pub struct Judgement {
     pub terms: RewardTerms,
     /// Why the episode ends at this step.
     pub end: Option<EpisodeEnd>,
+    /// The Pioneer came out from behind a screen at this step (stage 4).
+    pub reappeared: bool,
 }
 
 impl Judgement {
@@ -50,10 +53,14 @@ impl Judgement {
 }
 
 /// The task's state over an episode: the step count, the run without salience, the
-/// fovea, the emphasis, volition's goals and the last action.
+/// fovea, the emphasis, volition's goals, the last action and (stage 4) the trace
+/// and the reacquisition window.
 #[derive(Debug, Clone)]
 pub struct Task {
     cfg: CognitionConfig,
+    stage: Stage,
+    trace: TraceMemory,
+    reacquisition: Reacquisition,
     t: u32,
     no_salience_run: u32,
     fovea: Region,
@@ -63,10 +70,13 @@ pub struct Task {
 }
 
 impl Task {
-    /// The task of `cfg` (already validated), before its first episode.
-    pub fn new(cfg: &CognitionConfig) -> Self {
+    /// The task of `cfg` (already validated) in `stage`, before its first episode.
+    pub fn new(cfg: &CognitionConfig, stage: Stage) -> Self {
         let mut task = Self {
             cfg: cfg.clone(),
+            stage,
+            trace: TraceMemory::default(),
+            reacquisition: Reacquisition::default(),
             t: 0,
             no_salience_run: 0,
             fovea: Region::Centre,
@@ -87,6 +97,22 @@ impl Task {
         self.emphasis = None;
         self.goals = initial_goals(&self.cfg);
         self.last = None;
+        self.trace.clear();
+        self.reacquisition.clear();
+    }
+
+    /// The trace's bits for the state: none before stage 4 or with `trace.state` off.
+    pub fn trace_bits(&self) -> u32 {
+        if self.stage.has_trace() && self.cfg.trace.state {
+            self.trace.bits()
+        } else {
+            0
+        }
+    }
+
+    /// The active trace (stage 4).
+    pub fn trace(&self) -> Option<crate::Trace> {
+        self.trace.trace()
     }
 
     /// The emphasis in force (set by actions 15–17).
@@ -117,11 +143,20 @@ impl Task {
             self.no_salience_run = 0;
         }
         let end = self.end(obs);
-        let terms = self.terms(obs, end);
+        let seen = self.reacquisition.judge(obs.sighting, &self.cfg.trace);
+        if self.stage.has_trace() {
+            let tol = self.cfg.feature_tolerance();
+            self.trace.update(obs.winner.as_ref(), self.cfg.goal_color, &tol, self.cfg.trace.span);
+        }
+        let mut terms = self.terms(obs, end);
+        if seen.reacquired && self.stage.has_trace() && self.last.is_some() {
+            terms[Term::Reacquire] = 1.0;
+        }
         let judgement = Judgement {
             step: self.t,
             terms,
             end,
+            reappeared: seen.reappeared,
         };
         self.t += 1;
         judgement
@@ -242,8 +277,28 @@ impl Task {
             15 => self.emphasise(Emphasis::Color),
             16 => self.emphasise(Emphasis::Distance),
             17 => self.emphasise(Emphasis::Region),
+            18 => self.toward_trace(),
+            19 => self.fovea_on_trace(),
             _ => (0.0, 0.0),
         }
+    }
+
+    /// Action 18: one yaw step toward the trace's side (left is +yaw); none without.
+    fn toward_trace(&self) -> (f32, f32) {
+        let step = self.cfg.neck_step;
+        match self.trace.trace() {
+            Some(t) if t.cell % 16 < 8 => (step, 0.0),
+            Some(_) => (-step, 0.0),
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// Action 19: the fovea onto the trace's region (the head holds); none without.
+    fn fovea_on_trace(&mut self) -> (f32, f32) {
+        if let Some(t) = self.trace.trace() {
+            self.fovea = Region::of(t.cell / 16, t.cell % 16);
+        }
+        (0.0, 0.0)
     }
 
     /// The head step of attentional action `id` (11–14) under the configured reading.

@@ -120,8 +120,12 @@ fn action_ids_and_groups_per_stage() {
     for id in 15..=17 {
         assert_eq!(group(id), Some(ActionGroup::TopDown));
     }
+    for id in 18..=19 {
+        assert_eq!(group(id), Some(ActionGroup::Trace));
+    }
     assert_eq!(group(0), None);
-    assert_eq!(group(18), None);
+    assert_eq!(group(20), None);
+    assert_eq!(Stage::Four.actions(), 19);
 }
 
 #[test]
@@ -276,6 +280,7 @@ fn obs(l: &[f32; 256], cell: Option<usize>) -> Observation<'_> {
         top_down_at_winner: None,
         fell: false,
         limit: None,
+        sighting: Default::default(),
     }
 }
 
@@ -302,14 +307,15 @@ fn cognition(stage: u8, cfg: CognitionConfig) -> Cognition {
 }
 
 /// A memory whose greedy action in `state` is `action`.
-fn forcing(stage: u8, state: u16, action: u8) -> ProceduralMemory {
+fn forcing(stage: u8, state: impl Into<u32>, action: u8) -> ProceduralMemory {
+    let state = state.into();
     let mut m = ProceduralMemory::new(st(stage), st(stage).actions());
     m.recall_or_create(state, 0.0, &mut StdRng::seed_from_u64(0));
     m.row_mut(state).unwrap()[action as usize - 1] = 1.0;
     m
 }
 
-fn forced(stage: u8, state: u16, action: u8, cfg: CognitionConfig) -> Cognition {
+fn forced(stage: u8, state: impl Into<u32>, action: u8, cfg: CognitionConfig) -> Cognition {
     let cfg = CognitionConfig {
         epsilon_start: 0.0,
         epsilon_end: 0.0,
@@ -407,8 +413,8 @@ fn top_down_credit_on_action_pays_only_after_a_top_down_action() {
             ..Default::default()
         };
         let mut m = forcing(3, s, 15);
-        m.recall_or_create(t, 0.0, &mut StdRng::seed_from_u64(0));
-        m.row_mut(t).unwrap()[0] = 1.0;
+        m.recall_or_create(u32::from(t), 0.0, &mut StdRng::seed_from_u64(0));
+        m.row_mut(u32::from(t)).unwrap()[0] = 1.0;
         let mut c = Cognition::new(&cfg, st(3), m, Mode::Train).unwrap();
         c.begin_episode(1, 10, 1);
         assert_eq!(c.step(&hit(&l)).command.unwrap().action, id(15));
@@ -513,7 +519,7 @@ fn terminal_steps_do_not_bootstrap() {
         ..obs(&l, Some(CENTRE))
     });
     // Q(s, stay) = penalty + actuator (winner in the centre) with no γ·max term.
-    assert_eq!(c.memory().row(s).unwrap()[0], -10.0 + 1.0);
+    assert_eq!(c.memory().row(u32::from(s)).unwrap()[0], -10.0 + 1.0);
 }
 
 #[test]
@@ -577,8 +583,8 @@ fn attentional_actions_fovea_move_toward_and_away_from_the_fovea_region() {
         let mut m = ProceduralMemory::new(st(3), 17);
         let other = encode(&salience(Some(LEFT_TOP)));
         for (state, a) in [(other, 6u8), (s, action)] {
-            m.recall_or_create(state, 0.0, &mut StdRng::seed_from_u64(0));
-            m.row_mut(state).unwrap()[a as usize - 1] = 1.0;
+            m.recall_or_create(u32::from(state), 0.0, &mut StdRng::seed_from_u64(0));
+            m.row_mut(u32::from(state)).unwrap()[a as usize - 1] = 1.0;
         }
         let mut c = Cognition::new(&cfg, st(3), m, Mode::Train).unwrap();
         c.begin_episode(1, 10, 1);
@@ -601,14 +607,14 @@ fn attentional_actions_fovea_move_toward_and_away_from_the_fovea_region() {
 fn growth_from_10_to_17_actions_keeps_the_old_values() {
     let mut m = ProceduralMemory::new(st(2), 10);
     let mut rng = StdRng::seed_from_u64(5);
-    for s in [3u16, 77, 4000] {
+    for s in [3u32, 77, 4000] {
         m.recall_or_create(s, 0.01, &mut rng);
     }
     m.row_mut(77).unwrap()[9] = 4.5;
     let before = m.clone();
     m.grow(st(3), 17);
     assert_eq!(m.actions(), 17);
-    for s in [3u16, 77, 4000] {
+    for s in [3u32, 77, 4000] {
         assert_eq!(&m.row(s).unwrap()[..10], before.row(s).unwrap());
         assert!(m.row(s).unwrap()[10..].iter().all(|&v| v == 0.0));
     }
@@ -628,7 +634,7 @@ fn temp(name: &str) -> std::path::PathBuf {
 fn sample_memory() -> ProceduralMemory {
     let mut m = ProceduralMemory::new(st(1), 10);
     let mut rng = StdRng::seed_from_u64(9);
-    for s in [0u16, 65535, 12, 999] {
+    for s in [0u32, 65535, 12, 999] {
         m.recall_or_create(s, 0.01, &mut rng);
     }
     m.row_mut(12).unwrap()[3] = -7.25;
@@ -669,7 +675,7 @@ fn bad_files_get_clear_errors_naming_the_file() {
         ("magic", b"NOTMARTA and more bytes here".to_vec()),
         ("version", {
             let mut b = good.clone();
-            b[8] = 3;
+            b[8] = 4;
             b
         }),
         ("corrupt", {
@@ -687,7 +693,7 @@ fn bad_files_get_clear_errors_naming_the_file() {
         match (name, &err) {
             ("truncated", MemoryError::Truncated { .. })
             | ("empty" | "magic", MemoryError::BadMagic { .. })
-            | ("version", MemoryError::WrongVersion { found: 3, .. })
+            | ("version", MemoryError::WrongVersion { found: 4, .. })
             | ("corrupt", MemoryError::Corrupt { .. }) => {}
             _ => panic!("{name}: unexpected {err:?}"),
         }
@@ -1004,13 +1010,13 @@ fn curiosity_scope_memory_keeps_the_tried_actions_with_the_row() {
     let first: std::collections::BTreeSet<u8> = (0..4)
         .map(|_| c.step(&obs(&l, Some(CENTRE))).command.unwrap().action.get())
         .collect();
-    let mask = c.memory().tried(s).unwrap();
+    let mask = c.memory().tried(u32::from(s)).unwrap();
     assert_eq!(mask.count_ones() as usize, first.len());
     // A new episode (and a save → load) keeps the mask, so curiosity starts lower.
     let d = temp("tried");
     c.memory().save(&d.join("m.qmem")).unwrap();
     let m = ProceduralMemory::load(&d.join("m.qmem")).unwrap();
-    assert_eq!(m.tried(s), Some(mask));
+    assert_eq!(m.tried(u32::from(s)), Some(mask));
     let mut c = Cognition::new(&cfg, st(2), m, Mode::Train).unwrap();
     c.begin_episode(2, 10, 43);
     let r = c.step(&obs(&l, Some(CENTRE))).clone();
@@ -1029,7 +1035,7 @@ fn curiosity_scope_memory_keeps_the_tried_actions_with_the_row() {
     let mut t = Cognition::new(&CognitionConfig::default(), st(2), m, Mode::Test).unwrap();
     t.begin_episode(1, 10, 1);
     t.step(&obs(&l, Some(CENTRE)));
-    assert_eq!(t.memory().tried(s), Some(0));
+    assert_eq!(t.memory().tried(u32::from(s)), Some(0));
 }
 
 /// A memory file of format version 1 (before the tried masks) still loads, with

@@ -12,7 +12,7 @@ use rand::rngs::StdRng;
 /// A chain of 8 states. Action 0 moves right, action 1 moves left, the other 8 stay.
 /// Reaching state 7 pays +1 and ends the episode; every other step pays 0, so the
 /// optimal policy moves right everywhere.
-fn step(s: u16, a: usize) -> (u16, f32, bool) {
+fn step(s: u32, a: usize) -> (u32, f32, bool) {
     let next = match a {
         0 => s + 1,
         1 => s.saturating_sub(1),
@@ -31,7 +31,7 @@ fn train(curious: bool, seed: u64) -> ProceduralMemory {
     for ep in 1..=episodes {
         let mut rng = StdRng::seed_from_u64(seed + u64::from(ep));
         let eps = epsilon(ep, episodes, 0.95, 0.0);
-        let mut s = 0u16;
+        let mut s = 0u32;
         m.recall_or_create(s, 0.01, &mut rng);
         let mut tried = [0u32; 8];
         for _ in 0..100 {
@@ -60,11 +60,11 @@ fn train(curious: bool, seed: u64) -> ProceduralMemory {
 fn greedy_policy_after_training_is_optimal_on_a_chain() {
     for curious in [false, true] {
         let m = train(curious, 11);
-        for s in 0..7u16 {
+        for s in 0..7u32 {
             let row = m.row(s).unwrap();
             assert_eq!(greedy(row), 0, "curious={curious} state {s}: {row:?}");
             // And the values approach γ^(distance − 1).
-            let expected = 0.99f32.powi(6 - i32::from(s));
+            let expected = 0.99f32.powi(6 - s as i32);
             assert!(
                 (row[0] - expected).abs() < 0.05,
                 "state {s}: {} vs {expected}",

@@ -257,7 +257,7 @@ fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     assert!(
         agent
             .memory()
-            .tried(marta_cognition::state::encode(&map(0)))
+            .tried(u32::from(marta_cognition::state::encode(&map(0))))
             .unwrap()
             != 0
     );
@@ -272,7 +272,7 @@ fn the_agent_learns_with_the_network_and_test_mode_freezes_it() {
     assert!(act.new_row);
     assert_eq!(
         &act.q_values[..17],
-        &net.recall(&features(&l, act.state, None))[..]
+        &net.recall(&features(&l, act.state as u16, None))[..]
     );
     for k in 0..40 {
         test.step(&map(k * 5), RewardTerms::default(), None);

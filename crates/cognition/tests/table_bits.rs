@@ -39,14 +39,29 @@ fn run(cog: &mut Cognition, episodes: u32, seed: u64, mut h: u64) -> u64 {
                 top_down_at_winner: Some((k % 10) as f32 / 10.0),
                 fell: k == 250 && ep % 3 == 0,
                 limit: None,
+                sighting: Default::default(),
             };
-            h = fnv(h, format!("{:?}", cog.step(&obs)).as_bytes());
+            h = fnv(h, before_stage4(format!("{:?}", cog.step(&obs))).as_bytes());
             if cog.ended() {
                 break;
             }
         }
     }
     h
+}
+
+/// A report as it printed before stage 4 existed: 17 Q-values, and neither the
+/// reappearance nor the reacquisition term (stages 1–3 give none of them, so the
+/// pinned hash holds only if every earlier field kept its bits).
+fn before_stage4(text: String) -> String {
+    let text = text
+        .replace(", reappeared: false", "")
+        .replace(", reacquire: 0.0", "");
+    let start = text.find("q_values: [").unwrap() + "q_values: [".len();
+    let end = start + text[start..].find(']').unwrap();
+    let values: Vec<&str> = text[start..end].split(", ").collect();
+    assert_eq!(values[17..], ["0.0", "0.0"], "stage 4's actions are not in stages 1-3");
+    format!("{}{}{}", &text[..start], values[..17].join(", "), &text[end..])
 }
 
 #[test]

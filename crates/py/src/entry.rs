@@ -301,11 +301,7 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
             d.set_item("claim", o.claim.number)?;
             d.set_item("greater", o.claim.greater.clone())?;
             d.set_item("smaller", o.claim.smaller.clone())?;
-            let measure = match o.claim.measure {
-                claims::Measure::Reward => "reward",
-                claims::Measure::Steps => "steps",
-            };
-            d.set_item("measure", measure)?;
+            d.set_item("measure", o.claim.measure.name())?;
             d.set_item("greater_mean", greater)?;
             d.set_item("smaller_mean", smaller)?;
             d.set_item("seeds_agreeing", o.agreeing())?;

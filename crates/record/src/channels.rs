@@ -413,8 +413,9 @@ fn entity(ns: u64, frame_id: &str, id: String, cubes: Vec<CubePrimitive>) -> Sce
     }
 }
 
-/// `/scene`: the arena (floor and walls), each block, the Pioneer (on its `/tf`
-/// frame) and Marta (her body, and her head on the `pitch` frame).
+/// `/scene`: the arena (floor and walls), each block and screen (`screen-k`, stage
+/// 4's world), the Pioneer (on its `/tf` frame) and Marta (her body, and her head on
+/// the `pitch` frame).
 pub fn scene(statics: &SceneStatics, ns: u64) -> SceneUpdate {
     let of = |pred: &dyn Fn(u16) -> bool, alpha: f64| -> Vec<CubePrimitive> {
         statics
@@ -436,7 +437,7 @@ pub fn scene(statics: &SceneStatics, ns: u64) -> SceneUpdate {
     for b in statics
         .boxes
         .iter()
-        .filter(|b| b.id >= object_id::BLOCK_BASE)
+        .filter(|b| b.id >= object_id::BLOCK_BASE || object_id::is_screen(b.id))
     {
         let id = object_id::name(b.id).replace(' ', "-");
         entities.push(entity(

@@ -50,7 +50,7 @@ pub struct EpisodeSummary {
     pub end: Option<EpisodeEnd>,
     /// Choices made: explore, exploit, curious.
     pub choices: [u32; 3],
-    /// Actions taken, by id − 1 (the 17 of the paper's figure).
+    /// Actions taken, by id − 1 (the 17 of the paper's figure, then stage 4's).
     pub actions: [u32; ActionId::MAX as usize],
     /// Reward by term.
     pub terms: EpisodeTerms,
@@ -62,6 +62,8 @@ pub struct EpisodeSummary {
     pub emphasis: Option<Emphasis>,
     /// Volition's goals at the end.
     pub goals: Goals,
+    /// Times the Pioneer came out from behind a screen (stage 4).
+    pub reappeared: u32,
 }
 
 impl EpisodeSummary {
@@ -85,6 +87,7 @@ impl EpisodeSummary {
                 distance: 0.0,
                 region: Region::Centre,
             },
+            reappeared: 0,
         }
     }
 
@@ -93,6 +96,7 @@ impl EpisodeSummary {
         const NAME: &str = StepLog::NAME;
         self.reward += log.reward_total();
         self.new_rows += log.new_row;
+        self.reappeared += log.reappeared;
         self.epsilon = log.epsilon;
         self.terms.add(&log.terms(), self.last_action);
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;

@@ -88,7 +88,10 @@ impl Rig {
     /// the scene.
     fn observe(&mut self, frame: &mut Frame, body: &mut Body) -> Pose {
         let info = self.world.info();
-        body.flags = if info.fell { body_flags::FELL } else { 0 };
+        let flag = |on: bool, bit: u32| if on { bit } else { 0 };
+        body.flags = flag(info.fell, body_flags::FELL)
+            | flag(info.pioneer_hidden, body_flags::PIONEER_HIDDEN)
+            | flag(info.pioneer_in_gaze, body_flags::PIONEER_IN_GAZE);
         body.limit = marta_vocab::OptionalCode::code(info.limit);
         (body.yaw, body.pitch) = (info.yaw, info.pitch);
         let c = info.camera;

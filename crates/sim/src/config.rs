@@ -91,6 +91,45 @@ pub struct WorldConfig {
     pub pioneer: PioneerConfig,
     /// Marta's joints.
     pub marta: MartaConfig,
+    /// Opaque screens between Marta and the arena (stage 4, ours); none by default.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub screens: Vec<ScreenConfig>,
+}
+
+/// The most screens a world can hold (ids 8..8+MAX_SCREENS).
+pub const MAX_SCREENS: usize = 8;
+
+/// An opaque screen: an upright box standing on the floor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScreenConfig {
+    /// Centre on the floor `[x, y]`, metres.
+    pub center: [f32; 2],
+    /// `[thickness, width, height]`, metres (thickness along its facing, +x at yaw 0).
+    pub size: [f32; 3],
+    /// Turn about the vertical, radians (0: its face looks along x, toward Marta).
+    #[serde(default)]
+    pub yaw: f32,
+}
+
+impl ScreenConfig {
+    fn validate(&self, i: usize) -> Result<(), InvalidValue> {
+        let key = |k: &str| format!("world.screens[{i}].{k}");
+        for (j, c) in self.center.iter().enumerate() {
+            check_range(&format!("{}[{j}]", key("center")), *c, -100.0, 100.0)?;
+        }
+        for (j, c) in self.size.iter().enumerate() {
+            check_range(&format!("{}[{j}]", key("size")), *c, 0.01, 10.0)?;
+        }
+        check_range(&key("yaw"), self.yaw, -7.0, 7.0)?;
+        if self.center[0].hypot(self.center[1]) < 0.5 {
+            return Err(InvalidValue::new(
+                key("center"),
+                "a screen must stand at least 0.5 m from Marta (at the origin)",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for WorldConfig {
@@ -104,6 +143,7 @@ impl Default for WorldConfig {
             blocks: BlocksConfig::default(),
             pioneer: PioneerConfig::default(),
             marta: MartaConfig::default(),
+            screens: Vec::new(),
         }
     }
 }
@@ -127,6 +167,15 @@ impl WorldConfig {
         check_range("world.clear_zone", self.clear_zone, 0.5, half)?;
         self.blocks.validate()?;
         self.pioneer.validate()?;
+        if self.screens.len() > MAX_SCREENS {
+            return Err(InvalidValue::new(
+                "world.screens",
+                format!("{} screens is more than the maximum of {MAX_SCREENS}", self.screens.len()),
+            ));
+        }
+        for (i, s) in self.screens.iter().enumerate() {
+            s.validate(i)?;
+        }
         self.marta.validate()
     }
 }
@@ -194,8 +243,13 @@ pub struct PioneerConfig {
     pub start: Option<[f32; 3]>,
     /// Per-episode jitter of the start `[metres, degrees]`: each episode moves the
     /// Pioneer by up to ± the first in x and in y and turns it by up to ± the second,
-    /// drawn from the episode's seed; absent: no jitter (training never sets it).
+    /// drawn from the episode's seed; absent: no jitter.
     pub jitter: Option<[f32; 2]>,
+    /// Waypoints `[x, y]` it drives through in turn, looping, at `speed` (stage 4,
+    /// ours): it steers toward the next and ignores its sonar; absent: the
+    /// Braitenberg wandering.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub route: Option<Vec<[f32; 2]>>,
 }
 
 impl Default for PioneerConfig {
@@ -206,6 +260,7 @@ impl Default for PioneerConfig {
             avoid_gain: 1.0,
             start: None,
             jitter: None,
+            route: None,
         }
     }
 }
@@ -223,6 +278,19 @@ impl PioneerConfig {
         if let Some([metres, degrees]) = self.jitter {
             check_range("world.pioneer.jitter[0]", metres, 0.0, 1.0)?;
             check_range("world.pioneer.jitter[1]", degrees, 0.0, 180.0)?;
+        }
+        if let Some(route) = &self.route {
+            if route.len() < 2 {
+                return Err(InvalidValue::new(
+                    "world.pioneer.route",
+                    "a route needs at least 2 waypoints",
+                ));
+            }
+            for (i, w) in route.iter().enumerate() {
+                for (j, c) in w.iter().enumerate() {
+                    check_range(&format!("world.pioneer.route[{i}][{j}]"), *c, -100.0, 100.0)?;
+                }
+            }
         }
         Ok(())
     }
@@ -358,6 +426,15 @@ impl Default for CameraConfig {
 pub const MAX_RESOLUTION: u32 = 256;
 
 impl CameraConfig {
+    /// The gaze cone's half angle, radians: half the field of view of the smaller
+    /// axis (validation's cone, the same).
+    pub fn gaze_cone(&self) -> f32 {
+        let vertical = self.fov_deg.to_radians();
+        let aspect = self.width as f32 / self.height as f32;
+        let horizontal = 2.0 * ((vertical / 2.0).tan() * aspect).atan();
+        vertical.min(horizontal) / 2.0
+    }
+
     fn validate(&self) -> Result<(), InvalidValue> {
         for (key, v) in [("camera.width", self.width), ("camera.height", self.height)] {
             if v == 0 || !v.is_multiple_of(16) || v > MAX_RESOLUTION {

@@ -14,12 +14,24 @@ pub mod object_id {
     pub const PIONEER: u16 = 3;
     /// Marta's own body (torso, arms, legs, seat).
     pub const MARTA_BODY: u16 = 4;
+    /// Screen k has id `SCREEN_BASE + k` (stage 4's world, at most 8).
+    pub const SCREEN_BASE: u16 = 8;
     /// Block k has id `BLOCK_BASE + k`.
     pub const BLOCK_BASE: u16 = 16;
 
     /// The id of block `k`.
     pub fn block(k: u32) -> u16 {
         BLOCK_BASE + k as u16
+    }
+
+    /// The id of screen `k`.
+    pub fn screen(k: usize) -> u16 {
+        SCREEN_BASE + k as u16
+    }
+
+    /// Whether `id` is a screen's.
+    pub fn is_screen(id: u16) -> bool {
+        (SCREEN_BASE..BLOCK_BASE).contains(&id)
     }
 
     /// A short name for an id, for logs and legends.
@@ -31,6 +43,7 @@ pub mod object_id {
             PIONEER => "pioneer".into(),
             MARTA_BODY => "marta-body".into(),
             k if k >= BLOCK_BASE => format!("block {}", k - BLOCK_BASE),
+            k if is_screen(k) => format!("screen {}", k - SCREEN_BASE),
             other => format!("id {other}"),
         }
     }

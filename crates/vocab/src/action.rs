@@ -1,4 +1,5 @@
-//! The 17 actions of the paper's figure, their groups and the per-stage sets.
+//! The 17 actions of the paper's figure and stage 4's two (ours), their groups and
+//! the per-stage sets.
 
 use crate::CodeError;
 
@@ -13,15 +14,18 @@ pub enum ActionGroup {
     Attentional,
     /// Top-down emphasis (15–17, stage 3).
     TopDown,
+    /// Acting on the trace of a lost Pioneer (18–19, stage 4, ours).
+    Trace,
 }
 
-/// An action id, 1 to 17, as the paper numbers them; Q-row column `id − 1`.
+/// An action id, 1 to 17 as the paper numbers them, 18–19 stage 4's (ours); Q-row
+/// column `id − 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ActionId(u8);
 
 /// Short names for logs, by id − 1; 11–14 as the default `fovea` reading moves the
 /// head (cognition's `AttentionalActions::action_name` names them under any reading).
-const NAMES: [&str; 17] = [
+const NAMES: [&str; ActionId::MAX as usize] = [
     "stay",
     "yaw-",
     "yaw+",
@@ -39,15 +43,19 @@ const NAMES: [&str; 17] = [
     "emphasise-colour",
     "emphasise-distance",
     "emphasise-region",
+    "yaw-toward-trace",
+    "fovea-on-trace",
 ];
 
 impl ActionId {
     /// The largest id.
-    pub const MAX: u8 = 17;
+    pub const MAX: u8 = 19;
+    /// Action 18 (stage 4): the head one step toward the trace's side.
+    pub const TOWARD_TRACE: ActionId = ActionId(18);
     /// Action 1: keep the head where it is.
     pub const STAY: ActionId = ActionId(1);
 
-    /// The id `id`, if it is 1–17.
+    /// The id `id`, if it is 1–19.
     pub fn new(id: u8) -> Option<Self> {
         (1..=Self::MAX).contains(&id).then_some(Self(id))
     }
@@ -57,7 +65,7 @@ impl ActionId {
         u8::try_from(index + 1).ok().and_then(Self::new)
     }
 
-    /// The id, 1–17.
+    /// The id, 1–19.
     pub fn get(self) -> u8 {
         self.0
     }
@@ -73,13 +81,15 @@ impl ActionId {
             1..=5 => ActionGroup::Motor,
             6..=10 => ActionGroup::Virtual,
             11..=14 => ActionGroup::Attentional,
-            _ => ActionGroup::TopDown,
+            15..=17 => ActionGroup::TopDown,
+            _ => ActionGroup::Trace,
         }
     }
 
-    /// Whether the reward's motor rule applies (ids 1–5 and 11–14).
+    /// Whether the reward's motor rule applies: the head moves (ids 1–5, 11–14, 18).
     pub fn is_motor(self) -> bool {
         matches!(self.group(), ActionGroup::Motor | ActionGroup::Attentional)
+            || self == Self::TOWARD_TRACE
     }
 
     /// A short name for logs.
@@ -120,7 +130,9 @@ mod tests {
     #[test]
     fn ids_and_groups() {
         assert_eq!(ActionId::new(0), None);
-        assert_eq!(ActionId::new(18), None);
+        assert_eq!(ActionId::new(20), None);
+        assert_eq!(ActionId::new(18).map(ActionId::group), Some(ActionGroup::Trace));
+        assert!(ActionId::TOWARD_TRACE.is_motor() && !ActionId::new(19).is_some_and(ActionId::is_motor));
         assert_eq!(ActionId::from_index(0).map(ActionId::get), Some(1));
         let group = |i| ActionId::new(i).map(ActionId::group);
         assert_eq!(group(5), Some(ActionGroup::Motor));

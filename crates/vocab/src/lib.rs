@@ -22,7 +22,7 @@ pub mod grid {
     pub const CELLS: usize = SIDE * SIDE;
 }
 
-/// The most actions any stage has (stage 3's 17), the width of a memory row.
+/// The most actions any stage has (stage 4's 19), the width of a memory row.
 pub const MAX_ACTIONS: usize = ActionId::MAX as usize;
 
 use serde::{Deserialize, Serialize};
@@ -91,7 +91,8 @@ impl OptionalCode for Choice {
     const NONE: u32 = 3;
 }
 
-/// One of Piaget's first three sensorimotor substages, as the curriculum's stages.
+/// A sensorimotor substage of the curriculum: Piaget's first three (the paper's), and
+/// the fourth (ours: the object behind a screen, a trace of where it went).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(try_from = "u8", into = "u8")]
@@ -102,24 +103,38 @@ pub enum Stage {
     Two = 2,
     /// Secondary circular reactions: attention-guided and top-down actions, 17 in all.
     Three = 3,
+    /// Coordination of secondary schemata (ours, not the paper's): stage 3's actions
+    /// and the trace's two, 19 in all; the Pioneer passes behind screens.
+    Four = 4,
 }
-codes!(Stage { One, Two, Three });
+codes!(Stage {
+    One,
+    Two,
+    Three,
+    Four
+});
 
 impl Stage {
-    /// The three stages in curriculum order.
-    pub const ALL: [Stage; 3] = [Stage::One, Stage::Two, Stage::Three];
+    /// The stages in curriculum order.
+    pub const ALL: [Stage; 4] = [Stage::One, Stage::Two, Stage::Three, Stage::Four];
 
-    /// The stage number, 1–3.
+    /// The stage number, 1–4.
     pub fn number(self) -> u8 {
         self as u8
     }
 
-    /// How many actions the stage has: 10 in stages 1–2, 17 in stage 3.
+    /// How many actions the stage has: 10 in stages 1–2, 17 in stage 3, 19 in stage 4.
     pub fn actions(self) -> usize {
         match self {
             Stage::One | Stage::Two => 10,
-            Stage::Three => ActionId::MAX as usize,
+            Stage::Three => 17,
+            Stage::Four => ActionId::MAX as usize,
         }
+    }
+
+    /// Whether working memory keeps a trace of a lost Pioneer (stage 4, ours).
+    pub fn has_trace(self) -> bool {
+        self >= Stage::Four
     }
 
     /// The action ids of the stage, in Q-row order (id k is column k − 1).
@@ -361,7 +376,7 @@ mod tests {
         let e = Emphasis::from_code(9).unwrap_err();
         assert_eq!(e.to_string(), "Emphasis: no such code 9");
         assert!(Stage::try_from(0u32).is_err());
-        assert!(Stage::try_from(4u8).is_err());
+        assert!(Stage::try_from(5u8).is_err());
         assert_eq!(
             Region::try_from(5u32).unwrap_err().to_string(),
             "Region: no such code 5"
@@ -378,7 +393,8 @@ mod tests {
         }
         let s: S = toml::from_str("stage = 2").unwrap();
         assert_eq!(s.stage, Stage::Two);
-        assert!(toml::from_str::<S>("stage = 4").is_err());
+        assert!(toml::from_str::<S>("stage = 5").is_err());
+        assert_eq!(Stage::Four.actions(), 19);
         assert_eq!(Stage::Three.actions(), 17);
         assert_eq!(Stage::One.action_ids().count(), 10);
     }

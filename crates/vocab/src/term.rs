@@ -35,11 +35,13 @@ struct Row {
     doc: &'static str,
     judge: Judge,
     sums: Sums,
+    /// The first stage that can pay it; earlier stages' files have no column for it.
+    since: u8,
 }
 
 /// Declares `Term` (a variant and its one-line doc per term) and its rows, in order.
 macro_rules! terms {
-    ($(#[doc = $doc:literal] $v:ident: $name:literal, $judge:ident, $sums:expr;)+) => {
+    ($(#[doc = $doc:literal] $v:ident: $name:literal, $judge:ident, $sums:expr, since $since:literal;)+) => {
         /// A term of the reward. Every shape holds the terms in this order, and the
         /// reward adds them in it (f32 addition is not associative).
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -57,6 +59,7 @@ macro_rules! terms {
                 doc: $doc.trim_ascii(),
                 judge: Judge::$judge,
                 sums: $sums,
+                since: $since,
             }),+];
         }
     };
@@ -68,20 +71,22 @@ macro_rules! terms {
 // the Python stubs and `docs/python.md` (tests check both).
 terms! {
     /// +1: this step created a new procedural-memory row.
-    NewRow: "new_row", Learner, Sums::Whole("r_new_row", "new row");
+    NewRow: "new_row", Learner, Sums::Whole("r_new_row", "new row"), since 1;
     /// +1: the actuator was held on or directed to the attention winner.
     Actuator: "actuator", World, Sums::ByAction {
         motor: ("r_motor", "motor"),
         virtual_actions: ("r_virtual", "virtual"),
-    };
+    }, since 1;
     /// +1 (stage 3): the winner's cell holds the emphasised goal (by the reading).
-    TopDown: "top_down", World, Sums::Whole("r_top_down", "top-down");
+    TopDown: "top_down", World, Sums::Whole("r_top_down", "top-down"), since 1;
     /// +c (`curiosity_mode = reward`): the action was untried when chosen.
-    Curiosity: "curiosity", Learner, Sums::Whole("r_curiosity", "curiosity");
+    Curiosity: "curiosity", Learner, Sums::Whole("r_curiosity", "curiosity"), since 1;
     /// −10: a fall, a joint limit, too long without salience (or, if set, the step limit).
-    Penalty: "penalty", World, Sums::Whole("r_penalty", "penalty");
+    Penalty: "penalty", World, Sums::Whole("r_penalty", "penalty"), since 1;
     /// The authors' fixed rewards, 0 by default: every step, each attentional action.
-    Bonus: "bonus", World, Sums::Whole("r_bonus", "bonus");
+    Bonus: "bonus", World, Sums::Whole("r_bonus", "bonus"), since 1;
+    /// +1 (stage 4, ours): the Pioneer, out from behind a screen, is in the gaze cone within the window.
+    Reacquire: "reacquire", World, Sums::Whole("r_reacquire", "reacquired"), since 4;
 }
 
 impl Term {
@@ -103,6 +108,11 @@ impl Term {
     /// Who judges it.
     pub const fn judge(self) -> Judge {
         Self::ROWS[self.index()].judge
+    }
+
+    /// Whether `stage` can pay it (its files have its columns).
+    pub fn paid_in(self, stage: crate::Stage) -> bool {
+        stage.number() >= Self::ROWS[self.index()].since
     }
 
     /// The term named `name`.
@@ -290,6 +300,7 @@ mod tests {
             "curiosity",
             "penalty",
             "bonus",
+            "reacquire",
         ];
         assert_eq!(names, expected);
         for (i, t) in Term::ALL.into_iter().enumerate() {
@@ -300,7 +311,9 @@ mod tests {
         assert_eq!(Term::from_name("tip"), None);
         let world: Vec<Term> = Judge::World.terms().collect();
         use Term::*;
-        assert_eq!(world, [Actuator, TopDown, Penalty, Bonus]);
+        assert_eq!(world, [Actuator, TopDown, Penalty, Bonus, Reacquire]);
+        assert!(!Reacquire.paid_in(crate::Stage::Three) && Reacquire.paid_in(crate::Stage::Four));
+        assert!(Bonus.paid_in(crate::Stage::One));
         assert_eq!(
             Judge::Learner.terms().collect::<Vec<_>>(),
             [NewRow, Curiosity]
@@ -318,6 +331,7 @@ mod tests {
             "r_curiosity",
             "r_penalty",
             "r_bonus",
+            "r_reacquire",
         ];
         assert_eq!(columns, expected);
         let fovea = ActionId::new(7);
@@ -337,19 +351,19 @@ mod tests {
 
     #[test]
     fn the_sums_add_the_terms_in_order() {
-        let t = RewardTerms::from_array([1.0, 1.0, 0.0, 0.3, -10.0, 0.1]);
+        let t = RewardTerms::from_array([1.0, 1.0, 0.0, 0.3, -10.0, 0.1, 0.0]);
         assert_eq!(t[Term::Curiosity], 0.3);
-        let all = 1.0f32 + 1.0 + 0.0 + 0.3 + -10.0 + 0.1;
+        let all = 1.0f32 + 1.0 + 0.0 + 0.3 + -10.0 + 0.1 + 0.0;
         assert_eq!(t.total().to_bits(), all.to_bits());
-        let world = 1.0f32 + 0.0 + -10.0 + 0.1;
+        let world = 1.0f32 + 0.0 + -10.0 + 0.1 + 0.0;
         assert_eq!(t.world().to_bits(), world.to_bits());
         assert_eq!(RewardTerms::from_array(t.to_array()), t);
         assert_eq!(
             format!("{t:?}"),
-            "RewardTerms { new_row: 1.0, actuator: 1.0, top_down: 0.0, curiosity: 0.3, penalty: -10.0, bonus: 0.1 }"
+            "RewardTerms { new_row: 1.0, actuator: 1.0, top_down: 0.0, curiosity: 0.3, penalty: -10.0, bonus: 0.1, reacquire: 0.0 }"
         );
         let mut z = RewardTerms::default();
         z[Term::Penalty] = -0.0;
-        assert_eq!(z.world().to_bits(), (0.0f32 + 0.0 + -0.0 + 0.0).to_bits());
+        assert_eq!(z.world().to_bits(), (0.0f32 + 0.0 + -0.0 + 0.0 + 0.0).to_bits());
     }
 }

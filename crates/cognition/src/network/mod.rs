@@ -83,15 +83,15 @@ impl Learner for QNetwork {
         true
     }
 
-    fn is_new(&self, state: u16) -> bool {
-        !self.seen.contains(state)
+    fn is_new(&self, state: u32) -> bool {
+        !self.seen.contains(view(state))
     }
 
-    fn create(&mut self, state: u16, _init_max: f32, _rng: &mut StdRng) -> bool {
-        self.see(state)
+    fn create(&mut self, state: u32, _init_max: f32, _rng: &mut StdRng) -> bool {
+        self.see(view(state))
     }
 
-    fn recall(&self, _state: u16, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
+    fn recall(&self, _state: u32, input: &[f32]) -> Option<[f32; MAX_ACTIONS]> {
         let mut row = [0.0f32; MAX_ACTIONS];
         row[..QNetwork::actions(self)].copy_from_slice(&QNetwork::recall(self, input));
         Some(row)
@@ -101,12 +101,12 @@ impl Learner for QNetwork {
         QNetwork::q_values(self, salience, emphasis)
     }
 
-    fn tried(&self, state: u16) -> Option<u32> {
-        self.seen.tried(state)
+    fn tried(&self, state: u32) -> Option<u32> {
+        self.seen.tried(view(state))
     }
 
-    fn mark_tried(&mut self, state: u16, index: usize) {
-        QNetwork::mark_tried(self, state, index);
+    fn mark_tried(&mut self, state: u32, index: usize) {
+        QNetwork::mark_tried(self, view(state), index);
     }
 
     /// The replay push and minibatch update; the network keeps its own γ.
@@ -131,4 +131,10 @@ fn checked<T>(r: candle_core::Result<T>) -> T {
         Ok(v) => v,
         Err(e) => panic!("a network tensor operation failed on its own shapes: {e}"),
     }
+}
+
+/// The state's view bits: the network runs stages 1–3 only (the agent refuses it a
+/// stage with trace bits), whose states are 16 bits.
+fn view(state: u32) -> u16 {
+    state as u16
 }

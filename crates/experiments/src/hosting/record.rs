@@ -218,6 +218,7 @@ pub fn episode_message(r: &MetricsRow) -> AgentEpisode {
         last_action: r.last_action.map_or(0, u32::from),
         emphasis: r.emphasis.clone(),
         goal: r.goal.clone(),
+        reappeared: r.reappeared,
         ..AgentEpisode::default()
     };
     for p in Part::ALL {

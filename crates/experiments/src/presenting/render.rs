@@ -58,6 +58,7 @@ pub fn run(cfg: &StageConfig, out: &Path, seed: u64, steps: u32) -> Result<Rende
             arena_size: sim.world.arena_size,
             arena_center: sim.world.arena_center,
             blocks: &info.blocks,
+            screens: &sim.world.screens,
             pioneer_path: &path,
             pioneer: info.pioneer.pose(),
             pioneer_half: pioneer_half_extents(),

@@ -369,7 +369,7 @@ mod tests {
         std::fs::write(run.join("curriculum.toml"), stage).unwrap();
         let file = std::fs::File::create(run.join("stage1/metrics.csv")).unwrap();
         let mut w = MetricsWriter::new(file);
-        w.write_header().unwrap();
+        w.write_header(Stage::One).unwrap();
         for (episode, bonus) in [(1, 0.5), (2, 1.5)] {
             let mut s = EpisodeSummary::new(episode);
             (s.steps, s.end) = (10, Some(EpisodeEnd::MaxSteps));

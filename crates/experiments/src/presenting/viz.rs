@@ -58,6 +58,8 @@ pub fn id_color(id: u16) -> [u8; 3] {
         object_id::WALL => [200, 190, 170],
         object_id::PIONEER => [230, 30, 30],
         object_id::MARTA_BODY => [250, 200, 60],
+        k if object_id::is_screen(k) => [90, 70, 50],
+        k if k < object_id::BLOCK_BASE => [255, 0, 255],
         k => {
             // Blocks: distinct hues by index.
             let h = ((k - object_id::BLOCK_BASE) as f64 * 0.618_034).fract();
@@ -80,6 +82,8 @@ pub struct Overview<'a> {
     pub arena_center: [f32; 2],
     /// The blocks.
     pub blocks: &'a [BlockInfo],
+    /// The screens (stage 4's world).
+    pub screens: &'a [marta_sim::config::ScreenConfig],
     /// The Pioneer's path, (x, y) per step.
     pub pioneer_path: &'a [(f32, f32)],
     /// The Pioneer's last pose.
@@ -150,6 +154,17 @@ pub fn overview_rgb(o: &Overview<'_>, size: u32) -> Result<Vec<u8>> {
             chart.draw_series(std::iter::once(Polygon::new(
                 map(&footprint(&b.pose, b.half_extents)),
                 col.filled(),
+            )))?;
+        }
+        for s in o.screens {
+            let pose = Pose::from_parts(
+                Vec3::new(s.center[0], s.center[1], 0.0),
+                marta_sim::math::Rot3::from_rotation_z(s.yaw),
+            );
+            let half = Vec3::new(s.size[0].max(0.04), s.size[1], 0.0) / 2.0;
+            chart.draw_series(std::iter::once(Polygon::new(
+                map(&footprint(&pose, half)),
+                RGBColor(70, 60, 50).filled(),
             )))?;
         }
         chart.draw_series(std::iter::once(PathElement::new(

@@ -32,6 +32,10 @@ pub enum Measure {
     Reward,
     /// Mean steps per episode.
     Steps,
+    /// The share of the Pioneer's reappearances from behind a screen that the gaze
+    /// cone held within the window (the reacquisition term over the reappearances,
+    /// stage 4's files; a stage with none has 0).
+    Reacquired,
 }
 
 impl Measure {
@@ -40,7 +44,15 @@ impl Measure {
         match self {
             Measure::Reward => "reward",
             Measure::Steps => "steps",
+            Measure::Reacquired => "reacquired",
         }
+    }
+
+    /// The measure named `name`.
+    pub fn from_name(name: &str) -> Option<Measure> {
+        [Measure::Reward, Measure::Steps, Measure::Reacquired]
+            .into_iter()
+            .find(|m| m.name() == name)
     }
 }
 
@@ -64,10 +76,13 @@ impl TryFrom<String> for Comparison {
         let (greater, smaller) = pair.split_once('>').ok_or_else(bad)?;
         let measures = measures
             .split(',')
-            .map(|m| match m.trim() {
-                "reward" => Ok(Measure::Reward),
-                "steps" => Ok(Measure::Steps),
-                other => Err(format!("`{text}`: measure `{other}`: use reward or steps")),
+            .map(|m| {
+                Measure::from_name(m.trim()).ok_or_else(|| {
+                    format!(
+                        "`{text}`: measure `{}`: use reward, steps or reacquired",
+                        m.trim()
+                    )
+                })
             })
             .collect::<std::result::Result<Vec<_>, _>>()?;
         let (greater, smaller) = (greater.trim().to_string(), smaller.trim().to_string());
@@ -291,8 +306,8 @@ pub fn rule(seeds: usize) -> String {
     format!("{general} {here}")
 }
 
-/// Mean reward and steps of the last episodes of a stage folder.
-fn last_means(stage_dir: &Path) -> Result<(f64, f64)> {
+/// A measure's mean over the last episodes of a stage folder.
+fn last_mean(stage_dir: &Path, measure: Measure) -> Result<f64> {
     let rows = metrics::read(&stage_dir.join("metrics.csv"))?;
     if rows.is_empty() {
         return Err(InputError(format!(
@@ -303,10 +318,17 @@ fn last_means(stage_dir: &Path) -> Result<(f64, f64)> {
     }
     let last: Vec<_> = rows.iter().rev().take(LAST).collect();
     let n = last.len() as f64;
-    Ok((
-        last.iter().map(|r| f64::from(r.reward)).sum::<f64>() / n,
-        last.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n,
-    ))
+    let sum = |f: &dyn Fn(&metrics::MetricsRow) -> f64| last.iter().map(|r| f(r)).sum::<f64>();
+    Ok(match measure {
+        Measure::Reward => sum(&|r| f64::from(r.reward)) / n,
+        Measure::Steps => sum(&|r| f64::from(r.steps)) / n,
+        Measure::Reacquired => {
+            let term = marta_vocab::Part::of(marta_vocab::Term::Reacquire, None);
+            let reappeared = sum(&|r| f64::from(r.reappeared));
+            let reacquired = sum(&|r| f64::from(r.terms[term]));
+            if reappeared > 0.0 { reacquired / reappeared } else { 0.0 }
+        }
+    })
 }
 
 /// The curriculum folders of one seed each, from the arguments: a folder with
@@ -337,13 +359,9 @@ pub fn measure(seeds: &[PathBuf]) -> Result<Vec<Outcome>> {
     for claim in CurriculumConfig::of_run(first)?.claims() {
         let mut per_seed = Vec::new();
         for s in seeds {
-            let pick = |(reward, steps): (f64, f64)| match claim.measure {
-                Measure::Reward => reward,
-                Measure::Steps => steps,
-            };
             per_seed.push((
-                pick(last_means(&s.join(&claim.greater))?),
-                pick(last_means(&s.join(&claim.smaller))?),
+                last_mean(&s.join(&claim.greater), claim.measure)?,
+                last_mean(&s.join(&claim.smaller), claim.measure)?,
             ));
         }
         outcomes.push(Outcome::new(claim, per_seed));

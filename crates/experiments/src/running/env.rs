@@ -49,7 +49,7 @@ impl EnvLane {
                 codelet: AttentionCodelet::new(&cfg.attention)?,
                 goal_distance: cfg.cognition.goal_distance,
             },
-            task: Task::new(&cfg.cognition),
+            task: Task::new(&cfg.cognition, cfg.stage),
             slots: Slots::default(),
             episode: 0,
             phase: Phase::Idle,
@@ -57,6 +57,7 @@ impl EnvLane {
                 step: 0,
                 terms: Default::default(),
                 end: None,
+                reappeared: false,
             },
         })
     }

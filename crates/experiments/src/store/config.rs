@@ -187,6 +187,7 @@ impl StageConfig {
             Stage::One => include_str!("../../../../configs/stage1.toml"),
             Stage::Two => include_str!("../../../../configs/stage2.toml"),
             Stage::Three => include_str!("../../../../configs/stage3.toml"),
+            Stage::Four => include_str!("../../../../configs/stage4.toml"),
         };
         let path = format!("configs/stage{stage}.toml");
         Self::from_toml_with(text, Path::new(&path), overrides)

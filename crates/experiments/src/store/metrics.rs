@@ -33,27 +33,47 @@ const MIDDLE: [&str; 5] = ["limit", "last_action", "emphasis", "goal", "actions"
 /// written before a column still reads, its header a prefix of today's.
 const TERMS_IN_PLACE: usize = 5;
 
-/// Cells in the columns' order: `head`, the first terms' parts, `middle`, the later
-/// terms' parts (`part` gives a part's cell).
-fn in_order<T>(head: [T; 11], middle: [T; 5], part: impl Fn(Part) -> T) -> Vec<T> {
+/// The columns after the terms', in the files of the stages with a trace (stage 4):
+/// the reappearances from behind a screen.
+const TAIL: [&str; 1] = ["reappeared"];
+
+/// Cells in the columns' order for a file of `stage`: `head`, the first terms' parts,
+/// `middle`, the later terms' parts that the stage can pay (`part` gives a part's
+/// cell), then `tail` in the stages with a trace. A stage's columns are a prefix of a
+/// later stage's, so every file reads with today's header.
+fn in_order<T>(
+    stage: Stage,
+    head: [T; 11],
+    middle: [T; 5],
+    part: impl Fn(Part) -> T,
+    tail: [T; 1],
+) -> Vec<T> {
     let (first, later): (Vec<Part>, Vec<Part>) = Part::ALL
         .into_iter()
+        .filter(|p| p.term().paid_in(stage))
         .partition(|p| p.term().index() < TERMS_IN_PLACE);
     let first = first.into_iter().map(&part);
     let later = later.into_iter().map(&part);
+    let tail = tail.into_iter().filter(|_| stage.has_trace());
     head.into_iter()
         .chain(first)
         .chain(middle)
         .chain(later)
+        .chain(tail)
         .collect()
 }
 
-/// The columns of `metrics.csv`.
-pub fn columns() -> Vec<&'static str> {
-    in_order(HEAD, MIDDLE, Part::column)
+/// The columns of a `metrics.csv` of `stage`.
+pub fn columns_of(stage: Stage) -> Vec<&'static str> {
+    in_order(stage, HEAD, MIDDLE, Part::column, TAIL)
 }
 
-/// The header of `metrics.csv`.
+/// Every column `metrics.csv` can have (a stage-4 file's).
+pub fn columns() -> Vec<&'static str> {
+    columns_of(Stage::Four)
+}
+
+/// The header of a stage-4 `metrics.csv`; earlier stages' are prefixes of it.
 pub fn header() -> String {
     columns().join(",")
 }
@@ -71,6 +91,9 @@ fn known_header(header: &[&str]) -> bool {
 
 /// Actions counted per episode, by id − 1.
 pub const ACTIONS: usize = marta_vocab::ActionId::MAX as usize;
+/// The counts an `actions` cell holds when stage 4's actions were not taken: the 17 of
+/// the paper's figure (so that the files of stages 1–3 keep their bytes).
+const PAPER_ACTIONS: usize = 17;
 
 /// One episode's row.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -107,19 +130,27 @@ pub struct MetricsRow {
     pub emphasis: String,
     /// The same: the emphasised map's goal (`color=r/g/b`, `distance=d`, `region=r`).
     pub goal: String,
-    /// Actions taken, by id − 1, as 17 counts joined by `/`; `None` in a file written
-    /// before the column.
+    /// Actions taken, by id − 1, as 17 counts joined by `/` (19 once stage 4's were
+    /// taken); `None` in a file written before the column.
     #[serde(default, deserialize_with = "counts_from_text")]
     pub actions: Option<[u32; ACTIONS]>,
     /// The reward by part, each in its column `r_…` (shortest form); 0 in a file
     /// written before the column. Read by [`parse`], not by serde.
     #[serde(skip)]
     pub terms: EpisodeTerms,
+    /// Times the Pioneer came out from behind a screen (stage 4's files; 0 before).
+    #[serde(default)]
+    pub reappeared: u32,
 }
 
 fn counts_text(c: &Option<[u32; ACTIONS]>) -> String {
     c.map_or(String::new(), |c| {
-        c.iter().map(u32::to_string).collect::<Vec<_>>().join("/")
+        let n = if c[PAPER_ACTIONS..].iter().all(|&k| k == 0) {
+            PAPER_ACTIONS
+        } else {
+            ACTIONS
+        };
+        c[..n].iter().map(u32::to_string).collect::<Vec<_>>().join("/")
     })
 }
 
@@ -128,13 +159,22 @@ fn counts_from_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[u32; ACTI
     if text.is_empty() {
         return Ok(None);
     }
-    let bad = || serde::de::Error::custom(format!("`{text}` is not {ACTIONS} counts joined by /"));
+    let bad = || {
+        serde::de::Error::custom(format!(
+            "`{text}` is not {PAPER_ACTIONS} or {ACTIONS} counts joined by /"
+        ))
+    };
     let counts: Vec<u32> = text
         .split('/')
         .map(str::parse)
         .collect::<Result<_, _>>()
         .map_err(|_| bad())?;
-    counts.try_into().map(Some).map_err(|_| bad())
+    if counts.len() != PAPER_ACTIONS && counts.len() != ACTIONS {
+        return Err(bad());
+    }
+    let mut out = [0; ACTIONS];
+    out[..counts.len()].copy_from_slice(&counts);
+    Ok(Some(out))
 }
 
 fn limit_from_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<JointLimit>, D::Error> {
@@ -209,6 +249,7 @@ impl MetricsRow {
             },
             actions: Some(s.actions),
             terms: s.terms,
+            reappeared: s.reappeared,
         })
     }
 
@@ -236,7 +277,8 @@ impl MetricsRow {
             self.goal.clone(),
             counts_text(&self.actions),
         ];
-        in_order(head, middle, |p| self.terms[p].to_string())
+        let tail = [self.reappeared.to_string()];
+        in_order(self.stage, head, middle, |p| self.terms[p].to_string(), tail)
     }
 
     /// The episode summary it records (the end-of-episode goal is not in the row;
@@ -259,6 +301,7 @@ impl MetricsRow {
             actions: self.actions.unwrap_or_default(),
             last_action: self.last_action.and_then(ActionId::new),
             limit: self.limit,
+            reappeared: self.reappeared,
             ..EpisodeSummary::new(self.episode)
         }
     }
@@ -281,9 +324,9 @@ impl<W: Write> MetricsWriter<W> {
         }
     }
 
-    /// Writes the header line.
-    pub fn write_header(&mut self) -> Result<(), csv::Error> {
-        self.csv.write_record(columns())?;
+    /// Writes the header line of a file of `stage`.
+    pub fn write_header(&mut self, stage: Stage) -> Result<(), csv::Error> {
+        self.csv.write_record(columns_of(stage))?;
         Ok(self.csv.flush()?)
     }
 
@@ -460,7 +503,7 @@ r_penalty,limit,last_action,emphasis,goal";
         (s.actions[11], s.actions[16]) = (15, 5);
         let row = MetricsRow::new(Stage::Two, &s, 99).unwrap();
         let mut w = MetricsWriter::new(Vec::new());
-        w.write_header().unwrap();
+        w.write_header(Stage::Two).unwrap();
         w.write(&row).unwrap();
         let text = String::from_utf8(w.get_ref().clone()).unwrap();
         assert_eq!(

@@ -142,7 +142,7 @@ impl RunDir {
         let path = out.join("metrics.csv");
         let file = File::create(&path).at("cannot create", &path)?;
         let mut metrics = MetricsWriter::new(file);
-        metrics.write_header()?;
+        metrics.write_header(cfg.stage)?;
         Ok(Self {
             dir: out.to_path_buf(),
             stage: cfg.stage,

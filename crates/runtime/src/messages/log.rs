@@ -13,7 +13,7 @@ use iceoryx2::prelude::ZeroCopySend;
 pub struct StepLog {
     /// Header.
     pub header: Header,
-    /// The state (u16 in a u32).
+    /// The state: the view's 16 bits, and the trace's above them (stage 4).
     pub state: u32,
     /// The chosen action id (0 when the episode ended).
     pub action: u32,
@@ -43,6 +43,8 @@ pub struct StepLog {
     pub goal_distance: f32,
     /// Volition's colour goal, 0–255.
     pub goal_color: [f32; 3],
+    /// 1 when the Pioneer came out from behind a screen at this step (stage 4).
+    pub reappeared: u32,
 }
 message!(StepLog, "marta::StepLog", StepLog);
 

@@ -10,6 +10,10 @@ use iceoryx2::prelude::ZeroCopySend;
 pub mod body_flags {
     /// Marta fell.
     pub const FELL: u32 = 1;
+    /// A screen stands between the camera and the Pioneer (stage 4's world).
+    pub const PIONEER_HIDDEN: u32 = 2;
+    /// The Pioneer lies in the gaze cone.
+    pub const PIONEER_IN_GAZE: u32 = 4;
 }
 
 /// `sim` → attention (and the recorder): what the camera saw and the world's state.

@@ -13,6 +13,8 @@ const FLOOR: [f32; 3] = [0.55, 0.55, 0.55];
 const WALL: [f32; 3] = [0.8, 0.78, 0.72];
 const BLUE: [f32; 3] = [0.1, 0.2, 0.85];
 const GREEN: [f32; 3] = [0.1, 0.7, 0.2];
+/// A screen's dull brown-grey: near grey, so that it is no object by colour.
+const SCREEN: [f32; 3] = [0.36, 0.32, 0.28];
 /// Thickness of the walls, metres.
 const WALL_THICKNESS: f32 = 0.1;
 /// Gap kept between blocks and from the walls, metres.
@@ -53,6 +55,13 @@ pub(crate) fn place_blocks(cfg: &WorldConfig) -> Vec<BlockInfo> {
         let y = cy + rng.random_range(-(half - margin)..(half - margin));
         let yaw = rng.random_range(0.0..std::f32::consts::PI);
         if x.hypot(y) < cfg.clear_zone + r {
+            continue;
+        }
+        let behind_screen = cfg.screens.iter().any(|s| {
+            let reach = (s.size[0].hypot(s.size[1])) / 2.0;
+            (s.center[0] - x).hypot(s.center[1] - y) < reach + r + BLOCK_GAP
+        });
+        if behind_screen {
             continue;
         }
         let clear = blocks.iter().all(|o| {
@@ -122,5 +131,13 @@ pub(crate) fn build_arena(
     }
     for b in blocks {
         add(b.pose, b.half_extents, b.color, object_id::block(b.index));
+    }
+    for (k, s) in cfg.screens.iter().enumerate() {
+        let [t, w, h] = s.size;
+        let pose = Pose::from_parts(
+            Vec3::new(s.center[0], s.center[1], h / 2.0),
+            Rot3::from_rotation_z(s.yaw),
+        );
+        add(pose, Vec3::new(t, w, h) / 2.0, SCREEN, object_id::screen(k));
     }
 }

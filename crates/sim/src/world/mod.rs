@@ -49,6 +49,11 @@ pub struct StepInfo {
     /// A requested target lay beyond a joint limit (it was clamped): the first of yaw
     /// and pitch that did.
     pub limit: Option<JointLimit>,
+    /// A screen stands between the camera and the Pioneer's centre.
+    pub pioneer_hidden: bool,
+    /// The Pioneer's centre lies in the gaze cone (within half the field of view of
+    /// the camera's axis, the smaller axis's).
+    pub pioneer_in_gaze: bool,
 }
 
 impl StepInfo {
@@ -177,6 +182,8 @@ impl World {
                 blocks,
                 fell: false,
                 limit: None,
+                pioneer_hidden: false,
+                pioneer_in_gaze: false,
             },
         };
         world.refresh_info(None);
@@ -272,6 +279,12 @@ impl World {
             || tilt > FALL_TILT
             || pitch > self.config.world.marta.fall_pitch;
         info.limit = limit;
+        let centre = self.pioneer.state.pose().translation;
+        info.pioneer_hidden = !self.config.world.screens.is_empty()
+            && screened(&self.physics, camera.translation, centre);
+        let to = centre - camera.translation;
+        let axis = camera.rotation * Vec3::X;
+        info.pioneer_in_gaze = axis.angle_between(to) <= self.config.camera.gaze_cone();
     }
 
     /// The state after the last reset or step.
@@ -308,6 +321,19 @@ impl World {
     pub fn torso_tilt(&self) -> f32 {
         self.marta.torso_tilt(&self.physics)
     }
+}
+
+/// Whether a screen lies on the segment from `eye` to `target`.
+fn screened(physics: &Physics, eye: Vec3, target: Vec3) -> bool {
+    let to = target - eye;
+    let length = to.length();
+    if length <= f32::EPSILON {
+        return false;
+    }
+    let screen = |_: ColliderHandle, c: &Collider| crate::object_id::is_screen(c.user_data as u16);
+    let filter = QueryFilter::default().predicate(&screen);
+    let ray = Ray::new(eye, to / length);
+    physics.query(filter).cast_ray(&ray, length, true).is_some()
 }
 
 /// Half extents of the Pioneer's body, metres.

@@ -66,7 +66,13 @@ pub(crate) struct Pioneer {
     gain: f32,
     /// Turning direction while escaping a head-on obstacle.
     escape: Option<f32>,
+    /// The route's waypoints and the index of the next (stage 4's world).
+    route: Vec<[f32; 2]>,
+    next: usize,
 }
+
+/// A waypoint counts as reached within this distance, metres.
+const WAYPOINT_REACHED: f32 = 0.15;
 
 /// Each sonar ray in the body's frame: its direction, and how far from the centre it
 /// leaves the hull (rays start on the outline, so the range counts from the hull).
@@ -136,6 +142,30 @@ impl Pioneer {
             range: cfg.pioneer.sonar_range,
             gain: cfg.pioneer.avoid_gain,
             escape: None,
+            route: cfg.pioneer.route.clone().unwrap_or_default(),
+            next: 0,
+        }
+    }
+
+    /// One sub-step along the route: turn toward the next waypoint at most at the
+    /// Braitenberg's turn rate, drive forward, and take the one after when it is
+    /// reached.
+    fn follow_route(&mut self, physics: &mut Physics, dt: f32) {
+        let v = self.speed;
+        let s = self.state;
+        let [tx, ty] = self.route[self.next];
+        if (tx - s.x).hypot(ty - s.y) < WAYPOINT_REACHED {
+            self.next = (self.next + 1) % self.route.len();
+        }
+        let [tx, ty] = self.route[self.next];
+        let max_turn = 4.0 * v / WHEEL_BASE * dt;
+        let turn = wrap_angle((ty - s.y).atan2(tx - s.x) - s.heading).clamp(-max_turn, max_turn);
+        let heading = wrap_angle(s.heading + turn);
+        self.state.heading = heading;
+        self.state.x += v * dt * heading.cos();
+        self.state.y += v * dt * heading.sin();
+        if let Some(rb) = physics.bodies.get_mut(self.body) {
+            rb.set_next_kinematic_position(self.state.pose());
         }
     }
 
@@ -180,6 +210,9 @@ impl Pioneer {
     pub fn advance(&mut self, physics: &mut Physics, dt: f32) {
         if self.speed <= 0.0 {
             return;
+        }
+        if !self.route.is_empty() {
+            return self.follow_route(physics, dt);
         }
         self.sense(physics);
         let d = &self.state.sonar;

@@ -8,7 +8,8 @@ use crate::running::curriculum::{Arm, CurriculumConfig};
 pub const BINS: usize = 25;
 
 /// A colour per action id − 1, by group: motor blues and greens (stay grey), fovea
-/// oranges and browns, attention-guided reds and pinks, top-down purples and cyan.
+/// oranges and browns, attention-guided reds and pinks, top-down purples and cyan,
+/// stage 4's trace actions olive and dark grey.
 pub const ACTION_COLORS: [RGBColor; crate::store::metrics::ACTIONS] = [
     RGBColor(127, 127, 127),
     RGBColor(31, 119, 180),
@@ -27,6 +28,8 @@ pub const ACTION_COLORS: [RGBColor; crate::store::metrics::ACTIONS] = [
     RGBColor(148, 103, 189),
     RGBColor(197, 176, 213),
     RGBColor(23, 190, 207),
+    RGBColor(128, 128, 0),
+    RGBColor(64, 64, 64),
 ];
 
 /// A colour per episode ending, in [`marta_vocab::EpisodeEnd::ALL`]'s order (fell,

@@ -133,7 +133,7 @@ mod tests {
                 let mut w = crate::store::metrics::MetricsWriter::new(
                     std::fs::File::create(d.join("metrics.csv")).unwrap(),
                 );
-                w.write_header().unwrap();
+                w.write_header(Stage::Three).unwrap();
                 for mut r in rows(40) {
                     if old {
                         r.actions = None;

@@ -104,6 +104,7 @@ pub fn panel_image(
             arena_size: cfg.world.arena_size,
             arena_center: cfg.world.arena_center,
             blocks: &world.info().blocks,
+            screens: &cfg.world.screens,
             pioneer_path: path,
             pioneer,
             pioneer_half: pioneer_half_extents(),
