@@ -61,7 +61,7 @@ pub(crate) fn place_blocks(cfg: &WorldConfig) -> Vec<BlockInfo> {
             let reach = (s.size[0].hypot(s.size[1])) / 2.0;
             (s.center[0] - x).hypot(s.center[1] - y) < reach + r + BLOCK_GAP
         });
-        if behind_screen {
+        if behind_screen || on_route(cfg, x, y, r) {
             continue;
         }
         let clear = blocks.iter().all(|o| {
@@ -80,6 +80,21 @@ pub(crate) fn place_blocks(cfg: &WorldConfig) -> Vec<BlockInfo> {
         });
     }
     blocks
+}
+
+/// Whether a block of radius `r` at `(x, y)` would stand in the way of the Pioneer's
+/// route (its legs, looping back to the first waypoint).
+fn on_route(cfg: &WorldConfig, x: f32, y: f32, r: f32) -> bool {
+    let Some(route) = &cfg.pioneer.route else {
+        return false;
+    };
+    let clearance = super::pioneer::HALF_EXTENTS.x.hypot(super::pioneer::HALF_EXTENTS.y) + r + 0.1;
+    let legs = route.iter().zip(route.iter().cycle().skip(1));
+    legs.take(route.len()).any(|(a, b)| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let t = (((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy).max(1e-9)).clamp(0.0, 1.0);
+        (a[0] + t * dx - x).hypot(a[1] + t * dy - y) < clearance
+    })
 }
 
 /// Inserts the floor, the walls and the blocks as fixed colliders, and lists them as
