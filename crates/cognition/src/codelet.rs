@@ -8,7 +8,7 @@ use crate::{
 use marta_runtime::messages::optional;
 use marta_runtime::messages::{
     AttentionControl, Body, Command, CommandKind, Message, Salience, StepLog, body_flags,
-    salience_flags,
+    salience_flags, sighting_flags,
 };
 use marta_runtime::{Codelet, CodeletError, MessageError};
 use marta_vocab::{JointLimit, OptionalCode};
@@ -72,6 +72,14 @@ pub fn observation<'a>(s: &'a Salience, body: &Body) -> Result<Observation<'a>, 
     })
 }
 
+/// The step log's sighting flags of a report.
+fn sighting_code(r: &crate::StepReport) -> u32 {
+    let flag = |on: bool, bit: u32| if on { bit } else { 0 };
+    flag(r.reappeared, sighting_flags::REAPPEARED)
+        | flag(r.sighting.hidden, sighting_flags::HIDDEN)
+        | flag(r.sighting.in_gaze, sighting_flags::IN_GAZE)
+}
+
 /// Writes a decision (none once the episode ended) into the command to `sim` and the
 /// control to attention; the headers are stamped by the caller.
 pub fn write_decision(d: Option<&Decision>, command: &mut Command, control: &mut AttentionControl) {
@@ -118,7 +126,7 @@ impl Codelet for CognitionCodelet {
         let r = self.cognition.step(&obs);
         log.state = r.state;
         log.new_row = u32::from(r.new_row);
-        log.reappeared = u32::from(r.reappeared);
+        log.sighting = sighting_code(r);
         log.reward = r.reward.to_array();
         log.epsilon = r.epsilon;
         log.curiosity = r.curiosity;

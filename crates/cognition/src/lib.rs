@@ -117,6 +117,8 @@ pub struct StepReport {
     pub state: u32,
     /// The state had no row yet (one was created in training).
     pub new_row: bool,
+    /// What the world saw of the Pioneer (stage 4's screens).
+    pub sighting: Sighting,
     /// The Pioneer came out from behind a screen at this step (stage 4).
     pub reappeared: bool,
     /// The reward credited to the previous action, term by term.
@@ -175,6 +177,7 @@ impl Cognition {
                 step: 0,
                 state: 0,
                 new_row: false,
+                sighting: Sighting::default(),
                 reappeared: false,
                 reward: RewardTerms::default(),
                 epsilon: 0.0,
@@ -248,6 +251,7 @@ impl Cognition {
             step: judged.step,
             state: act.state,
             new_row: act.new_row,
+            sighting: judged.sighting,
             reappeared: judged.reappeared,
             reward: act.reward,
             epsilon: act.epsilon,

@@ -30,6 +30,8 @@ pub struct Judgement {
     pub terms: RewardTerms,
     /// Why the episode ends at this step.
     pub end: Option<EpisodeEnd>,
+    /// What the world saw of the Pioneer (stage 4's screens).
+    pub sighting: crate::Sighting,
     /// The Pioneer came out from behind a screen at this step (stage 4).
     pub reappeared: bool,
 }
@@ -156,6 +158,7 @@ impl Task {
             step: self.t,
             terms,
             end,
+            sighting: obs.sighting,
             reappeared: seen.reappeared,
         };
         self.t += 1;

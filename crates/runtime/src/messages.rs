@@ -271,7 +271,7 @@ mod sensed;
 
 pub use control::{AttentionControl, Command, CommandKind};
 pub use lifecycle::{Hello, Settled};
-pub use log::StepLog;
+pub use log::{StepLog, sighting_flags};
 pub use salience::{Salience, salience_flags};
 pub use sensed::{Body, Frame, body_flags};
 

@@ -96,7 +96,7 @@ impl EpisodeSummary {
         const NAME: &str = StepLog::NAME;
         self.reward += log.reward_total();
         self.new_rows += log.new_row;
-        self.reappeared += log.reappeared;
+        self.reappeared += u32::from(log.reappeared());
         self.epsilon = log.epsilon;
         self.terms.add(&log.terms(), self.last_action);
         self.limit = optional::<JointLimit>(NAME, "limit", log.limit)?;

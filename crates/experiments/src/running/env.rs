@@ -57,6 +57,7 @@ impl EnvLane {
                 step: 0,
                 terms: Default::default(),
                 end: None,
+                sighting: Default::default(),
                 reappeared: false,
             },
         })

@@ -131,11 +131,14 @@ pub(crate) enum Cell {
     Pioneer,
     /// Marta's body.
     Body,
-    /// Neither.
+    /// A screen (stage 4's world).
+    Screen,
+    /// None of them.
     Other,
 }
 
-/// What the winner's cell holds, after checking that the frame and the winner fit
+/// What the winner's cell holds (the Pioneer, her body, a screen, checked in that
+/// order), after checking that the frame and the winner fit
 /// their buffers.
 pub(crate) fn winner_cell(
     frame: &marta_runtime::Frame,
@@ -156,9 +159,16 @@ pub(crate) fn winner_cell(
         Cell::Pioneer
     } else if holds(object_id::MARTA_BODY) {
         Cell::Body
+    } else if (0..config_screens()).any(|k| holds(object_id::screen(k))) {
+        Cell::Screen
     } else {
         Cell::Other
     }))
+}
+
+/// Screens a world can hold (their ids are checked in the winner's cell).
+fn config_screens() -> usize {
+    marta_sim::config::MAX_SCREENS
 }
 
 /// Whether the Pioneer is in view, and whether it is under the winner's cell: the

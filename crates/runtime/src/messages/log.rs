@@ -43,8 +43,18 @@ pub struct StepLog {
     pub goal_distance: f32,
     /// Volition's colour goal, 0–255.
     pub goal_color: [f32; 3],
-    /// 1 when the Pioneer came out from behind a screen at this step (stage 4).
-    pub reappeared: u32,
+    /// [`sighting_flags`]: what the world saw of the Pioneer (stage 4's screens).
+    pub sighting: u32,
+}
+
+/// Sighting flags of a step log.
+pub mod sighting_flags {
+    /// The Pioneer came out from behind a screen at this step.
+    pub const REAPPEARED: u32 = 1;
+    /// A screen stands between the camera and the Pioneer.
+    pub const HIDDEN: u32 = 2;
+    /// The Pioneer lies in the gaze cone.
+    pub const IN_GAZE: u32 = 4;
 }
 message!(StepLog, "marta::StepLog", StepLog);
 
@@ -59,6 +69,16 @@ impl StepLog {
     /// The reward terms, by name.
     pub fn terms(&self) -> marta_vocab::RewardTerms {
         marta_vocab::RewardTerms::from_array(self.reward)
+    }
+
+    /// Whether the Pioneer came out from behind a screen at this step.
+    pub fn reappeared(&self) -> bool {
+        self.sighting & sighting_flags::REAPPEARED != 0
+    }
+
+    /// Whether a screen hid the Pioneer at this step.
+    pub fn hidden(&self) -> bool {
+        self.sighting & sighting_flags::HIDDEN != 0
     }
 
     /// The step's reward: its terms summed in their order.

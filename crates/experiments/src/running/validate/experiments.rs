@@ -81,7 +81,11 @@ pub fn run_policy(
                 return;
             }
             let r = log.terms();
-            t.judged(log.header.step, &r);
+            let seen = Seen {
+                reappeared: log.reappeared(),
+                hidden: log.hidden(),
+            };
+            t.judged(log.header.step, &r, seen);
             if let Some(a) = u8::try_from(log.action).ok().and_then(ActionId::new) {
                 t.took(a);
             }
@@ -116,7 +120,11 @@ fn run_scripted(scenario: &Scenario, cfg: &StageConfig, policy: Policy) -> Resul
         }
         let mut j = env.reset(Some(episode))?;
         loop {
-            t.judged(j.step, &j.terms);
+            let seen = Seen {
+                reappeared: j.reappeared,
+                hidden: j.sighting.hidden,
+            };
+            t.judged(j.step, &j.terms, seen);
             if j.end.is_some() {
                 t.ended(j.end);
                 break;

@@ -46,6 +46,16 @@ impl Sum {
     }
 }
 
+/// What the world saw of the Pioneer at a judged step (stage 4's screens; both false
+/// elsewhere).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Seen {
+    /// It came out from behind a screen at this step.
+    pub reappeared: bool,
+    /// A screen hides it.
+    pub hidden: bool,
+}
+
 /// Accumulates one episode's measures, step by step.
 #[derive(Debug, Clone)]
 pub(super) struct Tracker {
@@ -77,6 +87,12 @@ pub(super) struct Tracker {
     last_action: Option<u8>,
     /// How the episode ended.
     end: Option<marta_vocab::EpisodeEnd>,
+    /// Stage 4: reappearances from behind a screen, those reacquired, whether this
+    /// step's Pioneer is hidden, and the hidden steps with the winner on a screen.
+    reappeared: u32,
+    reacquired: u32,
+    hidden: bool,
+    searched: u32,
 }
 
 impl Tracker {
@@ -106,6 +122,10 @@ impl Tracker {
             actions: [0; marta_vocab::MAX_ACTIONS],
             last_action: None,
             end: None,
+            reappeared: 0,
+            reacquired: 0,
+            hidden: false,
+            searched: 0,
         }
     }
 
@@ -122,8 +142,11 @@ impl Tracker {
 
     /// A judgement of the last action (every step; none before the first action at
     /// step 0): its reward counts the world's terms only.
-    pub(super) fn judged(&mut self, step: u32, r: &marta_vocab::RewardTerms) {
+    pub(super) fn judged(&mut self, step: u32, r: &marta_vocab::RewardTerms, seen: Seen) {
         self.reward += f64::from(r.world());
+        self.reappeared += u32::from(seen.reappeared);
+        self.reacquired += u32::from(r[marta_vocab::Term::Reacquire] >= 1.0);
+        self.hidden = seen.hidden;
         if step > 0 {
             self.synchrony.add(r[marta_vocab::Term::Actuator] >= 1.0);
             self.top_down.add(r[marta_vocab::Term::TopDown] >= 1.0);
@@ -159,6 +182,7 @@ impl Tracker {
             self.unseen.add(u);
         }
         self.on_target.add(on);
+        self.searched += u32::from(self.hidden && cell == Some(Cell::Screen));
         self.early |= on && self.steps < EARLY_STEPS;
         if let Some(c @ (Cell::Pioneer | Cell::Body)) = cell {
             if self.last_cell.is_some_and(|l| l != c) {
@@ -211,6 +235,12 @@ impl Tracker {
             in_cone_outside: self.cone_outside.get(),
             on_target_far: self.on_far.get(),
             turn_toward: self.toward.mean(),
+            reacquired: if self.reappeared == 0 {
+                f64::NAN
+            } else {
+                f64::from(self.reacquired) / f64::from(self.reappeared)
+            },
+            search: f64::from(self.searched),
             end: self.end,
             last_action: self.last_action,
             actions: self.actions,
@@ -261,6 +291,11 @@ pub struct Episode {
     /// The head's yaw toward the Pioneer's side while it is outside the start view,
     /// radians (mean over those steps).
     pub turn_toward: f64,
+    /// Stage 4: the share of its reappearances from behind a screen that the gaze
+    /// cone held within the reacquisition window (none without a reappearance).
+    pub reacquired: f64,
+    /// Stage 4: the steps the winner spent on a screen while it hid the Pioneer.
+    pub search: f64,
     /// How it ended (not a measure: a cause of the others).
     pub end: Option<marta_vocab::EpisodeEnd>,
     /// The last action taken.
@@ -293,6 +328,8 @@ impl Episode {
             in_cone_outside: n,
             on_target_far: n,
             turn_toward: n,
+            reacquired: n,
+            search: n,
             end: None,
             last_action: None,
             actions: [0; marta_vocab::MAX_ACTIONS],
@@ -344,6 +381,11 @@ pub enum Measure {
     /// the sign of its bearing), averaged over the steps it is outside the start
     /// view, radians.
     TurnToward,
+    /// Stage 4: the share of reappearances from behind a screen reacquired within the
+    /// window.
+    Reacquired,
+    /// Stage 4: steps with the winner on a screen while it hid the Pioneer.
+    Search,
 }
 
 impl Measure {
@@ -369,6 +411,8 @@ impl Measure {
             Self::InConeOutside => "in_cone_outside",
             Self::OnTargetFar => "on_target_far",
             Self::TurnToward => "turn_toward",
+            Self::Reacquired => "reacquired",
+            Self::Search => "search",
         }
     }
 
@@ -394,6 +438,8 @@ impl Measure {
             Self::InConeOutside => e.in_cone_outside,
             Self::OnTargetFar => e.on_target_far,
             Self::TurnToward => e.turn_toward,
+            Self::Reacquired => e.reacquired,
+            Self::Search => e.search,
         }
     }
 }

@@ -163,6 +163,7 @@ mod tests {
                 start: [0.0; 3],
                 speed: 0.0,
                 jitter: None,
+                route: None,
             },
             judge: vec![c],
             controls: Vec::new(),

@@ -41,6 +41,7 @@ pub(super) fn load_scenario(
     stage.world.pioneer.start = Some(s.pioneer.start);
     stage.world.pioneer.speed = s.pioneer.speed;
     stage.world.pioneer.jitter = s.pioneer.jitter;
+    stage.world.pioneer.route = s.pioneer.route.clone();
     stage.cognition.max_steps = s.max_steps;
     stage.training.episodes = s.episodes;
     // A scenario's own keys are named as the scenario names them.
@@ -58,6 +59,7 @@ pub(super) fn scenario_key(mut e: InvalidValue) -> InvalidValue {
         ("world.pioneer.start", "pioneer.start"),
         ("world.pioneer.speed", "pioneer.speed"),
         ("world.pioneer.jitter", "pioneer.jitter"),
+        ("world.pioneer.route", "pioneer.route"),
         ("cognition.max_steps", "max_steps"),
     ] {
         if let Some(rest) = e.key.strip_prefix(stage) {
@@ -82,6 +84,8 @@ pub enum Baseline {
     Stage1,
     /// The stage-2 memory, grown to the stage's actions.
     Stage2,
+    /// The stage-3 memory, grown to the stage's actions (stage 4's experiments).
+    Stage3,
 }
 
 impl Baseline {
@@ -91,6 +95,7 @@ impl Baseline {
             Self::Random => Policy::Random,
             Self::Stage1 => Policy::Earlier(Stage::One),
             Self::Stage2 => Policy::Earlier(Stage::Two),
+            Self::Stage3 => Policy::Earlier(Stage::Three),
         }
     }
 }
@@ -380,4 +385,7 @@ pub struct ScenarioPioneer {
     pub speed: f32,
     /// Per-episode jitter `[metres, degrees]` (`world.pioneer.jitter`).
     pub jitter: Option<[f32; 2]>,
+    /// Waypoints it drives through (`world.pioneer.route`); absent: it wanders.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route: Option<Vec<[f32; 2]>>,
 }

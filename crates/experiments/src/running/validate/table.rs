@@ -94,7 +94,7 @@ pub fn controls_line(v: &Verdict, measure: Option<Measure>) -> String {
 /// controls and the thresholds' reasons.
 pub fn table(verdicts: &[Verdict]) -> String {
     let mut s = String::from(
-        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | still (reference) | tracker (control, reads ground truth) | averter (control, reads ground truth) | controls | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | stage 3 memory | still (reference) | tracker (control, reads ground truth) | averter (control, reads ground truth) | controls | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for v in verdicts {
         let unseen = mean_of(Some(&v.learned), Measure::Unseen);
@@ -102,7 +102,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
             let m = c.criterion.measure;
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 v.scenario.experiment,
                 m.name(),
                 c.criterion.threshold(),
@@ -110,6 +110,7 @@ pub fn table(verdicts: &[Verdict]) -> String {
                 mean_of(v.sample(Policy::Random), m),
                 mean_of(v.sample(Policy::Earlier(Stage::One)), m),
                 mean_of(v.sample(Policy::Earlier(Stage::Two)), m),
+                mean_of(v.sample(Policy::Earlier(Stage::Three)), m),
                 mean_of(v.sample(Policy::Still), m),
                 mean_of(v.sample(Policy::Tracker), m),
                 mean_of(v.sample(Policy::Averter), m),
