@@ -20,11 +20,17 @@ fn train(out: &Path, transport: &str, episodes: u32) -> Child {
 
 /// [`train`] with more arguments.
 fn train_with(out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Child {
+    train_stage(1, out, transport, episodes, extra)
+}
+
+/// [`train_with`] of `configs/stage<stage>.toml`.
+fn train_stage(stage: u8, out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Child {
+    let config = repo(&format!("configs/stage{stage}.toml"));
     marta_e2e::spawn_run(
         Command::new(marta_e2e::marta())
             .args([
                 "train",
-                repo("configs/stage1.toml").to_str().unwrap(),
+                config.to_str().unwrap(),
                 "--episodes",
                 &episodes.to_string(),
             ])
@@ -34,9 +40,14 @@ fn train_with(out: &Path, transport: &str, episodes: u32, extra: &[&str]) -> Chi
 }
 
 fn files(dir: &Path) -> (String, Vec<u8>) {
+    let memory = ["stage1.qmem", "stage4.qmem"]
+        .into_iter()
+        .map(|m| dir.join(m))
+        .find(|m| m.exists())
+        .unwrap();
     (
         std::fs::read_to_string(dir.join("metrics.csv")).unwrap(),
-        std::fs::read(dir.join("stage1.qmem")).unwrap(),
+        std::fs::read(memory).unwrap(),
     )
 }
 
@@ -61,11 +72,15 @@ fn all_three_transports_and_a_repeated_run_give_the_same_metrics_and_memory() {
 }
 
 fn crash_run(kind: &str) {
+    crash_run_in(1, kind);
+}
+
+fn crash_run_in(stage: u8, kind: &str) {
     let episodes = 10;
-    let clean = temp(&format!("crash-ref-{kind}"));
-    marta_e2e::finish_ok(train(&clean, "inproc", episodes));
-    let out = temp(&format!("crash-{kind}"));
-    let child = train(&out, "processes", episodes);
+    let clean = temp(&format!("crash-ref-{kind}-{stage}"));
+    marta_e2e::finish_ok(train_stage(stage, &clean, "inproc", episodes, &[]));
+    let out = temp(&format!("crash-{kind}-{stage}"));
+    let child = train_stage(stage, &out, "processes", episodes, &[]);
     let launcher = child.id();
     // Let two episodes finish, then kill the actor in the middle of the third.
     wait_for("two episodes", Duration::from_secs(120), || rows(&out) >= 2);
@@ -101,6 +116,11 @@ fn kill_9_of_the_cognition_actor_is_survived_bit_for_bit() {
 #[test]
 fn kill_9_of_the_sim_actor_is_survived_bit_for_bit() {
     crash_run("sim");
+}
+
+#[test]
+fn kill_9_of_the_cognition_actor_in_stage_4_is_survived_bit_for_bit() {
+    crash_run_in(4, "cognition");
 }
 
 /// `child` once it has finished an episode into `out`, with its four actors' pids.

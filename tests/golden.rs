@@ -45,6 +45,20 @@ const STAGE1_20_METRICS: [(&str, &str); 1] = [(
     "d137e7d1448b3cf3b46b23eba3d2fe25c09f228ad8d191aca14723ed66279a52",
 )];
 
+/// `metrics.csv` and `stage4.qmem` of `train configs/stage4.toml --episodes 10` (our
+/// stage 4: the screen, the trace, the reacquisition), whole files, pinned when stage 4
+/// was introduced.
+const STAGE4_10: [(&str, &str); 2] = [
+    (
+        "metrics.csv",
+        "c53619a122f3092ac2ed57767ccb091e9e7de438d2c7d6445d5d75aaa6f7017b",
+    ),
+    (
+        "stage4.qmem",
+        "eb86026635c3b832fda1297ac091c56cf9b3b656da5c54423c900231745d5a42",
+    ),
+];
+
 /// Every stage folder's files of the default curriculum, seed 1 (stage 3 pinned with
 /// the goals from the config).
 const CURRICULUM: [(&str, &str); 10] = [
@@ -163,6 +177,26 @@ fn stage1_20_episodes_threads() {
 #[test]
 fn stage1_20_episodes_processes() {
     stage1_on("processes");
+}
+
+#[test]
+fn stage4_10_episodes_on_every_transport() {
+    for transport in ["inproc", "threads", "processes"] {
+        let out = temp("golden", &format!("s4-{transport}"));
+        let st = std::process::Command::new(marta())
+            .env("MARTA_BACKEND", "gl")
+            .args(["train"])
+            .arg(repo("configs/stage4.toml"))
+            .args(["--episodes", "10", "--transport", transport, "--out"])
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        for (file, hash) in STAGE4_10 {
+            assert_eq!(sha256(&out.join(file)), hash, "{transport}: {file} changed");
+        }
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }
 
 /// Runs the default curriculum with its stage files on `transport` (with `episodes`

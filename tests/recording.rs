@@ -323,6 +323,38 @@ fn ctrl_c_leaves_finalised_recordings() {
 }
 
 #[test]
+fn a_stage4_recording_has_the_screen_in_its_scene_and_verifies_bit_for_bit() {
+    let run = temp("verify4");
+    let mut c = marta(&["train", repo("configs/stage4.toml").to_str().unwrap()]);
+    c.args([
+        "--episodes",
+        "2",
+        "--transport",
+        "processes",
+        "--record",
+        "2",
+    ])
+    .args(["--out", run.to_str().unwrap()]);
+    ok(c);
+    let file = run.join("recordings").join("stage4-ep2.mcap");
+    let rec = Recording::open(&file).unwrap();
+    assert!(
+        rec.messages()
+            .unwrap()
+            .iter()
+            .any(|(topic, _, _, data)| topic == "/scene"
+                && String::from_utf8_lossy(data).contains("screen-0")),
+        "no screen entity in /scene"
+    );
+    let out = ok(marta(&["replay", "--verify", file.to_str().unwrap()]));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("match the re-simulation bit for bit"),
+        "{text}"
+    );
+}
+
+#[test]
 fn replay_verify_passes_and_names_the_step_when_the_memory_is_swapped() {
     let run = temp("verify");
     ok(train(&run, "processes", 3, &["--record", "2,3"]));

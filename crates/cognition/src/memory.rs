@@ -257,7 +257,11 @@ impl ProceduralMemory {
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(HEADER + self.states.len() * (6 + 4 * self.actions) + 4);
         let short = self.states.iter().all(|&s| s <= VIEW_BITS) && !self.stage.has_trace();
-        let version = if short { SHORT_STATES_VERSION } else { FORMAT_VERSION };
+        let version = if short {
+            SHORT_STATES_VERSION
+        } else {
+            FORMAT_VERSION
+        };
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&version.to_le_bytes());
         b.push(self.stage.number());
@@ -415,7 +419,7 @@ impl Learner for ProceduralMemory {
     }
 
     fn is_new(&self, state: u32) -> bool {
-        self.index[state as usize] == NO_ROW
+        self.position(state) == NO_ROW
     }
 
     fn create(&mut self, state: u32, init_max: f32, rng: &mut StdRng) -> bool {

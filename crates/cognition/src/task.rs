@@ -148,7 +148,12 @@ impl Task {
         let seen = self.reacquisition.judge(obs.sighting, &self.cfg.trace);
         if self.stage.has_trace() {
             let tol = self.cfg.feature_tolerance();
-            self.trace.update(obs.winner.as_ref(), self.cfg.goal_color, &tol, self.cfg.trace.span);
+            self.trace.update(
+                obs.winner.as_ref(),
+                self.cfg.goal_color,
+                &tol,
+                self.cfg.trace.span,
+            );
         }
         let mut terms = self.terms(obs, end);
         if seen.reacquired && self.stage.has_trace() && self.last.is_some() {

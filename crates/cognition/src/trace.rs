@@ -57,7 +57,13 @@ impl TraceMemory {
 
     /// Updates from this step's winner: on the Pioneer clears the trace; its loss
     /// starts one; otherwise the trace ages and ends after `span` steps.
-    pub fn update(&mut self, winner: Option<&WinnerInfo>, goal: [f32; 3], tol: &FeatureTolerance, span: u32) {
+    pub fn update(
+        &mut self,
+        winner: Option<&WinnerInfo>,
+        goal: [f32; 3],
+        tol: &FeatureTolerance,
+        span: u32,
+    ) {
         let on = winner.filter(|w| has_goal_color(w.color, goal, tol));
         match (on, self.seen) {
             (Some(w), _) => {
@@ -71,7 +77,10 @@ impl TraceMemory {
             (None, None) => {
                 self.trace = self
                     .trace
-                    .map(|t| Trace { age: t.age + 1, ..t })
+                    .map(|t| Trace {
+                        age: t.age + 1,
+                        ..t
+                    })
                     .filter(|t| t.age < span);
             }
         }
@@ -79,9 +88,8 @@ impl TraceMemory {
 
     /// The trace's state bits: [`ACTIVE`], and [`RIGHT`] for its side.
     pub fn bits(&self) -> u32 {
-        self.trace.map_or(0, |t| {
-            ACTIVE | if t.cell % 16 >= 8 { RIGHT } else { 0 }
-        })
+        self.trace
+            .map_or(0, |t| ACTIVE | if t.cell % 16 >= 8 { RIGHT } else { 0 })
     }
 }
 
@@ -118,7 +126,11 @@ impl Reacquisition {
         }
         let open = self.left > 0;
         let reacquired = open && s.in_gaze;
-        self.left = if reacquired || !open { 0 } else { self.left - 1 };
+        self.left = if reacquired || !open {
+            0
+        } else {
+            self.left - 1
+        };
         Reappearance {
             reappeared,
             reacquired,
@@ -153,7 +165,13 @@ mod tests {
         m.update(Some(&winner(16 * 5 + 11, RED)), RED, &tol(), 3);
         assert_eq!(m.bits(), 0);
         m.update(Some(&winner(3, GREY)), RED, &tol(), 3);
-        assert_eq!(m.trace(), Some(Trace { cell: 16 * 5 + 11, age: 0 }));
+        assert_eq!(
+            m.trace(),
+            Some(Trace {
+                cell: 16 * 5 + 11,
+                age: 0
+            })
+        );
         assert_eq!(m.bits(), ACTIVE | RIGHT);
         m.update(None, RED, &tol(), 3);
         m.update(None, RED, &tol(), 3);

@@ -1355,3 +1355,22 @@ fn attentional_action_names_follow_the_reading() {
     );
     assert_eq!(f.action_name(id(3)), "yaw+");
 }
+
+#[test]
+fn a_stage4_memory_asked_of_a_trace_state_it_never_saw_answers_new_instead_of_indexing_past_its_table()
+ {
+    let mut m = ProceduralMemory::new(Stage::Four, 19);
+    let trace_state = (1u32 << 16) | (1 << 17) | 93;
+    assert!(m.is_new(trace_state));
+    assert_eq!(m.row(trace_state), None);
+    m.recall_or_create(93, 0.01, &mut StdRng::seed_from_u64(0));
+    m.recall_or_create(trace_state, 0.01, &mut StdRng::seed_from_u64(1));
+    assert_eq!(
+        m.row(trace_state),
+        m.row(93),
+        "a trace state starts as its view's row"
+    );
+    let back = ProceduralMemory::from_bytes(&m.to_bytes(), std::path::Path::new("m")).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(m.to_bytes()[8], 3, "format version 3: 4-byte states");
+}

@@ -60,8 +60,17 @@ fn before_stage4(text: String) -> String {
     let start = text.find("q_values: [").unwrap() + "q_values: [".len();
     let end = start + text[start..].find(']').unwrap();
     let values: Vec<&str> = text[start..end].split(", ").collect();
-    assert_eq!(values[17..], ["0.0", "0.0"], "stage 4's actions are not in stages 1-3");
-    format!("{}{}{}", &text[..start], values[..17].join(", "), &text[end..])
+    assert_eq!(
+        values[17..],
+        ["0.0", "0.0"],
+        "stage 4's actions are not in stages 1-3"
+    );
+    format!(
+        "{}{}{}",
+        &text[..start],
+        values[..17].join(", "),
+        &text[end..]
+    )
 }
 
 #[test]

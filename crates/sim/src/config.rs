@@ -170,7 +170,10 @@ impl WorldConfig {
         if self.screens.len() > MAX_SCREENS {
             return Err(InvalidValue::new(
                 "world.screens",
-                format!("{} screens is more than the maximum of {MAX_SCREENS}", self.screens.len()),
+                format!(
+                    "{} screens is more than the maximum of {MAX_SCREENS}",
+                    self.screens.len()
+                ),
             ));
         }
         for (i, s) in self.screens.iter().enumerate() {

@@ -131,8 +131,13 @@ mod tests {
     fn ids_and_groups() {
         assert_eq!(ActionId::new(0), None);
         assert_eq!(ActionId::new(20), None);
-        assert_eq!(ActionId::new(18).map(ActionId::group), Some(ActionGroup::Trace));
-        assert!(ActionId::TOWARD_TRACE.is_motor() && !ActionId::new(19).is_some_and(ActionId::is_motor));
+        assert_eq!(
+            ActionId::new(18).map(ActionId::group),
+            Some(ActionGroup::Trace)
+        );
+        assert!(
+            ActionId::TOWARD_TRACE.is_motor() && !ActionId::new(19).is_some_and(ActionId::is_motor)
+        );
         assert_eq!(ActionId::from_index(0).map(ActionId::get), Some(1));
         let group = |i| ActionId::new(i).map(ActionId::group);
         assert_eq!(group(5), Some(ActionGroup::Motor));

@@ -364,6 +364,9 @@ mod tests {
         );
         let mut z = RewardTerms::default();
         z[Term::Penalty] = -0.0;
-        assert_eq!(z.world().to_bits(), (0.0f32 + 0.0 + -0.0 + 0.0 + 0.0).to_bits());
+        assert_eq!(
+            z.world().to_bits(),
+            (0.0f32 + 0.0 + -0.0 + 0.0 + 0.0).to_bits()
+        );
     }
 }

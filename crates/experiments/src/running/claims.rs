@@ -326,7 +326,11 @@ fn last_mean(stage_dir: &Path, measure: Measure) -> Result<f64> {
             let term = marta_vocab::Part::of(marta_vocab::Term::Reacquire, None);
             let reappeared = sum(&|r| f64::from(r.reappeared));
             let reacquired = sum(&|r| f64::from(r.terms[term]));
-            if reappeared > 0.0 { reacquired / reappeared } else { 0.0 }
+            if reappeared > 0.0 {
+                reacquired / reappeared
+            } else {
+                0.0
+            }
         }
     })
 }

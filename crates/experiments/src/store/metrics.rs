@@ -150,7 +150,11 @@ fn counts_text(c: &Option<[u32; ACTIONS]>) -> String {
         } else {
             ACTIONS
         };
-        c[..n].iter().map(u32::to_string).collect::<Vec<_>>().join("/")
+        c[..n]
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join("/")
     })
 }
 
@@ -278,7 +282,13 @@ impl MetricsRow {
             counts_text(&self.actions),
         ];
         let tail = [self.reappeared.to_string()];
-        in_order(self.stage, head, middle, |p| self.terms[p].to_string(), tail)
+        in_order(
+            self.stage,
+            head,
+            middle,
+            |p| self.terms[p].to_string(),
+            tail,
+        )
     }
 
     /// The episode summary it records (the end-of-episode goal is not in the row;

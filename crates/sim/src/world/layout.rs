@@ -88,11 +88,16 @@ fn on_route(cfg: &WorldConfig, x: f32, y: f32, r: f32) -> bool {
     let Some(route) = &cfg.pioneer.route else {
         return false;
     };
-    let clearance = super::pioneer::HALF_EXTENTS.x.hypot(super::pioneer::HALF_EXTENTS.y) + r + 0.1;
+    let clearance = super::pioneer::HALF_EXTENTS
+        .x
+        .hypot(super::pioneer::HALF_EXTENTS.y)
+        + r
+        + 0.1;
     let legs = route.iter().zip(route.iter().cycle().skip(1));
     legs.take(route.len()).any(|(a, b)| {
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let t = (((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy).max(1e-9)).clamp(0.0, 1.0);
+        let t =
+            (((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy).max(1e-9)).clamp(0.0, 1.0);
         (a[0] + t * dx - x).hypot(a[1] + t * dy - y) < clearance
     })
 }

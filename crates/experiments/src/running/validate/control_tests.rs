@@ -317,3 +317,38 @@ fn a_validation_csv_written_before_the_controls_still_reads() {
     assert!(rows[0].tracker.is_nan() && rows[0].averter.is_nan());
     assert!(rows[0].controls.is_empty() && !rows[0].controls_as_declared);
 }
+
+#[test]
+fn the_still_head_sees_the_pioneer_come_out_from_behind_the_screen_in_its_cone_in_4a() {
+    // The screen stands straight ahead and the Pioneer comes out 17° to the right,
+    // inside the 30° cone: holding still reacquires every reappearance.
+    let still = control_means("4A.toml", (2, 60), Policy::Still, &[Measure::Reacquired]);
+    assert_eq!(still[0], 1.0, "still: {still:?}");
+    let t = control_means("4A.toml", (2, 60), Policy::Tracker, &[Measure::Reacquired]);
+    assert_eq!(t[0], 1.0, "tracker: {t:?}");
+    let a = control_means("4A.toml", (2, 60), Policy::Averter, &[Measure::Reacquired]);
+    assert_eq!(a[0], 0.0, "averter: {a:?}");
+}
+
+#[test]
+fn the_tracker_keeps_the_winner_on_the_screen_while_it_hides_the_pioneer_in_4b() {
+    let t = control_means("4B.toml", (2, 60), Policy::Tracker, &[Measure::Search]);
+    assert!(t[0] >= 5.0, "tracker: {t:?}");
+}
+
+#[test]
+fn a_screen_hides_the_pioneer_behind_it_and_not_beside_it() {
+    let cfg = stage("stage4.toml");
+    let mut world = marta_sim::World::new(&cfg.sim(), 0);
+    world.reset(1);
+    world.place_pioneer(2.2, 0.0, 0.0);
+    world.step(marta_sim::JointTargets::default());
+    assert!(world.info().pioneer_hidden, "straight behind the screen");
+    world.place_pioneer(2.2, -1.2, 0.0);
+    world.step(marta_sim::JointTargets::default());
+    assert!(!world.info().pioneer_hidden, "beside its shadow");
+    assert!(
+        world.info().pioneer_in_gaze,
+        "28° to the right, inside the 30° cone"
+    );
+}
