@@ -238,7 +238,8 @@ impl StageWorld {
         }
         let s = self.world.salience();
         d.set_item("salience", crate::map16(py, &s.salience)?)?;
-        d.set_item("state", marta_cognition::state::encode(&s.salience))?;
+        let view = u32::from(marta_cognition::state::encode(&s.salience));
+        d.set_item("state", view | self.world.task().trace_bits())?;
         Ok(d)
     }
 
@@ -378,8 +379,9 @@ impl PyLearner {
     /// reward terms (`actuator`, `top_down`, `penalty`); `end` names the episode's end.
     /// Returns what the learner did, with `action` 0-based (`None` once ended).
     /// `emphasis` is the one in force (`Env`'s `info["emphasis"]`): part of a
-    /// network's input, ignored by the table.
-    #[pyo3(signature = (salience, terms, end = None, emphasis = None))]
+    /// network's input, ignored by the table. `trace` is stage 4's trace bits of the
+    /// state (`Env`'s `obs["state"]` above its 16 view bits; 0 before stage 4).
+    #[pyo3(signature = (salience, terms, end = None, emphasis = None, trace = 0))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -387,7 +389,13 @@ impl PyLearner {
         terms: &Bound<'py, PyDict>,
         end: Option<&str>,
         emphasis: Option<&str>,
+        trace: u32,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if trace & 0xFFFF != 0 || trace >> 18 != 0 {
+            return Err(PyValueError::new_err(format!(
+                "trace {trace:#x}: only the state's bits 16 and 17 are the trace's"
+            )));
+        }
         let map = salience_map(&salience)?;
         let emphasis = crate::parse_emphasis(emphasis)?;
         let world = world_terms(terms)?;
@@ -397,7 +405,7 @@ impl PyLearner {
                     .ok_or_else(|| PyValueError::new_err(format!("no episode end named `{n}`")))
             })
             .transpose()?;
-        let act = self.learner.step_with_emphasis(&map, emphasis, world, end);
+        let act = self.learner.step_in(&map, trace, emphasis, world, end);
         act_dict(py, &act)
     }
 

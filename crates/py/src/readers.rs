@@ -59,7 +59,8 @@ pub fn load_memory<'py>(
     memory_arrays(py, table)
 }
 
-/// A memory as `(states uint16[n], q float32[n, actions])`.
+/// A memory as `(states uint16[n], q float32[n, actions])`; a stage-4 memory's
+/// states, with the trace's bits above the view's 16, are uint32.
 pub fn memory_arrays<'py>(
     py: Python<'py>,
     memory: &ProceduralMemory,
@@ -70,7 +71,13 @@ pub fn memory_arrays<'py>(
         q.extend_from_slice(memory.row(s).unwrap_or_default());
     }
     let q = PyArray1::from_vec(py, q).reshape([states.len(), memory.actions()])?;
-    Ok((PyArray1::from_slice(py, states).into_any(), q.into_any()))
+    let states = if memory.stage().has_trace() {
+        PyArray1::from_slice(py, states).into_any()
+    } else {
+        let short: Vec<u16> = states.iter().map(|&s| s as u16).collect();
+        PyArray1::from_vec(py, short).into_any()
+    };
+    Ok((states, q.into_any()))
 }
 
 /// The image channels a step dict can hold, by topic, with their keys.

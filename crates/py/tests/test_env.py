@@ -15,7 +15,7 @@ import marta
 ROOT = Path(__file__).resolve().parents[3]
 
 
-@pytest.mark.parametrize("stage", [1, 3])
+@pytest.mark.parametrize("stage", [1, 3, 4])
 @pytest.mark.parametrize("images", [True, False])
 def test_check_env_passes(stage, images):
     env = gymnasium.make(f"marta/Stage{stage}-v0", images=images, render_mode="rgb_array")
@@ -24,11 +24,12 @@ def test_check_env_passes(stage, images):
     assert set(env.observation_space.spaces) == (
         {"rgb", "depth", "salience", "state"} if images else {"salience", "state"}
     )
-    assert env.action_space.n == (17 if stage == 3 else 10)
+    assert env.action_space.n == {1: 10, 3: 17, 4: 19}[stage]
+    assert env.observation_space["state"].n == (1 << 18 if stage == 4 else 1 << 16)
 
 
 def test_the_stages_are_registered():
-    for stage in (1, 2, 3):
+    for stage in (1, 2, 3, 4):
         env = gymnasium.make(f"marta/Stage{stage}-v0")
         obs, info = env.reset(seed=3)
         assert env.unwrapped.stage == stage and info["step"] == 0 and info["episode"] == 1
@@ -102,7 +103,7 @@ def python_run(stage, episodes, seed):
         # virtual by the action it credits.
         terms = {"motor": f32(0), "virtual": f32(0)}
         last = None
-        actions = [0] * 17
+        actions = [0] * 19
         while True:
             action = agent.act(obs, info)
             r = agent.last["reward_terms"]
@@ -134,12 +135,13 @@ def python_run(stage, episodes, seed):
             "limit": info["limit"] if on_limit else None,
             "last_action": last + 1 if on_limit else None,
             "emphasis": (info["emphasis"] or "none") if on_limit else None,
-            "actions": "/".join(map(str, actions)),
+            # 17 counts unless stage 4's actions were taken.
+            "actions": "/".join(map(str, actions if any(actions[17:]) else actions[:17])),
         })
     return rows, agent
 
 
-@pytest.mark.parametrize("stage", [1, 3])
+@pytest.mark.parametrize("stage", [1, 3, 4])
 def test_env_and_agent_in_python_reproduce_marta_train(tmp_path, stage):
     episodes, seed = 5, 1
     run = marta.train(ROOT / "configs" / f"stage{stage}.toml", tmp_path / "cli",
@@ -149,6 +151,9 @@ def test_env_and_agent_in_python_reproduce_marta_train(tmp_path, stage):
     assert len(cli) == episodes
     for row, (_, want) in zip(rows, cli.iterrows(), strict=True):
         for key, value in row.items():
+            if key not in want:  # a later stage's term: no column, never paid here
+                assert key == "r_reacquire" and stage < 4 and value == 0, (key, value)
+                continue
             got = want[key]
             if isinstance(value, np.float32):
                 assert f32(float(got)) == value, (row["episode"], key, got, value)
@@ -201,8 +206,8 @@ def test_an_empty_memory_in_test_mode_moves_at_random_and_stores_nothing():
 
 
 def test_bad_arguments_are_clear_exceptions(tmp_path):
-    with pytest.raises(ValueError, match="stage 4"):
-        marta.Env(4)
+    with pytest.raises(ValueError, match="stage 5"):
+        marta.Env(5)
     with pytest.raises(TypeError, match="stage must be"):
         marta.Env(True)
     with pytest.raises(FileNotFoundError, match="nope.toml"):

@@ -35,6 +35,7 @@ class WorldTerms(TypedDict):
     top_down: float  # +1 (stage 3): the winner's cell holds the emphasised goal
     penalty: float  # -10: a fall, a joint limit, too long without salience
     bonus: float  # the authors' fixed rewards, 0 by default
+    reacquire: float  # +1 (stage 4, ours): the Pioneer, out from behind a screen, in the gaze cone within the window
 
 class RewardTerms(WorldTerms):
     """Every term of the reward (``agent.last["reward_terms"]``): the world's and the
@@ -249,10 +250,12 @@ class Learner:
         terms: Mapping[str, float],
         end: Optional[str] = None,
         emphasis: Optional[str] = None,
+        trace: int = 0,
     ) -> dict[str, Any]:
         """Credits the last action with the world's ``terms`` (keys of ``WorldTerms``),
         learns, and chooses (``action`` None once ``end`` is set); ``emphasis`` is the
-        one in force. The dict's ``reward_terms`` is a ``RewardTerms``."""
+        one in force; ``trace`` is stage 4's trace bits (``obs["state"]`` above its 16
+        view bits). The dict's ``reward_terms`` is a ``RewardTerms``."""
     def q_values(
         self, salience: npt.NDArray[np.float32], emphasis: Optional[str] = None
     ) -> list[float]:

@@ -42,7 +42,8 @@ def _observation_space(core, images: bool):
         obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
         obs["depth"] = spaces.Box(0.0, core.far, (h, w), np.float32)
     obs["salience"] = spaces.Box(0.0, core.salience_max, (16, 16), np.float32)
-    obs["state"] = spaces.Discrete(1 << 16)
+    # Stage 4 (ours) adds the trace's two bits above the view's 16.
+    obs["state"] = spaces.Discrete(1 << (18 if core.stage >= 4 else 16))
     return spaces.Dict(obs)
 
 
@@ -52,9 +53,11 @@ class Env(_Base):
     Observation (a ``Dict``): ``rgb`` uint8 (H, W, 3) and ``depth`` float32 (H, W),
     metres, with "nothing hit" (``inf``) given as ``far`` (the camera's far plane by
     default), unless ``images=False``; ``salience`` float32 (16, 16), the salience map
-    L = M ⊙ C, within [0, m_max]; ``state``, the 16-bit state read off L.
+    L = M ⊙ C, within [0, m_max]; ``state``, the 16-bit state read off L (in stage 4,
+    ours, with the trace's two bits above them).
 
-    Action: ``Discrete(10)`` in stages 1 and 2, ``Discrete(17)`` in stage 3; action
+    Action: ``Discrete(10)`` in stages 1 and 2, ``Discrete(17)`` in stage 3,
+    ``Discrete(19)`` in stage 4 (17 and 18 act on the trace); action
     ``k`` is the paper's action id ``k + 1`` (0 stays, 1/2 turn the neck, 3/4 tilt the
     head, 5–9 move the fovea, 10–13 move the head relative to the fovea's region, 14–16
     emphasise colour, distance or region).
@@ -268,7 +271,8 @@ class Agent:
         if info["step"] == 0:
             self.core.begin_episode(info["episode"])
         self.last = self.core.step(
-            obs["salience"], info["reward_terms"], info["end"], info.get("emphasis")
+            obs["salience"], info["reward_terms"], info["end"], info.get("emphasis"),
+            int(obs.get("state", 0)) & ~0xFFFF,
         )
         return self.last["action"]
 
@@ -297,10 +301,11 @@ class Agent:
 
 
 def register() -> None:
-    """Registers ``marta/Stage1-v0``, ``marta/Stage2-v0`` and ``marta/Stage3-v0``."""
+    """Registers ``marta/Stage1-v0`` to ``marta/Stage3-v0``, and ``marta/Stage4-v0``
+    (ours, beyond the paper)."""
     if gym is None:
         return
-    for stage in (1, 2, 3):
+    for stage in (1, 2, 3, 4):
         env_id = f"marta/Stage{stage}-v0"
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="marta.env:Env",
