@@ -9,7 +9,7 @@ use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::Transport;
 use crate::hosting::free;
 use crate::presenting::{
-    attention_view, learners, render, replay as pictures, report, results, viz,
+    attention_view, learners, render, replay as pictures, report, results, stage4, viz,
 };
 use crate::running::curriculum::ChildRun;
 use crate::running::train::{self, TrainRequest};
@@ -130,7 +130,7 @@ pub fn replay(
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReportRequest {
     /// The curriculum run folder.
-    #[arg(required_unless_present_any = ["recording", "learners"])]
+    #[arg(required_unless_present_any = ["recording", "learners", "stage4"])]
     pub run: Option<PathBuf>,
     /// Draw the panel from this recording instead (at --step, or its last step),
     /// into `<recording>.panel.png`.
@@ -162,6 +162,10 @@ pub struct ReportRequest {
     /// rewritten.
     #[arg(long, requires = "results")]
     pub learners: Option<PathBuf>,
+    /// A finished stage-4 study (configs/study-4.toml, ours) whose section goes into
+    /// the results page; without a run folder, only that section is rewritten.
+    #[arg(long, requires = "results")]
+    pub stage4: Option<PathBuf>,
 }
 
 /// A stage from its number on the command line.
@@ -169,7 +173,7 @@ pub fn parse_stage(s: &str) -> Result<Stage, InputError> {
     s.parse::<u8>()
         .ok()
         .and_then(|n| Stage::try_from(n).ok())
-        .ok_or_else(|| InputError(format!("`{s}`: use 1, 2 or 3")))
+        .ok_or_else(|| InputError(format!("`{s}`: use 1, 2, 3 or 4")))
 }
 
 /// `marta report`: the panel of a recording's step into `<recording>.panel.png`, or a
@@ -184,14 +188,17 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         return files(out, &[png]);
     }
     let Some(run) = &r.run else {
-        return match (&r.learners, &r.results) {
-            (Some(dir), Some(page)) => {
-                learners::write_into(page, dir)?;
-                writeln!(out, "  {}", page.display())?;
-                Ok(())
-            }
-            _ => Err(InputError("name a run folder or --recording".into()).into()),
+        let Some(page) = &r.results else {
+            return Err(InputError("name a run folder or --recording".into()).into());
         };
+        if let Some(dir) = &r.learners {
+            learners::write_into(page, dir)?;
+        }
+        if let Some(dir) = &r.stage4 {
+            stage4::write_into(page, dir)?;
+        }
+        writeln!(out, "  {}", page.display())?;
+        return Ok(());
     };
     files(
         out,
@@ -204,6 +211,7 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         )?,
     )?;
     if let Some(page) = &r.results {
+        let old_page = std::fs::read_to_string(page).unwrap_or_default();
         // The learners' section: made afresh from their study, else the page's own.
         let section = match &r.learners {
             Some(dir) => Some(learners::section(dir)?),
@@ -213,9 +221,23 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
         };
         let (made_by, study) = (&r.made_by, r.study.as_deref());
         results::write_page(run, page, made_by, study, section.as_deref())?;
+        // Stage 4's section: made afresh from its study, else the page's own kept.
+        match &r.stage4 {
+            Some(dir) => stage4::write_into(page, dir)?,
+            None => keep_section(page, &old_page, stage4::MARKS)?,
+        }
         writeln!(out, "  {}", page.display())?;
     }
     Ok(())
+}
+
+/// Puts back into `page` the section `marks` delimit in `old`, its text before it was
+/// regenerated, when it had one.
+fn keep_section(page: &Path, old: &str, marks: crate::presenting::marked::Marks) -> Result<()> {
+    match marks.section_of(old) {
+        Some(s) => marks.put(page, &format!("{s}\n")),
+        None => Ok(()),
+    }
 }
 
 /// `marta validate`: runs the experiments and prints the table and where it went.

@@ -9,7 +9,7 @@ use crate::running::claims;
 use crate::running::study::{Checked, StudyConfig, open, seed_dir};
 use crate::running::validate::read_rows;
 use crate::store::metrics::{self, MetricsRow};
-use crate::store::{AppError, InputError, IoContext, Result, write_atomic};
+use crate::store::{AppError, InputError, IoContext, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -184,30 +184,26 @@ pub fn write_into(page: &Path, dir: &Path) -> Result<()> {
     put(page, &section(dir)?)
 }
 
+/// The section's markers.
+pub const MARKS: super::marked::Marks = super::marked::Marks {
+    begin: BEGIN,
+    end: END,
+};
+
 /// Writes `section` (markers included) into `page`, in place of the one there.
 pub fn put(page: &Path, section: &str) -> Result<()> {
-    let old = std::fs::read_to_string(page).at("cannot read", page)?;
-    Ok(write_atomic(page, splice(&old, section).as_bytes())?)
+    MARKS.put(page, section)
 }
 
 /// The marked section of a page's text, markers included, when it has one; a page
 /// regenerated without the study keeps it.
 pub fn section_of(page: &str) -> Option<&str> {
-    match (page.find(BEGIN), page.find(END)) {
-        (Some(a), Some(b)) if a < b => Some(&page[a..b + END.len()]),
-        _ => None,
-    }
+    MARKS.section_of(page)
 }
 
 /// `page` with `section` in place of its marked section, or after its end.
 pub(crate) fn splice(page: &str, section: &str) -> String {
-    match (page.find(BEGIN), page.find(END)) {
-        (Some(a), Some(b)) if a < b => {
-            let after = page[b + END.len()..].trim_start_matches('\n');
-            format!("{}{section}{after}", &page[..a])
-        }
-        _ => format!("{}\n\n{section}", page.trim_end_matches('\n')),
-    }
+    MARKS.splice(page, section)
 }
 
 #[cfg(test)]

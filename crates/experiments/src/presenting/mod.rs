@@ -4,10 +4,12 @@
 
 pub mod attention_view;
 pub mod learners;
+pub mod marked;
 pub mod mechanics;
 pub mod render;
 pub mod replay;
 pub mod report;
 pub mod results;
+pub mod stage4;
 pub mod study;
 pub mod viz;

@@ -27,7 +27,7 @@ fn ends(rows: &[&MetricsRow]) -> String {
 }
 
 /// One table row per arm and stage: mean ± sd over seeds of the last episodes' means.
-fn table(runs: &[std::path::PathBuf]) -> Result<String> {
+pub(crate) fn table(runs: &[std::path::PathBuf]) -> Result<String> {
     let mut t = format!(
         "| arm | stage | mean reward, last {LAST} | mean steps, last {LAST} | how the last {LAST} ended (all seeds) |\n|---|---|---|---|---|\n"
     );
@@ -121,7 +121,7 @@ fn term_labels() -> Vec<&'static str> {
 /// Per stage folder, over the last episodes of every seed: how choices were made, the
 /// reward by term, and for the episodes that ended on a joint limit, which joint and
 /// which last action.
-fn diagnostics(runs: &[PathBuf]) -> Result<String> {
+pub(crate) fn diagnostics(runs: &[PathBuf]) -> Result<String> {
     let labels = ["arm", "stage", "explore", "exploit", "curious"]
         .into_iter()
         .chain(term_labels())
@@ -251,7 +251,7 @@ fn verdicts(runs: &[PathBuf], outcomes: &[crate::running::claims::Outcome]) -> R
 
 /// The backend and adapter that made the run's first stage (its `backend.toml`); for
 /// a run made before it was stored, what its config resolves to on this machine.
-fn backend(run: &Path) -> Result<String> {
+pub(crate) fn backend(run: &Path) -> Result<String> {
     let first = CurriculumConfig::of_run(run)?
         .first_dir()
         .unwrap_or_default();

@@ -307,7 +307,7 @@ pub fn rule(seeds: usize) -> String {
 }
 
 /// A measure's mean over the last episodes of a stage folder.
-fn last_mean(stage_dir: &Path, measure: Measure) -> Result<f64> {
+pub fn last_mean(stage_dir: &Path, measure: Measure) -> Result<f64> {
     let rows = metrics::read(&stage_dir.join("metrics.csv"))?;
     if rows.is_empty() {
         return Err(InputError(format!(

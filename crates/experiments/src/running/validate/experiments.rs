@@ -189,7 +189,8 @@ pub fn run_experiment(
     Ok(Verdict::judge(scenario, learned, others))
 }
 
-/// Runs the experiments in `dir` whose names match `which` (`all` or e.g. `1A`).
+/// Runs the experiments in `dir` whose names match `which` (`all`, one name such as
+/// `1A`, or names joined by commas, `4A,4B`).
 pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Result<Vec<Verdict>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .at("cannot read the scenario folder", dir)?
@@ -204,7 +205,10 @@ pub fn run(source: &Path, dir: &Path, which: &str, episodes: Option<u32>) -> Res
     let mut matched = false;
     for f in files {
         let (scenario, named) = load_scenario(&f, None)?;
-        if which != "all" && !scenario.experiment.eq_ignore_ascii_case(which) {
+        let named_here = which
+            .split(',')
+            .any(|w| scenario.experiment.eq_ignore_ascii_case(w.trim()));
+        if which != "all" && !named_here {
             continue;
         }
         matched = true;
