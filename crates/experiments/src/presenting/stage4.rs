@@ -65,7 +65,8 @@ fn trace_against_none(with: &[PathBuf], without: &[PathBuf], first: u8) -> Resul
     Ok(out)
 }
 
-/// One plain sentence on whether the trace helps, from the reuse arm's comparisons.
+/// One plain sentence on whether the trace helps, arm by arm, from the comparisons
+/// (two measures per arm, in `ARMS`' order).
 fn does_the_trace_help(o: &[Outcome]) -> String {
     let say = |o: &Outcome| {
         let what = o.claim.measure.name();
@@ -75,11 +76,91 @@ fn does_the_trace_help(o: &[Outcome]) -> String {
             _ => format!("the seeds cannot tell it from no trace in {what}"),
         }
     };
-    let reuse: Vec<String> = o.iter().take(2).map(say).collect();
+    let arms: Vec<String> = ARMS
+        .iter()
+        .zip(o.chunks(2))
+        .map(|(arm, pair)| {
+            let said: Vec<String> = pair.iter().map(say).collect();
+            format!("in {arm}, {}", said.join(" and "))
+        })
+        .collect();
     format!(
-        "Does the trace help? In the reuse arm, by the claims' rule over the seeds both variants ran: {}.\n",
-        reuse.join("; ")
+        "Does the trace help? By the claims' rule over the seeds both variants ran: {}.\n",
+        arms.join("; ")
     )
+}
+
+/// What a stage folder did over the last episodes of every seed.
+struct Habits {
+    /// Each reward part's label and mean per episode.
+    parts: Vec<(String, f64)>,
+    /// The share of episodes that ended on a joint limit.
+    limits: f64,
+    /// The three most taken actions, `a<id> <share>%`.
+    top: String,
+}
+
+/// The habits of the folder `arm` over the last episodes of every seed of `runs`.
+fn parts_of(runs: &[PathBuf], arm: &str) -> Result<Habits> {
+    let mut rows = Vec::new();
+    for r in runs {
+        let all = crate::store::metrics::read(&r.join(arm).join("metrics.csv"))?;
+        rows.extend(all.into_iter().rev().take(claims::LAST));
+    }
+    let n = rows.len().max(1) as f64;
+    let parts = marta_vocab::Part::ALL
+        .into_iter()
+        .filter(|p| p.term().paid_in(marta_vocab::Stage::Four))
+        .map(|p| {
+            let sum: f64 = rows.iter().map(|r| f64::from(r.terms[p])).sum();
+            (p.label().to_string(), sum / n)
+        })
+        .collect();
+    let limits = rows
+        .iter()
+        .filter(|r| r.end == marta_vocab::EpisodeEnd::JointLimit)
+        .count();
+    let mut counts = [0u64; crate::store::metrics::ACTIONS];
+    for r in &rows {
+        for (c, k) in counts.iter_mut().zip(r.actions.unwrap_or_default()) {
+            *c += u64::from(k);
+        }
+    }
+    let total = counts.iter().sum::<u64>().max(1) as f64;
+    let mut ranked: Vec<(usize, u64)> = counts.into_iter().enumerate().collect();
+    ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let top: Vec<String> = ranked
+        .iter()
+        .take(3)
+        .map(|(i, c)| format!("a{} {:.0}%", i + 1, 100.0 * *c as f64 / total))
+        .collect();
+    Ok(Habits {
+        parts,
+        limits: limits as f64 / n,
+        top: top.join(", "),
+    })
+}
+
+/// Where reuse and scratch differ in stage 4, term by term: the measured side of
+/// claims 9 and 10.
+fn reuse_against_scratch(runs: &[PathBuf]) -> Result<String> {
+    let (reuse, scratch) = (parts_of(runs, ARMS[0])?, parts_of(runs, ARMS[1])?);
+    let terms: Vec<String> = reuse
+        .parts
+        .iter()
+        .zip(&scratch.parts)
+        .filter(|((_, a), (_, b))| (a - b).abs() >= 0.05)
+        .map(|((label, a), (_, b))| format!("{label} {a:.1} against {b:.1}"))
+        .collect();
+    Ok(format!(
+        "Where reuse and scratch differ in stage 4, per episode over the last {} of every seed: {}; {:.0}% of reuse's episodes ended on a joint limit, {:.0}% of scratch's; reuse's most taken actions {}, scratch's {}.\n",
+        claims::LAST,
+        terms.join(", "),
+        100.0 * reuse.limits,
+        100.0 * scratch.limits,
+        reuse.top,
+        scratch.top
+    ))
 }
 
 /// Copies the variant's figures (drawn by `marta report`) beside the page.
@@ -129,6 +210,8 @@ pub fn section(study: &Path, img: &Path) -> Result<String> {
     let mine: Vec<Outcome> = claims::measure(&with)?.into_iter().filter(ours).collect();
     let _ = writeln!(s, "### Claims 9 and 10\n\n{}\n", claims::rule(with.len()));
     s += &claims::table(&mine);
+    s.push('\n');
+    s += &reuse_against_scratch(&with)?;
     let last = mine.last().map_or(10, |o| o.claim.number);
     let plain: Vec<Outcome> = claims::measure(&without)?
         .into_iter()

@@ -48,6 +48,14 @@ impl Measure {
         }
     }
 
+    /// The decimals its figures are shown with (a share needs more than a count).
+    pub fn digits(self) -> usize {
+        match self {
+            Measure::Reacquired => 3,
+            Measure::Reward | Measure::Steps => 1,
+        }
+    }
+
     /// The measure named `name`.
     pub fn from_name(name: &str) -> Option<Measure> {
         [Measure::Reward, Measure::Steps, Measure::Reacquired]
@@ -270,10 +278,11 @@ impl Outcome {
 
     /// The mean difference as the table shows it: with its interval from 5 seeds.
     pub fn show_difference(&self) -> String {
+        let d = self.claim.measure.digits();
         match self.difference {
             None => "–".into(),
-            Some(i) if self.per_seed.len() >= MIN_SEEDS => i.show(1),
-            Some(i) => format!("{:+.1} (no interval under {MIN_SEEDS} seeds)", i.mean),
+            Some(i) if self.per_seed.len() >= MIN_SEEDS => i.show(d),
+            Some(i) => format!("{:+.d$} (no interval under {MIN_SEEDS} seeds)", i.mean),
         }
     }
 }
@@ -384,14 +393,15 @@ pub fn table(outcomes: &[Outcome]) -> String {
     for o in outcomes {
         let (a, b) = o.means();
         let c = &o.claim;
+        let d = c.measure.digits();
         let per: Vec<String> = o
             .per_seed
             .iter()
-            .map(|(x, y)| format!("{x:.1} {} {y:.1}", if x > y { ">" } else { "≤" }))
+            .map(|(x, y)| format!("{x:.d$} {} {y:.d$}", if x > y { ">" } else { "≤" }))
             .collect();
         let _ = writeln!(
             t,
-            "| {} | {} > {} | {:?} | {a:.1} vs {b:.1} | {} | {}/{seeds} | {} | {} |",
+            "| {} | {} > {} | {:?} | {a:.d$} vs {b:.d$} | {} | {}/{seeds} | {} | {} |",
             c.number,
             c.greater,
             c.smaller,
