@@ -85,7 +85,7 @@ fn the_stage4_curriculum_trains_four_stages_in_both_arms_and_validates_4a_with_e
 }
 
 #[test]
-fn the_renderer_draws_the_screen_with_its_id() {
+fn the_renderer_draws_the_screen_with_its_id_and_attention_runs_on_it() {
     let dir = temp("stage4", "render");
     run(&[
         "render",
@@ -107,6 +107,15 @@ fn the_renderer_draws_the_screen_with_its_id() {
         .filter(|p| *p == screen)
         .count();
     assert!(pixels > 1000, "{pixels} screen pixels in the id mask");
+    // Attention runs on the same frames: the screen is in what it saw.
+    let maps = temp("stage4", "attention");
+    run(&[
+        "attention",
+        path(&repo("configs/stage4.toml")),
+        "--out",
+        path(&maps),
+    ]);
+    assert!(maps.join("panel.png").exists() && maps.join("salience.png").exists());
 }
 
 #[test]

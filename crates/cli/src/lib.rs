@@ -36,9 +36,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Train stage 1 → 2 → 3 with reuse, and stages 2 and 3 from scratch.
+    /// Train the stages a curriculum file declares, with reuse and from scratch (the paper's 1 → 2 → 3 by default; configs/curriculum-4.toml adds our stage 4).
     Curriculum(CurriculumRequest),
-    /// Run the paper's validation experiments on a trained run or memory file.
+    /// Run the validation experiments (the paper's 1A–3B, our 4A–4B) on a trained run or memory file.
     Validate(ValidateRequest),
     /// Write a curriculum run's plots: the results figure and a paper-style panel.
     Report(ReportRequest),
@@ -54,7 +54,7 @@ enum Command {
     Free(FreeArgs),
     /// Print benchmark figures.
     Bench(BenchArgs),
-    /// Measure the paper's eight claims over seeds; exit 0 only when all hold.
+    /// Measure a curriculum's claims over seeds (the paper's eight, then any it declares); exit 0 only when all hold.
     Claims(ClaimsArgs),
     /// Run the curriculum over seeds for every variant of a study file.
     Study(StudyRequest),

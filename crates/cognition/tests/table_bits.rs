@@ -51,10 +51,11 @@ fn run(cog: &mut Cognition, episodes: u32, seed: u64, mut h: u64) -> u64 {
 }
 
 /// A report as it printed before stage 4 existed: 17 Q-values, and neither the
-/// reappearance nor the reacquisition term (stages 1–3 give none of them, so the
+/// sighting, the reappearance nor the reacquisition term (stages 1–3 give none of them, so the
 /// pinned hash holds only if every earlier field kept its bits).
 fn before_stage4(text: String) -> String {
     let text = text
+        .replace(", sighting: Sighting { hidden: false, in_gaze: false }", "")
         .replace(", reappeared: false", "")
         .replace(", reacquire: 0.0", "");
     let start = text.find("q_values: [").unwrap() + "q_values: [".len();

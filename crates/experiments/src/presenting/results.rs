@@ -105,11 +105,22 @@ fn paid_share(rows: &[MetricsRow]) -> f64 {
     if steps == 0 { 0.0 } else { paid / steps as f64 }
 }
 
+/// The parts the stages of `rows` can pay (a run without stage 4 has no
+/// reacquisition).
+fn paid_parts(rows: &[Vec<MetricsRow>]) -> Vec<Part> {
+    let last = rows.iter().flatten().map(|r| r.stage).max();
+    let last = last.unwrap_or(marta_vocab::Stage::One);
+    Part::ALL
+        .into_iter()
+        .filter(|p| p.term().paid_in(last))
+        .collect()
+}
+
 /// The diagnostics' reward columns: each part's label, and after the top-down term's
 /// the share of steps that it paid.
-fn term_labels() -> Vec<&'static str> {
+fn term_labels(parts: &[Part]) -> Vec<&'static str> {
     let mut labels = Vec::new();
-    for p in Part::ALL {
+    for &p in parts {
         labels.push(p.label());
         if p.term() == Term::TopDown {
             labels.push("top-down share");
@@ -122,9 +133,15 @@ fn term_labels() -> Vec<&'static str> {
 /// reward by term, and for the episodes that ended on a joint limit, which joint and
 /// which last action.
 pub(crate) fn diagnostics(runs: &[PathBuf]) -> Result<String> {
+    let folders = folders_of(runs)?;
+    let all = folders
+        .iter()
+        .map(|f| last_rows(runs, &f.dir))
+        .collect::<Result<Vec<_>>>()?;
+    let parts = paid_parts(&all);
     let labels = ["arm", "stage", "explore", "exploit", "curious"]
         .into_iter()
-        .chain(term_labels())
+        .chain(term_labels(&parts))
         .chain(["limit endings: joint", "limit endings: last action"])
         .collect::<Vec<_>>();
     let mut t = format!(
@@ -132,14 +149,13 @@ pub(crate) fn diagnostics(runs: &[PathBuf]) -> Result<String> {
         labels.join(" | "),
         "---|".repeat(labels.len())
     );
-    for StageFolder { dir, arm, stage } in folders_of(runs)? {
-        let rows = last_rows(runs, &dir)?;
+    for (StageFolder { arm, stage, .. }, rows) in folders.into_iter().zip(all) {
         let n = rows.len().max(1) as f64;
         let mean =
             |f: &dyn Fn(&MetricsRow) -> f32| rows.iter().map(|r| f64::from(f(r))).sum::<f64>() / n;
         let count = |key: &dyn Fn(&MetricsRow) -> Option<String>| tally(&rows, key);
         let mut terms = String::new();
-        for p in Part::ALL {
+        for &p in &parts {
             write!(terms, " {:.1} |", mean(&|r| r.terms[p]))?;
             if p.term() == Term::TopDown {
                 write!(terms, " {:.3} |", paid_share(&rows))?;

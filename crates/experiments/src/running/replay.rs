@@ -116,8 +116,13 @@ pub fn summary(rec: &Recording) -> Result<String> {
 
 /// "new row 1, motor 2, …": the episode's reward by part, labelled.
 fn reward_terms(e: &marta_record::proto::AgentEpisode) -> String {
+    let stage = u8::try_from(e.stage)
+        .ok()
+        .and_then(|s| marta_vocab::Stage::try_from(s).ok())
+        .unwrap_or(marta_vocab::Stage::One);
     let terms: Vec<String> = Part::ALL
         .iter()
+        .filter(|p| p.term().paid_in(stage))
         .map(|p| format!("{} {}", p.label(), e.float(p.column()).unwrap_or_default()))
         .collect();
     terms.join(", ")

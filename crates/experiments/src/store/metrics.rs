@@ -477,27 +477,36 @@ r_penalty,limit,last_action,emphasis,goal";
 
     #[test]
     fn the_header_is_written_as_before_and_the_older_ones_still_read() {
-        assert_eq!(header(), HEADER);
-        for h in [HEADER, HEADER_WITHOUT_BONUS, HEADER_WITHOUT_ACTIONS] {
+        for stage in [Stage::One, Stage::Two, Stage::Three] {
+            assert_eq!(columns_of(stage).join(","), HEADER);
+        }
+        assert_eq!(header(), format!("{HEADER},r_reacquire,reappeared"));
+        assert_eq!(columns_of(Stage::Four).join(","), header());
+        for h in [
+            &header(),
+            HEADER,
+            HEADER_WITHOUT_BONUS,
+            HEADER_WITHOUT_ACTIONS,
+        ] {
             assert!(known_header(&h.split(',').collect::<Vec<_>>()), "{h}");
         }
         let short = HEADER_WITHOUT_ACTIONS.rsplit_once(',').unwrap().0;
         let swapped = HEADER.replace("r_motor,r_virtual", "r_virtual,r_motor");
-        for h in [short, &swapped, &format!("{HEADER},r_more")] {
+        for h in [short, &swapped, &format!("{},r_more", header())] {
             assert!(!known_header(&h.split(',').collect::<Vec<_>>()), "{h}");
         }
     }
 
     #[test]
     fn rows_are_written_as_before_and_read_back() {
-        let header = header();
+        let header = columns_of(Stage::Two).join(",");
         let mut s = EpisodeSummary::new(3);
         (s.steps, s.reward, s.new_rows, s.epsilon) = (120, 12.0, 4, 0.123456);
         s.end = Some(EpisodeEnd::JointLimit);
         s.choices = [30, 60, 30];
         for (p, v) in Part::ALL
             .into_iter()
-            .zip([4.0, 10.0, 8.0, 0.0, 0.0, -10.0, 0.5])
+            .zip([4.0, 10.0, 8.0, 0.0, 0.0, -10.0, 0.5, 0.0])
         {
             s.terms[p] = v;
         }
@@ -552,7 +561,7 @@ r_penalty,limit,last_action,emphasis,goal";
         .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(
-            e.contains("line 2 is malformed") && e.contains("17 counts"),
+            e.contains("line 2 is malformed") && e.contains("17 or 19 counts"),
             "{e}"
         );
         std::fs::write(&p, "a,b\n").unwrap();
