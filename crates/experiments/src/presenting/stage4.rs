@@ -19,12 +19,22 @@ pub const MARKS: Marks = Marks {
     end: "<!-- stage 4: generated, end -->",
 };
 
-/// The stage folders the trace is compared in.
-const ARMS: [&str; 2] = ["reuse-stage4", "scratch-stage4"];
+/// The curriculum's last stage (stage 4) and its folders in its arms' order, as the
+/// run's `curriculum.toml` declares them.
+fn last_stage_folders(run: &Path) -> Result<(String, Vec<String>)> {
+    let folders = crate::running::curriculum::CurriculumConfig::of_run(run)?.folders();
+    let last = folders.last().map(|f| f.stage.clone()).unwrap_or_default();
+    let dirs = folders
+        .into_iter()
+        .filter(|f| f.stage == last)
+        .map(|f| f.dir)
+        .collect();
+    Ok((last, dirs))
+}
 
-/// Whether a claim compares stage-4 folders.
-fn ours(o: &Outcome) -> bool {
-    o.claim.greater.ends_with("stage4") || o.claim.smaller.ends_with("stage4")
+/// Whether a claim compares one of `folders`.
+fn names_one_of(o: &Outcome, folders: &[String]) -> bool {
+    folders.contains(&o.claim.greater) || folders.contains(&o.claim.smaller)
 }
 
 /// The seed folders of a variant of the study.
@@ -37,10 +47,15 @@ fn variant(study: &Path, name: &str) -> Vec<PathBuf> {
 
 /// The trace against no trace: per seed both variants ran, each stage-4 folder's
 /// reward and reacquired share, as claims numbered after the curriculum's.
-fn trace_against_none(with: &[PathBuf], without: &[PathBuf], first: u8) -> Result<Vec<Outcome>> {
+fn trace_against_none(
+    with: &[PathBuf],
+    without: &[PathBuf],
+    arms: &[String],
+    first: u8,
+) -> Result<Vec<Outcome>> {
     let mut out = Vec::new();
     let mut number = first;
-    for arm in ARMS {
+    for arm in arms {
         for measure in [Measure::Reward, Measure::Reacquired] {
             let mut per_seed = Vec::new();
             for w in with {
@@ -66,8 +81,8 @@ fn trace_against_none(with: &[PathBuf], without: &[PathBuf], first: u8) -> Resul
 }
 
 /// One plain sentence on whether the trace helps, arm by arm, from the comparisons
-/// (two measures per arm, in `ARMS`' order).
-fn does_the_trace_help(o: &[Outcome]) -> String {
+/// (two measures per arm, in `arms`' order).
+fn does_the_trace_help(o: &[Outcome], arms: &[String]) -> String {
     let say = |o: &Outcome| {
         let what = o.claim.measure.name();
         match (o.verdict, o.difference) {
@@ -76,7 +91,7 @@ fn does_the_trace_help(o: &[Outcome]) -> String {
             _ => format!("the seeds cannot tell it from no trace in {what}"),
         }
     };
-    let arms: Vec<String> = ARMS
+    let arms: Vec<String> = arms
         .iter()
         .zip(o.chunks(2))
         .map(|(arm, pair)| {
@@ -143,8 +158,11 @@ fn parts_of(runs: &[PathBuf], arm: &str) -> Result<Habits> {
 
 /// Where reuse and scratch differ in stage 4, term by term: the measured side of
 /// claims 9 and 10.
-fn reuse_against_scratch(runs: &[PathBuf]) -> Result<String> {
-    let (reuse, scratch) = (parts_of(runs, ARMS[0])?, parts_of(runs, ARMS[1])?);
+fn reuse_against_scratch(runs: &[PathBuf], arms: &[String]) -> Result<String> {
+    let [reuse, scratch] = arms else {
+        return Ok(String::new());
+    };
+    let (reuse, scratch) = (parts_of(runs, reuse)?, parts_of(runs, scratch)?);
     let terms: Vec<String> = reuse
         .parts
         .iter()
@@ -207,11 +225,13 @@ pub fn section(study: &Path, img: &Path) -> Result<String> {
     s += "### Learning\n\n± is the standard deviation over seeds. Stages 1–3 are the paper's curriculum, seed for seed; stage 4 reuses the stage-3 memory (reuse) or starts empty (scratch).\n\n";
     s += &results::table(&with)?;
     s += "\n![reward and steps per episode, stages 1-4](img/stage4-results.png)\n\n![the share of each action and how episodes ended, stages 1-4](img/stage4-actions.png)\n\n![a step of stage 4 with the learned memory](img/stage4-panel.png)\n\n";
+    let (stage, arms) = last_stage_folders(first)?;
+    let ours = |o: &Outcome| names_one_of(o, &arms);
     let mine: Vec<Outcome> = claims::measure(&with)?.into_iter().filter(ours).collect();
     let _ = writeln!(s, "### Claims 9 and 10\n\n{}\n", claims::rule(with.len()));
     s += &claims::table(&mine);
     s.push('\n');
-    s += &reuse_against_scratch(&with)?;
+    s += &reuse_against_scratch(&with, &arms)?;
     let last = mine.last().map_or(10, |o| o.claim.number);
     let plain: Vec<Outcome> = claims::measure(&without)?
         .into_iter()
@@ -223,11 +243,11 @@ pub fn section(study: &Path, img: &Path) -> Result<String> {
         without.len()
     );
     s += &claims::table(&plain);
-    let compared = trace_against_none(&with, &without, last + 1)?;
+    let compared = trace_against_none(&with, &without, &arms, last + 1)?;
     s += "\n### The trace against no trace\n\nEach stage-4 folder with the trace's bits in the state against the same folder without them, seed for seed (stages 1–3 are the same bits in both), by the claims' rule:\n\n";
     s += &claims::table(&compared);
     s.push('\n');
-    s += &does_the_trace_help(&compared);
+    s += &does_the_trace_help(&compared, &arms);
     let md = first.join("validation.md");
     let validation = std::fs::read_to_string(&md).at("cannot read", &md)?;
     let _ = writeln!(
@@ -242,7 +262,8 @@ pub fn section(study: &Path, img: &Path) -> Result<String> {
     for line in lines.by_ref().take(2) {
         let _ = writeln!(s, "{line}");
     }
-    for line in lines.filter(|l| l.contains("stage4")) {
+    let row_of_stage = format!("| {stage} |");
+    for line in lines.filter(|l| l.contains(&row_of_stage)) {
         let _ = writeln!(s, "{line}");
     }
     s += "\n";
