@@ -75,6 +75,12 @@ impl StageWorlds {
         self.autoreset.len()
     }
 
+    /// The stage number (1–4).
+    #[getter]
+    fn stage(&self) -> u8 {
+        self.batch.lanes()[0].config().stage.number()
+    }
+
     /// Actions in this stage.
     #[getter]
     fn actions(&self) -> usize {
@@ -238,7 +244,8 @@ impl StageWorlds {
         for world in self.batch.lanes() {
             let s = &world.salience().salience;
             salience.extend_from_slice(s);
-            state.push(i64::from(marta_cognition::state::encode(s)));
+            let view = u32::from(marta_cognition::state::encode(s));
+            state.push(i64::from(view | world.task().trace_bits()));
         }
         d.set_item(
             "salience",

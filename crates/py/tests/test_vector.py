@@ -30,7 +30,7 @@ def equal(a, b):
     return np.array_equal(np.asarray(a), np.asarray(b))
 
 
-@pytest.mark.parametrize("stage", [1, 3])
+@pytest.mark.parametrize("stage", [1, 3, 4])
 def test_each_world_is_the_single_env_with_its_seed(stage):
     n = 3
     vec = marta.VectorEnv(stage, n, images=stage == 1, set=SHORT)

@@ -189,6 +189,7 @@ class StageWorlds:
     it); world i has the bits of a ``StageWorld`` of its seed."""
 
     num_envs: int
+    stage: int
     actions: int
     shape: Tuple[int, int]  # (H, W)
     far: float
