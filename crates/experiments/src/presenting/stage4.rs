@@ -222,7 +222,7 @@ pub fn section(study: &Path, img: &Path) -> Result<String> {
         first.display(),
         study.display()
     );
-    s += "### Learning\n\n± is the standard deviation over seeds. Stages 1–3 are the paper's curriculum, seed for seed; stage 4 reuses the stage-3 memory (reuse) or starts empty (scratch).\n\n";
+    s += "### Learning\n\n± is the standard deviation over seeds. Stages 1–3 are the paper's curriculum on the seeds of its study; rendered on this study's backend, their bits are those of that backend, not necessarily the paper study's. Stage 4 reuses the stage-3 memory (reuse) or starts empty (scratch).\n\n";
     s += &results::table(&with)?;
     s += "\n![reward and steps per episode, stages 1-4](img/stage4-results.png)\n\n![the share of each action and how episodes ended, stages 1-4](img/stage4-actions.png)\n\n![a step of stage 4 with the learned memory](img/stage4-panel.png)\n\n";
     let (stage, arms) = last_stage_folders(first)?;
