@@ -159,16 +159,11 @@ pub(crate) fn winner_cell(
         Cell::Pioneer
     } else if holds(object_id::MARTA_BODY) {
         Cell::Body
-    } else if (0..config_screens()).any(|k| holds(object_id::screen(k))) {
+    } else if (0..marta_sim::config::MAX_SCREENS).any(|k| holds(object_id::screen(k))) {
         Cell::Screen
     } else {
         Cell::Other
     }))
-}
-
-/// Screens a world can hold (their ids are checked in the winner's cell).
-fn config_screens() -> usize {
-    marta_sim::config::MAX_SCREENS
 }
 
 /// Whether the Pioneer is in view, and whether it is under the winner's cell: the
