@@ -149,17 +149,30 @@ fn assert_hashes(dir: &Path, expected: &[(&str, &str)], metrics: &[(&str, &str)]
     }
 }
 
-fn stage1_on(transport: &str) {
-    let out = temp("golden", &format!("s1-{transport}"));
+/// `train configs/stage<stage>.toml --episodes <episodes>` on `transport` (GL), into
+/// a fresh folder.
+fn train_on(stage: u8, episodes: u32, transport: &str) -> std::path::PathBuf {
+    let out = temp("golden", &format!("s{stage}-{transport}"));
     let st = std::process::Command::new(marta())
         .env("MARTA_BACKEND", "gl")
         .args(["train"])
-        .arg(repo("configs/stage1.toml"))
-        .args(["--episodes", "20", "--transport", transport, "--out"])
+        .arg(repo(&format!("configs/stage{stage}.toml")))
+        .args([
+            "--episodes",
+            &episodes.to_string(),
+            "--transport",
+            transport,
+            "--out",
+        ])
         .arg(&out)
         .status()
         .unwrap();
     assert!(st.success());
+    out
+}
+
+fn stage1_on(transport: &str) {
+    let out = train_on(1, 20, transport);
     assert_hashes(&out, &STAGE1_20, &STAGE1_20_METRICS);
     std::fs::remove_dir_all(&out).unwrap();
 }
@@ -182,16 +195,7 @@ fn stage1_20_episodes_processes() {
 #[test]
 fn stage4_10_episodes_on_every_transport() {
     for transport in ["inproc", "threads", "processes"] {
-        let out = temp("golden", &format!("s4-{transport}"));
-        let st = std::process::Command::new(marta())
-            .env("MARTA_BACKEND", "gl")
-            .args(["train"])
-            .arg(repo("configs/stage4.toml"))
-            .args(["--episodes", "10", "--transport", transport, "--out"])
-            .arg(&out)
-            .status()
-            .unwrap();
-        assert!(st.success());
+        let out = train_on(4, 10, transport);
         for (file, hash) in STAGE4_10 {
             assert_eq!(sha256(&out.join(file)), hash, "{transport}: {file} changed");
         }

@@ -220,17 +220,19 @@ impl ProceduralMemory {
         if self.position(state) != NO_ROW {
             return false;
         }
-        let view = self.row(state & VIEW_BITS).map(<[f32]>::to_vec);
+        // A trace state's view row, if any (a view state is its own view, and new).
+        let view = self.position(state & VIEW_BITS);
         if self.index.len() <= state as usize {
             self.index.resize(state as usize + 1, NO_ROW);
         }
         self.index[state as usize] = self.states.len() as u32;
         self.states.push(state);
-        match view.filter(|_| state > VIEW_BITS) {
-            Some(row) => self.values.extend(row),
-            None => self
-                .values
-                .extend(fresh_values(self.actions, init_max, rng)),
+        if view == NO_ROW {
+            self.values
+                .extend(fresh_values(self.actions, init_max, rng));
+        } else {
+            let at = view as usize * self.actions;
+            self.values.extend_from_within(at..at + self.actions);
         }
         self.tried.push(0);
         true

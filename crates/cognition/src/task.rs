@@ -112,11 +112,6 @@ impl Task {
         }
     }
 
-    /// The active trace (stage 4).
-    pub fn trace(&self) -> Option<crate::Trace> {
-        self.trace.trace()
-    }
-
     /// The emphasis in force (set by actions 15–17).
     pub fn emphasis(&self) -> Option<Emphasis> {
         self.emphasis

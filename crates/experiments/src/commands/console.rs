@@ -217,7 +217,7 @@ pub fn report(out: &mut dyn Write, r: &ReportRequest) -> Result<()> {
             Some(dir) => Some(learners::section(dir)?),
             None => std::fs::read_to_string(page)
                 .ok()
-                .and_then(|t| learners::section_of(&t).map(|s| format!("{s}\n"))),
+                .and_then(|t| learners::MARKS.section_of(&t).map(|s| format!("{s}\n"))),
         };
         let (made_by, study) = (&r.made_by, r.study.as_deref());
         results::write_page(run, page, made_by, study, section.as_deref())?;

@@ -181,7 +181,7 @@ pub fn section(dir: &Path) -> Result<String> {
 
 /// Writes the section into `page`: in place of the one there, or appended.
 pub fn write_into(page: &Path, dir: &Path) -> Result<()> {
-    put(page, &section(dir)?)
+    MARKS.put(page, &section(dir)?)
 }
 
 /// The section's markers.
@@ -189,22 +189,6 @@ pub const MARKS: super::marked::Marks = super::marked::Marks {
     begin: BEGIN,
     end: END,
 };
-
-/// Writes `section` (markers included) into `page`, in place of the one there.
-pub fn put(page: &Path, section: &str) -> Result<()> {
-    MARKS.put(page, section)
-}
-
-/// The marked section of a page's text, markers included, when it has one; a page
-/// regenerated without the study keeps it.
-pub fn section_of(page: &str) -> Option<&str> {
-    MARKS.section_of(page)
-}
-
-/// `page` with `section` in place of its marked section, or after its end.
-pub(crate) fn splice(page: &str, section: &str) -> String {
-    MARKS.splice(page, section)
-}
 
 #[cfg(test)]
 mod tests {
@@ -214,17 +198,17 @@ mod tests {
     fn a_page_gives_back_its_section_markers_included() {
         let section = format!("{BEGIN}\nthe table\n{END}");
         let page = format!("# Page\n\n{section}\n## After\n");
-        assert_eq!(section_of(&page), Some(section.as_str()));
-        assert_eq!(section_of("# Page\n"), None);
-        assert_eq!(splice(&page, &format!("{section}\n")), page);
+        assert_eq!(MARKS.section_of(&page), Some(section.as_str()));
+        assert_eq!(MARKS.section_of("# Page\n"), None);
+        assert_eq!(MARKS.splice(&page, &format!("{section}\n")), page);
     }
 
     #[test]
     fn the_section_replaces_its_old_self_and_nothing_else() {
-        let first = splice("# Page\n\ntext\n", &format!("{BEGIN}\nold\n{END}\n"));
+        let first = MARKS.splice("# Page\n\ntext\n", &format!("{BEGIN}\nold\n{END}\n"));
         assert_eq!(first, format!("# Page\n\ntext\n\n{BEGIN}\nold\n{END}\n"));
         let page = format!("{first}## After\n");
-        let again = splice(&page, &format!("{BEGIN}\nnew\n{END}\n"));
+        let again = MARKS.splice(&page, &format!("{BEGIN}\nnew\n{END}\n"));
         assert_eq!(
             again,
             format!("# Page\n\ntext\n\n{BEGIN}\nnew\n{END}\n## After\n")

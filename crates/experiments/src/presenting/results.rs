@@ -363,7 +363,7 @@ pub fn write_page(
         p += &crate::presenting::study::results_section(study, &img)?;
     }
     if let Some(section) = learners {
-        p = crate::presenting::learners::splice(&p, section);
+        p = crate::presenting::learners::MARKS.splice(&p, section);
     }
     Ok(write_atomic(page, p.as_bytes())?)
 }

@@ -141,18 +141,10 @@ fn parts_of(runs: &[PathBuf], arm: &str) -> Result<Habits> {
             *c += u64::from(k);
         }
     }
-    let total = counts.iter().sum::<u64>().max(1) as f64;
-    let mut ranked: Vec<(usize, u64)> = counts.into_iter().enumerate().collect();
-    ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-    let top: Vec<String> = ranked
-        .iter()
-        .take(3)
-        .map(|(i, c)| format!("a{} {:.0}%", i + 1, 100.0 * *c as f64 / total))
-        .collect();
     Ok(Habits {
         parts,
         limits: limits as f64 / n,
-        top: top.join(", "),
+        top: crate::running::validate::most_taken(&counts),
     })
 }
 

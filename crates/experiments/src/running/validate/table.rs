@@ -88,6 +88,20 @@ pub fn controls_line(v: &Verdict, measure: Option<Measure>) -> String {
     }
 }
 
+/// The three most taken of `actions` (counts by id − 1), `a<id> <share>%` each.
+pub(crate) fn most_taken(actions: &[u64]) -> String {
+    let total = actions.iter().sum::<u64>().max(1) as f64;
+    let mut top: Vec<(usize, u64)> = actions.iter().copied().enumerate().collect();
+    top.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let top: Vec<String> = top
+        .iter()
+        .take(3)
+        .filter(|(_, n)| *n > 0)
+        .map(|(i, n)| format!("a{} {:.0}%", i + 1, 100.0 * *n as f64 / total))
+        .collect();
+    top.join(", ")
+}
+
 /// The verdicts as Markdown: one row per judged measure (the learned memory's mean and
 /// interval, the threshold, the baselines, the still reference, the controls, the
 /// unseen share and the paired differences), then every policy's measures, then the
@@ -216,15 +230,7 @@ fn causes(verdicts: &[Verdict]) -> String {
                 *t += u64::from(n);
             }
         }
-        let total = actions.iter().sum::<u64>().max(1) as f64;
-        let mut top: Vec<(usize, u64)> = actions.iter().copied().enumerate().collect();
-        top.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        let top: Vec<String> = top
-            .iter()
-            .take(3)
-            .filter(|(_, n)| *n > 0)
-            .map(|(i, n)| format!("a{} {:.0}%", i + 1, 100.0 * *n as f64 / total))
-            .collect();
+        let top = most_taken(&actions);
         let tally = |m: Vec<(String, usize)>| {
             let mut m = m;
             m.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
@@ -255,7 +261,7 @@ fn causes(verdicts: &[Verdict]) -> String {
             } else {
                 before
             },
-            top.join(", ")
+            top
         );
     }
     s
