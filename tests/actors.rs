@@ -226,7 +226,7 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     let n = metrics.lines().count() - 1;
     assert!((1..episodes as usize).contains(&n));
     // Every line is a whole row.
-    let rows = marta_experiments::store::metrics::read(&out.join("metrics.csv")).unwrap();
+    let rows = marta_app::store::metrics::read(&out.join("metrics.csv")).unwrap();
     assert_eq!(rows.len(), n);
     let m =
         marta_cognition::memory::ProceduralMemory::load(&out.join(format!("checkpoint-{n}.qmem")))

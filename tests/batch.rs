@@ -5,9 +5,9 @@
 
 #![allow(clippy::unwrap_used)]
 
+use marta_app::running::batch::{BatchRun, train};
+use marta_app::store::config::StageConfig;
 use marta_e2e::{marta, repo, temp};
-use marta_experiments::running::batch::{BatchRun, train};
-use marta_experiments::store::config::StageConfig;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -171,7 +171,7 @@ fn runs_of_different_stages_share_a_batch_and_keep_their_bits() {
     assert_eq!(outcomes.len(), 2);
     for (k, c) in cfgs.iter().enumerate() {
         let alone = base.join(format!("alone-{k}"));
-        marta_experiments::running::train::run(c, &alone, None).unwrap();
+        marta_app::running::train::run(c, &alone, None).unwrap();
         for f in ["metrics.csv", &format!("stage{}.qmem", c.stage)] {
             let a = std::fs::read(alone.join(f)).unwrap();
             let b = std::fs::read(base.join(format!("batch-{k}")).join(f)).unwrap();
@@ -201,7 +201,7 @@ fn runs_queued_through_fewer_worlds_take_the_next_free_one_and_keep_their_bits()
     assert_eq!(outcomes.len(), 4);
     for (k, c) in cfgs.iter().enumerate() {
         let alone = base.join(format!("alone-{k}"));
-        marta_experiments::running::train::run(c, &alone, None).unwrap();
+        marta_app::running::train::run(c, &alone, None).unwrap();
         for f in ["metrics.csv", "stage1.qmem"] {
             let a = std::fs::read(alone.join(f)).unwrap();
             let b = std::fs::read(base.join(format!("queue-{k}")).join(f)).unwrap();
@@ -224,7 +224,7 @@ fn runs_of_two_resolutions_train_in_batches_of_their_own_and_keep_their_bits() {
     let base = temp("batch", "mixed");
     let cfgs = [stage(1, 1, 2), stage(2, 1, 2)];
     for (k, c) in cfgs.iter().enumerate() {
-        marta_experiments::running::train::run(c, &base.join(format!("alone-{k}")), None).unwrap();
+        marta_app::running::train::run(c, &base.join(format!("alone-{k}")), None).unwrap();
     }
     for width in [2, 1] {
         let runs: Vec<_> = cfgs

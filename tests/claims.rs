@@ -3,8 +3,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+use marta_app::store::metrics::{MetricsRow, MetricsWriter};
 use marta_e2e::{marta, repo, temp};
-use marta_experiments::store::metrics::{MetricsRow, MetricsWriter};
 use marta_runtime::EpisodeSummary;
 use marta_vocab::{EpisodeEnd, Stage};
 use std::path::Path;

@@ -5,8 +5,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+use marta_app::running::inputs::Input;
 use marta_e2e::repo;
-use marta_experiments::running::inputs::Input;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -179,11 +179,10 @@ fn write_the_seed_corpus() {
     let rec = run.join("recordings/stage1-ep2.mcap");
     put(Input::Mcap, "stage1-ep2.mcap", &std::fs::read(rec).unwrap());
     // A few real messages of each type, from the in-process pipeline.
-    let cfg =
-        marta_experiments::store::config::StageConfig::load(&repo("configs/stage1.toml")).unwrap();
+    let cfg = marta_app::store::config::StageConfig::load(&repo("configs/stage1.toml")).unwrap();
     let memory = marta_cognition::memory::ProceduralMemory::new(cfg.stage, cfg.stage.actions());
     let mut agent =
-        marta_experiments::hosting::agent::inproc_agent(&cfg, memory, marta_cognition::Mode::Train)
+        marta_app::hosting::agent::inproc_agent(&cfg, memory, marta_cognition::Mode::Train)
             .unwrap();
     let mut steps = 0;
     agent
@@ -225,7 +224,7 @@ fn a_recording_whose_metadata_string_claims_2_gb_is_an_error() {
     let (refused, largest) = crate::hostile::largest_allocation(|| {
         match marta_record::Recording::from_bytes(bytes.clone(), &p) {
             Err(e) => e.to_string(),
-            Ok(r) => marta_experiments::running::replay::summary(&r)
+            Ok(r) => marta_app::running::replay::summary(&r)
                 .unwrap_err()
                 .to_string(),
         }

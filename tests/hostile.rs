@@ -190,22 +190,21 @@ fn a_malformed_message_is_refused_by_every_consumer() {
     let mut log = StepLog::boxed();
     log.stamp(1, 0);
     // The ground truth of validation, and the recorder.
-    let cfg =
-        marta_experiments::store::config::StageConfig::load(&repo("configs/stage1.toml")).unwrap();
+    let cfg = marta_app::store::config::StageConfig::load(&repo("configs/stage1.toml")).unwrap();
     let dir = temp("malformed");
     std::fs::create_dir_all(&dir).unwrap();
     let mut sink =
-        marta_experiments::hosting::record::RunRecorder::new(&cfg, &dir, None, "inproc").unwrap();
-    assert!(marta_experiments::running::truth::ground_truth(&frame, &sal).is_ok());
+        marta_app::hosting::record::RunRecorder::new(&cfg, &dir, None, "inproc").unwrap();
+    assert!(marta_app::running::truth::ground_truth(&frame, &sal).is_ok());
     (frame.width, frame.height) = (1024, 1024);
-    let e = marta_experiments::running::truth::ground_truth(&frame, &sal).unwrap_err();
+    let e = marta_app::running::truth::ground_truth(&frame, &sal).unwrap_err();
     assert!(e.to_string().contains("1024×1024"), "{e}");
     let e = sink.step(&log, &frame, &sal).unwrap_err();
     assert!(with_causes(&*e).contains("1024×1024"), "{e}");
     (frame.width, frame.height) = (64, 64);
     sal.flags = salience_flags::WINNER;
     sal.winner_cell = 999;
-    let e = marta_experiments::running::truth::ground_truth(&frame, &sal).unwrap_err();
+    let e = marta_app::running::truth::ground_truth(&frame, &sal).unwrap_err();
     assert!(e.to_string().contains("winner_cell"), "{e}");
     let e = sink.step(&log, &frame, &sal).unwrap_err();
     assert!(with_causes(&*e).contains("winner_cell"), "{e}");

@@ -4,7 +4,7 @@
 //!   architecture page's table (lowest first), and a crate's code names (`marta_sim::`,
 //!   `use marta_vocab`) only crates of a lower place: never one above it, nor one beside
 //!   it (sim, attention and cognition never name each other).
-//! - **Folders**: in a crate with layered folders ([`FOLDER_LAYERS`]: the experiments
+//! - **Folders**: in a crate with layered folders ([`FOLDER_LAYERS`]: the app
 //!   crate's `store`, `hosting`, `running`, `presenting` and `commands`, lowest first),
 //!   every module sits in one of them and imports only from its own layer and those
 //!   below it.
@@ -25,14 +25,14 @@ const CRATES: [&[&str]; 8] = [
     &["runtime"],
     &["sim", "attention", "cognition"],
     &["record"],
-    &["experiments"],
+    &["app"],
     &["cli"],
     &["py"],
 ];
 
 /// The crates whose top folders of `src` are layers, with the layers lowest first.
 const FOLDER_LAYERS: [(&str, &[&str]); 1] = [(
-    "experiments",
+    "app",
     &["store", "hosting", "running", "presenting", "commands"],
 )];
 

@@ -5,9 +5,9 @@
 
 #![allow(clippy::unwrap_used)]
 
+use marta_app::hosting::record::RunRecorder;
+use marta_app::store::config::StageConfig;
 use marta_e2e::{actor_pid, repo, rows, wait_for};
-use marta_experiments::hosting::record::RunRecorder;
-use marta_experiments::store::config::StageConfig;
 use marta_record::Recording;
 use marta_record::channels::{self, CHANNELS};
 use marta_runtime::StepSink;
@@ -56,7 +56,7 @@ fn recording(run: &Path, episode: u32) -> PathBuf {
 }
 
 fn metrics_steps(run: &Path) -> Vec<u64> {
-    marta_experiments::store::metrics::read(&run.join("metrics.csv"))
+    marta_app::store::metrics::read(&run.join("metrics.csv"))
         .unwrap()
         .iter()
         .map(|r| u64::from(r.steps))
@@ -146,11 +146,11 @@ fn the_annotated_winner_is_the_frames_pixel_and_the_tf_yaw_is_the_joint_state() 
     cfg.record.episodes = marta_record::Episodes::All;
     let memory = marta_cognition::memory::ProceduralMemory::new(cfg.stage, cfg.stage.actions());
     let mut agent =
-        marta_experiments::hosting::agent::inproc_agent(&cfg, memory, marta_cognition::Mode::Train)
+        marta_app::hosting::agent::inproc_agent(&cfg, memory, marta_cognition::Mode::Train)
             .unwrap();
     let mut sink = RunRecorder::new(&cfg, &run, None, "inproc").unwrap();
     let mut seen = Vec::new();
-    let seed = marta_experiments::hosting::agent::world_seed(&cfg, 1);
+    let seed = marta_app::hosting::agent::world_seed(&cfg, 1);
     agent
         .run_episode(1, seed, |log, f, s| {
             sink.step(log, f, s).unwrap();

@@ -3,8 +3,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+use marta_app::store::config::{Override, StageConfig};
 use marta_e2e::repo;
-use marta_experiments::store::config::{Override, StageConfig};
 use marta_sim::{JointTargets, Renderer, World, object_id};
 
 fn stage3() -> StageConfig {

@@ -269,7 +269,7 @@ fn soak() {
                         "curriculum twin",
                     );
                 }
-                marta_experiments::running::curriculum::CurriculumConfig::default()
+                marta_app::running::curriculum::CurriculumConfig::default()
                     .folders()
                     .iter()
                     .all(|f| files(&dir.join(&f.dir)) == files(&twin_dir.join(&f.dir)))

@@ -147,7 +147,7 @@ fn a_study_stopped_by_ctrl_c_resumes_into_the_bits_of_plain_curricula() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    for f in marta_experiments::running::curriculum::CurriculumConfig::default().folders() {
+    for f in marta_app::running::curriculum::CurriculumConfig::default().folders() {
         let d = &f.dir;
         for file in ["metrics.csv", "config.toml"] {
             assert_eq!(

@@ -4,10 +4,10 @@
 
 use marta_e2e::repo;
 
+use marta_app::running::train;
+use marta_app::store::config::StageConfig;
 use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::memory::ProceduralMemory;
-use marta_experiments::running::train;
-use marta_experiments::store::config::StageConfig;
 use marta_runtime::messages::{
     AttentionControl, Body, Command, CommandKind, Frame, Message, Salience,
 };
@@ -365,8 +365,7 @@ fn validation_runs_on_a_curriculum_and_rejects_bad_input() {
         );
     }
     // The baselines ran beside the learned memory, on the same scenarios.
-    let rows =
-        marta_experiments::running::validate::read_rows(&out.join("validation.csv")).unwrap();
+    let rows = marta_app::running::validate::read_rows(&out.join("validation.csv")).unwrap();
     assert_eq!(rows.len(), 8);
     assert!(
         rows.iter()
@@ -497,7 +496,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     // The same curriculum, stopped after stage 1 and one episode of reuse stage 2 (as
     // Ctrl-C would leave it): rebuild that state by training those parts on their own.
     let out = temp("cur-resume");
-    let (cur, stages) = marta_experiments::running::curriculum::CurriculumConfig::load(
+    let (cur, stages) = marta_app::running::curriculum::CurriculumConfig::load(
         &repo("configs/curriculum.toml"),
         &[],
     )
@@ -507,9 +506,9 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
         s.training.episodes = 3;
     }
     // In-process here (the test binary is not marta); every transport gives the same bits.
-    let cur = marta_experiments::running::curriculum::CurriculumConfig {
+    let cur = marta_app::running::curriculum::CurriculumConfig {
         out: out.clone(),
-        transport: marta_experiments::hosting::agent::Transport::Inproc,
+        transport: marta_app::hosting::agent::Transport::Inproc,
         ..cur
     };
     std::fs::create_dir_all(&out).unwrap();
@@ -539,7 +538,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
     .unwrap();
     std::fs::copy(&first.memory, out.join("reuse-stage2/checkpoint-1.qmem")).unwrap();
     std::fs::remove_file(out.join("reuse-stage2/stage2.qmem")).unwrap();
-    let (results, _) = marta_experiments::running::curriculum::run(&cur, &stages, true).unwrap();
+    let (results, _) = marta_app::running::curriculum::run(&cur, &stages, true).unwrap();
     assert_eq!(results.len(), 5);
     for dir in [
         "stage1",
@@ -569,7 +568,7 @@ fn a_stopped_curriculum_resumes_to_the_same_result() {
 fn the_metrics_explain_each_episode_choices_reward_terms_and_limits() {
     let out = temp("diagnostics");
     let o = train::run(&stage(1, 8), &out, None).unwrap();
-    let rows = marta_experiments::store::metrics::read(&out.join("metrics.csv")).unwrap();
+    let rows = marta_app::store::metrics::read(&out.join("metrics.csv")).unwrap();
     assert_eq!(rows.len(), o.episodes.len());
     let mut limits = 0;
     for r in &rows {
@@ -643,7 +642,7 @@ fn resume_renders_on_the_stored_backend_and_refuses_another() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    let stored = marta_experiments::store::run::stored_identity(&out)
+    let stored = marta_app::store::run::stored_identity(&out)
         .unwrap()
         .unwrap();
     assert_eq!(stored.backend, marta_sim::Backend::Gl);

@@ -3,7 +3,7 @@
 #![no_main]
 
 use arbitrary::Arbitrary;
-use marta_experiments::running::inputs::Input;
+use marta_app::running::inputs::Input;
 
 const SECTIONS: [&str; 10] = [
     "", "world", "world.blocks", "world.pioneer", "world.marta", "physics", "camera",

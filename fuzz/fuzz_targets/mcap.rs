@@ -1,7 +1,7 @@
 //! The mcap loader on raw bytes.
 #![no_main]
 
-use marta_experiments::running::inputs::Input;
+use marta_app::running::inputs::Input;
 
 libfuzzer_sys::fuzz_target!(|bytes: &[u8]| {
     Input::Mcap.feed(bytes);

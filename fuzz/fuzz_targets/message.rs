@@ -3,7 +3,7 @@
 #![no_main]
 
 use arbitrary::Arbitrary;
-use marta_experiments::running::inputs::Input;
+use marta_app::running::inputs::Input;
 use marta_runtime::messages::MESSAGE_VERSION;
 
 #[derive(Debug, Arbitrary)]

@@ -1,8 +1,8 @@
 //! From parsed flags to the library's command: most commands' flags are their
-//! request already, and `marta_experiments::commands::console` does the rest.
+//! request already, and `marta_app::commands::console` does the rest.
 
 use super::*;
-use marta_experiments::commands::console;
+use marta_app::commands::console;
 
 /// Runs the parsed command line, printing to standard output.
 pub(super) fn run(cli: Cli) -> Result<()> {

@@ -3,14 +3,14 @@
 
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Parser, Subcommand};
-use marta_experiments::commands::console::{Bench, ReportRequest};
-use marta_experiments::commands::curriculum::CurriculumRequest;
-use marta_experiments::commands::study::StudyRequest;
-use marta_experiments::hosting::actors::ActorRequest;
-use marta_experiments::hosting::agent::Transport;
-use marta_experiments::running::train::TrainRequest;
-use marta_experiments::running::validate::ValidateRequest;
-use marta_experiments::store::Result;
+use marta_app::commands::console::{Bench, ReportRequest};
+use marta_app::commands::curriculum::CurriculumRequest;
+use marta_app::commands::study::StudyRequest;
+use marta_app::hosting::actor::ActorRequest;
+use marta_app::hosting::agent::Transport;
+use marta_app::running::train::TrainRequest;
+use marta_app::running::validate::ValidateRequest;
+use marta_app::store::Result;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 

@@ -1,8 +1,8 @@
 //! The attentional system from Python: one step on numpy arrays, and the stateful
 //! `Attention`, whose inhibition of return carries over its steps as in the actor.
 
+use marta_app::store::config::StageConfig;
 use marta_attention::{Attention, AttentionConfig, FrameView, Output, TopDown};
-use marta_experiments::store::config::StageConfig;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

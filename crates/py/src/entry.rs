@@ -1,10 +1,10 @@
 //! The entry points: the same library calls as the command line's, with its errors
 //! as Python exceptions.
 
-use marta_experiments::hosting::agent::Transport;
-use marta_experiments::running::train::TrainRequest;
-use marta_experiments::store::config::Override;
-use marta_experiments::store::profile::Profile;
+use marta_app::hosting::agent::Transport;
+use marta_app::running::train::TrainRequest;
+use marta_app::store::config::Override;
+use marta_app::store::profile::Profile;
 use pyo3::exceptions::{
     PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError,
 };
@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 /// A library error as the exception its exit code stands for: bad input is
 /// `ValueError`, a stop by Ctrl-C `KeyboardInterrupt`, anything else `RuntimeError`.
-pub fn exception(e: &marta_experiments::store::AppError) -> PyErr {
+pub fn exception(e: &marta_app::store::AppError) -> PyErr {
     let text = e.report().to_string();
     match e.exit_code() {
         2 => PyValueError::new_err(text),
@@ -52,7 +52,7 @@ pub fn train(
     }
     let transport: Transport = transport
         .parse()
-        .map_err(|e: marta_experiments::store::InputError| PyValueError::new_err(e.0))?;
+        .map_err(|e: marta_app::store::InputError| PyValueError::new_err(e.0))?;
     let request = TrainRequest {
         config,
         set: settings(set, profile, learner)?,
@@ -73,9 +73,9 @@ pub fn train(
 /// Python's own pending signal (so one Ctrl-C is one KeyboardInterrupt).
 fn detached<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce() -> marta_experiments::store::Result<T> + Send,
+    work: impl FnOnce() -> marta_app::store::Result<T> + Send,
 ) -> PyResult<T> {
-    marta_experiments::store::interrupt::clear();
+    marta_app::store::interrupt::clear();
     let done = py.detach(work);
     let pending = py.check_signals();
     let value = done.map_err(|e| exception(&e))?;
@@ -163,11 +163,9 @@ fn existing(p: &std::path::Path) -> PyResult<()> {
     }
 }
 
-fn parsed<T: std::str::FromStr<Err = marta_experiments::store::InputError>>(
-    s: &str,
-) -> PyResult<T> {
+fn parsed<T: std::str::FromStr<Err = marta_app::store::InputError>>(s: &str) -> PyResult<T> {
     s.parse()
-        .map_err(|e: marta_experiments::store::InputError| PyValueError::new_err(e.0))
+        .map_err(|e: marta_app::store::InputError| PyValueError::new_err(e.0))
 }
 
 /// Runs the command line (`argv` with the program name first); returns its exit code.
@@ -179,10 +177,7 @@ pub fn cli(py: Python<'_>, argv: Vec<String>) -> u8 {
 /// Sets how child runs and actors start the command line (`python -m marta`).
 #[pyfunction]
 pub fn set_marta_command(program: PathBuf, args: Vec<String>) {
-    marta_experiments::hosting::set_marta_command(
-        program,
-        args.into_iter().map(Into::into).collect(),
-    );
+    marta_app::hosting::set_marta_command(program, args.into_iter().map(Into::into).collect());
 }
 
 /// Runs a curriculum as `marta curriculum` does; returns the run folder.
@@ -206,7 +201,7 @@ pub fn curriculum(
     batch: u32,
 ) -> PyResult<PathBuf> {
     existing(&config)?;
-    let request = marta_experiments::commands::curriculum::CurriculumRequest {
+    let request = marta_app::commands::curriculum::CurriculumRequest {
         config,
         set: settings(set, profile, learner)?,
         profile: None,
@@ -226,7 +221,7 @@ pub fn curriculum(
 
 /// Runs a study locally as `marta study` does; returns the study folder.
 #[pyfunction]
-#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), resume = false, force = false, batch = 1, profile = None))]
+#[pyo3(signature = (config, out = None, *, seeds = None, episodes = None, scenarios = PathBuf::from(marta_app::running::validate::SCENARIOS), resume = false, force = false, batch = 1, profile = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn study(
     py: Python<'_>,
@@ -246,7 +241,7 @@ pub fn study(
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     existing(&config)?;
     existing(&scenarios)?;
-    let request = marta_experiments::commands::study::StudyRequest {
+    let request = marta_app::commands::study::StudyRequest {
         config,
         seeds,
         episodes,
@@ -263,7 +258,7 @@ pub fn study(
 /// Validates a run folder or memory file as `marta validate` does; returns the table
 /// file written.
 #[pyfunction]
-#[pyo3(signature = (source, *, experiment = "all".to_string(), scenarios = PathBuf::from(marta_experiments::running::validate::SCENARIOS), episodes = None, force = false))]
+#[pyo3(signature = (source, *, experiment = "all".to_string(), scenarios = PathBuf::from(marta_app::running::validate::SCENARIOS), episodes = None, force = false))]
 pub fn validate(
     py: Python<'_>,
     source: PathBuf,
@@ -274,7 +269,7 @@ pub fn validate(
 ) -> PyResult<PathBuf> {
     existing(&source)?;
     existing(&scenarios)?;
-    let request = marta_experiments::running::validate::ValidateRequest {
+    let request = marta_app::running::validate::ValidateRequest {
         source,
         experiment,
         scenarios,
@@ -291,7 +286,7 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
     for r in &runs {
         existing(r)?;
     }
-    use marta_experiments::running::claims;
+    use marta_app::running::claims;
     let outcomes = detached(py, || claims::measure(&claims::seed_folders(&runs)?))?;
     outcomes
         .iter()
@@ -323,12 +318,12 @@ pub fn claims<'py>(py: Python<'py>, runs: Vec<PathBuf>) -> PyResult<Vec<Bound<'p
 /// planned, and `study.md` written from what the scheduler gathered.
 #[pyclass(module = "marta._core")]
 pub struct StudyPlan {
-    cfg: marta_experiments::running::study::StudyConfig,
-    variants: Vec<marta_experiments::running::study::Checked>,
+    cfg: marta_app::running::study::StudyConfig,
+    variants: Vec<marta_app::running::study::Checked>,
     curriculum: PathBuf,
     _locks: (
-        Option<marta_experiments::store::folder::FolderLock>,
-        marta_experiments::store::folder::FolderLock,
+        Option<marta_app::store::folder::FolderLock>,
+        marta_app::store::folder::FolderLock,
     ),
 }
 
@@ -346,7 +341,7 @@ impl StudyPlan {
         force: bool,
     ) -> PyResult<Self> {
         existing(&config)?;
-        let request = marta_experiments::commands::study::StudyRequest {
+        let request = marta_app::commands::study::StudyRequest {
             config,
             seeds,
             episodes,
@@ -357,10 +352,10 @@ impl StudyPlan {
             batch: 1,
             profile: None,
         };
-        let open = || -> marta_experiments::store::Result<StudyPlan> {
+        let open = || -> marta_app::store::Result<StudyPlan> {
             let (cfg, variants, curriculum) = request.resolve()?;
-            let forced = marta_experiments::store::folder::claim_if_forced(&cfg.out, force)?;
-            let lock = marta_experiments::running::study::schedule::claim_folder(&cfg, resume)?;
+            let forced = marta_app::store::folder::claim_if_forced(&cfg.out, force)?;
+            let lock = marta_app::running::study::schedule::claim_folder(&cfg, resume)?;
             Ok(StudyPlan {
                 cfg,
                 variants,
@@ -403,7 +398,7 @@ impl StudyPlan {
 
     /// The runs: dicts of `variant`, `seed`, `out`, `set` and `validate`.
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        marta_experiments::running::study::plan(&self.cfg, &self.variants)
+        marta_app::running::study::plan(&self.cfg, &self.variants)
             .into_iter()
             .map(|r| {
                 let d = PyDict::new(py);
@@ -420,7 +415,7 @@ impl StudyPlan {
 
     /// Writes `study.md` and `study.png` from the gathered runs; returns the page.
     fn write(&self, seconds: f64) -> PyResult<String> {
-        marta_experiments::presenting::study::write(&self.cfg, &self.variants, seconds)
+        marta_app::presenting::study::write(&self.cfg, &self.variants, seconds)
             .map_err(|e| exception(&e))
     }
 }

@@ -4,11 +4,11 @@
 //! and `marta.Agent` wrap them.
 
 use crate::entry::{SetArg, exception, settings};
+use marta_app::running::env::Env as World;
+use marta_app::store::config::StageConfig;
 use marta_cognition::Memory;
 use marta_cognition::episode_seed;
 use marta_cognition::{Act, ActionId, Agent as CognitionAgent, EpisodeEnd, Mode, RewardTerms};
-use marta_experiments::running::env::Env as World;
-use marta_experiments::store::config::StageConfig;
 use marta_runtime::messages::salience_flags;
 use marta_vocab::{Emphasis, JointLimit, Judge, Stage, Term};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -21,7 +21,7 @@ use std::path::PathBuf;
 /// overrides.
 pub fn stage_config(
     source: &Bound<'_, PyAny>,
-    set: &[marta_experiments::store::config::Override],
+    set: &[marta_app::store::config::Override],
 ) -> PyResult<StageConfig> {
     if source.is_instance_of::<pyo3::types::PyBool>() {
         return Err(PyTypeError::new_err(
@@ -339,7 +339,7 @@ impl PyLearner {
             }
             Some(p) => Memory::load_for_stage(&p, cfg.stage)
                 .map_err(|e| PyValueError::new_err(e.to_string()))?,
-            None => marta_experiments::hosting::agent::empty_memory(&cfg),
+            None => marta_app::hosting::agent::empty_memory(&cfg),
         };
         if learner.is_none() {
             // The file says which learner it is; only an explicit `learner` can disagree.
@@ -441,7 +441,7 @@ impl PyLearner {
     fn save(&self, path: PathBuf) -> PyResult<()> {
         self.learner.memory().save(&path).map_err(|e| {
             // The report, so that the OS's reason follows the file's name.
-            let e = marta_experiments::store::AppError::from(e);
+            let e = marta_app::store::AppError::from(e);
             PyValueError::new_err(e.report().to_string())
         })
     }

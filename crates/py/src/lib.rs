@@ -8,8 +8,8 @@ mod env;
 mod readers;
 mod vector;
 
+use marta_app::store::config::StageConfig;
 use marta_attention::{Attention, AttentionConfig, Emphasis, Region, TopDown};
-use marta_experiments::store::config::StageConfig;
 use marta_sim::{JointTargets, Renderer, World};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};

@@ -25,7 +25,7 @@ fn file_error(path: &Path, e: impl std::fmt::Display) -> PyErr {
 /// Checks a `metrics.csv` row by row; returns its number of episodes.
 #[pyfunction]
 pub fn check_metrics(path: PathBuf) -> PyResult<usize> {
-    marta_experiments::store::metrics::read(&path)
+    marta_app::store::metrics::read(&path)
         .map(|rows| rows.len())
         .map_err(|e| file_error(&path, format!("{e:#}")))
 }
@@ -178,8 +178,8 @@ pub fn study_table<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, P
     }
     let rows = py
         .detach(|| {
-            let (cfg, variants) = marta_experiments::running::study::open(&path)?;
-            marta_experiments::presenting::study::table(&cfg, &variants)
+            let (cfg, variants) = marta_app::running::study::open(&path)?;
+            marta_app::presenting::study::table(&cfg, &variants)
         })
         .map_err(|e| PyValueError::new_err(e.report().to_string()))?;
     let out = PyList::empty(py);

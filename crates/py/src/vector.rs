@@ -6,8 +6,8 @@
 
 use crate::entry::exception;
 use crate::env::{action_id, stage_config};
+use marta_app::running::env::{EnvBatch, EnvLane as World, Move};
 use marta_cognition::EpisodeEnd;
-use marta_experiments::running::env::{EnvBatch, EnvLane as World, Move};
 use marta_runtime::messages::salience_flags;
 use marta_vocab::Judge;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
@@ -309,7 +309,7 @@ impl StageWorlds {
             .lanes()
             .iter()
             .map(World::on_target)
-            .collect::<marta_experiments::store::Result<Vec<_>>>()
+            .collect::<marta_app::store::Result<Vec<_>>>()
             .map_err(|e| exception(&e))?;
         d.set_item(
             "in_view",

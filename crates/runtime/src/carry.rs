@@ -4,8 +4,8 @@
 //! received sample where it lies. At 256² that saves two copies of 590 KB per step.
 
 use crate::ipc::{Loan, Outbox, Received, SendError};
-use crate::messages::{AttentionControl, Body, Command, Frame, Message, Salience, StepLog};
-use crate::ring::{FrameStore, Slot, Slots};
+use crate::messages::{Frame, MAX_PIXELS, Message};
+use crate::topics::{FrameStore, Slot, Slots};
 use iceoryx2::prelude::ZeroCopySend;
 use std::ops::{Deref, DerefMut};
 
@@ -13,6 +13,12 @@ use std::ops::{Deref, DerefMut};
 /// the one large message) lent, so it is written and read where it lies in shared
 /// memory.
 pub trait Carry: Slot + ZeroCopySend + std::fmt::Debug {
+    /// Copies a message into a slot or a loan: the whole message, or (a frame) the
+    /// pixels in use.
+    fn copy_into(&self, slot: &mut Self) {
+        *slot = *self;
+    }
+
     /// Puts a received message in its slot.
     fn put(m: Received<Self>, s: &mut NodeSlots) {
         m.copy_into(Self::slot(s));
@@ -38,12 +44,6 @@ pub fn send_copy<T: Carry>(out: &Outbox<T>, m: &T) -> Result<(), SendError> {
     .unwrap_or_else(|never| match never {});
     Ok(())
 }
-
-impl Carry for Command {}
-impl Carry for Body {}
-impl Carry for Salience {}
-impl Carry for AttentionControl {}
-impl Carry for StepLog {}
 
 /// The frame's slot in a node: its own frame, or the shared memory lent for one step
 /// (the loan the sim renders into, the sample attention and the recorder read).
@@ -98,6 +98,17 @@ impl DerefMut for FrameSlot {
 pub type NodeSlots = Slots<FrameSlot>;
 
 impl Carry for Frame {
+    fn copy_into(&self, slot: &mut Self) {
+        let n = self.pixels().min(MAX_PIXELS);
+        slot.header = self.header;
+        (slot.width, slot.height, slot.reserved) = (self.width, self.height, self.reserved);
+        (slot.yaw, slot.pitch) = (self.yaw, self.pitch);
+        (slot.camera, slot.pioneer) = (self.camera, self.pioneer);
+        slot.rgb[..3 * n].copy_from_slice(&self.rgb[..3 * n]);
+        slot.depth[..n].copy_from_slice(&self.depth[..n]);
+        slot.ids[..n].copy_from_slice(&self.ids[..n]);
+    }
+
     fn put(m: Received<Self>, s: &mut NodeSlots) {
         s.frame.lent = Lent::Received(m);
     }
@@ -116,5 +127,23 @@ impl Carry for Frame {
                 send_copy(out, &*s.frame)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_slot_copies_only_the_pixels_in_use() {
+        let mut src = Frame::boxed();
+        (src.width, src.height) = (2, 1);
+        src.rgb[..6].copy_from_slice(&[1, 2, 3, 4, 5, 6]);
+        src.rgb[6] = 9;
+        src.depth[1] = 2.5;
+        let mut dst = Frame::boxed();
+        src.copy_into(&mut dst);
+        assert_eq!(&dst.rgb[..7], &[1, 2, 3, 4, 5, 6, 0]);
+        assert_eq!((dst.width, dst.height, dst.depth[1]), (2, 1, 2.5));
     }
 }

@@ -83,6 +83,22 @@ impl Partner {
     }
 }
 
+/// How a codelet's node takes its inputs when it runs free (in lockstep every node
+/// waits for its trigger and pairs its partners by their stamps).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Policy {
+    /// Steps on every tick, new input or not, and stamps by its own count; begins the
+    /// first episode (the world moves on whether or not a command came).
+    SelfClocked,
+    /// Steps on a new trigger, with the newest message of each input (older ones are
+    /// dropped and counted).
+    Latest,
+    /// Takes every trigger that arrived, in order, each with the partners of its stamp
+    /// (one whose partners were overwritten is dropped and counted); off the critical
+    /// path, so it blocks at once rather than spin.
+    DrainAll,
+}
+
 /// One actor's place in the graph.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ActorSpec {
@@ -102,6 +118,10 @@ pub struct ActorSpec {
     /// Whether it begins episodes in lockstep (free-running, sim begins the first and
     /// cognition each next one).
     pub begins_episodes: bool,
+    /// How its node runs free; `None`: not a codelet, so it has no node (the launcher).
+    pub free: Option<Policy>,
+    /// Whether a run starts it only when it records something.
+    pub only_recording: bool,
 }
 
 const fn same_step(topic: Topic) -> Partner {
@@ -122,6 +142,8 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Command],
         outputs: &[Topic::Frame, Topic::Body, Topic::Hello],
         begins_episodes: false,
+        free: Some(Policy::SelfClocked),
+        only_recording: false,
     },
     ActorSpec {
         actor: Actor::Attention,
@@ -134,6 +156,8 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Frame, Topic::Control],
         outputs: &[Topic::Salience, Topic::Hello],
         begins_episodes: false,
+        free: Some(Policy::Latest),
+        only_recording: false,
     },
     ActorSpec {
         actor: Actor::Cognition,
@@ -143,6 +167,8 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Salience, Topic::Body],
         outputs: &[Topic::Command, Topic::Control, Topic::StepLog, Topic::Hello],
         begins_episodes: false,
+        free: Some(Policy::Latest),
+        only_recording: false,
     },
     ActorSpec {
         actor: Actor::Recorder,
@@ -152,6 +178,8 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::StepLog, Topic::Frame, Topic::Salience],
         outputs: &[Topic::Settled, Topic::Hello],
         begins_episodes: false,
+        free: Some(Policy::DrainAll),
+        only_recording: true,
     },
     ActorSpec {
         actor: Actor::Launcher,
@@ -161,26 +189,34 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::StepLog, Topic::Settled, Topic::Hello],
         outputs: &[Topic::Command],
         begins_episodes: true,
+        free: None,
+        only_recording: false,
     },
 ];
 
 impl Actor {
-    /// The actors that are codelets, in `Hello::actor` order (the launcher is not).
-    pub const CODELETS: [Actor; 4] = [
-        Actor::Sim,
-        Actor::Attention,
-        Actor::Cognition,
-        Actor::Recorder,
-    ];
+    /// The actors that are codelets, in the graph's order (the launcher is not).
+    pub fn all_codelets() -> Vec<Actor> {
+        GRAPH
+            .iter()
+            .filter(|s| s.free.is_some())
+            .map(|s| s.actor)
+            .collect()
+    }
 
-    /// The codelets a lockstep run starts: without the recorder when nothing is
-    /// recorded, so that no idle actor wakes on every step.
-    pub fn codelets(recording: bool) -> &'static [Actor] {
-        if recording {
-            &Self::CODELETS
-        } else {
-            &Self::CODELETS[..3]
-        }
+    /// The codelets a run starts, in the graph's order: without those that only
+    /// record when nothing is recorded, so that no idle actor wakes on every step.
+    pub fn codelets(recording: bool) -> Vec<Actor> {
+        GRAPH
+            .iter()
+            .filter(|s| s.free.is_some() && (recording || !s.only_recording))
+            .map(|s| s.actor)
+            .collect()
+    }
+
+    /// How its node runs free (`None` for the launcher, which has no node).
+    pub fn policy(self) -> Option<Policy> {
+        self.spec().free
     }
 
     /// Its entry in [`GRAPH`].
@@ -293,6 +329,16 @@ mod tests {
                 assert_ne!(p.topic, s.trigger, "{:?}", s.actor);
             }
         }
+        let self_clocked: Vec<Actor> = GRAPH
+            .iter()
+            .filter(|s| s.free == Some(Policy::SelfClocked))
+            .map(|s| s.actor)
+            .collect();
+        assert_eq!(
+            self_clocked,
+            [Actor::Sim],
+            "one actor keeps the world's time"
+        );
         let beginners: Vec<Actor> = GRAPH
             .iter()
             .filter(|s| s.begins_episodes)
@@ -319,15 +365,15 @@ mod tests {
             .map(|s| s.actor)
             .filter(|a| *a != Actor::Launcher)
             .collect();
-        assert_eq!(from_graph, Actor::CODELETS);
-        for a in Actor::CODELETS {
+        assert_eq!(from_graph, Actor::all_codelets());
+        for a in Actor::all_codelets() {
             assert!(a.writes(Topic::Hello), "{a:?} must say hello");
         }
     }
 
     #[test]
     fn a_run_that_records_nothing_starts_no_recorder() {
-        assert_eq!(Actor::codelets(true), Actor::CODELETS);
+        assert_eq!(Actor::codelets(true), Actor::all_codelets());
         assert!(!Actor::codelets(false).contains(&Actor::Recorder));
         let ring = [Actor::Sim, Actor::Attention, Actor::Cognition];
         assert_eq!(Actor::codelets(false), ring);

@@ -6,26 +6,29 @@
 //! - **free-running**: each actor ticks at its own period, takes the latest message
 //!   of each input (older ones are dropped and counted), and publishes.
 //!
-//! One runner serves every actor: it opens the ports its graph row declares, fills
-//! the ring's [`Slots`] from them by the row's trigger and pairing, calls the actor's
-//! [`Step`] (the same one direct calls use) and publishes what the step names.
+//! One runner serves every actor and names none: it opens the ports its graph row
+//! declares, fills the ring's [`Slots`](crate::ring::Slots) from them by the row's
+//! trigger and pairing (free-running, by the row's [`Policy`](crate::graph::Policy)),
+//! calls the actor's [`Step`] (the same one direct calls use), publishes what the
+//! step names, and finishes the step when the node stops.
 //!
 //! The runner's parts, one module each: the [`Node`] and what it counts are here, the
 //! ports of a graph row in `ports`, the lockstep loop in `lockstep` and the
-//! free-running loops (the recorder's among them) in `free`.
+//! free-running loops, one per policy, in `free`.
 
 mod free;
 mod lockstep;
 mod ports;
 
-use crate::codelet::BoxError;
+use crate::carry::FrameSlot;
 use crate::graph::{Actor, Topic};
 use crate::ipc::{Endpoint, IpcError, OpenError, Outbox, ReceiveError, SendError};
 use crate::messages::{Hello, Message, MessageError, Settled};
-use crate::ring::{Step, StepError, StepSink};
-use free::{free, free_recorder};
+use crate::ring::{Step, StepError};
+use crate::topics::Ports;
+use free::free;
 use lockstep::lockstep;
-use ports::Ports;
+pub(crate) use ports::{AnyPort, Port};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -47,12 +50,9 @@ pub enum NodeError {
     /// A message was not what this build expects.
     #[error(transparent)]
     Message(#[from] MessageError),
-    /// A step failed.
+    /// A step failed, or failed to finish.
     #[error(transparent)]
     Step(#[from] StepError),
-    /// The recorder's sink failed to finish.
-    #[error("the recorder failed")]
-    Sink(#[source] BoxError),
 }
 
 impl From<OpenError> for NodeError {
@@ -216,40 +216,29 @@ fn finish(
 }
 
 /// Runs `step` as its graph row's node on the node's clock until it is stopped (or,
-/// the sim in lockstep, until a shutdown command). Free-running, the sim begins
-/// episode 1 and cognition each next one, with `world_seed`.
-pub fn run<S: Step>(
+/// the sim in lockstep, until a shutdown command), then finishes it. Free-running,
+/// the self-clocked actor begins episode 1 and the one that ends an episode begins
+/// the next, with `world_seed`.
+pub fn run(
     mut node: Node<'_>,
-    step: &mut S,
+    step: &mut dyn Step<FrameSlot>,
     world_seed: &dyn Fn(u32) -> u64,
 ) -> Result<NodeStats, NodeError> {
     let started = Instant::now();
-    let mut ports = match Ports::open(&mut node, S::ACTOR) {
-        Ok(p) => p,
-        Err(e) => return finish(Err(e), node, started),
+    let r = match Ports::open(&mut node, step.actor()) {
+        Ok(mut ports) => {
+            let mut slots = crate::ring::slots_for(step);
+            match node.clock {
+                Clock::Lockstep => lockstep(&mut node, &mut ports, &mut slots, step),
+                Clock::Free(period) => {
+                    free(&mut node, &mut ports, &mut slots, step, period, world_seed)
+                }
+            }
+        }
+        Err(e) => Err(e),
     };
-    let mut slots = crate::ring::slots_for(step);
-    let r = match node.clock {
-        Clock::Lockstep => lockstep(&mut node, &mut ports, &mut slots, step),
-        Clock::Free(period) => free(&mut node, &mut ports, &mut slots, step, period, world_seed),
-    };
-    finish(r, node, started)
-}
-
-/// Runs the recorder node with `sink`. Lockstep, it is [`run`] with the recorder's
-/// step: nothing is skipped (a full inbox makes the senders wait), and at each
-/// episode's end the sink settles and the launcher is told, which counts the episode
-/// done only then. Free-running, the recorder is the one actor that must see every
-/// log rather than the newest: it drains its inputs, pairs each log with the frame
-/// and maps of its stamp, and drops (and counts) a step whose frame or maps were
-/// overwritten. On a stop it finishes the sink.
-pub fn run_recorder(node: Node<'_>, sink: &mut dyn StepSink) -> Result<NodeStats, NodeError> {
-    let r = match node.clock {
-        Clock::Lockstep => run(node, &mut crate::ring::RecordStep(&mut *sink), &|_| 0),
-        Clock::Free(period) => free_recorder(node, sink, period),
-    };
-    let finished = sink.finish().map_err(NodeError::Sink);
-    let stats = r?;
+    let finished = step.finish();
+    let stats = finish(r, node, started)?;
     finished?;
     Ok(stats)
 }

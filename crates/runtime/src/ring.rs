@@ -1,115 +1,22 @@
-//! The ring, composed once: the messages of one step ([`Slots`], one per topic), each
-//! codelet as a [`Step`] over the slots of its graph row, and the pairing rule that
+//! The ring, composed once: each codelet as a [`Step`] over the ring's [`Slots`] (its
+//! graph row's trigger and partners in, its outputs out), and the pairing rule that
 //! fills a step's partner inputs. Every transport runs these same steps:
 //!
-//! - direct calls ([`Ring`], and [`Mind`] for a sim stepped elsewhere) call them in
-//!   the graph's order over one set of slots, so nothing is copied;
+//! - direct calls ([`Ring`]) call them in the graph's order over one set of slots, so
+//!   nothing is copied; a ring without the sim is the agent of a world stepped
+//!   elsewhere (a batch's, a vector environment's);
 //! - the iceoryx2 nodes ([`crate::node`]) receive a step's trigger and partners into
 //!   their own slots, call the same step and publish what it names.
+//!
+//! A step is a trait object, so a ring and a node hold whichever codelets the
+//! application's registry built, without naming them.
 
 use crate::codelet::{AttentionActor, BoxError, CodeletError, CognitionActor, SimActor};
 use crate::graph::{Actor, Pairing, Topic};
 use crate::messages::*;
 use crate::summary::EpisodeSummary;
-
-/// Where a slot's frame lives: a box of its own (direct calls), or memory a node lends
-/// it for a step (over iceoryx2, so the one large message is never copied).
-pub trait FrameStore: std::ops::DerefMut<Target = Frame> {
-    /// An empty frame.
-    fn fresh() -> Self;
-}
-
-impl FrameStore for Box<Frame> {
-    fn fresh() -> Self {
-        Frame::boxed()
-    }
-}
-
-/// The ring's messages, one slot per topic (the hello is the launcher's, not a step's).
-pub struct Slots<F = Box<Frame>> {
-    /// Cognition's (or the launcher's) command to the sim.
-    pub command: Box<Command>,
-    /// What the camera saw.
-    pub frame: F,
-    /// The body after the step.
-    pub body: Box<Body>,
-    /// Attention's maps and winner.
-    pub salience: Box<Salience>,
-    /// Emphasis and goals for attention.
-    pub control: Box<AttentionControl>,
-    /// Cognition's record of the step.
-    pub log: Box<StepLog>,
-}
-
-impl<F: FrameStore> Default for Slots<F> {
-    fn default() -> Self {
-        Self {
-            command: Command::boxed(),
-            frame: F::fresh(),
-            body: Body::boxed(),
-            salience: Salience::boxed(),
-            control: AttentionControl::boxed(),
-            log: StepLog::boxed(),
-        }
-    }
-}
-
-impl<F: FrameStore> Slots<F> {
-    /// The header of the message in `topic`'s slot.
-    pub fn header(&self, topic: Topic) -> &Header {
-        match topic {
-            Topic::Command => self.command.header(),
-            Topic::Frame => self.frame.header(),
-            Topic::Body => self.body.header(),
-            Topic::Salience => self.salience.header(),
-            Topic::Control => self.control.header(),
-            Topic::StepLog | Topic::Hello | Topic::Settled => self.log.header(),
-        }
-    }
-}
-
-/// A message type that has a slot in [`Slots`].
-pub trait Slot: Message {
-    /// Its slot.
-    fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self;
-    /// Copies a received message into its slot: the whole message, or (a frame) the
-    /// pixels in use.
-    fn copy_into(&self, slot: &mut Self) {
-        *slot = *self;
-    }
-}
-
-macro_rules! slot {
-    ($t:ty, $field:ident) => {
-        impl Slot for $t {
-            fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self {
-                &mut slots.$field
-            }
-        }
-    };
-}
-slot!(Command, command);
-slot!(Body, body);
-slot!(Salience, salience);
-slot!(AttentionControl, control);
-slot!(StepLog, log);
-
-impl Slot for Frame {
-    fn slot<F: FrameStore>(slots: &mut Slots<F>) -> &mut Self {
-        &mut slots.frame
-    }
-
-    fn copy_into(&self, slot: &mut Self) {
-        let n = self.pixels().min(MAX_PIXELS);
-        slot.header = self.header;
-        (slot.width, slot.height, slot.reserved) = (self.width, self.height, self.reserved);
-        (slot.yaw, slot.pitch) = (self.yaw, self.pitch);
-        (slot.camera, slot.pioneer) = (self.camera, self.pioneer);
-        slot.rgb[..3 * n].copy_from_slice(&self.rgb[..3 * n]);
-        slot.depth[..n].copy_from_slice(&self.depth[..n]);
-        slot.ids[..n].copy_from_slice(&self.ids[..n]);
-    }
-}
+pub use crate::topics::{FrameStore, Slot, Slots};
+use std::any::Any;
 
 /// What a step leaves for the runner to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,15 +41,20 @@ impl Done {
 }
 
 /// One actor of the graph as the ring runs it: its codelet, reading the slots of its
-/// row's trigger and partners and writing the slots of its outputs.
-pub trait Step {
+/// row's trigger and partners and writing the slots of its outputs. `F` is where the
+/// slots keep the frame (see [`FrameStore`]).
+pub trait Step<F: FrameStore = Box<Frame>>: Any + Send + Sync {
     /// Its row in the graph.
-    const ACTOR: Actor;
+    fn actor(&self) -> Actor;
     /// Processes the step whose inputs are in `slots`.
-    fn step<F: FrameStore>(&mut self, slots: &mut Slots<F>) -> Result<Done, StepError>;
+    fn step(&mut self, slots: &mut Slots<F>) -> Result<Done, StepError>;
     /// Writes the value a previous-step partner `topic` has at the first step of
     /// `episode`, when nothing was sent yet.
-    fn initial<F: FrameStore>(&self, _topic: Topic, _episode: u32, _slots: &mut Slots<F>) {}
+    fn initial(&self, _topic: Topic, _episode: u32, _slots: &mut Slots<F>) {}
+    /// The run is stopping: finish what is open (the recorder's files).
+    fn finish(&mut self) -> Result<(), StepError> {
+        Ok(())
+    }
 }
 
 /// Why a step failed.
@@ -160,14 +72,17 @@ pub enum StepError {
     /// The recorder's sink failed.
     #[error("the recorder failed")]
     Sink(#[source] BoxError),
+    /// A ring asked to run episodes holds no step of this actor.
+    #[error("the ring has no {0} step")]
+    Missing(&'static str),
 }
 
-/// Fills the partners of `actor`'s trigger in `slots` that the pairing rule leaves
+/// Fills the partners of `step`'s trigger in `slots` that the pairing rule leaves
 /// without a message (a previous-step input at an episode's first step). The others
 /// are already in their slots: in direct calls, because the graph's order put them
 /// there; over a transport, because the node received them by their stamp.
-pub fn fill_unsent<S: Step, F: FrameStore>(step: &S, slots: &mut Slots<F>) {
-    let spec = S::ACTOR.spec();
+pub fn fill_unsent<F: FrameStore>(step: &dyn Step<F>, slots: &mut Slots<F>) {
+    let spec = step.actor().spec();
     let trigger = *slots.header(spec.trigger);
     for p in spec.partners {
         if p.pairing == Pairing::PreviousStep && trigger.begins_episode() {
@@ -178,9 +93,9 @@ pub fn fill_unsent<S: Step, F: FrameStore>(step: &S, slots: &mut Slots<F>) {
 
 /// Slots for `step`'s node, its previous-step partners at their initial value: what
 /// it reads until their first message comes (free-running, it can miss the begin).
-pub fn slots_for<S: Step, F: FrameStore>(step: &S) -> Slots<F> {
+pub fn slots_for<F: FrameStore>(step: &dyn Step<F>) -> Slots<F> {
     let mut slots = Slots::default();
-    for p in S::ACTOR.spec().partners {
+    for p in step.actor().spec().partners {
         if p.pairing == Pairing::PreviousStep {
             step.initial(p.topic, 0, &mut slots);
         }
@@ -189,7 +104,10 @@ pub fn slots_for<S: Step, F: FrameStore>(step: &S) -> Slots<F> {
 }
 
 /// Runs `step` on the slots by direct call: its unsent partners, then the step.
-pub fn call<S: Step, F: FrameStore>(step: &mut S, slots: &mut Slots<F>) -> Result<Done, StepError> {
+pub fn call<F: FrameStore>(
+    step: &mut dyn Step<F>,
+    slots: &mut Slots<F>,
+) -> Result<Done, StepError> {
     fill_unsent(step, slots);
     step.step(slots)
 }
@@ -197,10 +115,12 @@ pub fn call<S: Step, F: FrameStore>(step: &mut S, slots: &mut Slots<F>) -> Resul
 /// The sim as a step: a command in, a frame and the body out.
 pub struct SimStep<S>(pub S);
 
-impl<S: SimActor> Step for SimStep<S> {
-    const ACTOR: Actor = Actor::Sim;
+impl<S: SimActor + Send + Sync + 'static, F: FrameStore> Step<F> for SimStep<S> {
+    fn actor(&self) -> Actor {
+        Actor::Sim
+    }
 
-    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
+    fn step(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.0.process(&s.command, (&mut s.frame, &mut s.body))?;
         Ok(Done::publish(&[Topic::Frame, Topic::Body]))
     }
@@ -215,16 +135,18 @@ pub struct AttentionStep<A> {
     pub goal_distance: f32,
 }
 
-impl<A: AttentionActor> Step for AttentionStep<A> {
-    const ACTOR: Actor = Actor::Attention;
+impl<A: AttentionActor + Send + Sync + 'static, F: FrameStore> Step<F> for AttentionStep<A> {
+    fn actor(&self) -> Actor {
+        Actor::Attention
+    }
 
-    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
+    fn step(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.codelet
             .process((&s.frame, &s.control), &mut s.salience)?;
         Ok(Done::publish(&[Topic::Salience]))
     }
 
-    fn initial<F: FrameStore>(&self, topic: Topic, episode: u32, s: &mut Slots<F>) {
+    fn initial(&self, topic: Topic, episode: u32, s: &mut Slots<F>) {
         if topic == Topic::Control {
             *s.control = AttentionControl::initial(episode, self.goal_distance);
         }
@@ -233,25 +155,23 @@ impl<A: AttentionActor> Step for AttentionStep<A> {
 
 /// What cognition does at an episode's end, before the episode's last log is sent
 /// (the launcher moves on when it sees that log): write the checkpoint.
-pub type EpisodeEndHook<C> = fn(&C, &StepLog) -> Result<(), BoxError>;
+pub type EpisodeEndHook<C> = Box<dyn FnMut(&C, &StepLog) -> Result<(), BoxError> + Send + Sync>;
 
 /// Cognition as a step: salience and the body in; the command, the control and the
 /// log out, or at an episode's end the log alone, after `on_end`.
-pub struct CognitionStep<C, H = EpisodeEndHook<C>> {
+pub struct CognitionStep<C> {
     /// The codelet.
     pub codelet: C,
     /// Called at an episode's end (none in direct calls: the caller sees the summary).
-    pub on_end: Option<H>,
+    pub on_end: Option<EpisodeEndHook<C>>,
 }
 
-impl<C, H> Step for CognitionStep<C, H>
-where
-    C: CognitionActor,
-    H: FnMut(&C, &StepLog) -> Result<(), BoxError>,
-{
-    const ACTOR: Actor = Actor::Cognition;
+impl<C: CognitionActor + Send + Sync + 'static, F: FrameStore> Step<F> for CognitionStep<C> {
+    fn actor(&self) -> Actor {
+        Actor::Cognition
+    }
 
-    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
+    fn step(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.codelet.process(
             (&s.salience, &s.body),
             (&mut s.command, &mut s.control, &mut s.log),
@@ -287,13 +207,15 @@ pub trait StepSink {
 }
 
 /// The recorder as a step: the log with the frame and maps of its step into the sink,
-/// which is settled at an episode's end.
-pub struct RecordStep<'s>(pub &'s mut dyn StepSink);
+/// which is settled at an episode's end and finished when the run stops.
+pub struct RecordStep(pub Box<dyn StepSink + Send + Sync>);
 
-impl Step for RecordStep<'_> {
-    const ACTOR: Actor = Actor::Recorder;
+impl<F: FrameStore> Step<F> for RecordStep {
+    fn actor(&self) -> Actor {
+        Actor::Recorder
+    }
 
-    fn step<F: FrameStore>(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
+    fn step(&mut self, s: &mut Slots<F>) -> Result<Done, StepError> {
         self.0
             .step(&s.log, &s.frame, &s.salience)
             .map_err(StepError::Sink)?;
@@ -304,36 +226,36 @@ impl Step for RecordStep<'_> {
         }
         Ok(done)
     }
+
+    fn finish(&mut self) -> Result<(), StepError> {
+        self.0.finish().map_err(StepError::Sink)
+    }
 }
 
-/// Attention, cognition and the slots of the ring, for a sim stepped elsewhere: by a
-/// [`Ring`] alone, or with other worlds in a batch. One episode is [`Mind::begin`],
-/// then the sim on [`Mind::sim_io`] and [`Mind::think`] in turn until `think` returns
-/// the summary.
-pub struct Mind<A, C> {
-    /// Attention.
-    pub attention: AttentionStep<A>,
-    /// Cognition.
-    pub cognition: CognitionStep<C>,
+/// The ring by direct calls: its steps in the graph's order over one set of slots.
+/// One episode is [`Ring::begin`], then [`Ring::cycle`] until it returns the summary
+/// ([`Ring::run_episode`]). Without the sim, the world is stepped elsewhere on
+/// [`Ring::sim_io`] before each cycle (a batch of worlds, a vector environment).
+pub struct Ring {
+    steps: Vec<Box<dyn Step>>,
     slots: Slots,
     summary: EpisodeSummary,
 }
 
-impl<A: AttentionActor, C: CognitionActor> Mind<A, C> {
-    /// Wires the codelets; `goal_distance` goes into the step-0 control.
-    pub fn new(attention: A, cognition: C, goal_distance: f32) -> Self {
+impl Ring {
+    /// The ring of `steps`, put in the graph's order.
+    pub fn new(mut steps: Vec<Box<dyn Step>>) -> Self {
+        steps.sort_by_key(|s| s.actor() as usize);
         Self {
-            attention: AttentionStep {
-                codelet: attention,
-                goal_distance,
-            },
-            cognition: CognitionStep {
-                codelet: cognition,
-                on_end: None,
-            },
+            steps,
             slots: Slots::default(),
             summary: EpisodeSummary::new(0),
         }
+    }
+
+    /// Its actors, in the order a cycle calls them.
+    pub fn actors(&self) -> impl Iterator<Item = Actor> + '_ {
+        self.steps.iter().map(|s| s.actor())
     }
 
     /// Sets up `episode`: the sim's next command begins it with the world seed `seed`.
@@ -348,54 +270,47 @@ impl<A: AttentionActor, C: CognitionActor> Mind<A, C> {
         (&s.command, &mut s.frame, &mut s.body)
     }
 
-    /// The slots, for a sim that is a [`Step`].
-    pub fn slots(&mut self) -> &mut Slots {
+    /// The slots: the messages of the step now.
+    pub fn slots(&self) -> &Slots {
+        &self.slots
+    }
+
+    /// The slots, to write.
+    pub fn slots_mut(&mut self) -> &mut Slots {
         &mut self.slots
     }
 
-    /// After the sim: attention, then cognition, then `on_step` with the step's log,
-    /// frame and salience (the recorder's place); the episode's summary when it ended
-    /// with this step.
-    pub fn think(
+    /// Calls the `k`-th step of the cycle (see [`Ring::actors`]).
+    pub fn call(&mut self, k: usize) -> Result<Done, StepError> {
+        call(&mut *self.steps[k], &mut self.slots)
+    }
+
+    /// Calls every step, in the graph's order.
+    pub fn call_all(&mut self) -> Result<(), StepError> {
+        for k in 0..self.steps.len() {
+            self.call(k)?;
+        }
+        Ok(())
+    }
+
+    /// One cycle: every step in the graph's order, then [`Ring::end_cycle`].
+    pub fn cycle(
         &mut self,
         on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<Option<EpisodeSummary>, StepError> {
-        self.attend()?;
-        self.decide(on_step)
+        self.call_all()?;
+        self.end_cycle(on_step)
     }
 
-    /// Attention's part of [`Mind::think`]: the salience of the sim's frame.
-    pub fn attend(&mut self) -> Result<(), StepError> {
-        call(&mut self.attention, &mut self.slots).map(drop)
-    }
-
-    /// The rest of [`Mind::think`], after [`Mind::attend`]: cognition, then `on_step`.
-    pub fn decide(
+    /// After the steps of a cycle: `on_step` with the step's log, frame and salience
+    /// (the recorder's place in direct calls); the episode's summary when it ended.
+    pub fn end_cycle(
         &mut self,
         mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<Option<EpisodeSummary>, StepError> {
-        call(&mut self.cognition, &mut self.slots)?;
         let s = &self.slots;
         on_step(&s.log, &s.frame, &s.salience);
         Ok(self.summary.add(&s.log)?.then_some(self.summary))
-    }
-}
-
-/// The whole ring by direct calls: the sim, then [`Mind`].
-pub struct Ring<S, A, C> {
-    /// The simulator.
-    pub sim: SimStep<S>,
-    /// Attention, cognition and the slots.
-    pub mind: Mind<A, C>,
-}
-
-impl<S: SimActor, A: AttentionActor, C: CognitionActor> Ring<S, A, C> {
-    /// Wires the codelets; `goal_distance` goes into the step-0 control.
-    pub fn new(sim: S, attention: A, cognition: C, goal_distance: f32) -> Self {
-        Self {
-            sim: SimStep(sim),
-            mind: Mind::new(attention, cognition, goal_distance),
-        }
     }
 
     /// Runs one episode; `on_step` sees every step's log, frame and salience.
@@ -405,13 +320,31 @@ impl<S: SimActor, A: AttentionActor, C: CognitionActor> Ring<S, A, C> {
         seed: u64,
         mut on_step: impl FnMut(&StepLog, &Frame, &Salience),
     ) -> Result<EpisodeSummary, StepError> {
-        self.mind.begin(episode, seed);
+        for needed in [Actor::Sim, Actor::Cognition] {
+            if !self.actors().any(|a| a == needed) {
+                return Err(StepError::Missing(needed.name()));
+            }
+        }
+        self.begin(episode, seed);
         loop {
-            call(&mut self.sim, self.mind.slots())?;
-            if let Some(summary) = self.mind.think(&mut on_step)? {
+            if let Some(summary) = self.cycle(&mut on_step)? {
                 return Ok(summary);
             }
         }
+    }
+
+    /// The step of type `T`, if the ring has one (a trained memory, a renderer).
+    pub fn find<T: 'static>(&self) -> Option<&T> {
+        self.steps
+            .iter()
+            .find_map(|s| (&**s as &dyn Any).downcast_ref::<T>())
+    }
+
+    /// The step of type `T`, mutable.
+    pub fn find_mut<T: 'static>(&mut self) -> Option<&mut T> {
+        self.steps
+            .iter_mut()
+            .find_map(|s| (&mut **s as &mut dyn Any).downcast_mut::<T>())
     }
 }
 
@@ -488,17 +421,74 @@ mod tests {
         }
     }
 
+    fn toy_ring() -> Ring {
+        let attention = AttentionStep {
+            codelet: ToyAttention::default(),
+            goal_distance: 0.5,
+        };
+        let cognition = CognitionStep {
+            codelet: ToyCognition,
+            on_end: None,
+        };
+        // Out of order on purpose: the ring puts them in the graph's.
+        Ring::new(vec![
+            Box::new(cognition),
+            Box::new(SimStep(ToySim)),
+            Box::new(attention),
+        ])
+    }
+
+    fn seen(ring: &mut Ring) -> &mut Vec<(u32, f32)> {
+        &mut ring
+            .find_mut::<AttentionStep<ToyAttention>>()
+            .unwrap()
+            .codelet
+            .0
+    }
+
     #[test]
     fn attention_gets_the_initial_control_first_then_the_previous_steps() {
-        let mut ring = Ring::new(ToySim, ToyAttention::default(), ToyCognition, 0.5);
+        let mut ring = toy_ring();
+        let order: Vec<Actor> = ring.actors().collect();
+        assert_eq!(order, [Actor::Sim, Actor::Attention, Actor::Cognition]);
         let summary = ring.run_episode(2, 9, |_, _, _| {}).unwrap();
         assert_eq!(summary.steps, 3);
-        let seen = &ring.mind.attention.codelet.0;
-        assert_eq!(seen, &[(0, 0.5), (1, 100.0), (2, 101.0), (3, 102.0)]);
+        assert_eq!(
+            seen(&mut ring),
+            &[(0, 0.5), (1, 100.0), (2, 101.0), (3, 102.0)]
+        );
         // A second episode starts from the initial control again.
-        ring.mind.attention.codelet.0.clear();
+        seen(&mut ring).clear();
         ring.run_episode(3, 9, |_, _, _| {}).unwrap();
-        assert_eq!(ring.mind.attention.codelet.0[0], (0, 0.5));
+        assert_eq!(seen(&mut ring)[0], (0, 0.5));
+    }
+
+    #[test]
+    fn a_ring_without_a_sim_runs_no_episode_but_cycles_on_a_world_stepped_elsewhere() {
+        let mut ring = toy_ring();
+        let mut mind = Ring::new(vec![
+            Box::new(AttentionStep {
+                codelet: ToyAttention::default(),
+                goal_distance: 0.5,
+            }),
+            Box::new(CognitionStep {
+                codelet: ToyCognition,
+                on_end: None,
+            }),
+        ]);
+        assert!(matches!(
+            mind.run_episode(1, 9, |_, _, _| {}),
+            Err(StepError::Missing("sim"))
+        ));
+        mind.begin(1, 9);
+        let mut sim = SimStep(ToySim);
+        let summary = loop {
+            call(&mut sim, mind.slots_mut()).unwrap();
+            if let Some(s) = mind.cycle(|_, _, _| {}).unwrap() {
+                break s;
+            }
+        };
+        assert_eq!(summary, ring.run_episode(1, 9, |_, _, _| {}).unwrap());
     }
 
     #[test]
@@ -506,7 +496,7 @@ mod tests {
         let mut slots: Slots = Slots::default();
         let mut step = CognitionStep {
             codelet: ToyCognition,
-            on_end: None::<EpisodeEndHook<ToyCognition>>,
+            on_end: None,
         };
         slots.salience.stamp(1, 2);
         let done = call(&mut step, &mut slots).unwrap();
@@ -518,18 +508,5 @@ mod tests {
         slots.salience.stamp(1, 3);
         let done = call(&mut step, &mut slots).unwrap();
         assert_eq!((done.publish, done.ended), (&[Topic::StepLog][..], true));
-    }
-
-    #[test]
-    fn a_frame_slot_copies_only_the_pixels_in_use() {
-        let mut src = Frame::boxed();
-        (src.width, src.height) = (2, 1);
-        src.rgb[..6].copy_from_slice(&[1, 2, 3, 4, 5, 6]);
-        src.rgb[6] = 9;
-        src.depth[1] = 2.5;
-        let mut dst = Frame::boxed();
-        src.copy_into(&mut dst);
-        assert_eq!(&dst.rgb[..7], &[1, 2, 3, 4, 5, 6, 0]);
-        assert_eq!((dst.width, dst.height, dst.depth[1]), (2, 1, 2.5));
     }
 }

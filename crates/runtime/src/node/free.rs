@@ -1,42 +1,64 @@
-//! The free-running loops: every actor ticks at its own period and takes the newest
-//! of its inputs; the recorder drains its inputs and pairs each log with its step.
+//! The free-running loops, one per [`Policy`] of the graph: every actor ticks at its
+//! own period; a latest-wins actor takes the newest of its inputs, the self-clocked
+//! one (the sim) steps on every tick, and a drain-all actor (the recorder) takes every
+//! trigger with the partners of its stamp.
 
-use super::ports::{Port, Ports};
-use super::{Node, NodeError, NodeStats, finish};
-use crate::carry::{Carry, NodeSlots};
-use crate::graph::{Actor, Topic};
+use super::{Node, NodeError, NodeStats, undeclared};
+use crate::carry::{FrameSlot, NodeSlots};
+use crate::graph::{Policy, Topic};
 use crate::messages::{Command, CommandKind, Message};
-use crate::ring::{Done, Step, StepError, StepSink};
-use std::collections::VecDeque;
-use std::time::{Duration, Instant};
+use crate::ring::{Done, Step};
+use crate::topics::Ports;
+use std::time::Duration;
 
-/// Free-running: at every tick take the newest of each input, and step on a new
-/// trigger. The sim steps on every tick, holding the head when no command came and
-/// stamping by its own count; an episode that cognition ended is begun again by it.
-pub(super) fn free<S: Step>(
+/// Free-running, by the actor's policy.
+pub(super) fn free(
     n: &mut Node<'_>,
     ports: &mut Ports,
     s: &mut NodeSlots,
-    step: &mut S,
+    step: &mut dyn Step<FrameSlot>,
     period: Duration,
     world_seed: &dyn Fn(u32) -> u64,
 ) -> Result<(), NodeError> {
-    let (actor, spec) = (S::ACTOR, S::ACTOR.spec());
-    let mut sim = (actor == Actor::Sim).then(|| {
+    let actor = step.actor();
+    match actor.policy() {
+        Some(Policy::DrainAll) => drain_all(n, ports, s, step, period),
+        Some(Policy::SelfClocked) => latest(n, ports, s, step, (period, true), world_seed),
+        Some(Policy::Latest) => latest(n, ports, s, step, (period, false), world_seed),
+        None => Err(undeclared(actor, "run as a node on", actor.spec().trigger).into()),
+    }
+}
+
+/// At every tick take the newest of each input, and step on a new trigger. A
+/// self-clocked actor steps on every tick, holding the head when no command came and
+/// stamping by its own count, and begins episode 1; an episode that a step ended is
+/// begun again by that actor, with `world_seed`.
+fn latest(
+    n: &mut Node<'_>,
+    ports: &mut Ports,
+    s: &mut NodeSlots,
+    step: &mut dyn Step<FrameSlot>,
+    (period, self_clocked): (Duration, bool),
+    world_seed: &dyn Fn(u32) -> u64,
+) -> Result<(), NodeError> {
+    let (actor, spec) = (step.actor(), step.actor().spec());
+    let mut clock = self_clocked.then(|| {
         *s.command = Command::begin(1, world_seed(1));
         n.stats.episodes = 1;
         StepCounter { episode: 1, at: 0 }
     });
     let mut ended = 0u32;
-    let mut first = sim.is_some();
+    let mut first = clock.is_some();
     loop {
         if !first {
             n.tick(period)?;
             for p in spec.partners {
-                ports.latest(p.topic, n, actor, s)?;
+                let dropped = &mut n.stats.dropped;
+                ports.get(p.topic, actor)?.latest(actor, dropped, s)?;
             }
-            let fresh = ports.latest(spec.trigger, n, actor, s)?;
-            match sim.as_mut() {
+            let dropped = &mut n.stats.dropped;
+            let fresh = ports.get(spec.trigger, actor)?.latest(actor, dropped, s)?;
+            match clock.as_mut() {
                 Some(count) => count.take(fresh, s, &mut n.stats)?,
                 None if fresh && s.header(spec.trigger).episode != ended => {}
                 None => {
@@ -49,7 +71,7 @@ pub(super) fn free<S: Step>(
         ports.lend(actor, s)?;
         let done = crate::ring::call(step, s)?;
         ports.publish(done, n, actor, s)?;
-        if sim.is_none() {
+        if clock.is_none() {
             n.stats.processed += 1;
         }
         if done.ended {
@@ -59,6 +81,48 @@ pub(super) fn free<S: Step>(
             *s.command = Command::begin(next, world_seed(next));
             ports.publish(Done::publish(&[Topic::Command]), n, actor, s)?;
             n.stats.episodes += 1;
+        }
+    }
+}
+
+/// At every tick, keep every message that arrived on each input; step on each
+/// trigger in order, with the partners of its stamp, and drop (and count) a trigger
+/// whose partners were overwritten.
+fn drain_all(
+    n: &mut Node<'_>,
+    ports: &mut Ports,
+    s: &mut NodeSlots,
+    step: &mut dyn Step<FrameSlot>,
+    period: Duration,
+) -> Result<(), NodeError> {
+    let (actor, spec) = (step.actor(), step.actor().spec());
+    loop {
+        n.tick(period)?;
+        for &t in spec.inputs {
+            ports.get(t, actor)?.drain(actor)?;
+        }
+        let mut any = false;
+        while ports.get(spec.trigger, actor)?.pop_into(s) {
+            any = true;
+            let h = *s.header(spec.trigger);
+            let mut paired = true;
+            for p in spec.partners {
+                paired &= ports.get(p.topic, actor)?.find_into((h.episode, h.step), s);
+            }
+            if !paired {
+                n.stats.dropped += 1;
+                continue;
+            }
+            ports.lend(actor, s)?;
+            let done = crate::ring::call(step, s)?;
+            ports.publish(done, n, actor, s)?;
+            n.stats.processed += 1;
+        }
+        if !any {
+            n.stats.stale += 1;
+        }
+        for p in spec.partners {
+            ports.get(p.topic, actor)?.trim(RECENT);
         }
     }
 }
@@ -99,62 +163,6 @@ impl StepCounter {
     }
 }
 
-/// Free-running recorder: see [`run_recorder`](super::run_recorder).
-pub(super) fn free_recorder(
-    mut n: Node<'_>,
-    sink: &mut dyn StepSink,
-    period: Duration,
-) -> Result<NodeStats, NodeError> {
-    let started = Instant::now();
-    let mut ports = match Ports::open(&mut n, Actor::Recorder) {
-        Ok(p) => p,
-        Err(e) => return finish(Err(e), n, started),
-    };
-    let stamp = |h: &crate::messages::Header| (h.episode, h.step);
-    let (mut frames, mut maps) = (VecDeque::new(), VecDeque::new());
-    let r = (|| -> Result<(), NodeError> {
-        loop {
-            n.tick(period)?;
-            keep(&mut frames, drain(&mut ports.frame)?);
-            keep(&mut maps, drain(&mut ports.salience)?);
-            let logs = drain(&mut ports.log)?;
-            if logs.is_empty() {
-                n.stats.stale += 1;
-            }
-            for log in logs {
-                let at = stamp(&log.header);
-                let f = frames.iter().find(|f| stamp(&f.header) == at);
-                let s = maps.iter().find(|s| stamp(&s.header) == at);
-                let (Some(f), Some(s)) = (f, s) else {
-                    n.stats.dropped += 1;
-                    continue;
-                };
-                sink.step(&log, f, s).map_err(StepError::Sink)?;
-                n.stats.processed += 1;
-            }
-        }
-    })();
-    finish(r, n, started)
-}
-
-/// Free-running: every message that arrived on `port`, in order.
-fn drain<T: Carry>(port: &mut Port<T>) -> Result<Vec<Box<T>>, NodeError> {
-    let inbox = port.inbox(Actor::Recorder)?;
-    let mut out = Vec::new();
-    while let Some(m) = inbox.try_receive()? {
-        m.check()?;
-        out.push(Box::new(*m));
-    }
-    Ok(out)
-}
-
-/// Keeps the newest [`RECENT`] of `recent` after adding `new`.
-fn keep<T>(recent: &mut VecDeque<Box<T>>, new: Vec<Box<T>>) {
-    recent.extend(new);
-    while recent.len() > RECENT {
-        recent.pop_front();
-    }
-}
-
-/// Free-running: frames and maps the recorder keeps to pair with the logs.
+/// Free-running: the partners' messages a drain-all actor keeps to pair with its
+/// triggers.
 const RECENT: usize = 8;

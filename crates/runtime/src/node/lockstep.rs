@@ -1,22 +1,22 @@
 //! The lockstep loop: every step waits for its input, so nothing is lost.
 
-use super::ports::Ports;
 use super::{Node, NodeError};
-use crate::carry::NodeSlots;
+use crate::carry::{FrameSlot, NodeSlots};
 use crate::graph::Topic;
 use crate::messages::CommandKind;
 use crate::ring::Step;
+use crate::topics::Ports;
 
 /// Lockstep: wait for the trigger, receive its partners by their stamps, step, publish.
-pub(super) fn lockstep<S: Step>(
+pub(super) fn lockstep(
     n: &mut Node<'_>,
     ports: &mut Ports,
     s: &mut NodeSlots,
-    step: &mut S,
+    step: &mut dyn Step<FrameSlot>,
 ) -> Result<(), NodeError> {
-    let (actor, spec) = (S::ACTOR, S::ACTOR.spec());
+    let (actor, spec) = (step.actor(), step.actor().spec());
     loop {
-        ports.receive(spec.trigger, n, actor, s)?;
+        ports.get(spec.trigger, actor)?.receive(n, actor, s)?;
         n.stats.ticks += 1;
         if spec.trigger == Topic::Command && s.command.kind()? == CommandKind::Shutdown {
             return Ok(());
@@ -24,7 +24,7 @@ pub(super) fn lockstep<S: Step>(
         let h = *s.header(spec.trigger);
         for p in spec.partners {
             if let Some(at) = p.stamp((h.episode, h.step), h.begins_episode()) {
-                ports.receive_at(p.topic, n, actor, at, s)?;
+                ports.get(p.topic, actor)?.receive_at(n, actor, at, s)?;
             }
         }
         ports.lend(actor, s)?;

@@ -1,58 +1,106 @@
-//! A node's ports: one per topic of the ring, opened as its graph row declares, and
-//! what the loops do with them (receive, pair, take the latest, lend, publish).
+//! A node's ports: one per topic of the ring (the set is declared with the topics),
+//! opened as the node's graph row declares, and what the loops do with each one
+//! (receive, pair, take the latest, drain, lend, publish), behind one object-safe
+//! trait so that the loops name no topic.
 
 use super::{Node, NodeError, undeclared};
 use crate::carry::{Carry, NodeSlots};
-use crate::graph::{Actor, Topic};
+use crate::graph::{Actor, Policy, Topic};
 use crate::ipc::{Endpoint, Inbox, OpenError, Outbox};
-use crate::messages::{AttentionControl, Body, Command, Frame, Message, Salience, StepLog};
+use crate::messages::Message;
 use crate::ring::Done;
+use crate::topics::Ports;
+use std::collections::VecDeque;
 use std::time::Duration;
 
 /// How long an idle lockstep actor waits for its next input before it gives up.
 const IDLE: Duration = Duration::from_secs(3600);
 /// How long a lockstep actor waits for the partner of an input it has.
 const PARTNER: Duration = Duration::from_secs(30);
+
 /// One topic's ports of a node: the inbox if its row reads it, the outbox if it
-/// writes it.
-pub(super) struct Port<T: Carry> {
+/// writes it, and (drain-all) the messages taken but not yet stepped on.
+pub(crate) struct Port<T: Carry> {
     inbox: Option<Inbox<T>>,
     outbox: Option<Outbox<T>>,
+    pending: VecDeque<Box<T>>,
+}
+
+/// What a node's loops do with one topic's port, whatever its message type.
+pub(crate) trait AnyPort {
+    /// Lockstep: the next message into its slot.
+    fn receive(&mut self, n: &Node<'_>, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError>;
+    /// Lockstep: the message stamped `at` into its slot, skipping older ones.
+    fn receive_at(
+        &mut self,
+        n: &Node<'_>,
+        a: Actor,
+        at: (u32, u32),
+        s: &mut NodeSlots,
+    ) -> Result<(), NodeError>;
+    /// Free, latest: the newest message into its slot, if one came; counts the skipped.
+    fn latest(&mut self, a: Actor, dropped: &mut u64, s: &mut NodeSlots)
+    -> Result<bool, NodeError>;
+    /// Free, drain-all: keeps every message that arrived, in order.
+    fn drain(&mut self, a: Actor) -> Result<(), NodeError>;
+    /// Free, drain-all: the oldest kept message into its slot (the trigger's).
+    fn pop_into(&mut self, s: &mut NodeSlots) -> bool;
+    /// Free, drain-all: the kept message stamped `at` into its slot (a partner's).
+    fn find_into(&self, at: (u32, u32), s: &mut NodeSlots) -> bool;
+    /// Free, drain-all: keeps only the newest `n`.
+    fn trim(&mut self, n: usize);
+    /// Before a step: lends the slot the loan it is written in, if it is lent.
+    fn lend(&self, s: &mut NodeSlots) -> Result<(), NodeError>;
+    /// Sends its slot.
+    fn publish(&self, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError>;
+    /// Blocks at once rather than spin for the next message.
+    fn never_spin(&mut self);
 }
 
 impl<T: Carry> Port<T> {
-    fn open(ep: &Endpoint, actor: Actor) -> Result<Self, OpenError> {
+    /// The ports `actor`'s row gives topic `T::TOPIC`.
+    pub(crate) fn open(ep: &Endpoint, actor: Actor) -> Result<Self, OpenError> {
         let inbox = actor.reads(T::TOPIC).then(|| ep.inbox::<T>()).transpose()?;
         let outbox = actor
             .writes(T::TOPIC)
             .then(|| ep.outbox::<T>())
             .transpose()?;
-        Ok(Self { inbox, outbox })
+        Ok(Self {
+            inbox,
+            outbox,
+            pending: VecDeque::new(),
+        })
     }
 
-    pub(super) fn inbox(&self, actor: Actor) -> Result<&Inbox<T>, OpenError> {
+    fn inbox(&self, actor: Actor) -> Result<&Inbox<T>, OpenError> {
         self.inbox
             .as_ref()
             .ok_or_else(|| undeclared(actor, "read", T::TOPIC))
     }
 
-    /// Lockstep: the next message into its slot.
-    fn receive(&self, n: &Node<'_>, actor: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
-        let m = self.inbox(actor)?.receive_timeout(n.ep, IDLE, n.stop)?;
+    fn outbox(&self, actor: Actor) -> Result<&Outbox<T>, OpenError> {
+        self.outbox
+            .as_ref()
+            .ok_or_else(|| undeclared(actor, "write", T::TOPIC))
+    }
+}
+
+impl<T: Carry> AnyPort for Port<T> {
+    fn receive(&mut self, n: &Node<'_>, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
+        let m = self.inbox(a)?.receive_timeout(n.ep, IDLE, n.stop)?;
         m.check()?;
         T::put(m, s);
         Ok(())
     }
 
-    /// Lockstep: the message stamped `at` into its slot, skipping older ones.
     fn receive_at(
-        &self,
+        &mut self,
         n: &Node<'_>,
-        actor: Actor,
+        a: Actor,
         at: (u32, u32),
         s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
-        let inbox = self.inbox(actor)?;
+        let inbox = self.inbox(a)?;
         loop {
             let m = inbox.receive_timeout(n.ep, PARTNER, n.stop)?;
             m.check()?;
@@ -64,17 +112,16 @@ impl<T: Carry> Port<T> {
         }
     }
 
-    /// Free-running: the newest message into its slot, if one came; counts the skipped.
     fn latest(
         &mut self,
-        actor: Actor,
+        a: Actor,
         dropped: &mut u64,
         s: &mut NodeSlots,
     ) -> Result<bool, NodeError> {
         let inbox = self
             .inbox
             .as_mut()
-            .ok_or_else(|| undeclared(actor, "read", T::TOPIC))?;
+            .ok_or_else(|| undeclared(a, "read", T::TOPIC))?;
         let before = inbox.dropped();
         let m = inbox.latest()?;
         *dropped += inbox.dropped() - before;
@@ -84,123 +131,93 @@ impl<T: Carry> Port<T> {
         Ok(true)
     }
 
-    /// Sends its slot.
-    fn publish(&self, actor: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
-        Ok(T::send(self.outbox(actor)?, s)?)
-    }
-
-    fn outbox(&self, actor: Actor) -> Result<&Outbox<T>, OpenError> {
-        self.outbox
+    fn drain(&mut self, a: Actor) -> Result<(), NodeError> {
+        let inbox = self
+            .inbox
             .as_ref()
-            .ok_or_else(|| undeclared(actor, "write", T::TOPIC))
-    }
-}
-
-/// A node's ports, one per topic of the ring, opened as its graph row declares.
-pub(super) struct Ports {
-    pub(super) command: Port<Command>,
-    pub(super) frame: Port<Frame>,
-    pub(super) body: Port<Body>,
-    pub(super) salience: Port<Salience>,
-    pub(super) control: Port<AttentionControl>,
-    pub(super) log: Port<StepLog>,
-}
-
-/// `$body` with `$p` bound to the port of `$topic` (the hello and the settled have
-/// none: the node sends them).
-macro_rules! port {
-    ($ports:expr, $topic:expr, $actor:expr, |$p:ident| $body:expr) => {
-        match $topic {
-            Topic::Command => {
-                let $p = &mut $ports.command;
-                $body
-            }
-            Topic::Frame => {
-                let $p = &mut $ports.frame;
-                $body
-            }
-            Topic::Body => {
-                let $p = &mut $ports.body;
-                $body
-            }
-            Topic::Salience => {
-                let $p = &mut $ports.salience;
-                $body
-            }
-            Topic::Control => {
-                let $p = &mut $ports.control;
-                $body
-            }
-            Topic::StepLog => {
-                let $p = &mut $ports.log;
-                $body
-            }
-            t @ (Topic::Hello | Topic::Settled) => {
-                Err(NodeError::from(undeclared($actor, "step on", t)))
-            }
+            .ok_or_else(|| undeclared(a, "read", T::TOPIC))?;
+        while let Some(m) = inbox.try_receive()? {
+            m.check()?;
+            let mut kept = T::boxed();
+            m.copy_into(&mut kept);
+            self.pending.push_back(kept);
         }
-    };
+        Ok(())
+    }
+
+    fn pop_into(&mut self, s: &mut NodeSlots) -> bool {
+        let Some(m) = self.pending.pop_front() else {
+            return false;
+        };
+        m.copy_into(T::slot(s));
+        true
+    }
+
+    fn find_into(&self, at: (u32, u32), s: &mut NodeSlots) -> bool {
+        let stamped = |m: &T| {
+            let h = Message::header(m);
+            (h.episode, h.step) == at
+        };
+        let Some(m) = self.pending.iter().find(|m| stamped(m)) else {
+            return false;
+        };
+        m.copy_into(T::slot(s));
+        true
+    }
+
+    fn trim(&mut self, n: usize) {
+        while self.pending.len() > n {
+            self.pending.pop_front();
+        }
+    }
+
+    fn lend(&self, s: &mut NodeSlots) -> Result<(), NodeError> {
+        match &self.outbox {
+            Some(out) => Ok(T::lend(out, s)?),
+            None => Ok(()),
+        }
+    }
+
+    fn publish(&self, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
+        Ok(T::send(self.outbox(a)?, s)?)
+    }
+
+    fn never_spin(&mut self) {
+        if let Some(inbox) = self.inbox.as_mut() {
+            inbox.set_spin(crate::spin::Spin::never());
+        }
+    }
 }
 
 impl Ports {
     /// The ports of `actor`'s row, inputs first, then the hello.
     pub(super) fn open(n: &mut Node<'_>, actor: Actor) -> Result<Self, NodeError> {
-        let ep = n.ep;
-        let ports = Self {
-            command: Port::open(ep, actor)?,
-            frame: Port::open(ep, actor)?,
-            body: Port::open(ep, actor)?,
-            salience: Port::open(ep, actor)?,
-            control: Port::open(ep, actor)?,
-            log: Port::open(ep, actor)?,
-        };
-        let mut ports = ports;
-        if actor == Actor::Recorder {
+        let mut ports = Self::open_all(n.ep, actor)?;
+        if actor.policy() == Some(Policy::DrainAll) {
             // Off the critical path: block at once rather than spin for the next log.
-            if let Some(logs) = ports.log.inbox.as_mut() {
-                logs.set_spin(crate::spin::Spin::never());
-            }
+            ports.get(actor.spec().trigger, actor)?.never_spin();
         }
         n.hello(actor)?;
         Ok(ports)
     }
 
-    pub(super) fn receive(
+    /// The port of `topic`, which `actor` steps on (the hello and the settled have
+    /// none: the node sends them).
+    pub(super) fn get(
         &mut self,
-        t: Topic,
-        n: &Node<'_>,
-        a: Actor,
-        s: &mut NodeSlots,
-    ) -> Result<(), NodeError> {
-        port!(self, t, a, |p| p.receive(n, a, s))
-    }
-
-    pub(super) fn receive_at(
-        &mut self,
-        t: Topic,
-        n: &Node<'_>,
-        a: Actor,
-        at: (u32, u32),
-        s: &mut NodeSlots,
-    ) -> Result<(), NodeError> {
-        port!(self, t, a, |p| p.receive_at(n, a, at, s))
-    }
-
-    pub(super) fn latest(
-        &mut self,
-        t: Topic,
-        n: &mut Node<'_>,
-        a: Actor,
-        s: &mut NodeSlots,
-    ) -> Result<bool, NodeError> {
-        let dropped = &mut n.stats.dropped;
-        port!(self, t, a, |p| p.latest(a, dropped, s))
+        topic: Topic,
+        actor: Actor,
+    ) -> Result<&mut dyn AnyPort, NodeError> {
+        self.port(topic)
+            .ok_or_else(|| undeclared(actor, "step on", topic).into())
     }
 
     /// Lends the step the loans of the outputs it fills in place (the sim's frame).
-    pub(super) fn lend(&self, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
-        if a.writes(Topic::Frame) {
-            Frame::lend(self.frame.outbox(a)?, s)?;
+    pub(super) fn lend(&mut self, a: Actor, s: &mut NodeSlots) -> Result<(), NodeError> {
+        for &t in a.spec().outputs {
+            if let Some(p) = self.port(t) {
+                p.lend(s)?;
+            }
         }
         Ok(())
     }
@@ -214,7 +231,7 @@ impl Ports {
         s: &mut NodeSlots,
     ) -> Result<(), NodeError> {
         for &t in done.publish {
-            port!(self, t, a, |p| p.publish(a, s))?;
+            self.get(t, a)?.publish(a, s)?;
         }
         if let Some(episode) = done.settled {
             n.settled(a, episode)?;

@@ -185,7 +185,9 @@ pub fn verify(rec: &Recording, memory: Option<&Path>) -> Result<Verdict> {
     })?;
     let recorded = rec.steps().map_err(bad)?;
     Ok(Verdict {
-        renderer: agent.sim.0.renderer().identity().to_string(),
+        renderer: crate::hosting::registry::renderer(&agent)?
+            .identity()
+            .to_string(),
         ..compare(&recorded, &again)
     })
 }

@@ -3,7 +3,7 @@
 //! (older ones are dropped) and publishes. A tick with no new input is stale. The world
 //! keeps moving whether or not a command arrived. Not deterministic, by nature.
 
-use crate::hosting::actors::{ActorArgs, stats_file};
+use crate::hosting::actor::{ActorArgs, stats_file};
 use crate::hosting::agent::Transport;
 use crate::hosting::launcher::{STARTUP, start, unique_run_id};
 use crate::store::config::StageConfig;
@@ -37,7 +37,8 @@ pub fn run(
         memory: None,
         checkpoints: None,
     };
-    for a in Actor::CODELETS {
+    let codelets = Actor::all_codelets();
+    for &a in &codelets {
         // A leftover from an earlier run must not pass for this one's.
         let _ = std::fs::remove_file(stats_file(out, a));
     }
@@ -48,13 +49,13 @@ pub fn run(
     };
     let mut actors = start(
         transport,
-        &Actor::CODELETS,
+        &codelets,
         &args,
         &config_file,
         Clock::Free(period),
         Some(out),
     )?;
-    if let Err(e) = actors.wait_until_up(&launcher, &hellos, &Actor::CODELETS, STARTUP) {
+    if let Err(e) = actors.wait_until_up(&launcher, &hellos, &codelets, STARTUP) {
         actors.stop();
         return Err(e.into());
     }
@@ -66,7 +67,7 @@ pub fn run(
         )));
     }
     let mut all = Vec::new();
-    for a in Actor::CODELETS {
+    for a in codelets {
         let file = stats_file(out, a);
         let text = std::fs::read_to_string(&file)
             .about(&file, || format!("the {} actor left no stats", a.name()))?;

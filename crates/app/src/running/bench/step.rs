@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 /// over iceoryx2 adds per step (processes against inproc, same episodes).
 pub fn step_profile(episodes: u32) -> Result<()> {
     use crate::hosting::agent::{Transport, inproc_agent, start_memory, world_seed};
+    use crate::hosting::registry::renderer;
     use crate::store::config::StageConfig;
     let mut base = StageConfig::default().without_recording_at_all();
     base.training.episodes = episodes;
@@ -27,15 +28,17 @@ pub fn step_profile(episodes: u32) -> Result<()> {
         };
         let mut phases: [Vec<f64>; 8] = Default::default();
         for episode in 1..=episodes {
-            ring.mind.begin(episode, world_seed(&cfg, episode));
+            ring.begin(episode, world_seed(&cfg, episode));
             loop {
+                // The ring's steps are the graph's: sim, attention, cognition.
                 let t0 = Instant::now();
-                marta_runtime::ring::call(&mut ring.sim, ring.mind.slots())?;
+                ring.call(0)?;
                 let t1 = Instant::now();
-                let f = ring.sim.0.renderer().frame_times();
-                ring.mind.attend()?;
+                let f = renderer(&ring)?.frame_times();
+                ring.call(1)?;
                 let t2 = Instant::now();
-                let ended = ring.mind.decide(|_, _, _| {})?;
+                ring.call(2)?;
+                let ended = ring.end_cycle(|_, _, _| {})?;
                 let t3 = Instant::now();
                 let frame = f.record + f.submit + f.wait + f.unpack;
                 let us = |d: Duration| d.as_secs_f64() * 1e6;
@@ -61,7 +64,7 @@ pub fn step_profile(episodes: u32) -> Result<()> {
         let m: Vec<f64> = phases.iter_mut().map(|p| median(p)).collect();
         println!(
             "step  64² {:>6}  physics {:5.1}  record {:5.1}  submit {:6.1}  wait {:6.1}  unpack {:5.1}  attention {:5.1}  cognition {:5.1}  = step {:6.1} µs (medians of {steps} steps)",
-            ring.sim.0.renderer().backend_name(),
+            renderer(&ring)?.backend_name(),
             m[0],
             m[1],
             m[2],
@@ -86,7 +89,7 @@ pub fn step_profile(episodes: u32) -> Result<()> {
         }
         println!(
             "step  64² {:>6}  inproc {:6.1} µs, processes {:6.1} µs: crossing processes adds {:5.1} µs a step",
-            ring.sim.0.renderer().backend_name(),
+            renderer(&ring)?.backend_name(),
             per_step[0],
             per_step[1],
             per_step[1] - per_step[0]

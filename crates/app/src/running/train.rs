@@ -4,6 +4,7 @@
 use crate::hosting::agent::{TrainOutcome, Transport, inproc_agent, start_memory, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::{RecordFlags, RunRecorder};
+use crate::hosting::registry;
 use crate::store::InputError;
 use crate::store::config::{Override, StageConfig};
 use crate::store::profile::Profile;
@@ -123,11 +124,11 @@ pub fn run_resumable(
         if let Some(e) = failed {
             return Err(e);
         }
-        let memory = agent.mind.cognition.codelet.cognition().memory();
+        let memory = registry::memory(&agent)?;
         run.finish(s, Checkpoint::Write(memory), t.elapsed())?;
     }
     recorder.close()?;
-    let memory = agent.mind.cognition.codelet.cognition().memory();
+    let memory = registry::memory(&agent)?;
     run.close(Some(memory), 0)?
         .ok_or_else(|| AppError::Failed(format!("the run in {} ended early", out.display())))
 }

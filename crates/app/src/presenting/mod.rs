@@ -2,7 +2,7 @@
 //! study's page and figure, the results page, pictures of a recording's step, of
 //! attention's maps and of the rendered world.
 
-pub mod attention_view;
+pub mod attention;
 pub mod learners;
 pub mod marked;
 pub mod mechanics;

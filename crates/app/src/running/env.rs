@@ -4,16 +4,17 @@
 //! learner stepped against it with the run's seeds gives the run's bits.
 
 use crate::hosting::agent::world_seed;
+use crate::hosting::registry;
 use crate::running::truth::ground_truth;
 use crate::store::InputError;
 use crate::store::Result;
 use crate::store::config::StageConfig;
-use marta_attention::codelet::AttentionCodelet;
 use marta_cognition::codelet::{observation, write_decision};
 use marta_cognition::{ActionId, Judgement, Task};
+use marta_runtime::Actor;
 use marta_runtime::CodeletError;
-use marta_runtime::messages::{Body, Command, Frame, Message, Salience};
-use marta_runtime::ring::{self, AttentionStep, SimStep, Slots};
+use marta_runtime::messages::{Body, Frame, Message, Salience};
+use marta_runtime::ring::{self, Ring, SimStep};
 use marta_sim::codelet::SimCodelet;
 use marta_sim::{WorldBatch, WorldIo};
 
@@ -28,29 +29,35 @@ enum Phase {
     Ended,
 }
 
-/// One world's environment without its simulator: attention, the task, the messages
-/// and the episode's phase. [`Env`] steps it with its own sim codelet, [`EnvBatch`]
-/// with a batch of worlds.
+/// One world's environment without its simulator: the ring of the graph's codelets
+/// but the sim and cognition (attention, built by the registry), the task that takes
+/// cognition's place for the outside learner, and the episode's phase. [`Env`] steps
+/// it with its own sim codelet, [`EnvBatch`] with a batch of worlds.
 pub struct EnvLane {
     cfg: StageConfig,
-    attention: AttentionStep<AttentionCodelet>,
+    ring: Ring,
     task: Task,
-    slots: Slots,
     episode: u32,
     phase: Phase,
     last: Judgement,
+}
+
+/// The lane's ring: every codelet of the graph but the sim (stepped by the caller)
+/// and cognition (the outside learner's place), and nothing that only records.
+fn lane_ring(cfg: &StageConfig) -> Result<Ring> {
+    let actors: Vec<Actor> = Actor::codelets(false)
+        .into_iter()
+        .filter(|a| !matches!(a, Actor::Sim | Actor::Cognition))
+        .collect();
+    registry::ring(&actors, &mut registry::Build::new(cfg))
 }
 
 impl EnvLane {
     fn new(cfg: &StageConfig) -> Result<Self> {
         Ok(Self {
             cfg: cfg.clone(),
-            attention: AttentionStep {
-                codelet: AttentionCodelet::new(&cfg.attention)?,
-                goal_distance: cfg.cognition.goal_distance,
-            },
+            ring: lane_ring(cfg)?,
             task: Task::new(&cfg.cognition, cfg.stage),
-            slots: Slots::default(),
             episode: 0,
             phase: Phase::Idle,
             last: Judgement {
@@ -69,7 +76,7 @@ impl EnvLane {
         self.check(&Move::Reset(episode))?;
         let episode = episode.unwrap_or(self.episode.saturating_add(1));
         self.episode = episode;
-        *self.slots.command = Command::begin(episode, world_seed(&self.cfg, episode));
+        self.ring.begin(episode, world_seed(&self.cfg, episode));
         self.task.begin_episode();
         Ok(())
     }
@@ -100,7 +107,7 @@ impl EnvLane {
     /// Checks `action` and writes its command for the sim.
     fn act(&mut self, action: ActionId) -> Result<()> {
         self.check(&Move::Act(action))?;
-        let s = &mut self.slots;
+        let s = self.ring.slots_mut();
         let obs = observation(&s.salience, &s.body).map_err(CodeletError::from)?;
         let decision = self.task.apply(action, obs.winner);
         write_decision(Some(&decision), &mut s.command, &mut s.control);
@@ -112,15 +119,14 @@ impl EnvLane {
 
     /// The sim's input and outputs.
     fn sim_io(&mut self) -> WorldIo<'_> {
-        let s = &mut self.slots;
-        (&s.command, &mut s.frame, &mut s.body)
+        self.ring.sim_io()
     }
 
     /// Attention on the new frame (the ring's step), then the task's judgement of it.
     fn observe(&mut self) -> Result<Judgement> {
-        ring::call(&mut self.attention, &mut self.slots)?;
-        let obs =
-            observation(&self.slots.salience, &self.slots.body).map_err(CodeletError::from)?;
+        self.ring.call_all()?;
+        let s = self.ring.slots();
+        let obs = observation(&s.salience, &s.body).map_err(CodeletError::from)?;
         self.last = self.task.judge(&obs);
         self.phase = if self.last.end.is_some() {
             Phase::Ended
@@ -152,17 +158,17 @@ impl EnvLane {
 
     /// The current frame.
     pub fn frame(&self) -> &Frame {
-        &self.slots.frame
+        &self.ring.slots().frame
     }
 
     /// The current body.
     pub fn body(&self) -> &Body {
-        &self.slots.body
+        &self.ring.slots().body
     }
 
     /// Attention's output on the current frame.
     pub fn salience(&self) -> &Salience {
-        &self.slots.salience
+        &self.ring.slots().salience
     }
 
     /// The task (fovea, emphasis, goals).
@@ -173,7 +179,8 @@ impl EnvLane {
     /// Ground truth: whether the Pioneer is in view, and whether it lies under the
     /// winner's cell.
     pub fn on_target(&self) -> Result<(bool, bool)> {
-        Ok(ground_truth(&self.slots.frame, &self.slots.salience)?)
+        let s = self.ring.slots();
+        Ok(ground_truth(&s.frame, &s.salience)?)
     }
 }
 
@@ -188,7 +195,7 @@ impl Env {
     pub fn new(cfg: &StageConfig) -> Result<Self> {
         cfg.validate().map_err(crate::store::AppError::bad_input)?;
         Ok(Self {
-            sim: SimStep(SimCodelet::new(&cfg.sim())?),
+            sim: registry::sim(cfg)?,
             lane: EnvLane::new(cfg)?,
         })
     }
@@ -207,7 +214,7 @@ impl Env {
     }
 
     fn simulate(&mut self) -> Result<Judgement> {
-        ring::call(&mut self.sim, &mut self.lane.slots)?;
+        ring::call(&mut self.sim, self.lane.ring.slots_mut())?;
         self.lane.observe()
     }
 

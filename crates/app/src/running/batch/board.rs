@@ -485,7 +485,7 @@ impl Bench {
             .map(|o| {
                 o.as_mut()
                     .filter(|o| o.lane.running())
-                    .map(|o| o.lane.mind.sim_io())
+                    .map(|o| o.lane.ring.sim_io())
             })
             .collect();
         if io.iter().all(Option::is_none) {

@@ -13,14 +13,13 @@ use board::Job;
 use crate::hosting::agent::{TrainOutcome, rate, start_memory, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::RunRecorder;
+use crate::hosting::registry::{self, Build};
 use crate::running::curriculum::{Arm, ChildRun, CurriculumConfig, Part, Plan, StageResult};
 use crate::store::config::StageConfig;
 use crate::store::write_atomic;
 use crate::store::{AppError, Result};
-use marta_attention::codelet::AttentionCodelet;
-use marta_cognition::codelet::CognitionCodelet;
-use marta_cognition::{Cognition, Mode};
-use marta_runtime::Mind;
+use marta_cognition::Mode;
+use marta_runtime::{Actor, Ring};
 use marta_sim::WorldBatch;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -44,7 +43,7 @@ struct Lane {
     out: PathBuf,
     run: EpisodeLoop,
     recorder: RunRecorder,
-    mind: Mind<AttentionCodelet, CognitionCodelet>,
+    ring: Ring,
     episode: Option<u32>,
 }
 
@@ -54,17 +53,18 @@ impl Lane {
             EpisodeLoop::open(&run.cfg, &run.out, run.from.as_deref(), run.resume, false)?;
         let cfg = episodes.config();
         let memory = start_memory(cfg, episodes.dir.start_memory.as_deref())?;
-        let attention = AttentionCodelet::new(&cfg.attention)?;
-        let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
-        let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
+        let mut build = Build::new(cfg).with_memory(memory, Mode::Train);
+        // The batch steps the sims together: each lane's ring is the rest of the graph.
+        let mut actors = Actor::codelets(false);
+        actors.retain(|a| *a != Actor::Sim);
+        let ring = registry::ring(&actors, &mut build)?;
         let recorder =
             RunRecorder::new(cfg, &run.out, episodes.dir.start_memory.clone(), "inproc")?;
-        let mind = Mind::new(attention, cognition, cfg.cognition.goal_distance);
         let mut lane = Self {
             out: run.out.clone(),
             run: episodes,
             recorder,
-            mind,
+            ring,
             episode: None,
         };
         lane.next_episode();
@@ -81,7 +81,7 @@ impl Lane {
     fn next_episode(&mut self) {
         self.episode = self.run.next().filter(|_| !self.run.stop_requested());
         if let Some(k) = self.episode {
-            self.mind.begin(k, world_seed(self.run.config(), k));
+            self.ring.begin(k, world_seed(self.run.config(), k));
         }
     }
 
@@ -90,7 +90,7 @@ impl Lane {
     fn think(&mut self) -> Result<bool> {
         let mut failed = None;
         let recorder = &mut self.recorder;
-        let ended = self.mind.think(|log, f, sal| {
+        let ended = self.ring.cycle(|log, f, sal| {
             if failed.is_none() {
                 failed = recorder.take(log, f, sal).err();
             }
@@ -101,7 +101,7 @@ impl Lane {
         let Some(s) = ended else {
             return Ok(false);
         };
-        let memory = self.mind.cognition.codelet.cognition().memory();
+        let memory = registry::memory(&self.ring)?;
         self.run
             .finish(s, Checkpoint::Write(memory), Duration::ZERO)?;
         self.next_episode();
@@ -113,7 +113,7 @@ impl Lane {
     fn close(mut self, seconds: f64) -> Result<Option<TrainOutcome>> {
         self.recorder.close()?;
         let steps = self.run.steps();
-        let memory = self.mind.cognition.codelet.cognition().memory();
+        let memory = registry::memory(&self.ring)?;
         let outcome = self.run.close(Some(memory), 0)?;
         Ok(outcome.map(|o| TrainOutcome {
             steps_per_second: rate(steps, Duration::from_secs_f64(seconds)),

@@ -1,16 +1,13 @@
 //! What every transport shares: the transport's name, what a training run produced,
 //! the episode seeds, the memory a run starts from, and the in-process agent.
 
+use crate::hosting::registry::{self, Build};
 use crate::store::InputError;
 use crate::store::Result;
 use crate::store::config::StageConfig;
-use marta_attention::codelet::AttentionCodelet;
-use marta_cognition::Cognition;
 use marta_cognition::Memory;
 use marta_cognition::Mode;
-use marta_cognition::codelet::CognitionCodelet;
-use marta_runtime::{EpisodeSummary, Ring};
-use marta_sim::codelet::SimCodelet;
+use marta_runtime::{Actor, EpisodeSummary, Ring};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -75,25 +72,11 @@ pub fn empty_memory(cfg: &StageConfig) -> Memory {
     Memory::empty(&cfg.cognition, cfg.stage, seed)
 }
 
-/// The three codelets of a stage, wired for direct calls.
-pub type InprocAgent = Ring<SimCodelet, AttentionCodelet, CognitionCodelet>;
-
-/// Builds the codelets of `cfg` with `memory`, in `mode`.
-pub fn inproc_agent(
-    cfg: &StageConfig,
-    memory: impl Into<Memory>,
-    mode: Mode,
-) -> Result<InprocAgent> {
-    let sim = SimCodelet::new(&cfg.sim())?;
-    let attention = AttentionCodelet::new(&cfg.attention)?;
-    let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, mode)?;
-    let cognition = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
-    Ok(Ring::new(
-        sim,
-        attention,
-        cognition,
-        cfg.cognition.goal_distance,
-    ))
+/// The ring of a stage for direct calls (sim, attention, cognition; the recorder is
+/// the caller's `on_step`), cognition with `memory` in `mode`.
+pub fn inproc_agent(cfg: &StageConfig, memory: impl Into<Memory>, mode: Mode) -> Result<Ring> {
+    let mut build = Build::new(cfg).with_memory(memory, mode);
+    registry::ring(&Actor::codelets(false), &mut build)
 }
 
 /// Steps per second over the time spent in episodes.

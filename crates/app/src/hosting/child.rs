@@ -105,7 +105,7 @@ pub fn spawn<R: Request>(r: &R, setup: impl FnOnce(&mut Command)) -> std::io::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hosting::actors::{ActorRequest, ClockKind};
+    use crate::hosting::actor::{ActorRequest, ClockKind};
     use marta_runtime::Actor;
 
     fn actor() -> ActorRequest {

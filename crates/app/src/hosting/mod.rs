@@ -1,14 +1,15 @@
 //! Hosting: the processes and threads a run lives in: the launcher and its
-//! supervision, one actor per process, free-running, the recorder sink, and what every
-//! transport shares.
+//! supervision, one actor per process, free-running, the recorder sink, the actors'
+//! registry, and what every transport shares.
 
-pub mod actors;
+pub mod actor;
 pub mod agent;
 pub mod child;
 pub mod episodes;
 pub mod free;
 pub mod launcher;
 pub mod record;
+pub mod registry;
 
 /// The program (and its first arguments) that runs the `marta` command line in a
 /// child process, when it is not this executable (Python sets `python -m marta`).

@@ -4,18 +4,17 @@
 
 use crate::hosting::agent::{start_memory, world_seed};
 use crate::hosting::record::RunRecorder;
+use crate::hosting::registry::{self, Build};
+use crate::store::Result;
 use crate::store::config::StageConfig;
 use crate::store::run::checkpoint_path;
 use crate::store::write_atomic;
-use crate::store::{AppError, Result};
-use marta_attention::codelet::AttentionCodelet;
+use marta_cognition::Mode;
 use marta_cognition::codelet::CognitionCodelet;
-use marta_cognition::{Cognition, Mode};
 use marta_runtime::Actor;
+use marta_runtime::carry::FrameSlot;
 use marta_runtime::ipc::{Delivery, Endpoint};
 use marta_runtime::node::{self, Clock, Node, NodeStats};
-use marta_runtime::ring::{AttentionStep, CognitionStep, SimStep};
-use marta_sim::codelet::SimCodelet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -73,9 +72,10 @@ impl crate::hosting::child::Request for ActorRequest {
 /// An actor that a process can run (every codelet; the launcher is not one).
 pub fn parse_actor(s: &str) -> Result<Actor, crate::store::InputError> {
     Actor::from_name(s)
-        .filter(|a| *a != Actor::Launcher)
+        .filter(|a| a.policy().is_some())
         .ok_or_else(|| {
-            crate::store::InputError(format!("`{s}`: use sim, attention, cognition or recorder"))
+            let names: Vec<&str> = Actor::all_codelets().iter().map(|a| a.name()).collect();
+            crate::store::InputError(format!("`{s}`: use one of {}", names.join(", ")))
         })
 }
 
@@ -122,19 +122,34 @@ pub fn run(
     let node = Node::new(&ep, clock, stop);
     let cfg = &args.config;
     let seeds = |e: u32| world_seed(cfg, e);
-    Ok(match actor {
-        Actor::Sim => node::run(node, &mut SimStep(SimCodelet::new(&cfg.sim())?), &seeds)?,
-        Actor::Attention => {
-            let mut step = AttentionStep {
-                codelet: AttentionCodelet::new(&cfg.attention)?,
-                goal_distance: cfg.cognition.goal_distance,
-            };
-            node::run(node, &mut step, &seeds)?
+    let mut build = build(actor, args)?;
+    let mut step = registry::step::<FrameSlot>(actor, &mut build)?;
+    let stats = node::run(node, &mut *step, &seeds)?;
+    tracing::info!(run = %args.run, actor = actor.name(), steps = stats.processed, "finished");
+    Ok(stats)
+}
+
+/// What `actor` is built from: cognition's memory and the hook that writes a
+/// checkpoint at every episode end; the recorder's sink (free-running, without a run
+/// folder, it writes nothing).
+fn build<'a>(actor: Actor, args: &'a ActorArgs) -> Result<Build<'a>> {
+    let cfg = &args.config;
+    let mut b = Build::new(cfg);
+    match actor {
+        Actor::Cognition => {
+            b = b.with_memory(start_memory(cfg, args.memory.as_deref())?, Mode::Train);
+            let dir = args.checkpoints.clone();
+            b.on_end = Some(Box::new(move |c: &CognitionCodelet, log| match &dir {
+                Some(d) => c
+                    .cognition()
+                    .memory()
+                    .save(&checkpoint_path(d, log.header.episode))
+                    .map_err(Into::into),
+                None => Ok(()),
+            }));
         }
-        Actor::Cognition => cognition(node, args, &seeds)?,
         Actor::Recorder => {
-            // Without a run folder (free-running), nothing is written.
-            let mut sink = match &args.checkpoints {
+            let sink = match &args.checkpoints {
                 Some(run) => RunRecorder::new(cfg, run, args.memory.clone(), "actors")?,
                 None => RunRecorder::new(
                     &cfg.without_recording_at_all(),
@@ -143,38 +158,11 @@ pub fn run(
                     "actors",
                 )?,
             };
-            let stats = node::run_recorder(node, &mut sink)?;
-            tracing::info!(run = %args.run, steps = stats.processed, "recorder finished");
-            stats
+            b.sink = Some(Box::new(sink));
         }
-        Actor::Launcher => {
-            return Err(AppError::Failed(
-                "the launcher is not an actor process".to_string(),
-            ));
-        }
-    })
-}
-
-/// Cognition with its memory; it writes a checkpoint at every episode end.
-fn cognition(node: Node<'_>, args: &ActorArgs, seeds: &dyn Fn(u32) -> u64) -> Result<NodeStats> {
-    let cfg = &args.config;
-    let memory = start_memory(cfg, args.memory.as_deref())?;
-    let cognition = Cognition::new(&cfg.cognition, cfg.stage, memory, Mode::Train)?;
-    let codelet = CognitionCodelet::new(cognition, cfg.training.episodes, cfg.training.seed);
-    let dir = args.checkpoints.clone();
-    let save = |c: &CognitionCodelet, log: &marta_runtime::StepLog| match &dir {
-        Some(d) => c
-            .cognition()
-            .memory()
-            .save(&checkpoint_path(d, log.header.episode))
-            .map_err(Into::into),
-        None => Ok(()),
-    };
-    let mut step = CognitionStep {
-        codelet,
-        on_end: Some(save),
-    };
-    Ok(node::run(node, &mut step, seeds)?)
+        _ => {}
+    }
+    Ok(b)
 }
 
 /// Parses a run id: letters, digits, `-` and `_`, at most 40 characters.

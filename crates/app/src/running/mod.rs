@@ -5,7 +5,7 @@
 pub mod batch;
 pub mod bench;
 pub mod claims;
-pub mod config_check;
+pub mod config;
 pub mod curriculum;
 pub mod env;
 pub mod inputs;

@@ -8,8 +8,8 @@
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-use marta_experiments::running::bench::batch_rate;
-use marta_experiments::store::config::StageConfig;
+use marta_app::running::bench::batch_rate;
+use marta_app::store::config::StageConfig;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     marta_sim::render::prepare_headless_process();

@@ -5,16 +5,16 @@
 
 use crate::commands::curriculum::{CurriculumOutcome, CurriculumRequest};
 use crate::commands::study::StudyRequest;
-use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
+use crate::hosting::actor::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::Transport;
 use crate::hosting::free;
 use crate::presenting::{
-    attention_view, learners, render, replay as pictures, report, results, stage4, viz,
+    attention, learners, render, replay as pictures, report, results, stage4, viz,
 };
 use crate::running::curriculum::ChildRun;
 use crate::running::train::{self, TrainRequest};
 use crate::running::validate::{self, ValidateRequest};
-use crate::running::{bench, claims, config_check, replay};
+use crate::running::{bench, claims, replay};
 use crate::store::InputError;
 use crate::store::config::StageConfig;
 use crate::store::{AppError, Result};
@@ -271,12 +271,12 @@ pub fn attention(
     steps: u32,
 ) -> Result<()> {
     let cfg = StageConfig::load(config)?;
-    files(out, &attention_view::run(&cfg, dir, seed, steps)?)
+    files(out, &attention::run(&cfg, dir, seed, steps)?)
 }
 
 /// `marta config check`: prints the file with every value resolved.
 pub fn config_check(out: &mut dyn Write, config: &Path) -> Result<()> {
-    write!(out, "{}", config_check::check(config)?)?;
+    write!(out, "{}", crate::running::config::check(config)?)?;
     Ok(())
 }
 
@@ -298,7 +298,7 @@ pub fn run_request(out: &mut dyn Write, path: &Path) -> Result<()> {
 
 /// `marta actor`: runs one actor until its launcher stops it.
 pub fn actor(a: ActorRequest) -> Result<()> {
-    actors::check_run_id(&a.run)?;
+    actor::check_run_id(&a.run)?;
     marta_runtime::supervise::stop_with_launcher()?;
     let args = ActorArgs {
         run: a.run,
@@ -311,10 +311,10 @@ pub fn actor(a: ActorRequest) -> Result<()> {
             .stats
             .ok_or_else(|| InputError("--clock free needs --stats <file>".into()))?;
         let period = Duration::from_micros(a.period_us.max(1));
-        let s = actors::run(a.kind, &args, Clock::Free(period), None)?;
-        actors::write_stats(&file, &s)?;
+        let s = actor::run(a.kind, &args, Clock::Free(period), None)?;
+        actor::write_stats(&file, &s)?;
     } else {
-        actors::run(a.kind, &args, Clock::Lockstep, None)?;
+        actor::run(a.kind, &args, Clock::Lockstep, None)?;
     }
     Ok(())
 }

@@ -5,7 +5,7 @@
 //! the interrupted episode. Every episode is seeded on its own, so the finished run is
 //! bit-identical to one that was never interrupted.
 
-use crate::hosting::actors::{self, ActorArgs, ActorRequest, ClockKind};
+use crate::hosting::actor::{self, ActorArgs, ActorRequest, ClockKind};
 use crate::hosting::agent::{TrainOutcome, Transport, world_seed};
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::store::config::StageConfig;
@@ -53,7 +53,7 @@ pub fn start_actor_process(
         checkpoints: args.checkpoints.clone().filter(|_| memory),
         clock: clock_kind,
         period_us,
-        stats: stats.map(|d| crate::hosting::actors::stats_file(d, actor)),
+        stats: stats.map(|d| crate::hosting::actor::stats_file(d, actor)),
     };
     crate::hosting::child::spawn(&request, |c| {
         // The config file cannot hold the pin; the variable carries it to the process.
@@ -80,10 +80,10 @@ pub fn start(
         Transport::Threads => {
             let (a, dir) = (args.clone(), stats.map(Path::to_path_buf));
             let body: ThreadBody = Arc::new(move |actor, stop| {
-                let r = actors::run(actor, &a, clock, Some(stop))?;
+                let r = actor::run(actor, &a, clock, Some(stop))?;
                 if let Some(d) = &dir {
-                    crate::hosting::actors::write_stats(
-                        &crate::hosting::actors::stats_file(d, actor),
+                    crate::hosting::actor::write_stats(
+                        &crate::hosting::actor::stats_file(d, actor),
                         &r,
                     )?;
                 }
@@ -218,13 +218,13 @@ fn start_lockstep(
     let codelets = Actor::codelets(args.config.record.active());
     let mut actors = start(
         transport,
-        codelets,
+        &codelets,
         args,
         &out.join("config.toml"),
         Clock::Lockstep,
         None,
     )?;
-    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, codelets, STARTUP) {
+    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, &codelets, STARTUP) {
         actors.stop();
         return Err(e.into());
     }
