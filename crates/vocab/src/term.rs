@@ -65,10 +65,11 @@ macro_rules! terms {
     };
 }
 
-// A new term is an entry here and the code that pays it (cognition's task for the
-// world's, its agent for the learner's); its columns go at the end of `metrics.csv`.
-// Outside Rust it needs its fields in `crates/record/proto/marta.proto` and its key in
-// the Python stubs and `docs/python.md` (tests check both).
+// A new term is an entry at the end here and the code that pays it (cognition's task
+// for the world's, its agent for the learner's); its columns go at the end of
+// `metrics.csv`. Outside Rust, `MARTA_BLESS=1 cargo test -p marta-vocab --test generated`
+// writes its fields into the recording's schema and its key into the Python stubs;
+// `docs/python.md` describes it (a test checks that it names it).
 terms! {
     /// +1: this step created a new procedural-memory row.
     NewRow: "new_row", Learner, Sums::Whole("r_new_row", "new row"), since 1;

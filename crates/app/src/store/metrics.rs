@@ -68,12 +68,12 @@ pub fn columns_of(stage: Stage) -> Vec<&'static str> {
     in_order(stage, HEAD, MIDDLE, Part::column, TAIL)
 }
 
-/// Every column `metrics.csv` can have (a stage-4 file's).
+/// Every column `metrics.csv` can have (the last stage's file's).
 pub fn columns() -> Vec<&'static str> {
-    columns_of(Stage::Four)
+    columns_of(Stage::ALL[Stage::ALL.len() - 1])
 }
 
-/// The header of a stage-4 `metrics.csv`; earlier stages' are prefixes of it.
+/// The header of the last stage's `metrics.csv`; earlier stages' are prefixes of it.
 pub fn header() -> String {
     columns().join(",")
 }

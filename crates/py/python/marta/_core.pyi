@@ -31,18 +31,22 @@ class Control(TypedDict, total=False):
 class WorldTerms(TypedDict):
     """The world's reward terms (``info["reward_terms"]``), named as in Rust's ``Term``."""
 
-    actuator: float  # +1: the actuator was held on or directed to the attention winner
-    top_down: float  # +1 (stage 3): the winner's cell holds the emphasised goal
-    penalty: float  # -10: a fall, a joint limit, too long without salience
-    bonus: float  # the authors' fixed rewards, 0 by default
-    reacquire: float  # +1 (stage 4, ours): the Pioneer, out from behind a screen, in the gaze cone within the window
+    # generated from the term table (crates/vocab/tests/generated.rs): begin
+    actuator: float  # +1: the actuator was held on or directed to the attention winner.
+    top_down: float  # +1 (stage 3): the winner's cell holds the emphasised goal (by the reading).
+    penalty: float  # −10: a fall, a joint limit, too long without salience (or, if set, the step limit).
+    bonus: float  # The authors' fixed rewards, 0 by default: every step, each attentional action.
+    reacquire: float  # +1 (stage 4, ours): the Pioneer, out from behind a screen, is in the gaze cone within the window.
+    # generated from the term table: end
 
 class RewardTerms(WorldTerms):
     """Every term of the reward (``agent.last["reward_terms"]``): the world's and the
     learner's own."""
 
-    new_row: float  # +1: this step created a new procedural-memory row
-    curiosity: float  # +c (curiosity_mode = reward): the action was untried
+    # generated from the term table (crates/vocab/tests/generated.rs): begin
+    new_row: float  # +1: this step created a new procedural-memory row.
+    curiosity: float  # +c (`curiosity_mode = reward`): the action was untried when chosen.
+    # generated from the term table: end
 
 class Attention:
     """The attentional system with its state: inhibition of return and motion

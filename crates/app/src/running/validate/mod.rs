@@ -179,9 +179,11 @@ mod tests {
         let row = VerdictRow::from(&v);
         assert!((row.learned - 0.5).abs() < 1e-9 && (row.random - 0.2).abs() < 1e-9);
         assert!(row.still.abs() < 1e-9, "{row:?}");
-        scenario
-            .judge
-            .push(criterion(Some(0.3), None, vec![Baseline::Stage1]));
+        scenario.judge.push(criterion(
+            Some(0.3),
+            None,
+            vec![Baseline::Earlier(Stage::One)],
+        ));
         let v = Verdict::judge(scenario, sample(Policy::Learned, 0.5), others());
         assert!(!v.pass, "the stage-1 memory did not run");
         let t = table(&[v]);
@@ -300,7 +302,7 @@ mod tests {
         s.judge[0].at_most = Some(1.0);
         assert_eq!(key(&s), Err("judge[0].at_least".into()));
         s.judge[0].at_most = None;
-        s.judge[0].against = vec![Baseline::Stage2];
+        s.judge[0].against = vec![Baseline::Earlier(Stage::Two)];
         assert_eq!(key(&s), Err("judge[0].against".into()));
         s.judge[0].against.clear();
         s.judge[0].reason = " ".into();

@@ -74,18 +74,15 @@ pub fn check_scenario(path: &Path) -> Result<Scenario, ConfigError> {
     load_scenario(path, None).map(|(s, _)| s)
 }
 
-/// A baseline a criterion compares the learned memory with.
+/// A baseline a criterion compares the learned memory with: `random`, or `stage<k>`,
+/// the memory of an earlier stage k, grown to the stage's actions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(try_from = "String", into = "String")]
 pub enum Baseline {
     /// Uniformly random actions.
     Random,
-    /// The stage-1 memory, grown to the stage's actions.
-    Stage1,
-    /// The stage-2 memory, grown to the stage's actions.
-    Stage2,
-    /// The stage-3 memory, grown to the stage's actions (stage 4's experiments).
-    Stage3,
+    /// An earlier stage's memory.
+    Earlier(Stage),
 }
 
 impl Baseline {
@@ -93,9 +90,34 @@ impl Baseline {
     pub fn policy(self) -> Policy {
         match self {
             Self::Random => Policy::Random,
-            Self::Stage1 => Policy::Earlier(Stage::One),
-            Self::Stage2 => Policy::Earlier(Stage::Two),
-            Self::Stage3 => Policy::Earlier(Stage::Three),
+            Self::Earlier(s) => Policy::Earlier(s),
+        }
+    }
+}
+
+impl TryFrom<String> for Baseline {
+    type Error = String;
+    fn try_from(name: String) -> Result<Self, String> {
+        if name == "random" {
+            return Ok(Self::Random);
+        }
+        name.strip_prefix("stage")
+            .and_then(|k| k.parse::<u8>().ok())
+            .and_then(|k| Stage::try_from(k).ok())
+            .map(Self::Earlier)
+            .ok_or_else(|| {
+                let stages: Vec<String> =
+                    Stage::ALL.iter().map(|s| format!("`stage{s}`")).collect();
+                format!("`{name}`: use `random` or one of {}", stages.join(", "))
+            })
+    }
+}
+
+impl From<Baseline> for String {
+    fn from(b: Baseline) -> String {
+        match b {
+            Baseline::Random => "random".to_string(),
+            Baseline::Earlier(s) => format!("stage{s}"),
         }
     }
 }

@@ -107,24 +107,32 @@ pub(crate) fn most_taken(actions: &[u64]) -> String {
 /// unseen share and the paired differences), then every policy's measures, then the
 /// controls and the thresholds' reasons.
 pub fn table(verdicts: &[Verdict]) -> String {
-    let mut s = String::from(
-        "| exp | judged on | threshold | learned [95%] | random | stage 1 memory | stage 2 memory | stage 3 memory | still (reference) | tracker (control, reads ground truth) | averter (control, reads ground truth) | controls | unseen | difference [95%] | holds | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    // A column for each stage's memory that a later stage can be compared with.
+    let earlier = &Stage::ALL[..Stage::ALL.len() - 1];
+    let columns: String = earlier
+        .iter()
+        .map(|e| format!(" stage {e} memory |"))
+        .collect();
+    let mut s = format!(
+        "| exp | judged on | threshold | learned [95%] | random |{columns} still (reference) | tracker (control, reads ground truth) | averter (control, reads ground truth) | controls | unseen | difference [95%] | holds | verdict |\n|{}\n",
+        "---|".repeat(13 + earlier.len()),
     );
     for v in verdicts {
         let unseen = mean_of(Some(&v.learned), Measure::Unseen);
         for c in &v.checks {
             let m = c.criterion.measure;
+            let memories: String = earlier
+                .iter()
+                .map(|e| format!(" {} |", mean_of(v.sample(Policy::Earlier(*e)), m)))
+                .collect();
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} |{memories} {} | {} | {} | {} | {} | {} | {} | {} |",
                 v.scenario.experiment,
                 m.name(),
                 c.criterion.threshold(),
                 with_interval(c.learned),
                 mean_of(v.sample(Policy::Random), m),
-                mean_of(v.sample(Policy::Earlier(Stage::One)), m),
-                mean_of(v.sample(Policy::Earlier(Stage::Two)), m),
-                mean_of(v.sample(Policy::Earlier(Stage::Three)), m),
                 mean_of(v.sample(Policy::Still), m),
                 mean_of(v.sample(Policy::Tracker), m),
                 mean_of(v.sample(Policy::Averter), m),
