@@ -16,7 +16,9 @@ use std::path::PathBuf;
 
 /// A path from the repository's root.
 fn repo(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
 }
 
 /// The episode columns' field numbers before the table took over the schema.

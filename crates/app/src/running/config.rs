@@ -10,9 +10,9 @@ pub fn check(path: &Path) -> crate::store::Result<String> {
         path: path.to_path_buf(),
         error,
     })?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+    let table: toml::Table = toml::from_str(&text).map_err(|source| ConfigError::Toml {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        source,
     })?;
     let kind = ConfigKind::of(&table);
     let resolved = match kind {

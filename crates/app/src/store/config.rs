@@ -22,13 +22,23 @@ pub enum ConfigError {
         /// Why.
         error: std::io::Error,
     },
-    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
+    /// The file's content is not what its kind of file holds (for the TOML itself, see
+    /// [`ConfigError::Toml`]).
     #[error("{}: {message}", path.display())]
     Parse {
         /// The file.
         path: PathBuf,
-        /// The TOML error, with the key, line and column.
+        /// What is wrong.
         message: String,
+    },
+    /// The file is not valid TOML, or its TOML not the file's shape (an unknown key, a
+    /// value of the wrong type), with the key, line and column.
+    #[error("{}: {}", .path.display(), .source.to_string().trim_end())]
+    Toml {
+        /// The file.
+        path: PathBuf,
+        /// The TOML error.
+        source: toml::de::Error,
     },
     /// A value is out of range.
     #[error("{}: {reason}", path.display())]
@@ -157,9 +167,9 @@ impl StageConfig {
         path: &Path,
         overrides: &[Override],
     ) -> Result<Self, ConfigError> {
-        let parse = |e: toml::de::Error| ConfigError::Parse {
+        let parse = |source| ConfigError::Toml {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            source,
         };
         let mut table: toml::Table = toml::from_str(text).map_err(parse)?;
         if !overrides.is_empty() {
@@ -169,10 +179,7 @@ impl StageConfig {
                 o.apply(&mut table, stage.stage);
             }
         }
-        let cfg = Self::deserialize(table).map_err(|e| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let cfg = Self::deserialize(table).map_err(parse)?;
         cfg.validate().map_err(|reason| ConfigError::Invalid {
             path: path.to_path_buf(),
             reason,

@@ -31,13 +31,13 @@ pub enum ProfileError {
         /// Why.
         source: std::io::Error,
     },
-    /// The file is not a profile (bad TOML or an unknown key).
-    #[error("profile {}: {message}", path.display())]
-    Parse {
+    /// The file is not a profile (bad TOML or an unknown key), with its key and line.
+    #[error("profile {}: {}", .path.display(), .source.to_string().trim_end())]
+    Toml {
         /// The file.
         path: PathBuf,
-        /// The TOML error, with its key and line.
-        message: String,
+        /// The TOML error.
+        source: toml::de::Error,
     },
     /// An override in its `[set]` cannot be used.
     #[error("profile {}: set.{source}", path.display())]
@@ -96,9 +96,9 @@ impl Profile {
 
     /// The profile of TOML `text`; `path` labels the errors.
     fn from_toml(name: &str, text: &str, path: &Path) -> Result<Self, ProfileError> {
-        let file: ProfileFile = toml::from_str(text).map_err(|e| ProfileError::Parse {
+        let file: ProfileFile = toml::from_str(text).map_err(|source| ProfileError::Toml {
             path: path.into(),
-            message: e.to_string().trim_end().to_string(),
+            source,
         })?;
         let overrides = file
             .set

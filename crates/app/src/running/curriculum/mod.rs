@@ -152,9 +152,9 @@ impl CurriculumConfig {
     }
 
     fn parse_unchecked(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        toml::from_str(text).map_err(|e| ConfigError::Parse {
+        toml::from_str(text).map_err(|source| ConfigError::Toml {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            source,
         })
     }
 

@@ -164,8 +164,10 @@ pub fn parse(text: &str, path: &Path) -> Result<(StudyConfig, Vec<Checked>), Con
         path: path.to_path_buf(),
         message,
     };
-    let cfg: StudyConfig =
-        toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+    let cfg: StudyConfig = toml::from_str(text).map_err(|source| ConfigError::Toml {
+        path: path.to_path_buf(),
+        source,
+    })?;
     if cfg.variant.is_empty() {
         return Err(bad("no [[variant]]".into()));
     }
@@ -254,9 +256,9 @@ pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
     let path = dir.join("study.toml");
     let text = std::fs::read_to_string(&path)
         .about(&path, || format!("{}: not a study folder", dir.display()))?;
-    let mut cfg: StudyConfig = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+    let mut cfg: StudyConfig = toml::from_str(&text).map_err(|source| ConfigError::Toml {
         path: path.clone(),
-        message: e.to_string().trim_end().to_string(),
+        source,
     })?;
     cfg.out = dir.to_path_buf();
     let variants = cfg

@@ -12,9 +12,9 @@ pub(super) fn load_scenario(
         path: path.to_path_buf(),
         error,
     })?;
-    let s: Scenario = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+    let s: Scenario = toml::from_str(&text).map_err(|source| ConfigError::Toml {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        source,
     })?;
     let named = path.parent().unwrap_or(Path::new(".")).join(&s.stage);
     let mut stage = StageConfig::load(base.unwrap_or(&named))?;
