@@ -1,4 +1,4 @@
-//! marta's experiments as a library: stage configurations, run folders, metrics and
+//! The marta application: stage configurations, run folders, metrics and
 //! checkpoints, training on every transport, the curriculum, validation, reports and
 //! benchmarks. The command line and the Python module only parse arguments and call
 //! these.

@@ -84,9 +84,9 @@ impl Partner {
 }
 
 /// How a codelet's node takes its inputs when it runs free (in lockstep every node
-/// waits for its trigger and pairs its partners by their stamps).
+/// waits for its trigger and pairs its partners by their stamps): its intake.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Policy {
+pub enum Intake {
     /// Steps on every tick, new input or not, and stamps by its own count; begins the
     /// first episode (the world moves on whether or not a command came).
     SelfClocked,
@@ -119,7 +119,7 @@ pub struct ActorSpec {
     /// cognition each next one).
     pub begins_episodes: bool,
     /// How its node runs free; `None`: not a codelet, so it has no node (the launcher).
-    pub free: Option<Policy>,
+    pub free: Option<Intake>,
     /// Whether a run starts it only when it records something.
     pub only_recording: bool,
 }
@@ -131,9 +131,10 @@ const fn same_step(topic: Topic) -> Partner {
     }
 }
 
-/// The graph. Step-0 inputs that nobody has sent yet (attention's control at an
-/// episode's first frame) are [`AttentionControl::initial`].
-pub const GRAPH: [ActorSpec; 5] = [
+/// The graph, a row per actor in `Actor` order. Step-0 inputs that nobody has sent
+/// yet (attention's control at an episode's first frame) are
+/// [`AttentionControl::initial`].
+pub const GRAPH: &[ActorSpec] = &[
     ActorSpec {
         actor: Actor::Sim,
         name: "sim",
@@ -142,7 +143,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Command],
         outputs: &[Topic::Frame, Topic::Body, Topic::Hello],
         begins_episodes: false,
-        free: Some(Policy::SelfClocked),
+        free: Some(Intake::SelfClocked),
         only_recording: false,
     },
     ActorSpec {
@@ -156,7 +157,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Frame, Topic::Control],
         outputs: &[Topic::Salience, Topic::Hello],
         begins_episodes: false,
-        free: Some(Policy::Latest),
+        free: Some(Intake::Latest),
         only_recording: false,
     },
     ActorSpec {
@@ -167,7 +168,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::Salience, Topic::Body],
         outputs: &[Topic::Command, Topic::Control, Topic::StepLog, Topic::Hello],
         begins_episodes: false,
-        free: Some(Policy::Latest),
+        free: Some(Intake::Latest),
         only_recording: false,
     },
     ActorSpec {
@@ -178,7 +179,7 @@ pub const GRAPH: [ActorSpec; 5] = [
         inputs: &[Topic::StepLog, Topic::Frame, Topic::Salience],
         outputs: &[Topic::Settled, Topic::Hello],
         begins_episodes: false,
-        free: Some(Policy::DrainAll),
+        free: Some(Intake::DrainAll),
         only_recording: true,
     },
     ActorSpec {
@@ -195,17 +196,9 @@ pub const GRAPH: [ActorSpec; 5] = [
 ];
 
 impl Actor {
-    /// The actors that are codelets, in the graph's order (the launcher is not).
-    pub fn all_codelets() -> Vec<Actor> {
-        GRAPH
-            .iter()
-            .filter(|s| s.free.is_some())
-            .map(|s| s.actor)
-            .collect()
-    }
-
-    /// The codelets a run starts, in the graph's order: without those that only
-    /// record when nothing is recorded, so that no idle actor wakes on every step.
+    /// The codelets a run starts, in the graph's order (the launcher is not one):
+    /// without those that only record when nothing is recorded, so that no idle actor
+    /// wakes on every step; `codelets(true)` is every codelet.
     pub fn codelets(recording: bool) -> Vec<Actor> {
         GRAPH
             .iter()
@@ -215,7 +208,7 @@ impl Actor {
     }
 
     /// How its node runs free (`None` for the launcher, which has no node).
-    pub fn policy(self) -> Option<Policy> {
+    pub fn intake(self) -> Option<Intake> {
         self.spec().free
     }
 
@@ -323,7 +316,7 @@ mod tests {
 
     #[test]
     fn partners_are_inputs_other_than_the_trigger_and_one_actor_begins_episodes() {
-        for s in &GRAPH {
+        for s in GRAPH {
             for p in s.partners {
                 assert!(s.inputs.contains(&p.topic), "{:?} {:?}", s.actor, p.topic);
                 assert_ne!(p.topic, s.trigger, "{:?}", s.actor);
@@ -331,7 +324,7 @@ mod tests {
         }
         let self_clocked: Vec<Actor> = GRAPH
             .iter()
-            .filter(|s| s.free == Some(Policy::SelfClocked))
+            .filter(|s| s.free == Some(Intake::SelfClocked))
             .map(|s| s.actor)
             .collect();
         assert_eq!(
@@ -365,15 +358,15 @@ mod tests {
             .map(|s| s.actor)
             .filter(|a| *a != Actor::Launcher)
             .collect();
-        assert_eq!(from_graph, Actor::all_codelets());
-        for a in Actor::all_codelets() {
+        assert_eq!(from_graph, Actor::codelets(true));
+        for a in Actor::codelets(true) {
             assert!(a.writes(Topic::Hello), "{a:?} must say hello");
         }
     }
 
     #[test]
     fn a_run_that_records_nothing_starts_no_recorder() {
-        assert_eq!(Actor::codelets(true), Actor::all_codelets());
+        assert_eq!(Actor::codelets(true).len(), GRAPH.len() - 1);
         assert!(!Actor::codelets(false).contains(&Actor::Recorder));
         let ring = [Actor::Sim, Actor::Attention, Actor::Cognition];
         assert_eq!(Actor::codelets(false), ring);

@@ -81,6 +81,11 @@ pub const SPIN_CAP_ENV: &str = "MARTA_SPIN_CAP_US";
 
 /// Receive buffer of every subscriber.
 const BUFFER: usize = 16;
+
+/// The most ports of one kind on a service: one per actor of the graph, so that any
+/// of them may read or write a topic, and twice that in nodes.
+const ACTORS: usize = crate::graph::GRAPH.len();
+
 /// Samples a subscriber may hold at once: the frame lent to its step, the newest
 /// received and the one after it (free-running takes the latest).
 const BORROWED: usize = 4;
@@ -164,9 +169,9 @@ impl Endpoint {
             .node
             .service_builder(&sn)
             .publish_subscribe::<T>()
-            .max_publishers(4)
-            .max_subscribers(4)
-            .max_nodes(8)
+            .max_publishers(ACTORS)
+            .max_subscribers(ACTORS)
+            .max_nodes(2 * ACTORS)
             .history_size(0)
             .subscriber_max_buffer_size(BUFFER)
             .subscriber_max_borrowed_samples(BORROWED)
@@ -199,9 +204,9 @@ impl Endpoint {
             .node
             .service_builder(&sn)
             .event()
-            .max_notifiers(4)
-            .max_listeners(4)
-            .max_nodes(8)
+            .max_notifiers(ACTORS)
+            .max_listeners(ACTORS)
+            .max_nodes(2 * ACTORS)
             .open_or_create()
             .map_err(|e| err(cause(e)))?;
         Ok((name, factory))

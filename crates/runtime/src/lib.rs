@@ -1,7 +1,7 @@
 //! marta's codelet layer: the fixed-layout messages that actors exchange, the
-//! [`Codelet`] interface every actor implements, the actor [`graph`] declared once,
-//! the ring's [`topics`] declared once, and the [`ring`]: the one place that composes
-//! the actors' steps, run by direct calls here and, with the `ipc` feature, by the
+//! [`Codelet`] interface every actor implements, the actor [`graph`] and the ring's
+//! [`topics`], each declared once, and the [`ring`]: the one place that composes the
+//! actors' steps, run by direct calls here and, with the `ipc` feature, by the
 //! iceoryx2 nodes ([`ipc`], [`node`], [`supervise`]). Beside them, [`file`]: how every crate above writes a file whole.
 
 pub mod codelet;

@@ -3,12 +3,13 @@
 //! - **lockstep**: each actor waits for its trigger, pairs it with the other inputs
 //!   of the same step, processes and publishes; nothing is lost, so a run is
 //!   deterministic;
-//! - **free-running**: each actor ticks at its own period, takes the latest message
-//!   of each input (older ones are dropped and counted), and publishes.
+//! - **free-running**: each actor ticks at its own period and takes its inputs by its
+//!   row's intake: the latest message of each (older ones are dropped and counted),
+//!   or, the recorder, every one; then publishes.
 //!
 //! One runner serves every actor and names none: it opens the ports its graph row
 //! declares, fills the ring's [`Slots`](crate::ring::Slots) from them by the row's
-//! trigger and pairing (free-running, by the row's [`Policy`](crate::graph::Policy)),
+//! trigger and pairing (free-running, by the row's [`Intake`](crate::graph::Intake)),
 //! calls the actor's [`Step`] (the same one direct calls use), publishes what the
 //! step names, and finishes the step when the node stops.
 //!
@@ -53,6 +54,9 @@ pub enum NodeError {
     /// A step failed, or failed to finish.
     #[error(transparent)]
     Step(#[from] StepError),
+    /// The actor has no node (its row has no intake: the launcher).
+    #[error("the {0} actor is not a codelet and has no node")]
+    NotANode(&'static str),
 }
 
 impl From<OpenError> for NodeError {

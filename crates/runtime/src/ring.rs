@@ -75,6 +75,9 @@ pub enum StepError {
     /// A ring asked to run episodes holds no step of this actor.
     #[error("the ring has no {0} step")]
     Missing(&'static str),
+    /// A ring was given two steps of this actor.
+    #[error("the ring has two {0} steps")]
+    Twice(&'static str),
 }
 
 /// Fills the partners of `step`'s trigger in `slots` that the pairing rule leaves
@@ -243,14 +246,17 @@ pub struct Ring {
 }
 
 impl Ring {
-    /// The ring of `steps`, put in the graph's order.
-    pub fn new(mut steps: Vec<Box<dyn Step>>) -> Self {
+    /// The ring of `steps`, put in the graph's order; one step per actor at most.
+    pub fn new(mut steps: Vec<Box<dyn Step>>) -> Result<Self, StepError> {
         steps.sort_by_key(|s| s.actor() as usize);
-        Self {
+        if let Some(w) = steps.windows(2).find(|w| w[0].actor() == w[1].actor()) {
+            return Err(StepError::Twice(w[0].actor().name()));
+        }
+        Ok(Self {
             steps,
             slots: Slots::default(),
             summary: EpisodeSummary::new(0),
-        }
+        })
     }
 
     /// Its actors, in the order a cycle calls them.
@@ -436,6 +442,7 @@ mod tests {
             Box::new(SimStep(ToySim)),
             Box::new(attention),
         ])
+        .unwrap()
     }
 
     fn seen(ring: &mut Ring) -> &mut Vec<(u32, f32)> {
@@ -475,7 +482,8 @@ mod tests {
                 codelet: ToyCognition,
                 on_end: None,
             }),
-        ]);
+        ])
+        .unwrap();
         assert!(matches!(
             mind.run_episode(1, 9, |_, _, _| {}),
             Err(StepError::Missing("sim"))
@@ -489,6 +497,12 @@ mod tests {
             }
         };
         assert_eq!(summary, ring.run_episode(1, 9, |_, _, _| {}).unwrap());
+    }
+
+    #[test]
+    fn a_ring_refuses_two_steps_of_one_actor() {
+        let twice = Ring::new(vec![Box::new(SimStep(ToySim)), Box::new(SimStep(ToySim))]);
+        assert!(matches!(twice, Err(StepError::Twice("sim"))));
     }
 
     #[test]

@@ -136,7 +136,7 @@ mod tests {
 
     #[test]
     fn every_trigger_and_partner_has_a_slot() {
-        for s in &GRAPH {
+        for s in GRAPH {
             assert!(Slots::<Box<Frame>>::has(s.trigger), "{:?}", s.actor);
             for p in s.partners {
                 assert!(Slots::<Box<Frame>>::has(p.topic), "{:?}", p.topic);

@@ -117,6 +117,13 @@ codes!(Stage {
 impl Stage {
     /// The stages in curriculum order.
     pub const ALL: [Stage; 4] = [Stage::One, Stage::Two, Stage::Three, Stage::Four];
+    /// The last stage of [`Stage::ALL`].
+    pub const LAST: Stage = Stage::ALL[Stage::ALL.len() - 1];
+    /// The stages before the last: those whose memory a later stage can start from.
+    pub const EARLIER: &[Stage] = match Stage::ALL.split_last() {
+        Some((_, earlier)) => earlier,
+        None => &[],
+    };
 
     /// The stage number, 1–4.
     pub fn number(self) -> u8 {

@@ -99,21 +99,34 @@ fn sections() -> Vec<Section> {
     ]
 }
 
-/// `text` with `s`'s section (after its anchor, the first one that follows) made to
-/// hold `s.lines`; an error when the anchor or the markers are missing.
+/// `text` with `s`'s section (the first after its anchor, before the anchor's closing
+/// line) made to hold `s.lines`; an error when the anchor or its markers are missing.
 fn rewrite(text: &str, s: &Section) -> Result<String, String> {
     let begin = format!("{}{} {BEGIN}", s.indent, s.comment);
     let end = format!("{}{} {END}", s.indent, s.comment);
     let at = text
         .find(&format!("{}\n", s.anchor))
         .ok_or_else(|| format!("{}: no line `{}`", s.file, s.anchor))?;
+    // The section ends at the first line that closes the anchor's block: a `}` or a
+    // line that is not indented.
+    let block_end = text[at..]
+        .split_inclusive('\n')
+        .skip(1)
+        .scan(at + s.anchor.len() + 1, |pos, line| {
+            let start = *pos;
+            *pos += line.len();
+            Some((start, line))
+        })
+        .find(|(_, l)| l.starts_with('}') || !(l.starts_with(' ') || l.trim().is_empty()))
+        .map_or(text.len(), |(start, _)| start);
+    let within = &text[at..block_end];
     let from = at
-        + text[at..]
+        + within
             .find(&format!("{begin}\n"))
             .ok_or_else(|| format!("{}: no begin marker after `{}`", s.file, s.anchor))?;
     let body = from + begin.len() + 1;
     let to = body
-        + text[body..]
+        + text[body..block_end]
             .find(&format!("{end}\n"))
             .ok_or_else(|| format!("{}: no end marker after `{}`", s.file, s.anchor))?;
     let lines: String = s
@@ -160,7 +173,7 @@ fn a_column_keeps_its_field_number_and_a_new_one_is_numbered_after_the_frozen_on
     assert_eq!(columns[0], "float r_new_row = 12;");
     assert!(columns.contains(&"float r_reacquire = 23;".to_string()));
     assert_eq!(columns.len(), Part::COUNT);
-    // Every part is frozen today; the rule for the next one is its place after 100.
+    // Every part has a frozen number; the next one's is its place after 100.
     for p in Part::ALL {
         assert!(FROZEN_COLUMNS.iter().any(|(c, _)| *c == p.column()));
     }
@@ -177,4 +190,7 @@ fn a_column_keeps_its_field_number_and_a_new_one_is_numbered_after_the_frozen_on
         format!("message A {{\n  uint32 b = 2;\n  // {BEGIN}\n  float a = 1;\n  // {END}\n}}\n");
     assert_eq!(rewrite(&text, &s).unwrap(), want);
     assert!(rewrite("message B {\n}\n", &s).is_err());
+    // A section whose markers are missing never takes the next block's.
+    let next = format!("message A {{\n}}\nmessage C {{\n  // {BEGIN}\n  // {END}\n}}\n");
+    assert!(rewrite(&next, &s).is_err());
 }

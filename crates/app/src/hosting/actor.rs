@@ -34,7 +34,7 @@ pub enum ClockKind {
 #[derive(Debug, Clone, clap::Args, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActorRequest {
-    /// Which actor: sim, attention, cognition or recorder.
+    /// Which actor: a codelet's name in the graph (sim, attention, cognition, recorder).
     #[arg(value_parser = parse_actor)]
     #[serde(with = "actor_name")]
     pub kind: Actor,
@@ -72,9 +72,9 @@ impl crate::hosting::child::Request for ActorRequest {
 /// An actor that a process can run (every codelet; the launcher is not one).
 pub fn parse_actor(s: &str) -> Result<Actor, crate::store::InputError> {
     Actor::from_name(s)
-        .filter(|a| a.policy().is_some())
+        .filter(|a| a.intake().is_some())
         .ok_or_else(|| {
-            let names: Vec<&str> = Actor::all_codelets().iter().map(|a| a.name()).collect();
+            let names: Vec<&str> = Actor::codelets(true).iter().map(|a| a.name()).collect();
             crate::store::InputError(format!("`{s}`: use one of {}", names.join(", ")))
         })
 }

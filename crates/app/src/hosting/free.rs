@@ -1,6 +1,6 @@
 //! The free-running clock: every actor ticks at its own period (200 ms by default, as
 //! CST codelets did, divided by a speed factor), takes the latest message of each input
-//! (older ones are dropped) and publishes. A tick with no new input is stale. The world
+//! (older ones are dropped; the recorder takes every one) and publishes. A tick with no new input is stale. The world
 //! keeps moving whether or not a command arrived. Not deterministic, by nature.
 
 use crate::hosting::actor::{ActorArgs, stats_file};
@@ -37,7 +37,7 @@ pub fn run(
         memory: None,
         checkpoints: None,
     };
-    let codelets = Actor::all_codelets();
+    let codelets = Actor::codelets(true);
     for &a in &codelets {
         // A leftover from an earlier run must not pass for this one's.
         let _ = std::fs::remove_file(stats_file(out, a));

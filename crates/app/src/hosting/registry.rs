@@ -98,7 +98,7 @@ pub fn ring(actors: &[Actor], b: &mut Build<'_>) -> Result<Ring> {
         .iter()
         .map(|&a| step(a, b))
         .collect::<Result<Vec<_>>>()?;
-    Ok(Ring::new(steps))
+    Ok(Ring::new(steps)?)
 }
 
 /// The memory of the ring's cognition.

@@ -42,13 +42,19 @@ pub struct EnvLane {
     last: Judgement,
 }
 
-/// The lane's ring: every codelet of the graph but the sim (stepped by the caller)
-/// and cognition (the outside learner's place), and nothing that only records.
+/// The lane's ring: the codelets between the sim (stepped by the caller) and
+/// cognition (the outside learner's place), each triggered by what the sim or one
+/// before it writes; nothing that only records.
 fn lane_ring(cfg: &StageConfig) -> Result<Ring> {
-    let actors: Vec<Actor> = Actor::codelets(false)
-        .into_iter()
-        .filter(|a| !matches!(a, Actor::Sim | Actor::Cognition))
-        .collect();
+    let mut written = Actor::Sim.spec().outputs.to_vec();
+    let mut actors = Vec::new();
+    for a in Actor::codelets(false) {
+        if matches!(a, Actor::Sim | Actor::Cognition) || !written.contains(&a.spec().trigger) {
+            continue;
+        }
+        written.extend(a.spec().outputs);
+        actors.push(a);
+    }
     registry::ring(&actors, &mut registry::Build::new(cfg))
 }
 

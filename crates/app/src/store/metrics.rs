@@ -70,7 +70,7 @@ pub fn columns_of(stage: Stage) -> Vec<&'static str> {
 
 /// Every column `metrics.csv` can have (the last stage's file's).
 pub fn columns() -> Vec<&'static str> {
-    columns_of(Stage::ALL[Stage::ALL.len() - 1])
+    columns_of(Stage::LAST)
 }
 
 /// The header of the last stage's `metrics.csv`; earlier stages' are prefixes of it.

@@ -1,11 +1,12 @@
-//! The free-running loops, one per [`Policy`] of the graph: every actor ticks at its
+//! The free-running loops, one per [`Intake`] of the graph: every actor ticks at its
 //! own period; a latest-wins actor takes the newest of its inputs, the self-clocked
 //! one (the sim) steps on every tick, and a drain-all actor (the recorder) takes every
-//! trigger with the partners of its stamp.
+//! trigger with the partners of its stamp. The recorder's step is the lockstep one, so
+//! free-running too it settles each episode's files at its end.
 
-use super::{Node, NodeError, NodeStats, undeclared};
+use super::{Node, NodeError, NodeStats};
 use crate::carry::{FrameSlot, NodeSlots};
-use crate::graph::{Policy, Topic};
+use crate::graph::{Intake, Topic};
 use crate::messages::{Command, CommandKind, Message};
 use crate::ring::{Done, Step};
 use crate::topics::Ports;
@@ -21,11 +22,11 @@ pub(super) fn free(
     world_seed: &dyn Fn(u32) -> u64,
 ) -> Result<(), NodeError> {
     let actor = step.actor();
-    match actor.policy() {
-        Some(Policy::DrainAll) => drain_all(n, ports, s, step, period),
-        Some(Policy::SelfClocked) => latest(n, ports, s, step, (period, true), world_seed),
-        Some(Policy::Latest) => latest(n, ports, s, step, (period, false), world_seed),
-        None => Err(undeclared(actor, "run as a node on", actor.spec().trigger).into()),
+    match actor.intake() {
+        Some(Intake::DrainAll) => drain_all(n, ports, s, step, period),
+        Some(Intake::SelfClocked) => latest(n, ports, s, step, (period, true), world_seed),
+        Some(Intake::Latest) => latest(n, ports, s, step, (period, false), world_seed),
+        None => Err(NodeError::NotANode(actor.name())),
     }
 }
 

@@ -5,7 +5,7 @@
 
 use super::{Node, NodeError, undeclared};
 use crate::carry::{Carry, NodeSlots};
-use crate::graph::{Actor, Policy, Topic};
+use crate::graph::{Actor, Intake, Topic};
 use crate::ipc::{Endpoint, Inbox, OpenError, Outbox};
 use crate::messages::Message;
 use crate::ring::Done;
@@ -73,9 +73,7 @@ impl<T: Carry> Port<T> {
     }
 
     fn inbox(&self, actor: Actor) -> Result<&Inbox<T>, OpenError> {
-        self.inbox
-            .as_ref()
-            .ok_or_else(|| undeclared(actor, "read", T::TOPIC))
+        inbox_of(&self.inbox, actor)
     }
 
     fn outbox(&self, actor: Actor) -> Result<&Outbox<T>, OpenError> {
@@ -83,6 +81,23 @@ impl<T: Carry> Port<T> {
             .as_ref()
             .ok_or_else(|| undeclared(actor, "write", T::TOPIC))
     }
+}
+
+/// The inbox of a port whose row reads its topic.
+fn inbox_of<T: Carry>(inbox: &Option<Inbox<T>>, actor: Actor) -> Result<&Inbox<T>, OpenError> {
+    inbox
+        .as_ref()
+        .ok_or_else(|| undeclared(actor, "read", T::TOPIC))
+}
+
+/// The inbox, to take from.
+fn inbox_of_mut<T: Carry>(
+    inbox: &mut Option<Inbox<T>>,
+    actor: Actor,
+) -> Result<&mut Inbox<T>, OpenError> {
+    inbox
+        .as_mut()
+        .ok_or_else(|| undeclared(actor, "read", T::TOPIC))
 }
 
 impl<T: Carry> AnyPort for Port<T> {
@@ -118,10 +133,7 @@ impl<T: Carry> AnyPort for Port<T> {
         dropped: &mut u64,
         s: &mut NodeSlots,
     ) -> Result<bool, NodeError> {
-        let inbox = self
-            .inbox
-            .as_mut()
-            .ok_or_else(|| undeclared(a, "read", T::TOPIC))?;
+        let inbox = inbox_of_mut(&mut self.inbox, a)?;
         let before = inbox.dropped();
         let m = inbox.latest()?;
         *dropped += inbox.dropped() - before;
@@ -132,10 +144,7 @@ impl<T: Carry> AnyPort for Port<T> {
     }
 
     fn drain(&mut self, a: Actor) -> Result<(), NodeError> {
-        let inbox = self
-            .inbox
-            .as_ref()
-            .ok_or_else(|| undeclared(a, "read", T::TOPIC))?;
+        let inbox = inbox_of(&self.inbox, a)?;
         while let Some(m) = inbox.try_receive()? {
             m.check()?;
             let mut kept = T::boxed();
@@ -193,7 +202,7 @@ impl Ports {
     /// The ports of `actor`'s row, inputs first, then the hello.
     pub(super) fn open(n: &mut Node<'_>, actor: Actor) -> Result<Self, NodeError> {
         let mut ports = Self::open_all(n.ep, actor)?;
-        if actor.policy() == Some(Policy::DrainAll) {
+        if actor.intake() == Some(Intake::DrainAll) {
             // Off the critical path: block at once rather than spin for the next log.
             ports.get(actor.spec().trigger, actor)?.never_spin();
         }
@@ -237,5 +246,45 @@ impl Ports {
             n.settled(a, episode)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::carry::NodeSlots;
+    use crate::messages::{Frame, StepLog};
+
+    fn kept<T: Carry>(stamps: &[(u32, u32)]) -> Port<T> {
+        let pending = stamps
+            .iter()
+            .map(|&(e, s)| {
+                let mut m = T::boxed();
+                m.stamp(e, s);
+                m
+            })
+            .collect();
+        Port {
+            inbox: None,
+            outbox: None,
+            pending,
+        }
+    }
+
+    #[test]
+    fn a_drained_trigger_comes_out_oldest_first_and_finds_the_partner_of_its_stamp() {
+        let mut logs = kept::<StepLog>(&[(1, 4), (1, 5)]);
+        let mut frames = kept::<Frame>(&[(1, 3), (1, 4), (1, 5)]);
+        let mut s = NodeSlots::default();
+        assert!(logs.pop_into(&mut s));
+        assert_eq!(s.log.header.step, 4);
+        assert!(frames.find_into((1, 4), &mut s));
+        assert_eq!(s.frame.header.step, 4);
+        assert!(logs.pop_into(&mut s));
+        assert!(!logs.pop_into(&mut s), "every log is taken once");
+        assert!(!frames.find_into((2, 0), &mut s), "no frame of that stamp");
+        frames.trim(1);
+        assert!(!frames.find_into((1, 4), &mut s), "trimmed to the newest");
+        assert!(frames.find_into((1, 5), &mut s));
     }
 }

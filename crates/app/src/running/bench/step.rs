@@ -33,8 +33,8 @@ pub fn step_profile(episodes: u32) -> Result<()> {
                 // The ring's steps are the graph's: sim, attention, cognition.
                 let t0 = Instant::now();
                 ring.call(0)?;
-                let t1 = Instant::now();
                 let f = renderer(&ring)?.frame_times();
+                let t1 = Instant::now();
                 ring.call(1)?;
                 let t2 = Instant::now();
                 ring.call(2)?;

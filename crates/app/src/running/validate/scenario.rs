@@ -101,14 +101,14 @@ impl TryFrom<String> for Baseline {
         if name == "random" {
             return Ok(Self::Random);
         }
-        name.strip_prefix("stage")
-            .and_then(|k| k.parse::<u8>().ok())
-            .and_then(|k| Stage::try_from(k).ok())
-            .map(Self::Earlier)
+        let earlier = Stage::EARLIER.iter().map(|&s| Self::Earlier(s));
+        earlier
+            .clone()
+            .find(|b| String::from(*b) == name)
             .ok_or_else(|| {
-                let stages: Vec<String> =
-                    Stage::ALL.iter().map(|s| format!("`stage{s}`")).collect();
-                format!("`{name}`: use `random` or one of {}", stages.join(", "))
+                let names: Vec<String> =
+                    earlier.map(|b| format!("`{}`", String::from(b))).collect();
+                format!("`{name}`: use `random` or one of {}", names.join(", "))
             })
     }
 }

@@ -108,7 +108,7 @@ pub(crate) fn most_taken(actions: &[u64]) -> String {
 /// controls and the thresholds' reasons.
 pub fn table(verdicts: &[Verdict]) -> String {
     // A column for each stage's memory that a later stage can be compared with.
-    let earlier = &Stage::ALL[..Stage::ALL.len() - 1];
+    let earlier = Stage::EARLIER;
     let columns: String = earlier
         .iter()
         .map(|e| format!(" stage {e} memory |"))
