@@ -5,7 +5,6 @@ use crate::hosting::agent::{TrainOutcome, Transport, inproc_agent, start_memory,
 use crate::hosting::episodes::{Checkpoint, EpisodeLoop};
 use crate::hosting::record::{RecordFlags, RunRecorder};
 use crate::hosting::registry;
-use crate::store::InputError;
 use crate::store::config::{Override, StageConfig};
 use crate::store::profile::Profile;
 use crate::store::{AppError, Result};
@@ -69,7 +68,7 @@ impl TrainRequest {
         cfg.training.seed = self.seed.unwrap_or(cfg.training.seed);
         cfg.training.episodes = self.episodes.unwrap_or(cfg.training.episodes);
         cfg.validate()
-            .map_err(|e| InputError(format!("{}: {e}", self.config.display())))?;
+            .map_err(|e| AppError::bad_input_at(self.config.display().to_string(), e))?;
         let _lock = if self.force {
             Some(crate::store::folder::claim(
                 &self.out,

@@ -225,6 +225,15 @@ impl AppError {
         Self::BadInput(Box::new(e))
     }
 
+    /// Bad input that a library error explains: `what` (naming the file or the
+    /// value), then `e`, kept as its source; exit code 2.
+    pub fn bad_input_at(what: impl Into<String>, e: impl StdError + Send + Sync + 'static) -> Self {
+        Self::Context {
+            what: what.into(),
+            source: Box::new(Self::bad_input(e)),
+        }
+    }
+
     /// A failure told in words.
     pub fn failed(what: impl Into<String>) -> Self {
         Self::Failed(what.into())

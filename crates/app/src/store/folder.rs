@@ -74,7 +74,9 @@ pub fn lock(dir: &Path) -> Result<FolderLock> {
         .create(true)
         .truncate(false)
         .open(&path)
-        .map_err(|e| InputError(format!("cannot lock the folder {}: {e}", dir.display())))?;
+        .map_err(|e| {
+            AppError::bad_input_at(format!("cannot lock the folder {}", dir.display()), e)
+        })?;
     let mut lock = match Flock::lock(file, FlockArg::LockExclusiveNonblock) {
         Ok(l) => l,
         Err((mut file, nix::errno::Errno::EWOULDBLOCK)) => {

@@ -38,9 +38,8 @@ pub fn stored_identity(run: &Path) -> Result<Option<RenderIdentity>> {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => {
-            return Err(
-                InputError(format!("{}: cannot read the file: {e}", path.display())).into(),
-            );
+            let what = format!("{}: cannot read the file", path.display());
+            return Err(crate::store::AppError::bad_input_at(what, e));
         }
     };
     Ok(Some(RenderIdentity::from_toml(&text, &path)?))
@@ -125,7 +124,7 @@ impl RunDir {
             let m =
                 Memory::load_for_stage(p, cfg.stage).map_err(crate::store::AppError::bad_input)?;
             m.suits(&cfg.cognition)
-                .map_err(|e| InputError(format!("{}: {e}", p.display())))?;
+                .map_err(|e| crate::store::AppError::bad_input_at(p.display().to_string(), e))?;
         }
         if resume {
             return Self::reopen(cfg, out, from);

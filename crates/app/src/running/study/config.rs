@@ -1,7 +1,7 @@
 //! The study file: its variants, their checked overrides, and the curricula it plans.
 
 use crate::hosting::agent::Transport;
-use crate::store::InputError;
+use crate::store::AppError;
 use crate::store::config::{ConfigError, Override, VariantError};
 use crate::store::profile::Profile;
 use crate::store::{IoContext, Result};
@@ -266,7 +266,7 @@ pub fn open(dir: &Path) -> Result<(StudyConfig, Vec<Checked>)> {
         .iter()
         .map(|v| {
             v.checked()
-                .map_err(|e| InputError(format!("{}: {e}", path.display())).into())
+                .map_err(|e| AppError::bad_input_at(path.display().to_string(), e))
         })
         .collect::<Result<Vec<_>>>()?;
     Ok((cfg, variants))

@@ -407,11 +407,9 @@ pub fn write_table(path: &Path, verdicts: &[Verdict]) -> Result<()> {
 
 /// Reads a `validation.csv`.
 pub fn read_rows(path: &Path) -> Result<Vec<VerdictRow>> {
-    let mut r =
-        csv::Reader::from_path(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    r.deserialize()
-        .map(|row| row.map_err(|e| InputError(format!("{}: {e}", path.display())).into()))
-        .collect()
+    let bad = |e| crate::store::AppError::bad_input_at(path.display().to_string(), e);
+    let mut r = csv::Reader::from_path(path).map_err(bad)?;
+    r.deserialize().map(|row| row.map_err(bad)).collect()
 }
 
 /// A validation as `marta validate`, `marta.validate` and a study's child ask for it.
