@@ -238,8 +238,7 @@ impl StageWorld {
         }
         let s = self.world.salience();
         d.set_item("salience", crate::map16(py, &s.salience)?)?;
-        let view = u32::from(marta_cognition::state::encode(&s.salience));
-        d.set_item("state", view | self.world.task().trace_bits())?;
+        d.set_item("state", self.world.state())?;
         Ok(d)
     }
 

@@ -244,8 +244,7 @@ impl StageWorlds {
         for world in self.batch.lanes() {
             let s = &world.salience().salience;
             salience.extend_from_slice(s);
-            let view = u32::from(marta_cognition::state::encode(s));
-            state.push(i64::from(view | world.task().trace_bits()));
+            state.push(i64::from(world.state()));
         }
         d.set_item(
             "salience",

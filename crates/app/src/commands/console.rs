@@ -173,7 +173,14 @@ pub fn parse_stage(s: &str) -> Result<Stage, InputError> {
     s.parse::<u8>()
         .ok()
         .and_then(|n| Stage::try_from(n).ok())
-        .ok_or_else(|| InputError(format!("`{s}`: use 1, 2, 3 or 4")))
+        .ok_or_else(|| {
+            let earlier: Vec<String> = Stage::EARLIER.iter().map(Stage::to_string).collect();
+            InputError(format!(
+                "`{s}`: use {} or {}",
+                earlier.join(", "),
+                Stage::LAST
+            ))
+        })
 }
 
 /// `marta report`: the panel of a recording's step into `<recording>.panel.png`, or a

@@ -11,8 +11,8 @@ use marta_vocab::{EpisodeEnd, Part, Term};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Episodes at the end of a stage that the table averages.
-const LAST: usize = 20;
+/// Episodes at the end of a stage that the table averages: the claims'.
+use crate::running::claims::LAST;
 
 /// "12 joint-limit, 8 max-steps": how the episodes ended.
 fn ends(rows: &[&MetricsRow]) -> String {

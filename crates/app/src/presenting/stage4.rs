@@ -117,11 +117,7 @@ struct Habits {
 
 /// The habits of the folder `arm` over the last episodes of every seed of `runs`.
 fn parts_of(runs: &[PathBuf], arm: &str) -> Result<Habits> {
-    let mut rows = Vec::new();
-    for r in runs {
-        let all = crate::store::metrics::read(&r.join(arm).join("metrics.csv"))?;
-        rows.extend(all.into_iter().rev().take(claims::LAST));
-    }
+    let rows = results::last_rows(runs, arm)?;
     let n = rows.len().max(1) as f64;
     let parts = marta_vocab::Part::ALL
         .into_iter()

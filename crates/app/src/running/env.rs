@@ -182,6 +182,13 @@ impl EnvLane {
         &self.task
     }
 
+    /// The learner's state now: the salience map's view bits, and stage 4's trace bits
+    /// above them.
+    pub fn state(&self) -> u32 {
+        let view = marta_cognition::state::encode(&self.ring.slots().salience.salience);
+        u32::from(view) | self.task.trace_bits()
+    }
+
     /// Ground truth: whether the Pioneer is in view, and whether it lies under the
     /// winner's cell.
     pub fn on_target(&self) -> Result<(bool, bool)> {
