@@ -21,11 +21,12 @@ def recorded_steps(tmp_path_factory):
     if not MARTA.exists():
         subprocess.run(["cargo", "build", "--release", "-p", "marta-cli"], cwd=ROOT, check=True)
     out = tmp_path_factory.mktemp("att") / "run"
-    subprocess.run(
+    done = subprocess.run(
         [str(MARTA), "train", str(STAGE1), "--episodes", "4", "--transport", "processes",
          "--out", str(out), "--record", "all"],
-        check=True, env={**os.environ, "RUST_LOG": "warn"}, capture_output=True,
+        env={**os.environ, "RUST_LOG": "warn"}, capture_output=True, text=True,
     )
+    assert done.returncode == 0, done.stderr
     run = marta.load_run(out)
     episodes = [list(run.frames(f)) for f in run.recordings()]
     longest = max(episodes, key=len)

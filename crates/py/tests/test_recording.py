@@ -21,11 +21,12 @@ def recording(tmp_path_factory):
     if not MARTA.exists():
         subprocess.run(["cargo", "build", "--release", "-p", "marta-cli"], cwd=ROOT, check=True)
     run = tmp_path_factory.mktemp("run")
-    subprocess.run(
+    done = subprocess.run(
         [str(MARTA), "train", str(ROOT / "configs" / "stage1.toml"), "--episodes", "2",
          "--transport", "inproc", "--out", str(run), "--record", "last"],
-        check=True, env={**os.environ, "RUST_LOG": "warn"}, capture_output=True,
+        env={**os.environ, "RUST_LOG": "warn"}, capture_output=True, text=True,
     )
+    assert done.returncode == 0, done.stderr
     steps = int((run / "metrics.csv").read_text().splitlines()[2].split(",")[2])
     return run / "recordings" / "stage1-ep2.mcap", steps
 

@@ -22,7 +22,9 @@ ENV = {**os.environ, "RUST_LOG": "warn"}
 def cli(*args):
     if not MARTA.exists():
         subprocess.run(["cargo", "build", "--release", "-p", "marta-cli"], cwd=ROOT, check=True)
-    subprocess.run([str(MARTA), *map(str, args)], check=True, env=ENV, capture_output=True)
+    done = subprocess.run([str(MARTA), *map(str, args)], env=ENV, capture_output=True, text=True)
+    # A failure shows what marta printed, not only its exit code.
+    assert done.returncode == 0, f"marta {args[0]} exited {done.returncode}:\n{done.stderr}"
 
 
 @pytest.fixture(scope="module")

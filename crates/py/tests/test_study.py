@@ -67,7 +67,8 @@ def test_curriculum_validate_and_claims_are_the_command_lines(tmp_path):
     cli = [sys.executable, "-m", "marta", "curriculum", str(ROOT / "configs" / "curriculum.toml"),
            "--episodes", "2", "--transport", "inproc", "--set", short[0], "--out",
            str(tmp_path / "cli")]
-    subprocess.run(cli, check=True, capture_output=True)
+    done = subprocess.run(cli, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
     for part in run.parts:
         for name in ("metrics.csv", f"stage{part[-1]}.qmem"):
             assert (tmp_path / "py" / part / name).read_bytes() == \

@@ -309,11 +309,39 @@ pub fn run_resumable(
         .ok_or_else(|| AppError::Failed(format!("the run in {} ended early", out.display())))
 }
 
-/// A run id no other run on this machine has at the same time.
+/// A run id no other run on this machine has at the same time: the process id, the
+/// clock (for a process id used again) and a count of the ids this process made, since
+/// a curriculum's arms start their runs at once and a coarse clock gives both one time.
 pub fn unique_run_id(prefix: &str) -> String {
+    static MADE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let made = MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.subsec_nanos())
         .unwrap_or(0);
-    format!("{prefix}{}x{}", std::process::id(), t % 1_000_000)
+    run_id(prefix, std::process::id(), t, made)
+}
+
+/// The run id of [`unique_run_id`] from its parts.
+fn run_id(prefix: &str, pid: u32, nanos: u32, made: u32) -> String {
+    format!("{prefix}{pid}x{}n{made}", nanos % 1_000_000)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_runs_started_in_one_instant_by_one_process_get_different_ids() {
+        assert_ne!(run_id("r", 7, 5, 0), run_id("r", 7, 5, 1));
+        let ids: Vec<String> = std::thread::scope(|s| {
+            let a = s.spawn(|| unique_run_id("r"));
+            let b = s.spawn(|| unique_run_id("r"));
+            vec![a.join().unwrap(), b.join().unwrap()]
+        });
+        assert_ne!(ids[0], ids[1]);
+        for id in &ids {
+            actor::check_run_id(id).unwrap();
+        }
+    }
 }

@@ -5,6 +5,12 @@ use iceoryx2::prelude::*;
 /// Removes what dead nodes (a `kill -9`) left in `/dev/shm` and `/tmp/iceoryx2`.
 /// Returns how many dead nodes were cleaned.
 pub fn clean_dead_nodes() -> usize {
+    // One clean-up at a time in a process: a curriculum's arms start their runs at
+    // once, and two clean-ups of one dead node race each other's removals.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     set_log_level_from_env_or(LogLevel::Error);
     let config = Config::global_config();
     let mut dead = Vec::new();
