@@ -123,6 +123,28 @@ fn kill_9_of_the_cognition_actor_in_stage_4_is_survived_bit_for_bit() {
     crash_run_in(4, "cognition");
 }
 
+/// An actor that ends as the actors start (here a `kill -9` as soon as the sim's
+/// process exists, long before its renderer is up and it says hello) costs a start,
+/// not the run.
+#[test]
+fn an_actor_killed_before_it_said_hello_is_started_again() {
+    let out = temp("died-starting");
+    let child = train(&out, "processes", 2);
+    let launcher = child.id();
+    wait_for("the sim actor's process", Duration::from_secs(60), || {
+        actor_pid(launcher, "sim").is_some_and(|pid| {
+            Command::new("kill")
+                .args(["-9", &pid.to_string()])
+                .status()
+                .unwrap()
+                .success()
+        })
+    });
+    let log = marta_e2e::finish_ok(child);
+    assert!(log.contains("starting the actors again"), "{log}");
+    assert_eq!(rows(&out), 2);
+}
+
 /// `child` once it has finished an episode into `out`, with its four actors' pids.
 fn running(child: Child, out: &Path) -> (Child, Vec<u32>) {
     wait_for("an episode", Duration::from_secs(120), || rows(out) >= 1);

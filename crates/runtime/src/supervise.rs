@@ -31,6 +31,12 @@ pub enum SuperviseError {
         /// The actors that did.
         up: Vec<&'static str>,
     },
+    /// An actor ended before every actor had said hello.
+    #[error("an actor ended before all had started (up: {up:?})")]
+    DiedStarting {
+        /// The actors that had said hello.
+        up: Vec<&'static str>,
+    },
     /// A signal could not be sent.
     #[error("cannot send {signal} to pid {pid}: {source}")]
     Signal {
@@ -152,10 +158,14 @@ impl Actors {
         let mut up: Vec<Actor> = Vec::new();
         let deadline = Instant::now() + timeout;
         while actors.iter().any(|a| !up.contains(a)) {
-            if Instant::now() > deadline || self.any_dead() {
+            let up_names = || up.iter().map(|a| a.name()).collect();
+            if self.any_dead() {
+                return Err(SuperviseError::DiedStarting { up: up_names() });
+            }
+            if Instant::now() > deadline {
                 return Err(SuperviseError::Startup {
                     timeout,
-                    up: up.iter().map(|a| a.name()).collect(),
+                    up: up_names(),
                 });
             }
             match hellos.receive_timeout(launcher, Duration::from_millis(100), None) {

@@ -17,7 +17,7 @@ use marta_runtime::ipc::{
 };
 use marta_runtime::messages::{Command, Hello, Message, Settled, StepLog};
 use marta_runtime::node::Clock;
-use marta_runtime::supervise::{Actors, Spawn, ThreadBody};
+use marta_runtime::supervise::{Actors, Spawn, SuperviseError, ThreadBody};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -29,6 +29,9 @@ const POLL: Duration = Duration::from_millis(100);
 const STALL: Duration = Duration::from_secs(120);
 /// Longest the actors may take to start.
 pub const STARTUP: Duration = Duration::from_secs(60);
+/// Starts of a run's actors in which one ended before all had said hello, tried before
+/// the run gives up: such an actor printed why, and the next start may not meet it.
+const STARTS: u32 = 3;
 
 /// Starts `actor` as a child process on `clock`, given its request; free-running
 /// actors write their counts to `stats/<actor>.txt`.
@@ -216,17 +219,26 @@ fn start_lockstep(
     ports: &Ports,
 ) -> Result<Actors> {
     let codelets = Actor::codelets(args.config.record.active());
-    let mut actors = start(
-        transport,
-        &codelets,
-        args,
-        &out.join("config.toml"),
-        Clock::Lockstep,
-        None,
-    )?;
-    if let Err(e) = actors.wait_until_up(&ports.ep, &ports.hellos, &codelets, STARTUP) {
-        actors.stop();
-        return Err(e.into());
+    let config = out.join("config.toml");
+    let mut actors = start(transport, &codelets, args, &config, Clock::Lockstep, None)?;
+    let mut starts = 1;
+    loop {
+        match actors.wait_until_up(&ports.ep, &ports.hellos, &codelets, STARTUP) {
+            Ok(()) => break,
+            Err(e @ SuperviseError::DiedStarting { .. }) if starts < STARTS => {
+                tracing::warn!("{e}; starting the actors again");
+                actors.stop();
+                clean_dead_nodes();
+                // What the stopped actors said must not count as the new ones' hellos.
+                while ports.hellos.try_receive()?.is_some() {}
+                starts += 1;
+                actors = start(transport, &codelets, args, &config, Clock::Lockstep, None)?;
+            }
+            Err(e) => {
+                actors.stop();
+                return Err(e.into());
+            }
+        }
     }
     while ports.logs.try_receive()?.is_some() {}
     Ok(actors)
