@@ -27,7 +27,7 @@ fn file_error(path: &Path, e: impl std::fmt::Display) -> PyErr {
 pub fn check_metrics(path: PathBuf) -> PyResult<usize> {
     marta_app::store::metrics::read(&path)
         .map(|rows| rows.len())
-        .map_err(|e| file_error(&path, format!("{e:#}")))
+        .map_err(|e| file_error(&path, marta_app::store::Report(&e)))
 }
 
 /// A table's memory file as `(states uint16[n], q float32[n, actions])`; with `stage`,

@@ -3,7 +3,6 @@
 //! their defaults are the interface between a parent and its children, not the
 //! command line's flags. The request's kind is its `request` key.
 
-use crate::store::InputError;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::io::Write;
@@ -28,6 +27,43 @@ pub fn to_toml<R: Request>(r: &R) -> Result<String, toml::ser::Error> {
     toml::to_string(&t)
 }
 
+/// Why a request cannot be read; each names where it came from, and keeps its cause.
+#[derive(Debug, thiserror::Error)]
+pub enum RequestError {
+    /// The file or standard input cannot be read.
+    #[error("{origin}: cannot read the request")]
+    Read {
+        /// The file, or standard input.
+        origin: String,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// It is not TOML.
+    #[error("{origin}")]
+    Toml {
+        /// The file, or standard input.
+        origin: String,
+        /// What `toml` said (boxed: it is large).
+        source: Box<toml::de::Error>,
+    },
+    /// Its `request` key names no kind.
+    #[error("{origin}: `request` names no request kind")]
+    NoKind {
+        /// The file, or standard input.
+        origin: String,
+    },
+    /// Its fields are not a request of its kind.
+    #[error("{origin}: a `{kind}` request")]
+    Fields {
+        /// The file, or standard input.
+        origin: String,
+        /// The kind it names.
+        kind: &'static str,
+        /// What `toml` said of the fields (boxed: it is large).
+        source: Box<toml::de::Error>,
+    },
+}
+
 /// A request file read: its kind and its fields.
 pub struct RequestFile {
     /// The kind (`request`).
@@ -38,7 +74,7 @@ pub struct RequestFile {
 
 impl RequestFile {
     /// Reads `path`, or standard input for `-`.
-    pub fn read(path: &Path) -> Result<Self, InputError> {
+    pub fn read(path: &Path) -> Result<Self, RequestError> {
         let origin = if path == Path::new("-") {
             "standard input".to_string()
         } else {
@@ -48,22 +84,27 @@ impl RequestFile {
             std::io::read_to_string(std::io::stdin())
         } else {
             std::fs::read_to_string(path)
+        };
+        match text {
+            Ok(text) => Self::parse(&text, origin),
+            Err(source) => Err(RequestError::Read { origin, source }),
         }
-        .map_err(|e| InputError(format!("{origin}: cannot read the request: {e}")))?;
-        Self::parse(&text, origin)
     }
 
     /// Parses a request's text; `origin` names it in errors.
-    pub fn parse(text: &str, origin: String) -> Result<Self, InputError> {
-        let mut fields: toml::Table = toml::from_str(text)
-            .map_err(|e| InputError(format!("{origin}: {}", e.to_string().trim_end())))?;
+    pub fn parse(text: &str, origin: String) -> Result<Self, RequestError> {
+        let mut fields: toml::Table = match toml::from_str(text) {
+            Ok(fields) => fields,
+            Err(e) => {
+                return Err(RequestError::Toml {
+                    origin,
+                    source: Box::new(e),
+                });
+            }
+        };
         let kind = match fields.remove("request") {
             Some(toml::Value::String(k)) => k,
-            _ => {
-                return Err(InputError(format!(
-                    "{origin}: `request` names no request kind"
-                )));
-            }
+            _ => return Err(RequestError::NoKind { origin }),
         };
         Ok(Self {
             kind,
@@ -73,14 +114,11 @@ impl RequestFile {
     }
 
     /// The request's fields, as an `R`.
-    pub fn request<R: Request>(self) -> Result<R, InputError> {
-        R::deserialize(self.fields).map_err(|e| {
-            InputError(format!(
-                "{}: a `{}` request: {}",
-                self.origin,
-                R::KIND,
-                e.to_string().trim_end()
-            ))
+    pub fn request<R: Request>(self) -> Result<R, RequestError> {
+        R::deserialize(self.fields).map_err(|e| RequestError::Fields {
+            origin: self.origin,
+            kind: R::KIND,
+            source: Box::new(e),
         })
     }
 }
@@ -106,6 +144,7 @@ pub fn spawn<R: Request>(r: &R, setup: impl FnOnce(&mut Command)) -> std::io::Re
 mod tests {
     use super::*;
     use crate::hosting::actor::{ActorRequest, ClockKind};
+    use crate::store::Report;
     use marta_runtime::Actor;
 
     fn actor() -> ActorRequest {
@@ -135,13 +174,15 @@ mod tests {
         let e = RequestFile::parse("kind = 1", "req.toml".into())
             .err()
             .unwrap();
-        assert!(e.0.contains("req.toml") && e.0.contains("`request`"), "{e}");
+        let e = Report(&e).to_string();
+        assert!(e.contains("req.toml") && e.contains("`request`"), "{e}");
         let text = to_toml(&actor()).unwrap().replace("cognition", "launcher");
         let e = RequestFile::parse(&text, "req.toml".into())
             .unwrap()
             .request::<ActorRequest>()
             .err()
             .unwrap();
-        assert!(e.0.contains("req.toml") && e.0.contains("launcher"), "{e}");
+        let e = Report(&e).to_string();
+        assert!(e.contains("req.toml") && e.contains("launcher"), "{e}");
     }
 }

@@ -59,16 +59,6 @@ fn wall_time(dir: &Path) -> Result<f64> {
         })
 }
 
-/// The median of `v` (0 for none).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => v[n / 2],
-        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
-    }
-}
-
 /// One variant's figures.
 fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
     let dirs = cfg.seed_dirs(&v.variant);
@@ -91,7 +81,7 @@ fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
         let share = new_state_share(&dirs, &dir)?;
         new_states.push((dir, share));
     }
-    let walls = dirs
+    let mut walls = dirs
         .iter()
         .map(|d| wall_time(d))
         .collect::<Result<Vec<_>>>()?;
@@ -101,7 +91,7 @@ fn figures(cfg: &StudyConfig, v: &Checked) -> Result<Figures> {
         unseen,
         new_states,
         claims: outcomes.len(),
-        wall: median(walls),
+        wall: crate::running::bench::median(&mut walls),
     })
 }
 
@@ -213,12 +203,5 @@ mod tests {
             again,
             format!("# Page\n\ntext\n\n{BEGIN}\nnew\n{END}\n## After\n")
         );
-    }
-
-    #[test]
-    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
-        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert_eq!(median(Vec::new()), 0.0);
     }
 }

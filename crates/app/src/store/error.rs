@@ -263,7 +263,7 @@ fn is_bad_input(e: &(dyn StdError + 'static)) -> bool {
 }
 
 /// An error and its causes on one line, joined by ": ".
-pub struct Report<'a>(&'a AppError);
+pub struct Report<'a>(pub &'a (dyn StdError + 'static));
 
 impl fmt::Display for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -274,6 +274,20 @@ impl fmt::Display for Report<'_> {
             next = e.source();
         }
         Ok(())
+    }
+}
+
+/// A `metrics.csv` that cannot be read is the user's input: exit code 2.
+impl From<super::metrics::MetricsError> for AppError {
+    fn from(e: super::metrics::MetricsError) -> Self {
+        Self::bad_input(e)
+    }
+}
+
+/// A child's request that cannot be read is bad input: exit code 2.
+impl From<crate::hosting::child::RequestError> for AppError {
+    fn from(e: crate::hosting::child::RequestError) -> Self {
+        Self::bad_input(e)
     }
 }
 

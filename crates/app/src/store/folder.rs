@@ -91,9 +91,10 @@ pub fn lock(dir: &Path) -> Result<FolderLock> {
             );
         }
         Err((_, e)) => {
-            return Err(
-                InputError(format!("cannot lock the folder {}: {e}", dir.display())).into(),
-            );
+            return Err(AppError::bad_input_at(
+                format!("cannot lock the folder {}", dir.display()),
+                e,
+            ));
         }
     };
     // Who holds it, for the message a second run gets.

@@ -8,7 +8,7 @@ use marta_runtime::{EpisodeSummary, EpisodeTerms};
 use marta_vocab::{ActionId, Emphasis, EpisodeEnd, JointLimit, Part, Stage};
 use serde::{Deserialize, Deserializer};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The columns before the reward's.
 const HEAD: [&str; 11] = [
@@ -361,29 +361,87 @@ impl<W: Write> MetricsWriter<W> {
     }
 }
 
+/// Why a `metrics.csv` cannot be read; each names the file, and keeps its cause.
+#[derive(Debug, thiserror::Error)]
+pub enum MetricsError {
+    /// The file cannot be opened.
+    #[error("{}", path.display())]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// Its header cannot be read.
+    #[error("{}", path.display())]
+    Header {
+        /// The file.
+        path: PathBuf,
+        /// What `csv` said.
+        source: csv::Error,
+    },
+    /// Its header is not a metrics file's.
+    #[error("{}: not a marta metrics file (its header is not `{}`)", path.display(), header())]
+    NotMetrics {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A line is not a row.
+    #[error("{}: line {line} is malformed", path.display())]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// Its line, from 1 (the header).
+        line: usize,
+        /// What is wrong with it.
+        source: RowError,
+    },
+}
+
+/// What is wrong with a line of a `metrics.csv`.
+#[derive(Debug, thiserror::Error)]
+pub enum RowError {
+    /// It is not a record of the header's columns.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// A reward part's column holds no number.
+    #[error("column {column}: `{text}`")]
+    Term {
+        /// The column.
+        column: &'static str,
+        /// What it holds.
+        text: String,
+        /// Why it is no number.
+        source: std::num::ParseFloatError,
+    },
+}
+
 /// Reads every row of a `metrics.csv`; a wrong header or a malformed line is an
 /// error naming the file and the line.
-pub fn read(path: &Path) -> Result<Vec<MetricsRow>, InputError> {
-    let file =
-        std::fs::File::open(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+pub fn read(path: &Path) -> Result<Vec<MetricsRow>, MetricsError> {
+    let file = std::fs::File::open(path).map_err(|source| MetricsError::Open {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse(file, path)
 }
 
 /// Reads the rows of a `metrics.csv` from `input`; `path` only labels the errors.
-pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, InputError> {
+pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, MetricsError> {
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(input);
     let headers = r
         .headers()
-        .map_err(|e| InputError(format!("{}: {e}", path.display())))?
+        .map_err(|source| MetricsError::Header {
+            path: path.to_path_buf(),
+            source,
+        })?
         .clone();
     if !known_header(&headers.iter().collect::<Vec<_>>()) {
-        return Err(InputError(format!(
-            "{}: not a marta metrics file (its header is not `{}`)",
-            path.display(),
-            header()
-        )));
+        return Err(MetricsError::NotMetrics {
+            path: path.to_path_buf(),
+        });
     }
     let at: Vec<(Part, Option<usize>)> = Part::ALL
         .into_iter()
@@ -392,18 +450,16 @@ pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, 
     r.records()
         .enumerate()
         .map(|(i, record)| {
-            let malformed = |e: &dyn std::fmt::Display| {
-                InputError(format!(
-                    "{}: line {} is malformed: {e}",
-                    path.display(),
-                    i + 2
-                ))
+            let malformed = |source: RowError| MetricsError::Malformed {
+                path: path.to_path_buf(),
+                line: i + 2,
+                source,
             };
-            let record = record.map_err(|e| malformed(&e))?;
+            let record = record.map_err(|e| malformed(e.into()))?;
             let mut row: MetricsRow = record
                 .deserialize(Some(&headers))
-                .map_err(|e| malformed(&e))?;
-            row.terms = terms(&record, &at).map_err(|e| malformed(&e))?;
+                .map_err(|e| malformed(e.into()))?;
+            row.terms = terms(&record, &at).map_err(malformed)?;
             Ok(row)
         })
         .collect()
@@ -411,15 +467,20 @@ pub fn parse(input: impl std::io::Read, path: &Path) -> Result<Vec<MetricsRow>, 
 
 /// The reward's parts of a record, each from its column (`None`: a file written
 /// before it, 0).
-fn terms(record: &csv::StringRecord, at: &[(Part, Option<usize>)]) -> Result<EpisodeTerms, String> {
+fn terms(
+    record: &csv::StringRecord,
+    at: &[(Part, Option<usize>)],
+) -> Result<EpisodeTerms, RowError> {
     let mut terms = EpisodeTerms::default();
     for &(p, column) in at {
         let Some(text) = column.and_then(|c| record.get(c)) else {
             continue;
         };
-        terms[p] = text
-            .parse()
-            .map_err(|e| format!("column {}: `{text}`: {e}", p.column()))?;
+        terms[p] = text.parse().map_err(|source| RowError::Term {
+            column: p.column(),
+            text: text.to_string(),
+            source,
+        })?;
     }
     Ok(terms)
 }

@@ -2,6 +2,7 @@
 //! and malformed lines refused.
 
 use super::*;
+use crate::store::Report;
 
 /// The headers as they have been written: stages 1–3's today (stage 4's adds
 /// `r_reacquire` and `reappeared`), and before `r_bonus`, before `actions`.
@@ -92,14 +93,14 @@ fn rows_are_written_as_before_and_read_back() {
         format!("{header}\n2,3,x,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,,\n"),
     )
     .unwrap();
-    let e = read(&p).unwrap_err().to_string();
+    let e = Report(&read(&p).unwrap_err()).to_string();
     assert!(e.contains("line 2 is malformed"), "{e}");
     std::fs::write(
         &p,
         format!("{header}\n2,3,1,12,4,0.1,fell,9,0,0,0,0,0,0,0,0,0,,,,,1/2,0\n"),
     )
     .unwrap();
-    let e = read(&p).unwrap_err().to_string();
+    let e = Report(&read(&p).unwrap_err()).to_string();
     assert!(
         e.contains("line 2 is malformed") && e.contains("17 or 19 counts"),
         "{e}"
@@ -127,10 +128,9 @@ fn a_file_written_before_the_bonus_column_reads_with_no_bonus() {
     let got = ["r_new_row", "r_motor", "r_penalty", "r_bonus"].map(read);
     assert_eq!(got, [1.0, 2.0, 0.5, 0.0]);
     let bad = text.replace(",0.5,", ",half,");
-    let e = parse(bad.as_bytes(), Path::new("old.csv")).unwrap_err();
+    let e = Report(&parse(bad.as_bytes(), Path::new("old.csv")).unwrap_err()).to_string();
     assert!(
-        e.to_string()
-            .contains("line 2 is malformed: column r_penalty: `half`"),
+        e.contains("line 2 is malformed: column r_penalty: `half`: invalid float literal"),
         "{e}"
     );
 }
