@@ -275,6 +275,25 @@ fn ctrl_c_stops_every_actor_and_leaves_a_valid_run() {
     assert_eq!(files(&out), files(&reference));
 }
 
+/// A Ctrl-C while the actors start (as soon as the sim's process exists) is a stop
+/// like any other: exit 130 before episode 1, and `--resume` runs the whole run.
+/// Before, the wait for the actors' hellos hid the stop behind a see-through error:
+/// exit 1, `error: interrupted`.
+#[test]
+fn ctrl_c_while_the_actors_start_is_exit_130_and_resumes() {
+    let out = temp("ctrlc-starting");
+    let child = train(&out, "processes", 2);
+    let launcher = child.id();
+    wait_for("the sim actor's process", Duration::from_secs(60), || {
+        actor_pid(launcher, "sim").is_some()
+    });
+    let stopped = marta_e2e::interrupt(child);
+    let log = String::from_utf8_lossy(&stopped.stderr);
+    assert!(log.contains("interrupted before episode 1"), "{log}");
+    marta_e2e::finish_ok(train_with(&out, "processes", 2, &["--resume"]));
+    assert_eq!(rows(&out), 2);
+}
+
 #[test]
 fn resume_of_something_that_is_not_a_run_is_exit_2() {
     let empty = temp("not-a-run");

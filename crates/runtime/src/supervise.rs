@@ -50,8 +50,9 @@ pub enum SuperviseError {
     /// The launcher died as this actor started.
     #[error("the launcher that started this actor is gone")]
     Orphaned,
-    /// The transport failed while waiting.
-    #[error(transparent)]
+    /// The transport failed while waiting (kept as the source, not see-through, so
+    /// that a stop among the causes is found: a transparent variant skips its error).
+    #[error("waiting for the actors to start")]
     Receive(#[from] ReceiveError),
     /// A thread actor's body failed.
     #[error("the {actor} actor failed")]

@@ -226,6 +226,8 @@ fn start_lockstep(
         match actors.wait_until_up(&ports.ep, &ports.hellos, &codelets, STARTUP) {
             Ok(()) => break,
             Err(e @ SuperviseError::DiedStarting { .. }) if starts < STARTS => {
+                // A Ctrl-C ends the actors too: that is a stop, not a start to try again.
+                ports.ep.sleep(Duration::ZERO)?;
                 tracing::warn!("{e}; starting the actors again");
                 actors.stop();
                 clean_dead_nodes();
@@ -259,6 +261,15 @@ fn stopped(e: &AppError) -> bool {
     false
 }
 
+/// `e`, or, when it is a stop (Ctrl-C) before an episode began, what the run kept.
+fn or_interrupted(run: &mut EpisodeLoop, e: AppError) -> AppError {
+    if stopped(&e) {
+        run.interrupted(false)
+    } else {
+        e
+    }
+}
+
 /// Like [`run`]; with `resume`, continues a stopped run from its checkpoint.
 pub fn run_resumable(
     cfg: &StageConfig,
@@ -275,7 +286,7 @@ pub fn run_resumable(
     if cleaned > 0 {
         tracing::info!(cleaned, "removed the files of dead iceoryx2 nodes");
     }
-    let ports = Ports::open(&run_id)?;
+    let ports = Ports::open(&run_id).map_err(|e| or_interrupted(&mut run, e))?;
     let mut restarts = 0u32;
     'restart: loop {
         let args = ActorArgs {
@@ -284,7 +295,8 @@ pub fn run_resumable(
             memory: run.dir.last_checkpoint(),
             checkpoints: Some(out.to_path_buf()),
         };
-        let mut actors = start_lockstep(transport, &args, out, &ports)?;
+        let mut actors = start_lockstep(transport, &args, out, &ports)
+            .map_err(|e| or_interrupted(&mut run, e))?;
         while let Some(k) = run.next() {
             let t = Instant::now();
             let s = match episode(cfg, &ports, &mut actors, k, &mut hook) {
