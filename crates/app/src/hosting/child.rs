@@ -3,6 +3,7 @@
 //! their defaults are the interface between a parent and its children, not the
 //! command line's flags. The request's kind is its `request` key.
 
+use crate::store::AppError;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::io::Write;
@@ -62,6 +63,13 @@ pub enum RequestError {
         /// What `toml` said of the fields (boxed: it is large).
         source: Box<toml::de::Error>,
     },
+}
+
+/// A request that cannot be read is bad input: exit code 2.
+impl From<RequestError> for AppError {
+    fn from(e: RequestError) -> Self {
+        Self::bad_input(e)
+    }
 }
 
 /// A request file read: its kind and its fields.

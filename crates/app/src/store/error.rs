@@ -284,13 +284,6 @@ impl From<super::metrics::MetricsError> for AppError {
     }
 }
 
-/// A child's request that cannot be read is bad input: exit code 2.
-impl From<crate::hosting::child::RequestError> for AppError {
-    fn from(e: crate::hosting::child::RequestError) -> Self {
-        Self::bad_input(e)
-    }
-}
-
 impl From<InputError> for AppError {
     fn from(e: InputError) -> Self {
         Self::Input(e.0)
