@@ -84,7 +84,7 @@ pub enum StepError {
 /// without a message (a previous-step input at an episode's first step). The others
 /// are already in their slots: in direct calls, because the graph's order put them
 /// there; over a transport, because the node received them by their stamp.
-pub fn fill_unsent<F: FrameStore>(step: &dyn Step<F>, slots: &mut Slots<F>) {
+fn fill_unsent<F: FrameStore>(step: &dyn Step<F>, slots: &mut Slots<F>) {
     let spec = step.actor().spec();
     let trigger = *slots.header(spec.trigger);
     for p in spec.partners {

@@ -19,11 +19,13 @@ const IDLE: Duration = Duration::from_secs(3600);
 const PARTNER: Duration = Duration::from_secs(30);
 
 /// One topic's ports of a node: the inbox if its row reads it, the outbox if it
-/// writes it, and (drain-all) the messages taken but not yet stepped on.
+/// writes it, and (drain-all) the messages taken but not yet stepped on, with the
+/// boxes of those already used, so that a drained frame costs no allocation.
 pub(crate) struct Port<T: Carry> {
     inbox: Option<Inbox<T>>,
     outbox: Option<Outbox<T>>,
     pending: VecDeque<Box<T>>,
+    spare: Vec<Box<T>>,
 }
 
 /// What a node's loops do with one topic's port, whatever its message type.
@@ -69,6 +71,7 @@ impl<T: Carry> Port<T> {
             inbox,
             outbox,
             pending: VecDeque::new(),
+            spare: Vec::new(),
         })
     }
 
@@ -147,7 +150,7 @@ impl<T: Carry> AnyPort for Port<T> {
         let inbox = inbox_of(&self.inbox, a)?;
         while let Some(m) = inbox.try_receive()? {
             m.check()?;
-            let mut kept = T::boxed();
+            let mut kept = self.spare.pop().unwrap_or_else(T::boxed);
             m.copy_into(&mut kept);
             self.pending.push_back(kept);
         }
@@ -159,6 +162,7 @@ impl<T: Carry> AnyPort for Port<T> {
             return false;
         };
         m.copy_into(T::slot(s));
+        self.spare.push(m);
         true
     }
 
@@ -176,7 +180,7 @@ impl<T: Carry> AnyPort for Port<T> {
 
     fn trim(&mut self, n: usize) {
         while self.pending.len() > n {
-            self.pending.pop_front();
+            self.spare.extend(self.pending.pop_front());
         }
     }
 
@@ -268,6 +272,7 @@ mod tests {
             inbox: None,
             outbox: None,
             pending,
+            spare: Vec::new(),
         }
     }
 
